@@ -1,5 +1,6 @@
 //! The `flexlink` command line.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -159,6 +160,34 @@ fn failed(e: impl std::fmt::Display) -> Failure {
     }
 }
 
+/// Standard output closed under us (`flexlink check s.toml | head -0`): stop quietly,
+/// as `grep` or `rg` do; any other write error is a failure.
+fn stdout_error(e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure {
+            code: 0,
+            message: String::new(),
+        }
+    } else {
+        failed(format!("cannot write to standard output: {e}"))
+    }
+}
+
+/// Print to standard output; a closed pipe is not a panic.
+fn emit(text: &str) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(stdout_error)
+}
+
+/// `emit` with `format!` arguments and a newline.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        emit(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 fn progress_bar(total: u64, label: &str) -> ProgressBar {
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -205,7 +234,14 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("error: {}", f.message);
+            if !f.message.is_empty() {
+                // Standard error may be closed too: nothing more to tell then.
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "error: {}",
+                    flexlink::report::printable(&f.message)
+                );
+            }
             ExitCode::from(f.code)
         }
     }
@@ -233,23 +269,26 @@ fn metrics_lines(m: &Metrics) -> String {
 
 fn cmd_check(path: &Path) -> Result<(), Failure> {
     let scenario = Scenario::from_path(path).map_err(invalid)?;
-    println!("scenario `{}` is valid", scenario.name);
+    say!(
+        "scenario `{}` is valid",
+        flexlink::report::printable(&scenario.name)
+    )?;
     let s = &scenario.settings;
-    println!(
+    say!(
         "  simulation: {} s in steps of {} s ({} steps), divergence bound {}",
         s.duration_s,
         s.step_s,
         s.n_steps(),
         s.divergence_bound
-    );
-    println!("  plant: {}", scenario.plant.describe());
+    )?;
+    say!("  plant: {}", scenario.plant.describe())?;
     if scenario.model == scenario.plant {
-        println!("  model: identical to the plant");
+        say!("  model: identical to the plant")?;
     } else {
-        println!("  model: {}", scenario.model.describe());
+        say!("  model: {}", scenario.model.describe())?;
     }
     let a = &scenario.ampc;
-    println!(
+    say!(
         "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {:?} discretization, {:?} horizon, \
          reference theta = {} rad, q = {}",
         a.np,
@@ -260,25 +299,28 @@ fn cmd_check(path: &Path) -> Result<(), Failure> {
         a.horizon,
         a.reference[0],
         a.reference[1]
-    );
+    )?;
     if !a.constraints.is_empty() {
-        println!("  input limits: {:?}", a.constraints);
+        say!("  input limits: {:?}", a.constraints)?;
     }
     match &scenario.ism {
-        Some(ism) => println!("  sliding-mode layer: {:?}, F = {:?}", ism.law, ism.f),
-        None => println!("  sliding-mode layer: none"),
+        Some(ism) => say!("  sliding-mode layer: {:?}, F = {:?}", ism.law, ism.f)?,
+        None => say!("  sliding-mode layer: none")?,
     }
     if let Some(e) = &scenario.estimator {
-        println!(
+        say!(
             "  estimator: EKF, encoder noise {} rad, tip sensor noise {} m, torque process noise {} N m, seed {}",
-            e.theta_noise_rad, e.tip_noise_m, e.torque_noise_nm, e.seed
-        );
+            e.theta_noise_rad,
+            e.tip_noise_m,
+            e.torque_noise_nm,
+            e.seed
+        )?;
     }
     if scenario.disturbances.is_empty() {
-        println!("  disturbances: none");
+        say!("  disturbances: none")?;
     }
     for d in &scenario.disturbances {
-        println!("  disturbance: {d:?}");
+        say!("  disturbance: {d:?}")?;
     }
     Ok(())
 }
@@ -307,6 +349,7 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
     };
     bar.finish_and_clear();
     let report = flexlink::report::run::RunReport::new(&scenario, &traj, nominal.as_ref());
+    let name = flexlink::report::printable(&scenario.name);
     dir.write(
         "trajectory.csv",
         &flexlink::report::closed_loop_csv(&traj, &scenario.plant).map_err(failed)?,
@@ -317,20 +360,21 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
         flexlink::report::run::run_figures(&dir, &scenario, &traj, nominal.as_ref())
             .map_err(invalid)?;
     }
-    println!(
-        "{}: {} s simulated, {steps} steps",
-        scenario.name, scenario.settings.duration_s
-    );
-    print!("{}", metrics_lines(&report.metrics));
+    dir.commit().map_err(invalid)?;
+    say!(
+        "{name}: {} s simulated, {steps} steps",
+        scenario.settings.duration_s
+    )?;
+    emit(&metrics_lines(&report.metrics))?;
     if let (Some(dt), Some(dq)) = (report.max_abs_theta_deviation, report.max_abs_q_deviation) {
-        println!(
+        say!(
             "  vs nominal run       max |theta - theta_nom| = {dt:.3e} rad, max |q - q_nom| = {dq:.3e}"
-        );
+        )?;
     }
     if let Some(g) = &report.gain_check {
-        println!("{}", g.summary());
+        say!("{}", g.summary())?;
     }
-    println!("wrote {}", out.display());
+    say!("wrote {}", out.display())?;
     Ok(())
 }
 
@@ -339,7 +383,7 @@ fn cmd_paper(out: &Path, plots: bool, damping_ratio: Option<f64>) -> Result<(), 
         && !(xi.is_finite() && xi >= 0.0)
     {
         return Err(invalid(format!(
-            "--damping-ratio must be a non-negative finite number, got {xi}"
+            "--damping-ratio must be a non-negative finite number, got {xi:?}"
         )));
     }
     let dir = OutputDir::create(out).map_err(invalid)?;
@@ -348,8 +392,9 @@ fn cmd_paper(out: &Path, plots: bool, damping_ratio: Option<f64>) -> Result<(), 
     let summary =
         flexlink::paper::reproduce(&dir, plots, damping_ratio, &|n| bar.inc(n)).map_err(failed)?;
     bar.finish_and_clear();
-    print!("{summary}");
-    println!("wrote {}", out.display());
+    dir.commit().map_err(invalid)?;
+    emit(&summary)?;
+    say!("wrote {}", out.display())?;
     Ok(())
 }
 
@@ -367,20 +412,27 @@ fn cmd_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let plots = !no_plots;
     if !torque.is_finite() {
         return Err(invalid(format!(
-            "--torque-step must be finite, got {torque}"
+            "--torque-step must be finite, got {torque:?}"
         )));
     }
     if !(step.is_finite() && step > 0.0 && step <= flexlink::scenario::MAX_STEP_S) {
         return Err(invalid(format!(
-            "--step must be in (0, {}] s, got {step}",
+            "--step must be in (0, {}] s, got {step:?}",
             flexlink::scenario::MAX_STEP_S
         )));
     }
     if !(duration.is_finite() && duration >= step && duration <= flexlink::scenario::MAX_DURATION_S)
     {
         return Err(invalid(format!(
-            "--duration must be in [step, {}] s, got {duration}",
+            "--duration must be in [step, {}] s, got {duration:?}",
             flexlink::scenario::MAX_DURATION_S
+        )));
+    }
+    if duration / step > flexlink::scenario::MAX_STEPS {
+        return Err(invalid(format!(
+            "--duration / --step = {:.3e} steps exceeds the limit {:e}",
+            duration / step,
+            flexlink::scenario::MAX_STEPS
         )));
     }
     let plant = match preset {
@@ -442,17 +494,18 @@ fn cmd_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         )
         .map_err(invalid)?;
     }
+    dir.commit().map_err(invalid)?;
     let last = traj.state(traj.len() - 1);
     let p = plant.n_coords();
-    println!(
+    say!(
         "open loop, {} mode(s), tau = {torque} N m for {duration} s:\n  final theta = {:.5} rad, theta_dot = {:.5} rad/s\n  max |tip deflection| = {:.5} m, final energy = {:.6} J",
         plant.n_modes(),
         last[0],
         last[p],
         tip_max(&traj.tip_deflection),
         traj.energy.last().copied().unwrap_or(0.0)
-    );
-    println!("wrote {}", out.display());
+    )?;
+    say!("wrote {}", out.display())?;
     Ok(())
 }
 
@@ -481,9 +534,9 @@ fn read_scenarios(
     files
         .iter()
         .map(|f| {
-            std::fs::read_to_string(f)
+            flexlink::scenario::read_scenario_text(f)
                 .map(|t| (f.display().to_string(), t))
-                .map_err(|e| invalid(format!("cannot read scenario `{}`: {e}", f.display())))
+                .map_err(invalid)
         })
         .collect()
 }
@@ -494,8 +547,8 @@ fn cmd_sweep(
     out: &Path,
 ) -> Result<(), Failure> {
     let scenarios = read_scenarios(files, &flexlink::scenario::PAPER_SCENARIOS)?;
+    let total = flexlink::sweep::sweep_runs(scenarios.len(), axes).map_err(invalid)?;
     let dir = OutputDir::create(out).map_err(invalid)?;
-    let total = scenarios.len() * axes.iter().map(|a| a.values.len()).product::<usize>();
     let bar = progress_bar(total as u64, "sweep");
     let points = flexlink::sweep::run(&scenarios, axes, &|| bar.inc(1)).map_err(invalid)?;
     bar.finish_and_clear();
@@ -503,8 +556,9 @@ fn cmd_sweep(
     dir.write("sweep.md", md.as_bytes()).map_err(invalid)?;
     dir.write("sweep.csv", &flexlink::sweep::csv(&points).map_err(failed)?)
         .map_err(invalid)?;
-    print!("{md}");
-    println!("wrote {}", out.display());
+    dir.commit().map_err(invalid)?;
+    emit(&md)?;
+    say!("wrote {}", out.display())?;
     Ok(())
 }
 
@@ -515,8 +569,11 @@ fn cmd_montecarlo(
     seed: u64,
     out: &Path,
 ) -> Result<(), Failure> {
-    if samples == 0 {
-        return Err(invalid("--samples must be at least 1"));
+    if samples == 0 || samples > flexlink::sweep::MAX_STUDY_RUNS {
+        return Err(invalid(format!(
+            "--samples must be in 1..={}, got {samples}",
+            flexlink::sweep::MAX_STUDY_RUNS
+        )));
     }
     let scenarios = read_scenarios(files, &flexlink::scenario::PAPER_SCENARIOS[2..])?;
     let dir = OutputDir::create(out).map_err(invalid)?;
@@ -531,17 +588,18 @@ fn cmd_montecarlo(
         &flexlink::sweep::csv(&points).map_err(failed)?,
     )
     .map_err(invalid)?;
-    print!("{md}");
-    println!("wrote {}", out.display());
+    dir.commit().map_err(invalid)?;
+    emit(&md)?;
+    say!("wrote {}", out.display())?;
     Ok(())
 }
 
 fn cmd_bench(json: bool, quick: bool) -> Result<(), Failure> {
     let report = flexlink::bench::run(quick);
     if json {
-        println!("{}", serde_json::to_string(&report).map_err(failed)?);
+        say!("{}", serde_json::to_string(&report).map_err(failed)?)?;
     } else {
-        print!("{}", report.table());
+        emit(&report.table())?;
     }
     Ok(())
 }

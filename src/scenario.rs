@@ -27,8 +27,7 @@ use crate::sim::{
 pub const MAX_STEP_S: f64 = 0.1;
 /// Longest accepted simulated duration (s).
 pub const MAX_DURATION_S: f64 = 3600.0;
-/// Most integration steps in one run (the trajectory is kept in memory: ~100 bytes each).
-pub const MAX_STEPS: f64 = 5e6;
+pub use crate::sim::MAX_STEPS;
 
 /// Why a scenario could not be loaded.
 #[derive(Debug, Error)]
@@ -75,11 +74,69 @@ fn control_error(table: &str, e: ControlError) -> ScenarioError {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+/// A number, or an array of numbers (one per mode or per move).
+#[derive(Debug, Clone)]
 enum OneOrMany {
     One(f64),
     Many(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for OneOrMany {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = OneOrMany;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an array of numbers")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<OneOrMany, A::Error> {
+                let mut values = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    if values.len() == MAX_ARRAY_LEN {
+                        return Err(serde::de::Error::custom(format!(
+                            "more than {MAX_ARRAY_LEN} values"
+                        )));
+                    }
+                    values.push(v);
+                }
+                Ok(OneOrMany::Many(values))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+/// Longest array a per-mode or per-move key accepts (more than any model has modes or
+/// any controller moves).
+const MAX_ARRAY_LEN: usize = 1000;
+
+/// Longest scenario name (it titles figures and reports).
+const MAX_NAME_CHARS: usize = 200;
+
+/// A parse error's message, each line cut short: a 2 MB line is no help in a message.
+fn parse_error(e: impl std::fmt::Display) -> ScenarioError {
+    const MAX_LINE: usize = 400;
+    let lines: Vec<String> = e
+        .to_string()
+        .lines()
+        .map(|l| match l.char_indices().nth(MAX_LINE) {
+            None => l.to_string(),
+            Some((cut, _)) => format!("{}…", &l[..cut]),
+        })
+        .collect();
+    ScenarioError::Parse(lines.join("\n"))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -414,20 +471,33 @@ fn finite(field: &str, v: f64) -> Result<f64, ScenarioError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(invalid(field, format!("must be finite, got {v}")))
+        Err(invalid(field, format!("must be finite, got {v:?}")))
     }
 }
 
 fn non_negative(field: &str, v: f64) -> Result<f64, ScenarioError> {
     if finite(field, v)? < 0.0 {
-        return Err(invalid(field, format!("must not be negative, got {v}")));
+        return Err(invalid(field, format!("must not be negative, got {v:?}")));
     }
     Ok(v)
 }
 
 impl DisturbanceSpec {
-    fn build(&self, i: usize) -> Result<Disturbance, ScenarioError> {
+    fn build(&self, i: usize, step_s: f64) -> Result<Disturbance, ScenarioError> {
         let field = |k: &str| format!("disturbance[{i}].{k}");
+        // Above the Nyquist frequency of the sample step a sine or a noise band is only
+        // aliasing (and at absurd frequencies its phase overflows).
+        let nyquist_hz = 0.5 / step_s;
+        let below_nyquist = |key: &str, f: f64| {
+            if f > nyquist_hz {
+                Err(invalid(
+                    field(key),
+                    format!("{f:?} Hz is above the Nyquist frequency {nyquist_hz:?} Hz of step_s"),
+                ))
+            } else {
+                Ok(f)
+            }
+        };
         Ok(match *self {
             DisturbanceSpec::Sine {
                 amplitude_nm,
@@ -435,7 +505,10 @@ impl DisturbanceSpec {
                 phase_rad,
             } => Disturbance::Sine {
                 amplitude_nm: finite(&field("amplitude_nm"), amplitude_nm)?,
-                frequency_hz: non_negative(&field("frequency_hz"), frequency_hz)?,
+                frequency_hz: below_nyquist(
+                    "frequency_hz",
+                    non_negative(&field("frequency_hz"), frequency_hz)?,
+                )?,
                 phase_rad: finite(&field("phase_rad"), phase_rad)?,
             },
             DisturbanceSpec::Step { time_s, size_nm } => Disturbance::Step {
@@ -450,6 +523,7 @@ impl DisturbanceSpec {
                 if non_negative(&field("bandwidth_hz"), bandwidth_hz)? == 0.0 {
                     return Err(invalid(field("bandwidth_hz"), "must be positive"));
                 }
+                below_nyquist("bandwidth_hz", bandwidth_hz)?;
                 Disturbance::Noise {
                     std_nm: non_negative(&field("std_nm"), std_nm)?,
                     bandwidth_hz,
@@ -544,8 +618,7 @@ fn surface_vector(given: Option<&[f64]>, n_modes: usize) -> Result<Vec<f64>, Sce
 impl Scenario {
     /// Parse and validate a scenario from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let file: ScenarioFile = toml::from_str(text).map_err(parse_error)?;
         Scenario::from_file_spec(file)
     }
 
@@ -553,16 +626,13 @@ impl Scenario {
     pub fn from_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = table
             .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Parse(e.to_string()))?;
+            .map_err(|e: toml::de::Error| parse_error(e))?;
         Scenario::from_file_spec(file)
     }
 
     /// Read, parse and validate a scenario file.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = read_scenario_text(path)?;
         Scenario::from_toml_str(&text).map_err(|e| match e {
             ScenarioError::Parse(msg) => ScenarioError::Parse(format!("{}: {msg}", path.display())),
             other => other,
@@ -574,14 +644,14 @@ impl Scenario {
         if step_s <= 0.0 || step_s > MAX_STEP_S {
             return Err(invalid(
                 "step_s",
-                format!("must be in (0, {MAX_STEP_S}] s, got {step_s}"),
+                format!("must be in (0, {MAX_STEP_S}] s, got {step_s:?}"),
             ));
         }
         let duration_s = finite("duration_s", file.duration_s)?;
         if duration_s < step_s || duration_s > MAX_DURATION_S {
             return Err(invalid(
                 "duration_s",
-                format!("must be in [step_s, {MAX_DURATION_S}] s, got {duration_s}"),
+                format!("must be in [step_s, {MAX_DURATION_S}] s, got {duration_s:?}"),
             ));
         }
         if (duration_s / step_s).round() > MAX_STEPS {
@@ -627,7 +697,16 @@ impl Scenario {
             }
             Some(x) => {
                 for (i, v) in x.iter().enumerate() {
-                    finite(&format!("initial_state[{i}]"), *v)?;
+                    let field = format!("initial_state[{i}]");
+                    if finite(&field, *v)?.abs() > divergence_bound {
+                        return Err(invalid(
+                            field,
+                            format!(
+                                "|{v:?}| exceeds divergence_bound = {divergence_bound:?}: \
+                                 the run would stop at t = 0"
+                            ),
+                        ));
+                    }
                 }
                 x
             }
@@ -713,10 +792,23 @@ impl Scenario {
             .disturbance
             .iter()
             .enumerate()
-            .map(|(i, d)| d.build(i))
+            .map(|(i, d)| d.build(i, step_s))
             .collect::<Result<Vec<_>, _>>()?;
+        let name = file.name.unwrap_or_else(|| "unnamed".to_string());
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            return Err(invalid(
+                "name",
+                format!("contains the control character {:?}", c),
+            ));
+        }
+        if name.chars().count() > MAX_NAME_CHARS {
+            return Err(invalid(
+                "name",
+                format!("longer than {MAX_NAME_CHARS} characters"),
+            ));
+        }
         Ok(Scenario {
-            name: file.name.unwrap_or_else(|| "unnamed".to_string()),
+            name,
             settings: SimSettings {
                 step_s,
                 duration_s,
@@ -880,6 +972,35 @@ impl Scenario {
             progress,
         )?)
     }
+}
+
+/// Largest scenario file read (bytes): scenarios are a few hundred bytes; this keeps a
+/// wrong path (a disk image, a device) from being read into memory.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// The text of a scenario file, refused before reading if it is not a regular file of
+/// at most [`MAX_SCENARIO_BYTES`].
+pub fn read_scenario_text(path: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let io = |source: std::io::Error| ScenarioError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(io(std::io::Error::other("not a regular file")));
+    }
+    let mut text = String::new();
+    file.take(MAX_SCENARIO_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    if text.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(io(std::io::Error::other(format!(
+            "larger than the limit of {MAX_SCENARIO_BYTES} bytes"
+        ))));
+    }
+    Ok(text)
 }
 
 /// Why a scenario run failed.

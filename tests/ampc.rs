@@ -310,7 +310,8 @@ fn eq23_taken_literally_diverges() {
             &SVector::<f64, 4>::from_column_slice(&jb),
             ts,
             Discretization::Zoh,
-        );
+        )
+        .unwrap();
         let (mut aa, mut ba, mut xa) = (DMatrix::zeros(6, 6), DVector::zeros(6), DVector::zeros(6));
         for i in 0..4 {
             for j in 0..4 {

@@ -99,8 +99,11 @@ fn run_writes_trajectory_metrics_and_figures() {
             );
         }
     }
+    // No hidden staging or partial files; the manifest of what this run wrote.
     assert!(
-        listing(&out).iter().all(|f| !f.starts_with('.')),
+        listing(&out)
+            .iter()
+            .all(|f| !f.starts_with('.') || f == ".flexlink-manifest"),
         "{:?}",
         listing(&out)
     );
@@ -112,7 +115,10 @@ fn run_writes_trajectory_metrics_and_figures() {
 fn no_plots_skips_figures() {
     let (_tmp, out, o) = run_text(SHORT, &["--no-plots"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(listing(&out), ["metrics.json", "trajectory.csv"]);
+    assert_eq!(
+        listing(&out),
+        [".flexlink-manifest", "metrics.json", "trajectory.csv"]
+    );
 }
 
 #[test]

@@ -138,7 +138,7 @@ fn positive(field: &str, v: f64) -> Result<(), ControlError> {
     if !v.is_finite() || v <= 0.0 {
         return Err(config_error(
             field,
-            format!("must be a positive finite number, got {v}"),
+            format!("must be a positive finite number, got {v:?}"),
         ));
     }
     Ok(())
@@ -284,7 +284,7 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             .jacobian(x, self.u_prev, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
         let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
-        let (ad, bd) = discretize(&a, &b, self.cfg.sample_time_s, self.cfg.discretization);
+        let (ad, bd) = discretize(&a, &b, self.cfg.sample_time_s, self.cfg.discretization)?;
         let xk = SVector::<f64, NX>::from_column_slice(x);
         let dx = self.x_prev.map_or(SVector::zeros(), |prev| xk - prev);
 
@@ -324,6 +324,9 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             }
             None => self.horizon.first_move()?,
         };
+        if !du.is_finite() {
+            return Err(ControlError::NonFinite { what: "move" });
+        }
         self.u_prev += du;
         Ok(self.u_prev)
     }

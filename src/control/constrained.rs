@@ -42,7 +42,7 @@ impl InputConstraints {
             if let Some(v) = v
                 && !v.is_finite()
             {
-                return Err(config_error(field, format!("must be finite, got {v}")));
+                return Err(config_error(field, format!("must be finite, got {v:?}")));
             }
         }
         if let Some(lo) = self.u_min_nm
@@ -50,7 +50,7 @@ impl InputConstraints {
         {
             return Err(config_error(
                 "u_min_nm",
-                format!("must not exceed 0: the controller starts from u = 0, got {lo}"),
+                format!("must not exceed 0: the controller starts from u = 0, got {lo:?}"),
             ));
         }
         if let Some(hi) = self.u_max_nm
@@ -58,7 +58,7 @@ impl InputConstraints {
         {
             return Err(config_error(
                 "u_max_nm",
-                format!("must not be below 0: the controller starts from u = 0, got {hi}"),
+                format!("must not be below 0: the controller starts from u = 0, got {hi:?}"),
             ));
         }
         if let (Some(lo), Some(hi)) = (self.u_min_nm, self.u_max_nm)
@@ -66,7 +66,7 @@ impl InputConstraints {
         {
             return Err(config_error(
                 "u_max_nm",
-                format!("must exceed u_min_nm = {lo}, got {hi}"),
+                format!("must exceed u_min_nm = {lo:?}, got {hi:?}"),
             ));
         }
         if let Some(d) = self.du_max_nm
@@ -74,7 +74,7 @@ impl InputConstraints {
         {
             return Err(config_error(
                 "du_max_nm",
-                format!("must be positive, got {d}"),
+                format!("must be positive, got {d:?}"),
             ));
         }
         Ok(())

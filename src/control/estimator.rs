@@ -44,7 +44,7 @@ impl EstimatorConfig {
             if !(v.is_finite() && v > 0.0) {
                 return Err(config_error(
                     field,
-                    format!("must be a positive finite number, got {v}"),
+                    format!("must be a positive finite number, got {v:?}"),
                 ));
             }
         }
@@ -147,7 +147,7 @@ impl<const NX: usize> Core<NX> {
             .jacobian(self.x.as_slice(), u, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
         let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
-        let (ad, bd) = discretize(&a, &b, self.dt, Discretization::Zoh);
+        let (ad, bd) = discretize(&a, &b, self.dt, Discretization::Zoh)?;
         let model = &self.model;
         self.rk.step(self.x.as_mut_slice(), self.dt, |s, d| {
             model.dynamics(s, u, d)
@@ -166,6 +166,11 @@ impl<const NX: usize> Core<NX> {
         self.x += gain * innovation;
         let i_kh = SMatrix::<f64, NX, NX>::identity() - gain * self.h;
         self.p = i_kh * self.p * i_kh.transpose() + gain * self.r * gain.transpose();
+        if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
+            return Err(ControlError::Estimator {
+                reason: "the estimate or its covariance went non-finite",
+            });
+        }
         Ok(())
     }
 

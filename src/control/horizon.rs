@@ -46,6 +46,8 @@ pub fn lyapunov_sum<const M: usize>(
 pub enum HorizonError {
     /// The Hessian is not numerically positive definite (pivot `pivot` at row `row`).
     NotPositiveDefinite { row: usize, pivot: f64 },
+    /// An entry of the Hessian or the gradient is NaN or infinite.
+    NonFinite,
 }
 
 /// Workspace of the fast horizon for control horizon `nc`; sized once, reused.
@@ -128,6 +130,9 @@ impl<const M: usize> FastHorizon<M> {
 /// Solve `H z = g` for symmetric positive definite `H` (row-major `n x n`), in place:
 /// `H` is overwritten by its Cholesky factor and `g` by `z`.
 pub fn solve_spd_in_place(h: &mut [f64], g: &mut [f64], n: usize) -> Result<(), HorizonError> {
+    if !(h[..n * n].iter().all(|v| v.is_finite()) && g[..n].iter().all(|v| v.is_finite())) {
+        return Err(HorizonError::NonFinite);
+    }
     let scale = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
     for j in 0..n {
         let mut d = h[j * n + j];

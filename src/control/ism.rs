@@ -53,7 +53,7 @@ fn non_negative(field: &str, v: f64) -> Result<(), ControlError> {
     if !v.is_finite() || v < 0.0 {
         return Err(config_error(
             field,
-            format!("must be a non-negative finite number, got {v}"),
+            format!("must be a non-negative finite number, got {v:?}"),
         ));
     }
     Ok(())

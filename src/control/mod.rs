@@ -49,7 +49,7 @@ use crate::model::ModelError;
 
 pub use ampc::{Ampc, AmpcConfig, HorizonMethod, Output};
 pub use constrained::InputConstraints;
-pub use discretize::Discretization;
+pub use discretize::{Discretization, DiscretizeError};
 pub use estimator::{Ekf, EstimatorConfig, Observed};
 pub use ism::{IsmConfig, IsmLaw, SlidingModeLayer, SuperTwistingForm};
 
@@ -105,6 +105,13 @@ pub enum ControlError {
          the horizon problem is too ill-conditioned: increase `r_weight` or shorten `np`"
     )]
     Hessian { row: usize, pivot: f64 },
+    #[error("controller model at the measured state: {0}")]
+    Discretize(#[from] DiscretizeError),
+    #[error(
+        "the MPC problem is not finite ({what}): the measured state or the controller's \
+         model went non-finite"
+    )]
+    NonFinite { what: &'static str },
     #[error("constrained MPC move: the QP solver stopped with status {status}")]
     Qp { status: String },
     #[error("state estimator: {reason}")]
@@ -129,6 +136,9 @@ impl From<horizon::HorizonError> for ControlError {
             horizon::HorizonError::NotPositiveDefinite { row, pivot } => {
                 ControlError::Hessian { row, pivot }
             }
+            horizon::HorizonError::NonFinite => ControlError::NonFinite {
+                what: "Hessian or gradient",
+            },
         }
     }
 }

@@ -184,6 +184,24 @@ impl BeamParameters {
         Ok(())
     }
 
+    /// The parameter whose size overflows the derived coefficients, if any: `J` scales
+    /// with `rhoA L^3`, the stiffnesses with `EI / L^3`, the couplings with `rhoA L^2`.
+    fn overflowing_parameter(&self) -> Option<&'static str> {
+        let l = self.length_m;
+        let finite = |v: f64| v.is_finite() && v != 0.0;
+        if !(finite(l.powi(5)) && finite(l.powi(-5))) {
+            Some("length_m")
+        } else if !finite(self.rho_a * l.powi(3)) || !finite(self.rho_a * l.powi(-1)) {
+            Some("rho_a")
+        } else if !finite(self.ei * l.powi(-5)) || !finite(self.ei * l.powi(3)) {
+            Some("ei")
+        } else if !(self.rho_i * l.powi(3)).is_finite() {
+            Some("rho_i")
+        } else {
+            None
+        }
+    }
+
     /// Clamped-free natural frequency of mode `i` (0-based), `(b_i L)^2 sqrt(EI / (rhoA L^4))`.
     pub fn modal_frequency_rad_s(&self, i: usize) -> f64 {
         let bl = clamped_free_root(i);
@@ -193,6 +211,12 @@ impl BeamParameters {
     /// Assumed-mode coefficients of this beam.
     pub fn coefficients(&self) -> Result<LinkCoefficients, ModelError> {
         self.validate()?;
+        if let Some(name) = self.overflowing_parameter() {
+            return Err(invalid(
+                name,
+                "out of range: the beam's derived inertia, mass or stiffness overflows",
+            ));
+        }
         let len = self.length_m;
         let modes = (0..self.modes)
             .map(|i| {

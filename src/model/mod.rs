@@ -52,10 +52,10 @@ pub(crate) fn invalid(name: impl Into<String>, reason: impl Into<String>) -> Mod
 /// Check that `value` is finite and strictly positive.
 pub(crate) fn require_positive(name: &str, value: f64) -> Result<(), ModelError> {
     if !value.is_finite() {
-        return Err(invalid(name, format!("must be finite, got {value}")));
+        return Err(invalid(name, format!("must be finite, got {value:?}")));
     }
     if value <= 0.0 {
-        return Err(invalid(name, format!("must be positive, got {value}")));
+        return Err(invalid(name, format!("must be positive, got {value:?}")));
     }
     Ok(())
 }
@@ -63,10 +63,13 @@ pub(crate) fn require_positive(name: &str, value: f64) -> Result<(), ModelError>
 /// Check that `value` is finite and not negative.
 pub(crate) fn require_non_negative(name: &str, value: f64) -> Result<(), ModelError> {
     if !value.is_finite() {
-        return Err(invalid(name, format!("must be finite, got {value}")));
+        return Err(invalid(name, format!("must be finite, got {value:?}")));
     }
     if value < 0.0 {
-        return Err(invalid(name, format!("must not be negative, got {value}")));
+        return Err(invalid(
+            name,
+            format!("must not be negative, got {value:?}"),
+        ));
     }
     Ok(())
 }

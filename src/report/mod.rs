@@ -1,15 +1,13 @@
 //! Reports: CSV trajectories, JSON metrics, Markdown tables and figures.
 //!
-//! Every file is written to a temporary name in the output directory and renamed into
-//! place once complete, so an interrupted or failed run never leaves a truncated file
-//! under a final name.
+//! A run's files are written through one [`OutputDir`], which makes them appear
+//! together or not at all (see [`output_dir`]).
 
+pub mod output_dir;
 pub mod plot;
 pub mod run;
 
-use std::fs;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+pub use output_dir::OutputDir;
 
 use thiserror::Error;
 
@@ -27,79 +25,8 @@ pub enum ReportError {
     Plot { path: String, reason: String },
     #[error("cannot encode `{path}`: {reason}")]
     Encode { path: String, reason: String },
-}
-
-/// An output directory whose files appear only when complete.
-#[derive(Debug, Clone)]
-pub struct OutputDir {
-    root: PathBuf,
-}
-
-fn io_error(path: &Path, source: std::io::Error) -> ReportError {
-    ReportError::Io {
-        path: path.display().to_string(),
-        source,
-    }
-}
-
-impl OutputDir {
-    /// Create the directory (and parents) and check that it can be written, before any
-    /// long computation starts.
-    pub fn create(root: &Path) -> Result<OutputDir, ReportError> {
-        fs::create_dir_all(root).map_err(|e| io_error(root, e))?;
-        let probe = root.join(format!(".flexlink-probe-{}", std::process::id()));
-        fs::write(&probe, b"").map_err(|e| io_error(root, e))?;
-        fs::remove_file(&probe).map_err(|e| io_error(&probe, e))?;
-        Ok(OutputDir {
-            root: root.to_path_buf(),
-        })
-    }
-
-    pub fn path(&self, name: &str) -> PathBuf {
-        self.root.join(name)
-    }
-
-    /// A hidden temporary sibling of `name` (same extension, so that encoders that
-    /// look at it still work), to be renamed by [`OutputDir::commit`].
-    pub fn staging_path(&self, name: &str) -> PathBuf {
-        self.root
-            .join(format!(".partial-{}-{name}", std::process::id()))
-    }
-
-    /// Move a complete staged file into place.
-    pub fn commit(&self, name: &str) -> Result<PathBuf, ReportError> {
-        let (staged, target) = (self.staging_path(name), self.path(name));
-        fs::rename(&staged, &target).map_err(|e| {
-            let _ = fs::remove_file(&staged);
-            io_error(&target, e)
-        })?;
-        Ok(target)
-    }
-
-    /// Write `bytes` to `name` atomically.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<PathBuf, ReportError> {
-        let staged = self.staging_path(name);
-        let result = fs::File::create(&staged)
-            .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()));
-        if let Err(e) = result {
-            let _ = fs::remove_file(&staged);
-            return Err(io_error(&self.path(name), e));
-        }
-        self.commit(name)
-    }
-
-    /// Serialize `value` as pretty JSON into `name`.
-    pub fn write_json(
-        &self,
-        name: &str,
-        value: &impl serde::Serialize,
-    ) -> Result<PathBuf, ReportError> {
-        let text = serde_json::to_string_pretty(value).map_err(|e| ReportError::Encode {
-            path: name.to_string(),
-            reason: e.to_string(),
-        })?;
-        self.write(name, format!("{text}\n").as_bytes())
-    }
+    #[error("another flexlink run is writing `{path}`; wait for it or choose another --out")]
+    Busy { path: String },
 }
 
 fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec<u8>, ReportError> {
@@ -197,4 +124,23 @@ pub fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 /// Format an optional quantity with its unit, or "never".
 pub fn fmt_opt_unit(v: Option<f64>, digits: usize, unit: &str) -> String {
     v.map_or_else(|| "never".to_string(), |x| format!("{x:.digits$} {unit}"))
+}
+
+/// `text` safe to print on a terminal: control characters (escape sequences, bells,
+/// carriage returns) are shown escaped instead of acting, and a very long text is cut.
+pub fn printable(text: &str) -> String {
+    const MAX_CHARS: usize = 2000;
+    let mut out = String::with_capacity(text.len().min(4 * MAX_CHARS));
+    for (i, c) in text.chars().enumerate() {
+        if i == MAX_CHARS {
+            out.push_str(&format!("… ({} bytes in all)", text.len()));
+            break;
+        }
+        if c.is_control() && c != '\n' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

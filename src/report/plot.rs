@@ -1,6 +1,5 @@
 //! Time-series figures, each written as SVG and PNG.
 
-use std::path::PathBuf;
 use std::sync::Once;
 
 use plotters::coord::Shift;
@@ -219,12 +218,11 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
 }
 
 /// Write `stem.svg` and `stem.png` into `out`.
-pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, ReportError> {
+pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
     register_font();
-    let mut written = Vec::new();
     for ext in ["svg", "png"] {
         let name = format!("{stem}.{ext}");
-        let staged = out.staging_path(&name);
+        let staged = out.file(&name)?;
         let result = if ext == "svg" {
             draw(SVGBackend::new(&staged, SIZE).into_drawing_area(), fig)
         } else {
@@ -233,13 +231,12 @@ pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, R
         if let Err(reason) = result {
             let _ = std::fs::remove_file(&staged);
             return Err(ReportError::Plot {
-                path: out.path(&name).display().to_string(),
+                path: out.target().join(&name).display().to_string(),
                 reason,
             });
         }
-        written.push(out.commit(&name)?);
     }
-    Ok(written)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -23,15 +23,53 @@ pub struct SimSettings {
     pub divergence_bound: f64,
 }
 
+/// Most integration steps in one run: the trajectory is kept in memory (about 100
+/// bytes a step), so the count is checked before anything is allocated.
+pub const MAX_STEPS: f64 = 5e6;
+
 impl SimSettings {
+    /// The number of steps, `duration_s / step_s` rounded.
     pub fn n_steps(&self) -> usize {
         (self.duration_s / self.step_s).round() as usize
+    }
+
+    /// A positive finite step, a duration of at least one step, at most
+    /// [`MAX_STEPS`] steps, and a positive divergence bound.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |reason: String| Err(SimError::InvalidSettings { reason });
+        if !(self.step_s.is_finite() && self.step_s > 0.0) {
+            return bad(format!(
+                "step_s must be positive and finite, got {:?}",
+                self.step_s
+            ));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s >= self.step_s) {
+            return bad(format!(
+                "duration_s must be finite and at least one step, got {:?}",
+                self.duration_s
+            ));
+        }
+        let steps = self.duration_s / self.step_s;
+        if steps.is_nan() || steps.round() > MAX_STEPS {
+            return bad(format!(
+                "duration_s / step_s = {steps:.3e} steps exceeds the limit {MAX_STEPS:e}"
+            ));
+        }
+        if !(self.divergence_bound.is_finite() && self.divergence_bound > 0.0) {
+            return bad(format!(
+                "divergence_bound must be positive and finite, got {:?}",
+                self.divergence_bound
+            ));
+        }
+        Ok(())
     }
 }
 
 /// Why a simulation stopped early.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {
+    #[error("invalid simulation settings: {reason}")]
+    InvalidSettings { reason: String },
     #[error("simulation diverged at t = {t_s:.4} s: {reason}")]
     Diverged { t_s: f64, reason: String },
     #[error("controller failed at t = {t_s:.4} s: {source}")]
@@ -154,6 +192,16 @@ pub fn simulate(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Trajectory, SimError> {
+    settings.validate()?;
+    if x0.len() != plant.n_states() {
+        return Err(SimError::InvalidSettings {
+            reason: format!(
+                "the initial state has {} entries, the plant {} states",
+                x0.len(),
+                plant.n_states()
+            ),
+        });
+    }
     let n = plant.n_states();
     let steps = settings.n_steps();
     let mut log = Trajectory {
