@@ -208,7 +208,7 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "with torque and rate limits (QP, clarabel), Np = 2000: {:.2} µs\n",
+            "with torque and rate limits (exact active-set QP), Np = 2000: {:.2} µs\n",
             self.ampc_step_constrained_np2000_us
         ));
         if let Some(t) = self.ampc_step_us.get("2000") {

@@ -344,82 +344,133 @@ fn eq23_taken_literally_diverges() {
     assert!(k < 20, "exploded only after {k} ms");
 }
 
-/// Exact solution of `min 1/2 x'Hx + g'x` s.t. `A x <= b` for two variables, by
-/// enumerating active sets (none, each row, each pair of rows) and keeping the best
-/// feasible KKT point: an oracle independent of the interior-point solver.
-fn qp2_oracle(h: [[f64; 2]; 2], g: [f64; 2], rows: &[([f64; 2], f64)]) -> [f64; 2] {
-    let cost = |x: [f64; 2]| {
-        0.5 * (h[0][0] * x[0] * x[0] + 2.0 * h[0][1] * x[0] * x[1] + h[1][1] * x[1] * x[1])
-            + g[0] * x[0]
-            + g[1] * x[1]
-    };
-    let feasible = |x: [f64; 2]| {
-        rows.iter()
-            .all(|(a, b)| a[0] * x[0] + a[1] * x[1] <= b + 1e-9)
-    };
-    let det = h[0][0] * h[1][1] - h[0][1] * h[0][1];
-    let mut candidates = vec![[
-        (-g[0] * h[1][1] + g[1] * h[0][1]) / det,
-        (-g[1] * h[0][0] + g[0] * h[0][1]) / det,
-    ]];
-    for (a, b) in rows {
-        // Minimize on the line a'x = b: x = x0 + t d, d orthogonal to a.
-        let n2 = a[0] * a[0] + a[1] * a[1];
-        let x0 = [a[0] * b / n2, a[1] * b / n2];
-        let d = [-a[1], a[0]];
-        let hd = [
-            h[0][0] * d[0] + h[0][1] * d[1],
-            h[0][1] * d[0] + h[1][1] * d[1],
-        ];
-        let curvature = d[0] * hd[0] + d[1] * hd[1];
-        let slope = d[0] * (g[0] + h[0][0] * x0[0] + h[0][1] * x0[1])
-            + d[1] * (g[1] + h[0][1] * x0[0] + h[1][1] * x0[1]);
-        let t = -slope / curvature;
-        candidates.push([x0[0] + t * d[0], x0[1] + t * d[1]]);
-    }
-    for (i, (a1, b1)) in rows.iter().enumerate() {
-        for (a2, b2) in &rows[i + 1..] {
-            let det = a1[0] * a2[1] - a1[1] * a2[0];
-            if det.abs() > 1e-12 {
-                candidates.push([
-                    (b1 * a2[1] - b2 * a1[1]) / det,
-                    (a1[0] * b2 - a2[0] * b1) / det,
-                ]);
+/// Exact solution of `min 1/2 z'Hz + g'z` s.t. `A z <= b` by enumerating active sets:
+/// for every subset of independent rows, solve the equality-constrained KKT system
+/// (nalgebra LU) and keep the point that is feasible with non-negative multipliers — the
+/// unique optimum of a strictly convex QP. Slow and independent of the active-set solver.
+fn qp_oracle(
+    h: &DMatrix<f64>,
+    g: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> DVector<f64> {
+    let (n, m) = (h.nrows(), a.nrows());
+    let mut best: Option<(f64, DVector<f64>)> = None;
+    for mask in 0u32..(1 << m) {
+        let rows: Vec<usize> = (0..m).filter(|i| mask & (1 << i) != 0).collect();
+        let k = rows.len();
+        if k > n {
+            continue;
+        }
+        let mut kkt = DMatrix::zeros(n + k, n + k);
+        let mut rhs = DVector::zeros(n + k);
+        kkt.view_mut((0, 0), (n, n)).copy_from(h);
+        rhs.rows_mut(0, n).copy_from(&(-g));
+        for (j, &r) in rows.iter().enumerate() {
+            for c in 0..n {
+                kkt[(n + j, c)] = a[(r, c)];
+                kkt[(c, n + j)] = a[(r, c)];
+            }
+            rhs[n + j] = b[r];
+        }
+        let Some(sol) = kkt.lu().solve(&rhs) else {
+            continue;
+        };
+        if !sol.iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        let z = sol.rows(0, n).into_owned();
+        let feasible = (0..m).all(|i| (a.row(i) * &z)[0] <= b[i] + 1e-9 * (1.0 + b[i].abs()));
+        let dual_ok = (0..k).all(|j| sol[n + j] >= -1e-9);
+        if feasible && dual_ok {
+            let cost = (0.5 * z.transpose() * h * &z + g.transpose() * &z)[0];
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                best = Some((cost, z));
             }
         }
     }
-    candidates
-        .into_iter()
-        .filter(|x| feasible(*x))
-        .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))
-        .expect("a feasible point")
+    best.expect("a strictly convex feasible QP has an optimum")
+        .1
+}
+
+/// The rows of the input-constrained move for `nc` moves, as the controller builds them.
+fn input_rows(nc: usize, u_prev: f64, du_max: f64) -> (DMatrix<f64>, DVector<f64>) {
+    let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+    for i in 0..nc {
+        let cum: Vec<f64> = (0..nc).map(|l| if l <= i { 1.0 } else { 0.0 }).collect();
+        let unit: Vec<f64> = (0..nc).map(|l| if l == i { 1.0 } else { 0.0 }).collect();
+        rows.push((cum.clone(), 1.0 - u_prev));
+        rows.push((cum.iter().map(|v| -v).collect(), u_prev + 1.0));
+        rows.push((unit.clone(), du_max));
+        rows.push((unit.iter().map(|v| -v).collect(), du_max));
+    }
+    let a = DMatrix::from_fn(rows.len(), nc, |r, c| rows[r].0[c]);
+    let b = DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
+    (a, b)
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(200))]
 
     #[test]
     fn constrained_move_is_the_exact_qp_solution(
-        h11 in 1.0f64..1e4, h22 in 1.0f64..1e4, corr in -0.99f64..0.99,
-        g in prop::collection::vec(-1e4f64..1e4, 2),
-        u_prev in -0.9f64..0.9,
-        du_max in 0.01f64..2.0,
+        nc in 1usize..=3,
+        diag in prop::collection::vec(1.0f64..1e4, 3),
+        corr in -0.95f64..0.95,
+        g in prop::collection::vec(-1e4f64..1e4, 3),
+        // Starting on the bound exactly is the degenerate case that matters.
+        u_prev in prop_oneof![Just(1.0), Just(-1.0), -0.9f64..0.9],
+        du_max in prop_oneof![Just(2.0), 0.01f64..2.0],
     ) {
         use flexlink::control::InputConstraints;
         use flexlink::control::constrained::ConstrainedMove;
-        let h12 = corr * (h11 * h22).sqrt();
+        // H = D C D with C a correlation matrix (positive definite for |corr| < 1 / (nc - 1)).
+        let c = corr / (nc.max(2) - 1) as f64;
+        let h = DMatrix::from_fn(nc, nc, |i, j| {
+            (diag[i] * diag[j]).sqrt() * if i == j { 1.0 } else { c }
+        });
+        let g = DVector::from_column_slice(&g[..nc]);
         let limits = InputConstraints { u_min_nm: Some(-1.0), u_max_nm: Some(1.0), du_max_nm: Some(du_max) };
-        let mut qp = ConstrainedMove::new(2, limits).unwrap();
-        let got = qp.first_move(&[h11, h12, h12, h22], &g, u_prev).unwrap();
-        let rows = [
-            ([1.0, 0.0], 1.0 - u_prev), ([1.0, 1.0], 1.0 - u_prev),
-            ([-1.0, 0.0], u_prev + 1.0), ([-1.0, -1.0], u_prev + 1.0),
-            ([1.0, 0.0], du_max), ([-1.0, 0.0], du_max), ([0.0, 1.0], du_max), ([0.0, -1.0], du_max),
-        ];
-        let want = qp2_oracle([[h11, h12], [h12, h22]], [g[0], g[1]], &rows);
-        // Interior-point accuracy (clarabel's default tolerances ~1e-8) on moves of
-        // size up to 2 N m.
-        prop_assert!((got - want[0]).abs() < 1e-5, "qp {got} vs oracle {}", want[0]);
+        let mut qp = ConstrainedMove::new(nc, limits).unwrap();
+        let h_rows: Vec<f64> = (0..nc * nc).map(|k| h[(k / nc, k % nc)]).collect();
+        let u = qp.next_torque(&h_rows, g.as_slice(), u_prev).unwrap();
+        let got = u - u_prev;
+        let (a, b) = input_rows(nc, u_prev, du_max);
+        let want = qp_oracle(&h, &g, &a, &b);
+        // Both exact: they differ by rounding only (moves of at most 2 N m).
+        prop_assert!((got - want[0]).abs() < 1e-10, "qp {} vs oracle {}", got, want[0]);
+        // Hard limits hold to the last bit, not to a solver tolerance.
+        prop_assert!(u.abs() <= 1.0, "u = {}", u);
+        // The rate is a difference of torques of size <= 1: exact to its rounding (2 ulp).
+        prop_assert!(got.abs() <= du_max + 4.0 * f64::EPSILON, "du = {}", got);
+    }
+
+    #[test]
+    fn qp_optimum_satisfies_kkt_to_rounding(
+        diag in prop::collection::vec(1.0f64..1e4, 2),
+        corr in -0.99f64..0.99,
+        g in prop::collection::vec(-1e4f64..1e4, 2),
+        // Parallel rows (the same constraint twice, scaled) and rows through the start.
+        scale in 0.5f64..2.0,
+        b1 in prop_oneof![Just(0.0), 0.0f64..1.0],
+    ) {
+        use flexlink::control::qp::ActiveSetQp;
+        let h12 = corr * (diag[0] * diag[1]).sqrt();
+        let h = [diag[0], h12, h12, diag[1]];
+        let a = [1.0, 1.0, scale, scale, -1.0, 0.0, 0.0, -1.0, 1.0, -1.0];
+        let b = [b1, scale * b1, 1.0, 1.0, 0.5];
+        let mut qp = ActiveSetQp::new(2, 5);
+        let mut z = [0.0, 0.0];
+        qp.solve(&h, &g, &a, &b, &mut z).unwrap();
+        let hm = DMatrix::from_row_slice(2, 2, &h);
+        let want = qp_oracle(&hm, &DVector::from_column_slice(&g), &DMatrix::from_row_slice(5, 2, &a), &DVector::from_column_slice(&b));
+        let size = 1.0 + want.amax();
+        prop_assert!((z[0] - want[0]).abs() < 1e-10 * size && (z[1] - want[1]).abs() < 1e-10 * size,
+            "{:?} vs {:?}", z, want);
+        for i in 0..5 {
+            let ax = a[2 * i] * z[0] + a[2 * i + 1] * z[1];
+            prop_assert!(ax <= b[i] + 1e-12 * (1.0 + b[i].abs()), "row {} exceeded by {}", i, ax - b[i]);
+        }
     }
 }
 
@@ -440,7 +491,16 @@ fn constrained_loop_respects_limits_and_matches_unconstrained_when_inactive() {
         du_max_nm: Some(100.0),
     });
     let gap = max_abs(free.u_nom.iter().zip(&loose.u_nom).map(|(a, b)| a - b));
-    assert!(gap < 1e-5, "inactive constraints changed u by {gap}");
+    // The same Cholesky solve on the same data: rounding differences only.
+    assert!(gap < 1e-12, "inactive constraints changed u by {gap}");
+    // Limits that can never bind behave exactly like none (once: a QP failure at 2 ms).
+    let huge = run(InputConstraints {
+        u_min_nm: Some(-1e22),
+        u_max_nm: Some(1e22),
+        du_max_nm: None,
+    });
+    let gap = max_abs(free.u_nom.iter().zip(&huge.u_nom).map(|(a, b)| a - b));
+    assert!(gap < 1e-12, "huge limits changed u by {gap}");
     // Active limits: respected at every sample, and the loop still settles.
     let tight = InputConstraints {
         u_min_nm: Some(-1.0),
@@ -450,8 +510,9 @@ fn constrained_loop_respects_limits_and_matches_unconstrained_when_inactive() {
     let t = run(tight);
     let peak = max_abs(t.u_nom.iter().copied());
     let rate = max_abs(t.u_nom.windows(2).map(|w| w[1] - w[0]));
-    assert!(peak <= 1.0 + 1e-6 && peak > 0.99, "peak {peak}");
-    assert!(rate <= 0.05 + 1e-6, "rate {rate}");
+    // Exact: never beyond the limits (the rate to the rounding of a difference).
+    assert!(peak <= 1.0 && peak > 0.99, "peak {peak}");
+    assert!(rate <= 0.05 + 1e-15, "rate {rate}");
     let m = Metrics::of(&t, s.ampc.reference[0]);
     assert!(m.settling_time_s.unwrap() < 4.0, "{m:?}");
 }

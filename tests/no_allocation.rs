@@ -133,7 +133,7 @@ fn sliding_mode_step_allocates_nothing() {
 }
 
 #[test]
-fn constrained_step_allocates_only_inside_the_qp_solver() {
+fn constrained_step_allocates_nothing() {
     use flexlink::control::InputConstraints;
     let model = FlexibleLink::paper(0.045).unwrap();
     let mut ampc = Ampc::new(
@@ -154,13 +154,10 @@ fn constrained_step_allocates_only_inside_the_qp_solver() {
             std::hint::black_box(ampc.step(x).unwrap());
         }
     });
-    // clarabel's solve() keeps internal timers that allocate once per call (about
-    // 400 bytes, freed again); flexlink's own part of the step allocates nothing. The
-    // bound holds that to one or two per step, independent of the horizon.
-    assert!(n <= 2 * xs.len(), "{n} allocations over {} steps", xs.len());
-    assert!(
-        bytes <= 1024 * xs.len(),
-        "{bytes} bytes over {} steps",
+    assert_eq!(
+        n,
+        0,
+        "{n} allocations ({bytes} bytes) over {} steps",
         xs.len()
     );
 }

@@ -318,17 +318,17 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
                 dense_assemble(&aa, &ba, &self.cfg, &self.r, &xa, &mut self.horizon)
             }
         }
-        let du = match &mut self.constrained {
+        let u = match &mut self.constrained {
             Some(qp) => {
-                qp.first_move(&self.horizon.hessian, &self.horizon.gradient, self.u_prev)?
+                qp.next_torque(&self.horizon.hessian, &self.horizon.gradient, self.u_prev)?
             }
-            None => self.horizon.first_move()?,
+            None => self.u_prev + self.horizon.first_move()?,
         };
-        if !du.is_finite() {
+        if !u.is_finite() {
             return Err(ControlError::NonFinite { what: "move" });
         }
-        self.u_prev += du;
-        Ok(self.u_prev)
+        self.u_prev = u;
+        Ok(u)
     }
 }
 

@@ -42,6 +42,7 @@ pub mod estimator;
 pub mod gains;
 pub mod horizon;
 pub mod ism;
+pub mod qp;
 
 use thiserror::Error;
 
