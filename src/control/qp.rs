@@ -316,8 +316,8 @@ mod tests {
         let mut qp = ActiveSetQp::new(2, 1);
         let mut z = [0.0, 0.0];
         qp.solve(&h, &g, &a, &b, &mut z).unwrap();
-        // H z = -g exactly: z = (1.5 / 1.75, -1.25 / 1.75).
-        let want = [0.5 * 1.5 / 0.875, -1.25 / 1.75];
+        // H z = -g = (1, -0.5) by Cramer's rule, det H = 1.75.
+        let want = [1.25 / 1.75, -1.5 / 1.75];
         assert!((z[0] - want[0]).abs() < 1e-15 && (z[1] - want[1]).abs() < 1e-15);
         assert!(!qp.is_active(0));
     }
