@@ -2,18 +2,10 @@
 //! partial results left behind.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn flexlink(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexlink"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{flexlink, listing, stderr};
 
 fn write_scenario(dir: &Path, text: &str) -> String {
     let path = dir.join("scenario.toml");
@@ -31,18 +23,6 @@ fn run_text(text: &str, extra: &[&str]) -> (tempfile::TempDir, std::path::PathBu
     args.extend_from_slice(extra);
     let o = flexlink(&args);
     (tmp, out, o)
-}
-
-/// Files in `dir`, including hidden ones (staging files must not survive).
-fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|it| {
-            it.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
 }
 
 const SHORT: &str = r#"

@@ -133,39 +133,9 @@ pub fn solve_spd_in_place(h: &mut [f64], g: &mut [f64], n: usize) -> Result<(), 
     if !(h[..n * n].iter().all(|v| v.is_finite()) && g[..n].iter().all(|v| v.is_finite())) {
         return Err(HorizonError::NonFinite);
     }
-    let scale = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
-    for j in 0..n {
-        let mut d = h[j * n + j];
-        for k in 0..j {
-            d -= h[j * n + k] * h[j * n + k];
-        }
-        if d.is_nan() || d <= scale * 1e-15 {
-            return Err(HorizonError::NotPositiveDefinite { row: j, pivot: d });
-        }
-        let d = d.sqrt();
-        h[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = h[i * n + j];
-            for k in 0..j {
-                s -= h[i * n + k] * h[j * n + k];
-            }
-            h[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        let mut s = g[i];
-        for k in 0..i {
-            s -= h[i * n + k] * g[k];
-        }
-        g[i] = s / h[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = g[i];
-        for k in i + 1..n {
-            s -= h[k * n + i] * g[k];
-        }
-        g[i] = s / h[i * n + i];
-    }
+    super::cholesky::cholesky_in_place(h, n)
+        .map_err(|(row, pivot)| HorizonError::NotPositiveDefinite { row, pivot })?;
+    super::cholesky::cholesky_solve(h, n, g);
     Ok(())
 }
 

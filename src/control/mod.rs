@@ -36,6 +36,7 @@ macro_rules! new_core {
 }
 
 pub mod ampc;
+mod cholesky;
 pub mod constrained;
 pub mod discretize;
 pub mod estimator;
