@@ -428,13 +428,14 @@ fn cmd_simulate(args: &SimulateArgs) -> Result<(), Failure> {
             flexlink::scenario::MAX_DURATION_S
         )));
     }
-    if duration / step > flexlink::scenario::MAX_STEPS {
-        return Err(invalid(format!(
-            "--duration / --step = {:.3e} steps exceeds the limit {:e}",
-            duration / step,
-            flexlink::scenario::MAX_STEPS
-        )));
-    }
+    let settings = SimSettings {
+        step_s: step,
+        duration_s: duration,
+        divergence_bound: flexlink::sim::DEFAULT_DIVERGENCE_BOUND,
+    };
+    settings
+        .validate()
+        .map_err(|e| invalid(format!("{e} (flags --duration, --step)")))?;
     let plant = match preset {
         PresetArg::Paper => {
             if modes != 1 {
@@ -455,11 +456,6 @@ fn cmd_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     }
     .map_err(|e| invalid(format!("{e} (command-line flag --{})", flag_of(&e))))?;
     let dir = OutputDir::create(out).map_err(invalid)?;
-    let settings = SimSettings {
-        step_s: step,
-        duration_s: duration,
-        divergence_bound: flexlink::sim::DEFAULT_DIVERGENCE_BOUND,
-    };
     let x0 = vec![0.0; plant.n_states()];
     let traj = simulate(
         &plant,

@@ -126,7 +126,7 @@ const MAX_ARRAY_LEN: usize = 1000;
 const MAX_NAME_CHARS: usize = 200;
 
 /// A parse error's message, each line cut short: a 2 MB line is no help in a message.
-fn parse_error(e: impl std::fmt::Display) -> ScenarioError {
+pub(crate) fn parse_error(e: impl std::fmt::Display) -> ScenarioError {
     const MAX_LINE: usize = 400;
     let lines: Vec<String> = e
         .to_string()
@@ -654,19 +654,20 @@ impl Scenario {
                 format!("must be in [step_s, {MAX_DURATION_S}] s, got {duration_s:?}"),
             ));
         }
-        if (duration_s / step_s).round() > MAX_STEPS {
-            return Err(invalid(
-                "duration_s",
-                format!(
-                    "duration_s / step_s = {:.3e} steps exceeds the limit {MAX_STEPS:e}",
-                    duration_s / step_s
-                ),
-            ));
-        }
         let divergence_bound = file.divergence_bound.unwrap_or(DEFAULT_DIVERGENCE_BOUND);
         if !(divergence_bound.is_finite() && divergence_bound > 0.0) {
             return Err(invalid("divergence_bound", "must be positive and finite"));
         }
+        let settings = SimSettings {
+            step_s,
+            duration_s,
+            divergence_bound,
+        };
+        // What is left to check is the step count (MAX_STEPS), a rule of the simulator.
+        settings.validate().map_err(|e| match e {
+            SimError::InvalidSettings { reason } => invalid("duration_s", reason),
+            other => invalid("duration_s", other.to_string()),
+        })?;
 
         let plant = file.plant.build("plant")?;
         let model = match file.model {
@@ -809,11 +810,7 @@ impl Scenario {
         }
         Ok(Scenario {
             name,
-            settings: SimSettings {
-                step_s,
-                duration_s,
-                divergence_bound,
-            },
+            settings,
             plant,
             model,
             initial_state,

@@ -181,8 +181,7 @@ impl ActiveSetQp {
                     self.working.push(i);
                     self.in_working[i] = true;
                 }
-                Some(_) => at_subspace_minimum = true,
-                None => at_subspace_minimum = true,
+                _ => at_subspace_minimum = true,
             }
         }
         Err(QpError::Cycling {

@@ -100,7 +100,7 @@ fn parse_tables(scenarios: &[(String, String)]) -> Result<Vec<(String, toml::Tab
                 .map(|t| (name.clone(), t))
                 .map_err(|e| StudyError::Scenario {
                     name: name.clone(),
-                    source: ScenarioError::Parse(super::clip(&e.to_string())),
+                    source: crate::scenario::parse_error(e),
                 })
         })
         .collect()
