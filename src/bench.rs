@@ -8,7 +8,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::control::{
-    Ampc, AmpcConfig, Command, ControlError, Controller, HorizonMethod, InputConstraints,
+    Ampc, AmpcConfig, Command, ControlError, Controller, HorizonMethod, InputConstraints, Output,
+    OutputConstraint,
 };
 use crate::scenario::{PAPER_SCENARIOS, Scenario};
 use crate::sim::{DisturbanceSignal, SimSettings, simulate};
@@ -36,6 +37,9 @@ pub struct BenchReport {
     /// Median fast step at `Np = 2000` with torque and rate limits (±1 N m, 0.05 N m
     /// per sample), which adds a QP (µs).
     pub ampc_step_constrained_np2000_us: f64,
+    /// Median step (µs) with a soft tip bound |w(L)| <= 0.02 m at 20 instants, over the
+    /// first second of the manoeuvre (binding in 84 % of its samples).
+    pub ampc_step_output_constrained_np2000_us: f64,
     /// Median wall time of the paper's 10 s closed loop at `Np = 2000` (s).
     pub closed_loop_10s_np2000_s: f64,
     /// The same closed loop with the super-twisting layer and the sine disturbance (s).
@@ -76,7 +80,7 @@ impl Controller for Timed {
 /// (so that the controller sees the states its own torques produce), over at most
 /// `max_steps` steps from the start of the manoeuvre.
 fn time_step(method: HorizonMethod, np: usize, max_steps: usize) -> f64 {
-    let times = step_times(method, np, max_steps, InputConstraints::default());
+    let times = step_times(method, np, max_steps, InputConstraints::default(), &[]);
     median(times)
 }
 
@@ -87,18 +91,20 @@ fn quantile(mut times: Vec<f64>, q: f64) -> f64 {
     (times[k] * 1e3).round() / 1e3
 }
 
-/// Every step's wall time (µs) in the closed loop, with input constraints.
+/// Every step's wall time (µs) in the closed loop, with input and output constraints.
 fn step_times(
     method: HorizonMethod,
     np: usize,
     max_steps: usize,
     constraints: InputConstraints,
+    output_constraints: &[OutputConstraint],
 ) -> Vec<f64> {
     let scenario = Scenario::from_toml_str(PAPER_SCENARIOS[2].1).expect("shipped scenario");
     let cfg = AmpcConfig {
         np,
         horizon: method,
         constraints,
+        output_constraints: output_constraints.to_vec(),
         ..scenario.ampc.clone()
     };
     let mut timed = Timed {
@@ -161,7 +167,9 @@ pub fn run(quick: bool) -> BenchReport {
         2000,
         loop_steps,
         InputConstraints::default(),
+        &[],
     );
+    let tip_bound = OutputConstraint::soft(Output::Tip, Some(-0.02), Some(0.02));
     BenchReport {
         ampc_step_np2000_p99_us: quantile(tail.clone(), 0.99),
         ampc_step_np2000_max_us: quantile(tail, 1.0),
@@ -170,6 +178,14 @@ pub fn run(quick: bool) -> BenchReport {
             2000,
             loop_steps,
             limits,
+            &[],
+        )),
+        ampc_step_output_constrained_np2000_us: median(step_times(
+            HorizonMethod::Fast,
+            2000,
+            if quick { 500 } else { 1000 },
+            InputConstraints::default(),
+            &[tip_bound],
         )),
         ampc_step_us,
         closed_loop_10s_np2000_s: time_closed_loop(&plain, repeats),
@@ -208,8 +224,9 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "with torque and rate limits (exact active-set QP), Np = 2000: {:.2} µs\n",
-            self.ampc_step_constrained_np2000_us
+            "with torque and rate limits (exact active-set QP), Np = 2000: {:.2} µs\n\
+             with a soft tip bound at 20 instants, Np = 2000: {:.2} µs\n",
+            self.ampc_step_constrained_np2000_us, self.ampc_step_output_constrained_np2000_us
         ));
         if let Some(t) = self.ampc_step_us.get("2000") {
             s.push_str(&format!(

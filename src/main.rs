@@ -300,8 +300,29 @@ fn cmd_check(path: &Path) -> Result<(), Failure> {
         a.reference[0],
         a.reference[1]
     )?;
+    say!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1])?;
     if !a.constraints.is_empty() {
-        say!("  input limits: {:?}", a.constraints)?;
+        say!("  input limits: {}", a.constraints.describe())?;
+    }
+    for (i, c) in a.output_constraints.iter().enumerate() {
+        let instants = c.resolve_instants(a.np);
+        let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
+        let more = if instants.len() > 4 { ", ..." } else { "" };
+        let kind = if c.soft {
+            format!(
+                "soft, penalty {:e}",
+                c.penalty.unwrap_or(a.default_slack_penalty())
+            )
+        } else {
+            "hard".to_string()
+        };
+        say!(
+            "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
+            c.describe(),
+            instants.len(),
+            shown.join(", "),
+            instants.last().copied().unwrap_or(0),
+        )?;
     }
     match &scenario.ism {
         Some(ism) => say!("  sliding-mode layer: {:?}, F = {:?}", ism.law, ism.f)?,

@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::control::OutputConstraint;
+use crate::model::FlexibleLink;
 use crate::sim::Trajectory;
 
 /// Width of the settling band, relative to `|theta_ref|`.
@@ -94,6 +96,32 @@ impl Metrics {
             rmse_q_estimation_error: rms_error(&traj.estimate_component(1), &q),
         }
     }
+}
+
+/// The largest violation of output constraint `c` along the plant's trajectory,
+/// `max_k max(0, z_k - max, min - z_k)`, with `z` the output computed from the plant's
+/// own state (its tip shape, all its modes): the bound on the prediction is judged by
+/// what the plant did.
+pub fn constraint_violation(traj: &Trajectory, plant: &FlexibleLink, c: &OutputConstraint) -> f64 {
+    let n = plant.n_states();
+    let mut row = vec![0.0; n];
+    if c.output.row(plant, &mut row, "output").is_err() {
+        return f64::NAN;
+    }
+    (0..traj.len())
+        .map(|k| {
+            let z: f64 = row.iter().zip(traj.state(k)).map(|(e, x)| e * x).sum();
+            let above = c.max.map_or(0.0, |hi| z - hi);
+            let below = c.min.map_or(0.0, |lo| lo - z);
+            above.max(below).max(0.0)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The share of samples at which a constraint of the MPC move was binding.
+pub fn active_fraction(traj: &Trajectory) -> f64 {
+    let active = traj.constraint_active.iter().filter(|a| **a).count();
+    active as f64 / traj.constraint_active.len().max(1) as f64
 }
 
 /// RMS of `estimate - truth`, `None` without an estimate.

@@ -9,10 +9,11 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::control::gains::PerturbationBounds;
+use crate::control::output_constraint::DEFAULT_POINTS;
 use crate::control::{
     Ampc, AmpcConfig, Command, ControlError, Controller, Discretization, EstimatorConfig,
-    HorizonMethod, InputConstraints, IsmConfig, IsmLaw, Observed, Output, SlidingModeLayer,
-    SuperTwistingForm, ism,
+    HorizonMethod, InputConstraints, Instants, IsmConfig, IsmLaw, Observed, Output,
+    OutputConstraint, SlidingModeLayer, SuperTwistingForm, ism,
 };
 use crate::model::{
     BeamParameters, FlexibleLink, LinkCoefficients, MAX_STATES, ModeNormalization, ModelError,
@@ -318,6 +319,57 @@ struct AmpcSpec {
     u_max_nm: Option<f64>,
     du_max_nm: Option<f64>,
     outputs: Vec<String>,
+    constraint: Vec<ConstraintSpec>,
+}
+
+/// One `[[ampc.constraint]]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConstraintSpec {
+    output: String,
+    min: Option<f64>,
+    max: Option<f64>,
+    points: Option<usize>,
+    at: Option<Vec<usize>>,
+    #[serde(default = "default_soft")]
+    soft: bool,
+    penalty: Option<f64>,
+}
+
+fn default_soft() -> bool {
+    true
+}
+
+impl ConstraintSpec {
+    fn build(&self, i: usize) -> Result<OutputConstraint, ScenarioError> {
+        let field = |key: &str| format!("ampc.constraint[{i}].{key}");
+        let output = self
+            .output
+            .parse::<Output>()
+            .map_err(|reason| invalid(field("output"), reason))?;
+        let instants = match (&self.points, &self.at) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(field("at"), "give `points` or `at`, not both"));
+            }
+            (Some(k), None) => Instants::Spread(*k),
+            (None, Some(at)) => Instants::At(at.clone()),
+            (None, None) => Instants::Spread(DEFAULT_POINTS),
+        };
+        if !self.soft && self.penalty.is_some() {
+            return Err(invalid(
+                field("penalty"),
+                "applies to soft constraints only (this one has `soft = false`)",
+            ));
+        }
+        Ok(OutputConstraint {
+            output,
+            min: self.min,
+            max: self.max,
+            instants,
+            soft: self.soft,
+            penalty: self.penalty,
+        })
+    }
 }
 
 impl Default for AmpcSpec {
@@ -334,6 +386,7 @@ impl Default for AmpcSpec {
             u_max_nm: None,
             du_max_nm: None,
             outputs: vec!["theta".to_string(), "q1".to_string()],
+            constraint: Vec::new(),
         }
     }
 }
@@ -758,6 +811,12 @@ impl Scenario {
                 u_max_nm: spec.u_max_nm,
                 du_max_nm: spec.du_max_nm,
             },
+            output_constraints: spec
+                .constraint
+                .iter()
+                .enumerate()
+                .map(|(i, c)| c.build(i))
+                .collect::<Result<_, _>>()?,
         };
         // Building the controller validates the tuning against the model (outputs).
         Ampc::new(model.clone(), ampc.clone()).map_err(|e| control_error("ampc", e))?;

@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 use super::constrained::{ConstrainedMove, InputConstraints};
 use super::discretize::{Discretization, discretize};
 use super::horizon::{FastHorizon, dense_hessian_gradient};
+use super::output_constraint::{OutputConstraint, validate_all};
+use super::prediction::OutputPrediction;
 use super::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 
@@ -38,18 +40,27 @@ pub enum Output {
     Mode(usize),
     /// The tip deflection `w(L) = sum phi_i(L) q_i` (m).
     Tip,
+    /// The hub rate (rad/s).
+    ThetaDot,
 }
 
 impl Output {
     /// The row `c` with `y = c x`, for a model of `n_modes` modes.
-    fn row(&self, model: &FlexibleLink, c: &mut [f64]) -> Result<(), ControlError> {
+    /// `field` names the setting for an error (a mode the model lacks).
+    pub fn row(
+        &self,
+        model: &FlexibleLink,
+        c: &mut [f64],
+        field: &str,
+    ) -> Result<(), ControlError> {
         c.fill(0.0);
         match *self {
             Output::Theta => c[0] = 1.0,
+            Output::ThetaDot => c[1 + model.n_modes()] = 1.0,
             Output::Mode(i) if (1..=model.n_modes()).contains(&i) => c[i] = 1.0,
             Output::Mode(i) => {
                 return Err(config_error(
-                    "outputs",
+                    field,
                     format!(
                         "mode {i} does not exist in a {}-mode model",
                         model.n_modes()
@@ -69,16 +80,44 @@ impl Output {
 impl std::str::FromStr for Output {
     type Err = String;
 
-    /// `"theta"`, `"q1"`..`"q5"` or `"tip"`.
+    /// `"theta"`, `"q1"`..`"q5"`, `"tip"` or `"theta_dot"`.
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "theta" => Ok(Output::Theta),
             "tip" => Ok(Output::Tip),
+            "theta_dot" => Ok(Output::ThetaDot),
             _ => s
                 .strip_prefix('q')
                 .and_then(|i| i.parse::<usize>().ok())
+                .filter(|i| (1..=crate::model::MAX_MODES).contains(i))
                 .map(Output::Mode)
-                .ok_or_else(|| format!("unknown output `{s}`: use theta, q1..q5 or tip")),
+                .ok_or_else(|| {
+                    format!("unknown output {s:?}: use theta, q1..q5, tip or theta_dot")
+                }),
+        }
+    }
+}
+
+impl Output {
+    /// The output's unit.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Output::Theta => "rad",
+            Output::Mode(_) => "modal coordinate",
+            Output::Tip => "m",
+            Output::ThetaDot => "rad/s",
+        }
+    }
+}
+
+impl std::fmt::Display for Output {
+    /// The name `from_str` reads.
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            Output::Theta => write!(f, "theta"),
+            Output::Mode(i) => write!(f, "q{i}"),
+            Output::Tip => write!(f, "tip"),
+            Output::ThetaDot => write!(f, "theta_dot"),
         }
     }
 }
@@ -115,6 +154,8 @@ pub struct AmpcConfig {
     pub reference: [f64; N_OUTPUTS],
     /// Limits on `u_nom` and its increments; none by default (the paper's MPC).
     pub constraints: InputConstraints,
+    /// Bounds on predicted outputs over the horizon; none by default.
+    pub output_constraints: Vec<OutputConstraint>,
 }
 
 impl Default for AmpcConfig {
@@ -130,6 +171,7 @@ impl Default for AmpcConfig {
             outputs: [Output::Theta, Output::Mode(1)],
             reference: [std::f64::consts::FRAC_PI_2, 0.0],
             constraints: InputConstraints::default(),
+            output_constraints: Vec::new(),
         }
     }
 }
@@ -195,6 +237,7 @@ impl AmpcConfig {
         }
         positive("step_s", self.sample_time_s)?;
         self.constraints.validate()?;
+        validate_all(&self.output_constraints, self.np)?;
         for (i, v) in self.reference.iter().enumerate() {
             if !v.is_finite() {
                 return Err(config_error(
@@ -204,6 +247,16 @@ impl AmpcConfig {
             }
         }
         Ok(())
+    }
+
+    /// The slack weight of a soft output constraint without a `penalty` of its own.
+    pub fn default_slack_penalty(&self) -> f64 {
+        let largest = self
+            .q_weights
+            .iter()
+            .chain(&self.r_weights)
+            .fold(0.0f64, |m, w| m.max(*w));
+        super::output_constraint::PENALTY_FACTOR * largest
     }
 
     /// One weight per move.
@@ -216,11 +269,16 @@ impl AmpcConfig {
     }
 }
 
-/// `xa+ = Aa xa + Ba du`, and the current `xa` (output part relative to the setpoint).
-struct Augmented<const NA: usize> {
+/// `xa+ = Aa xa + Ba du`, the current `xa` (output part relative to the setpoint), and
+/// the model they come from: `x+ = Ad x + Bd u` at the measured `x`, `dx` its increment.
+struct Augmented<const NX: usize, const NA: usize> {
     aa: SMatrix<f64, NA, NA>,
     ba: SVector<f64, NA>,
     xa: SVector<f64, NA>,
+    ad: SMatrix<f64, NX, NX>,
+    bd: SVector<f64, NX>,
+    x: SVector<f64, NX>,
+    dx: SVector<f64, NX>,
 }
 
 /// The AMPC for `NX` states and `NA = NX + 2` augmented states.
@@ -230,8 +288,10 @@ struct Core<const NX: usize, const NA: usize> {
     cfg: AmpcConfig,
     r: Vec<f64>,
     horizon: FastHorizon<NA>,
-    /// The QP for the move when input constraints are configured.
+    /// The QP for the move when constraints are configured.
     constrained: Option<ConstrainedMove>,
+    /// The predicted constrained outputs, with output constraints.
+    prediction: Option<OutputPrediction<NX>>,
     w: SMatrix<f64, NA, NA>,
     /// Output rows `y = C x`.
     c: SMatrix<f64, N_OUTPUTS, NX>,
@@ -252,21 +312,39 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
         let mut c = SMatrix::<f64, N_OUTPUTS, NX>::zeros();
         let mut row = [0.0; MAX_STATES];
         for (o, output) in cfg.outputs.iter().enumerate() {
-            output.row(&model, &mut row[..NX])?;
+            output.row(&model, &mut row[..NX], "outputs")?;
             for j in 0..NX {
                 c[(o, j)] = row[j];
             }
         }
-        let constrained = if cfg.constraints.is_empty() {
+        let outputs = &cfg.output_constraints;
+        let constrained = if cfg.constraints.is_empty() && outputs.is_empty() {
             None
         } else {
-            Some(ConstrainedMove::new(cfg.nc, cfg.constraints)?)
+            Some(ConstrainedMove::with_outputs(
+                cfg.nc,
+                cfg.constraints,
+                outputs,
+                cfg.np,
+                cfg.default_slack_penalty(),
+            )?)
+        };
+        let prediction = match &constrained {
+            Some(qp) if !outputs.is_empty() => {
+                let last = (0..outputs.len())
+                    .filter_map(|c| qp.instants(c).last().copied())
+                    .max()
+                    .unwrap_or(1);
+                Some(OutputPrediction::new(&model, outputs, cfg.nc, last)?)
+            }
+            _ => None,
         };
         Ok(Core {
             model,
             r: cfg.per_move_r(),
             horizon: FastHorizon::new(cfg.nc),
             constrained,
+            prediction,
             w,
             c,
             x_prev: None,
@@ -279,7 +357,7 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
 
     /// The augmented incremental model at the measured state `x`, and `xa` with the
     /// setpoint folded in.
-    fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NA>, ControlError> {
+    fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NX, NA>, ControlError> {
         self.model
             .jacobian(x, self.u_prev, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
@@ -304,11 +382,27 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             xa[NX + o] = y[o] - self.cfg.reference[o];
         }
         self.x_prev = Some(xk);
-        Ok(Augmented { aa, ba, xa })
+        Ok(Augmented {
+            aa,
+            ba,
+            xa,
+            ad,
+            bd,
+            x: xk,
+            dx,
+        })
     }
 
     fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
-        let Augmented { aa, ba, xa } = self.augmented(x)?;
+        let Augmented {
+            aa,
+            ba,
+            xa,
+            ad,
+            bd,
+            x,
+            dx,
+        } = self.augmented(x)?;
         match self.cfg.horizon {
             HorizonMethod::Fast => {
                 self.horizon
@@ -320,6 +414,9 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
         }
         let u = match &mut self.constrained {
             Some(qp) => {
+                if let Some(prediction) = &mut self.prediction {
+                    prediction.predict(&ad, &bd, &x, &dx, qp);
+                }
                 qp.next_torque(&self.horizon.hessian, &self.horizon.gradient, self.u_prev)?
             }
             None => self.u_prev + self.horizon.first_move()?,
@@ -394,14 +491,22 @@ impl Ampc {
     pub fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
         with_core!(&mut self.dim, c => c.step(x))
     }
+
+    /// The constrained move of the last step, if constraints are configured.
+    pub fn constrained_move(&self) -> Option<&ConstrainedMove> {
+        with_core!(&self.dim, c => c.constrained.as_ref())
+    }
 }
 
 impl Controller for Ampc {
     fn control(&mut self, _t_s: f64, x: &[f64]) -> Result<Command, ControlError> {
+        let u_nom = self.step(x)?;
+        let qp = self.constrained_move();
         Ok(Command {
-            u_nom: self.step(x)?,
-            u_ism: 0.0,
-            s: 0.0,
+            u_nom,
+            slack: qp.map_or(0.0, ConstrainedMove::largest_slack),
+            constraint_active: qp.is_some_and(ConstrainedMove::any_active),
+            ..Command::default()
         })
     }
 }

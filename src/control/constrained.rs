@@ -1,11 +1,17 @@
-//! Input constraints on the MPC move: torque limits and rate limits over the control
-//! horizon, solved exactly as a small QP by the active-set method of [`super::qp`].
+//! The constrained MPC move: torque and rate limits over the control horizon and bounds
+//! on predicted outputs over the prediction horizon, solved exactly as one small QP by
+//! the dual active-set method of [`super::qp`].
 //!
 //! With `H`, `g` from the horizon sums, the move minimizes `1/2 dU' H dU + g' dU` subject to
 //! `u_min <= u(k-1) + sum_{l<=i} dU_l <= u_max` and `|dU_i| <= du_max` for every move
-//! `i < Nc`. Without active constraints the solution is the unconstrained move, exactly:
-//! limits that cannot bind (`u_max_nm = 1e22`) behave like no limits.
+//! `i < Nc`, and `min <= z(k+j) <= max` at each constrained instant `j` of each output
+//! constraint (rows filled every sample by [`super::prediction`]). A soft output
+//! constraint adds one slack `eps >= 0`, shared by its instants and bounds, costing
+//! `penalty * (eps + eps^2 / 2)`. Without active constraints the solution is the
+//! unconstrained move, exactly: limits that cannot bind (`u_max_nm = 1e22`) behave like no
+//! limits.
 
+use super::output_constraint::OutputConstraint;
 use super::qp::{ActiveSetQp, QpError};
 use super::{ControlError, config_error};
 
@@ -24,6 +30,25 @@ impl InputConstraints {
     /// No limit at all.
     pub fn is_empty(&self) -> bool {
         self.u_min_nm.is_none() && self.u_max_nm.is_none() && self.du_max_nm.is_none()
+    }
+
+    /// The limits as text, e.g. `-2.5 <= u_nom <= 2.5 N m, |du| <= 0.1 N m per sample`.
+    pub fn describe(&self) -> String {
+        let torque = match (self.u_min_nm, self.u_max_nm) {
+            (Some(lo), Some(hi)) => Some(format!("{lo:?} <= u_nom <= {hi:?} N m")),
+            (Some(lo), None) => Some(format!("u_nom >= {lo:?} N m")),
+            (None, Some(hi)) => Some(format!("u_nom <= {hi:?} N m")),
+            (None, None) => None,
+        };
+        let rate = self
+            .du_max_nm
+            .map(|d| format!("|du_nom| <= {d:?} N m per sample"));
+        let parts: Vec<String> = torque.into_iter().chain(rate).collect();
+        if parts.is_empty() {
+            "none".to_string()
+        } else {
+            parts.join(", ")
+        }
     }
 
     /// Finite limits, `u_min <= 0 <= u_max`, `u_min < u_max`, a positive rate limit.
@@ -86,10 +111,16 @@ enum Row {
     RateUp(usize),
     /// `-dU_i <= du_max`.
     RateDown(usize),
+    /// `z(k+j) - eps_c <= max` of constraint `c` at its instant `j`.
+    OutputMax { c: usize, j: usize },
+    /// `-z(k+j) - eps_c <= -min`.
+    OutputMin { c: usize, j: usize },
+    /// `-eps_c <= 0`.
+    Slack(usize),
 }
 
 impl Row {
-    /// Coefficient of move `l` in this row.
+    /// Coefficient of move `l` in an input row (output rows are filled per sample).
     fn coefficient(&self, l: usize) -> f64 {
         match *self {
             Row::Upper(i) if l <= i => 1.0,
@@ -105,19 +136,42 @@ impl Row {
 #[derive(Debug, Clone)]
 pub struct ConstrainedMove {
     nc: usize,
+    /// Variables: the `nc` moves, then one slack per soft output constraint.
+    nv: usize,
     limits: InputConstraints,
+    constraints: Vec<OutputConstraint>,
+    /// Per output constraint: its prediction instants and its first row.
+    instants: Vec<Vec<usize>>,
+    first_row: Vec<usize>,
     rows: Vec<Row>,
-    /// The rows' coefficients, row-major `rows x nc` (fixed for the controller's life).
+    /// The rows' coefficients, row-major `rows x nv`.
     a: Vec<f64>,
     b: Vec<f64>,
+    h: Vec<f64>,
+    g: Vec<f64>,
     z: Vec<f64>,
     qp: ActiveSetQp,
+    largest_slack: f64,
 }
 
 impl ConstrainedMove {
-    /// The QP for `nc` moves under `limits`.
+    /// The QP for `nc` moves under input `limits` (no output constraints).
     pub fn new(nc: usize, limits: InputConstraints) -> Result<Self, ControlError> {
+        Self::with_outputs(nc, limits, &[], nc, 1.0)
+    }
+
+    /// The QP for `nc` moves under input `limits` and output `constraints` over the
+    /// prediction horizon `np`; a soft constraint without a penalty of its own gets
+    /// `default_penalty`.
+    pub fn with_outputs(
+        nc: usize,
+        limits: InputConstraints,
+        constraints: &[OutputConstraint],
+        np: usize,
+        default_penalty: f64,
+    ) -> Result<Self, ControlError> {
         limits.validate()?;
+        super::output_constraint::validate_all(constraints, np)?;
         let mut rows = Vec::new();
         for i in 0..nc {
             if limits.u_max_nm.is_some() {
@@ -131,61 +185,183 @@ impl ConstrainedMove {
                 rows.push(Row::RateDown(i));
             }
         }
+        let mut nv = nc;
+        let (mut instants, mut first_row, mut slack_of) = (vec![], vec![], vec![]);
+        for (c, constraint) in constraints.iter().enumerate() {
+            let js = constraint.resolve_instants(np);
+            first_row.push(rows.len());
+            for j in 0..js.len() {
+                if constraint.max.is_some() {
+                    rows.push(Row::OutputMax { c, j });
+                }
+                if constraint.min.is_some() {
+                    rows.push(Row::OutputMin { c, j });
+                }
+            }
+            instants.push(js);
+            slack_of.push(constraint.soft.then(|| {
+                rows.push(Row::Slack(c));
+                nv += 1;
+                nv - 1
+            }));
+        }
         let m = rows.len();
-        let a = rows
-            .iter()
-            .flat_map(|row| (0..nc).map(move |l| row.coefficient(l)))
-            .collect();
+        let mut a = vec![0.0; m * nv];
+        for (r, row) in rows.iter().enumerate() {
+            for l in 0..nc {
+                a[r * nv + l] = row.coefficient(l);
+            }
+            let slack = match *row {
+                Row::OutputMax { c, .. } | Row::OutputMin { c, .. } | Row::Slack(c) => slack_of[c],
+                _ => None,
+            };
+            if let Some(s) = slack {
+                a[r * nv + s] = -1.0;
+            }
+        }
+        let mut h = vec![0.0; nv * nv];
+        let mut g = vec![0.0; nv];
+        for (constraint, slack) in constraints.iter().zip(&slack_of) {
+            if let Some(s) = *slack {
+                let penalty = constraint.penalty.unwrap_or(default_penalty);
+                h[s * nv + s] = penalty;
+                g[s] = penalty;
+            }
+        }
         Ok(ConstrainedMove {
             nc,
+            nv,
             limits,
-            rows,
+            constraints: constraints.to_vec(),
+            instants,
+            first_row,
             a,
             b: vec![0.0; m],
-            z: vec![0.0; nc],
-            qp: ActiveSetQp::new(nc, m),
+            h,
+            g,
+            z: vec![0.0; nv],
+            qp: ActiveSetQp::new(nv, m),
+            rows,
+            largest_slack: 0.0,
         })
     }
 
-    /// Whether any limit was binding at the last move.
+    /// The prediction instants of output constraint `c`, ascending.
+    pub fn instants(&self, c: usize) -> &[usize] {
+        &self.instants[c]
+    }
+
+    /// Set the rows of output constraint `c` at its `k`-th instant from the predicted
+    /// output `z = free + sum_i coefficients[i] dU_i`.
+    pub fn set_prediction(&mut self, c: usize, k: usize, free: f64, coefficients: &[f64]) {
+        let constraint = &self.constraints[c];
+        let per_instant = constraint.max.is_some() as usize + constraint.min.is_some() as usize;
+        let mut r = self.first_row[c] + k * per_instant;
+        let nv = self.nv;
+        if let Some(hi) = constraint.max {
+            self.a[r * nv..r * nv + self.nc].copy_from_slice(&coefficients[..self.nc]);
+            self.b[r] = hi - free;
+            r += 1;
+        }
+        if let Some(lo) = constraint.min {
+            for (a, m) in self.a[r * nv..r * nv + self.nc]
+                .iter_mut()
+                .zip(coefficients)
+            {
+                *a = -m;
+            }
+            self.b[r] = free - lo;
+        }
+    }
+
+    /// Whether any constraint was binding at the last move.
     pub fn any_active(&self) -> bool {
-        (0..self.rows.len()).any(|i| self.qp.is_active(i))
+        self.rows
+            .iter()
+            .enumerate()
+            .any(|(i, row)| !matches!(row, Row::Slack(_)) && self.qp.is_active(i))
+    }
+
+    /// The largest slack of the last move (0 without soft output constraints).
+    pub fn largest_slack(&self) -> f64 {
+        self.largest_slack
+    }
+
+    /// The largest multiplier of output constraint `c`'s rows at the last move: a soft
+    /// constraint whose penalty exceeds the sum of these equals the hard one.
+    pub fn multiplier_sum(&self, c: usize) -> f64 {
+        self.rows
+            .iter()
+            .enumerate()
+            .filter(|(_, row)| {
+                matches!(row, Row::OutputMax { c: rc, .. } | Row::OutputMin { c: rc, .. } if *rc == c)
+            })
+            .map(|(i, _)| self.qp.multiplier(i))
+            .sum()
     }
 
     /// The next torque for Hessian `h` (row-major `nc x nc`), gradient `g` and the
     /// previous torque `u_prev`: `u_prev` plus the exact QP optimum's first move, inside
-    /// the torque limits to the last bit.
+    /// the torque limits to the last bit. Output rows must be set for this sample.
     pub fn next_torque(&mut self, h: &[f64], g: &[f64], u_prev: f64) -> Result<f64, ControlError> {
+        let (nc, nv) = (self.nc, self.nv);
         let (lo, hi, rate) = (
             self.limits.u_min_nm.unwrap_or(f64::NEG_INFINITY),
             self.limits.u_max_nm.unwrap_or(f64::INFINITY),
             self.limits.du_max_nm.unwrap_or(f64::INFINITY),
         );
-        // The previous torque is feasible (clamped below), so dU = 0 is a feasible start.
         for (b, row) in self.b.iter_mut().zip(&self.rows) {
-            *b = match row {
-                Row::Upper(_) => (hi - u_prev).max(0.0),
-                Row::Lower(_) => (u_prev - lo).max(0.0),
-                Row::RateUp(_) | Row::RateDown(_) => rate,
-            };
+            match row {
+                // The previous torque is inside the limits (clamped below).
+                Row::Upper(_) => *b = (hi - u_prev).max(0.0),
+                Row::Lower(_) => *b = (u_prev - lo).max(0.0),
+                Row::RateUp(_) | Row::RateDown(_) => *b = rate,
+                Row::Slack(_) => *b = 0.0,
+                Row::OutputMax { .. } | Row::OutputMin { .. } => {}
+            }
         }
-        self.z.iter_mut().for_each(|v| *v = 0.0);
-        self.qp
-            .solve(
-                &h[..self.nc * self.nc],
-                &g[..self.nc],
-                &self.a,
-                &self.b,
-                &mut self.z,
-            )
-            .map_err(|e| match e {
-                QpError::NotPositiveDefinite { row, pivot } => ControlError::Hessian { row, pivot },
-                QpError::NonFinite => ControlError::NonFinite { what: "QP data" },
-                other => ControlError::Qp {
-                    status: other.to_string(),
-                },
-            })?;
+        for i in 0..nc {
+            self.h[i * nv..i * nv + nc].copy_from_slice(&h[i * nc..(i + 1) * nc]);
+        }
+        self.g[..nc].copy_from_slice(&g[..nc]);
+        let solved = self
+            .qp
+            .solve(&self.h, &self.g, &self.a, &self.b, &mut self.z);
+        solved.map_err(|e| match e {
+            QpError::NotPositiveDefinite { row, pivot } => ControlError::Hessian { row, pivot },
+            QpError::NonFinite => ControlError::NonFinite { what: "QP data" },
+            QpError::Infeasible { row } => ControlError::Infeasible {
+                constraint: self.describe(row),
+                conflicting: self
+                    .qp
+                    .working_set()
+                    .iter()
+                    .map(|&r| self.describe(r))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            },
+            other => ControlError::Qp {
+                status: other.to_string(),
+            },
+        })?;
+        self.largest_slack = self.z[nc..].iter().fold(0.0f64, |m, v| m.max(*v));
         let du = self.z[0].clamp(-rate, rate);
         Ok((u_prev + du).clamp(lo, hi))
+    }
+
+    /// A row in the user's words.
+    fn describe(&self, row: usize) -> String {
+        let limit = |key: &str, i: usize| format!("`ampc.{key}` at move {}", i + 1);
+        match self.rows[row] {
+            Row::Upper(i) => limit("u_max_nm", i),
+            Row::Lower(i) => limit("u_min_nm", i),
+            Row::RateUp(i) | Row::RateDown(i) => limit("du_max_nm", i),
+            Row::OutputMax { c, j } | Row::OutputMin { c, j } => format!(
+                "`ampc.constraint[{c}]` ({}) at prediction sample {}",
+                self.constraints[c].describe(),
+                self.instants[c][j]
+            ),
+            Row::Slack(c) => format!("the slack of `ampc.constraint[{c}]`"),
+        }
     }
 }

@@ -195,6 +195,11 @@ impl<C: Controller> Controller for SlidingModeLayer<C> {
         for ((sigma, predicted), xi) in self.sigma.iter_mut().zip(&self.predicted).zip(x) {
             *sigma += predicted - xi;
         }
-        Ok(Command { u_nom, u_ism, s })
+        Ok(Command {
+            u_nom,
+            u_ism,
+            s,
+            ..nominal
+        })
     }
 }

@@ -43,6 +43,8 @@ pub mod estimator;
 pub mod gains;
 pub mod horizon;
 pub mod ism;
+pub mod output_constraint;
+pub mod prediction;
 pub mod qp;
 
 use thiserror::Error;
@@ -54,6 +56,7 @@ pub use constrained::InputConstraints;
 pub use discretize::{Discretization, DiscretizeError};
 pub use estimator::{Ekf, EstimatorConfig, Observed};
 pub use ism::{IsmConfig, IsmLaw, SlidingModeLayer, SuperTwistingForm};
+pub use output_constraint::{Instants, OutputConstraint};
 
 /// What a controller applies at one sample, and what it wants logged.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -64,6 +67,10 @@ pub struct Command {
     pub u_ism: f64,
     /// Integral sliding variable `s`; 0 without a sliding-mode layer.
     pub s: f64,
+    /// Largest slack of the soft output constraints at this sample (0 without).
+    pub slack: f64,
+    /// Whether a constraint of the MPC move was binding at this sample.
+    pub constraint_active: bool,
 }
 
 impl Command {
@@ -114,6 +121,14 @@ pub enum ControlError {
          model went non-finite"
     )]
     NonFinite { what: &'static str },
+    #[error(
+        "hard constraints cannot all be met: {constraint} conflicts with {conflicting} \
+         (make the output constraint `soft = true`, or loosen it)"
+    )]
+    Infeasible {
+        constraint: String,
+        conflicting: String,
+    },
     #[error("constrained MPC move: the QP solver stopped with status {status}")]
     Qp { status: String },
     #[error("state estimator: {reason}")]

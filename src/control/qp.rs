@@ -1,16 +1,15 @@
 //! An exact dense QP for the MPC move: `min 1/2 z' H z + g' z` subject to `A z <= b`,
-//! `H` symmetric positive definite, by the primal active-set method (Nocedal & Wright,
-//! *Numerical Optimization*, Algorithm 16.3) from a feasible start.
+//! `H` symmetric positive definite, by the dual active-set method of Goldfarb and Idnani
+//! (*Math. Programming* 27, 1983; the method behind quadprog).
 //!
-//! The MPC's move has a handful of variables (`Nc`), so every iteration solves its
-//! equality-constrained subproblem directly in the range space of `H`: with the Cholesky
-//! factor of `H` computed once per solve, the multipliers of the working set `W` solve
-//! `(A_W H^-1 A_W') lambda = -A_W H^-1 grad` and the step is
-//! `p = -H^-1 (grad + A_W' lambda)`. The result is the optimum to rounding: no interior-point
-//! tolerance. A constraint enters `W` only when it blocks a step, so it is never linearly
-//! dependent on `W` (a row in the span of `W` cannot block a step in `W`'s null space), and
-//! the working set stays well posed even with parallel rows. All buffers are sized at
-//! construction: a solve allocates nothing.
+//! It starts from the unconstrained minimum `-H^-1 g` and adds violated rows one at a
+//! time, keeping the multipliers of the working set non-negative, so it needs no feasible
+//! start: a problem whose rows cannot all hold (hard output bounds the plant cannot meet)
+//! is detected exactly, as the row whose multiplier would grow without bound. The MPC's
+//! move has a handful of variables, so each iteration solves its subproblem directly in
+//! the range space of `H` (one Cholesky of `H` per solve, one of the small `A_W H^-1 A_W'`
+//! per iteration). The result is the optimum to rounding: no interior-point tolerance.
+//! All buffers are sized at construction: a solve allocates nothing.
 
 use thiserror::Error;
 
@@ -27,13 +26,11 @@ pub enum QpError {
         /// The pivot.
         pivot: f64,
     },
-    /// The starting point violates constraint `row` by `excess`.
-    #[error("the QP's starting point violates constraint {row} by {excess:e}")]
-    InfeasibleStart {
-        /// The violated row.
+    /// Constraint `row` cannot hold together with the rows already active.
+    #[error("constraint {row} cannot be met together with the active constraints")]
+    Infeasible {
+        /// The row that could not be added.
         row: usize,
-        /// By how much.
-        excess: f64,
     },
     /// The iteration limit was reached (a cycling guard; not seen in practice).
     #[error("the active-set QP did not finish within {iterations} iterations")]
@@ -57,15 +54,16 @@ pub struct ActiveSetQp {
     hinv_a: Vec<f64>,
     /// `A_W H^-1 A_W'`, factored in place.
     s: Vec<f64>,
-    /// Rows of `A` in the working set, in order of entry.
+    /// Rows of `A` in the working set, in order of entry, and their multipliers.
     working: Vec<usize>,
-    in_working: Vec<bool>,
-    grad: Vec<f64>,
-    step: Vec<f64>,
     lambda: Vec<f64>,
-    tmp: Vec<f64>,
-    /// The last solution's active rows (for logging and warm starts).
-    active: Vec<bool>,
+    in_working: Vec<bool>,
+    /// `H^-1 a_p` of the row being added, the primal direction and the dual one.
+    hinv_ap: Vec<f64>,
+    direction: Vec<f64>,
+    dual: Vec<f64>,
+    /// Multipliers of all rows at the last solution (0 for inactive rows).
+    multipliers: Vec<f64>,
     /// Iterations of the last solve.
     pub iterations: usize,
 }
@@ -80,23 +78,34 @@ impl ActiveSetQp {
             hinv_a: vec![0.0; n * n],
             s: vec![0.0; n * n],
             working: Vec::with_capacity(n),
+            lambda: Vec::with_capacity(n),
             in_working: vec![false; m],
-            grad: vec![0.0; n],
-            step: vec![0.0; n],
-            lambda: vec![0.0; n],
-            tmp: vec![0.0; n],
-            active: vec![false; m],
+            hinv_ap: vec![0.0; n],
+            direction: vec![0.0; n],
+            dual: vec![0.0; n],
+            multipliers: vec![0.0; m],
             iterations: 0,
         }
     }
 
-    /// Whether row `i` was active at the last solution.
+    /// Whether row `i` was in the optimal active set of the last solve.
     pub fn is_active(&self, i: usize) -> bool {
-        self.active[i]
+        self.multipliers[i] > 0.0 || self.in_working[i]
     }
 
-    /// Solve from the feasible start `z` (overwritten by the optimum). `h` is row-major
-    /// `n x n`, `a` row-major `m x n`.
+    /// The rows of the working set when the last solve ended (for an infeasible problem:
+    /// the rows the failing one conflicts with).
+    pub fn working_set(&self) -> &[usize] {
+        &self.working
+    }
+
+    /// The multiplier of row `i` at the last solution (0 if inactive).
+    pub fn multiplier(&self, i: usize) -> f64 {
+        self.multipliers[i]
+    }
+
+    /// Solve into `z`. `h` is row-major `n x n`, `a` row-major `m x n`; rows with
+    /// `b_i = +inf` never bind.
     pub fn solve(
         &mut self,
         h: &[f64],
@@ -107,81 +116,80 @@ impl ActiveSetQp {
     ) -> Result<(), QpError> {
         let (n, m) = (self.n, self.m);
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !(finite(&h[..n * n]) && finite(&g[..n]) && finite(&a[..m * n]) && finite(z)) {
+        if !(finite(&h[..n * n]) && finite(&g[..n]) && finite(&a[..m * n])) {
             return Err(QpError::NonFinite);
         }
-        if b[..m].iter().any(|v| v.is_nan()) {
+        if b[..m].iter().any(|v| v.is_nan() || *v == f64::NEG_INFINITY) {
             return Err(QpError::NonFinite);
         }
-        self.factor_hessian(h)?;
-        // Feasibility of the start, to the rounding of the rows' products.
-        for i in 0..m {
-            let row = &a[i * n..(i + 1) * n];
-            let excess = dot(row, z) - b[i];
-            if excess > 1e-12 * (1.0 + b[i].abs()) {
-                return Err(QpError::InfeasibleStart { row: i, excess });
-            }
+        self.chol[..n * n].copy_from_slice(&h[..n * n]);
+        cholesky_in_place(&mut self.chol, n)
+            .map_err(|(row, pivot)| QpError::NotPositiveDefinite { row, pivot })?;
+        // The unconstrained minimum.
+        for (zi, gi) in z.iter_mut().zip(g) {
+            *zi = -gi;
         }
+        cholesky_solve(&self.chol, n, z);
         self.working.clear();
+        self.lambda.clear();
         self.in_working.iter_mut().for_each(|w| *w = false);
-        let scale = 1.0 + g[..n].iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        self.multipliers.iter_mut().for_each(|v| *v = 0.0);
         let max_iterations = 10 * (n + m) + 10;
-        // After a full step, z minimizes over the current working set: check multipliers.
-        let mut at_subspace_minimum = false;
+        // The row being added and its multiplier so far.
+        let mut adding: Option<(usize, f64)> = None;
         for iteration in 0..max_iterations {
-            self.iterations = iteration + 1;
-            for r in 0..n {
-                self.grad[r] = dot(&h[r * n..(r + 1) * n], z) + g[r];
-            }
-            self.subproblem(a);
-            if at_subspace_minimum {
-                let k = self.working.len();
-                let (most_negative, value) =
-                    (0..k)
-                        .map(|j| (j, self.lambda[j]))
-                        .fold(
-                            (usize::MAX, 0.0),
-                            |best, c| if c.1 < best.1 { c } else { best },
-                        );
-                if most_negative == usize::MAX || value >= -1e-12 * scale {
-                    self.record_active(a, b, z);
-                    return Ok(());
-                }
-                let row = self.working.remove(most_negative);
-                self.in_working[row] = false;
-                at_subspace_minimum = false;
-                continue;
-            }
-            // The longest feasible fraction of the step, and the row that blocks it. A
-            // row whose product with the step is rounding (a row in the span of `W`, e.g.
-            // parallel to one of its rows) does not block: letting it in would make `W`
-            // dependent.
-            let (mut alpha, mut blocking) = (1.0f64, None);
-            let step_size = self.step.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            for i in 0..m {
-                if self.in_working[i] {
-                    continue;
-                }
-                let row = &a[i * n..(i + 1) * n];
-                let ap = dot(row, &self.step);
-                let row_size = row.iter().map(|v| v.abs()).sum::<f64>();
-                if ap > 1e-11 * row_size * step_size {
-                    let room = (b[i] - dot(row, z)).max(0.0);
-                    if room < alpha * ap {
-                        alpha = room / ap;
-                        blocking = Some(i);
+            self.iterations = iteration;
+            let (p, lambda_p) = match adding {
+                Some(pair) => pair,
+                None => match self.most_violated(a, b, z) {
+                    None => {
+                        for (&row, &l) in self.working.iter().zip(&self.lambda) {
+                            self.multipliers[row] = l;
+                        }
+                        return Ok(());
                     }
+                    Some(p) => (p, 0.0),
+                },
+            };
+            let row_p = &a[p * n..(p + 1) * n];
+            self.directions(a, row_p);
+            // Full step: the length that makes row p hold with equality; infinite when
+            // row p is (numerically) in the span of the working rows.
+            let curvature = dot(row_p, &self.direction);
+            let violation = dot(row_p, z) - b[p];
+            let reach = dot(row_p, &self.hinv_ap);
+            let full = if curvature > 1e-12 * reach && self.working.len() < n {
+                violation.max(0.0) / curvature
+            } else {
+                f64::INFINITY
+            };
+            // Partial step: the length at which a working multiplier reaches zero.
+            let (mut partial, mut dropped) = (f64::INFINITY, usize::MAX);
+            for (j, (&l, &r)) in self.lambda.iter().zip(&self.dual).enumerate() {
+                if r > 0.0 && l / r < partial {
+                    partial = l / r;
+                    dropped = j;
                 }
             }
-            for (zi, pi) in z.iter_mut().zip(&self.step) {
-                *zi += alpha * pi;
+            let step = full.min(partial);
+            if step == f64::INFINITY {
+                return Err(QpError::Infeasible { row: p });
             }
-            match blocking {
-                Some(i) if self.working.len() < n => {
-                    self.working.push(i);
-                    self.in_working[i] = true;
+            if full < f64::INFINITY {
+                for (zi, di) in z.iter_mut().zip(&self.direction) {
+                    *zi -= step * di;
                 }
-                _ => at_subspace_minimum = true,
+            }
+            for (l, r) in self.lambda.iter_mut().zip(&self.dual) {
+                *l -= step * r;
+            }
+            let lambda_p = lambda_p + step;
+            if full <= partial {
+                self.enter(p, lambda_p, a);
+                adding = None;
+            } else {
+                self.leave(dropped);
+                adding = Some((p, lambda_p));
             }
         }
         Err(QpError::Cycling {
@@ -189,58 +197,76 @@ impl ActiveSetQp {
         })
     }
 
-    fn record_active(&mut self, a: &[f64], b: &[f64], z: &[f64]) {
+    /// The row violated most, relative to its size, beyond rounding; `None` if all hold.
+    fn most_violated(&self, a: &[f64], b: &[f64], z: &[f64]) -> Option<usize> {
         let n = self.n;
+        let z_size = z.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let mut worst: Option<(usize, f64)> = None;
         for i in 0..self.m {
-            let slack = b[i] - dot(&a[i * n..(i + 1) * n], z);
-            self.active[i] = self.in_working[i] || slack.abs() <= 1e-12 * (1.0 + b[i].abs());
+            if self.in_working[i] || b[i] == f64::INFINITY {
+                continue;
+            }
+            let row = &a[i * n..(i + 1) * n];
+            let row_size = row.iter().map(|v| v.abs()).sum::<f64>();
+            let excess = dot(row, z) - b[i];
+            // Rounding of the product a_i' z and of b_i.
+            let tolerance = 4.0 * f64::EPSILON * (row_size * z_size + b[i].abs());
+            if excess > tolerance && row_size > 0.0 {
+                let scaled = excess / row_size;
+                if worst.is_none_or(|(_, w)| scaled > w) {
+                    worst = Some((i, scaled));
+                }
+            }
         }
+        worst.map(|(i, _)| i)
     }
 
-    fn factor_hessian(&mut self, h: &[f64]) -> Result<(), QpError> {
-        let n = self.n;
-        self.chol[..n * n].copy_from_slice(&h[..n * n]);
-        cholesky_in_place(&mut self.chol, n)
-            .map_err(|(row, pivot)| QpError::NotPositiveDefinite { row, pivot })
-    }
-
-    /// The step `p` and the multipliers `lambda` of the working set at the current
-    /// gradient.
-    fn subproblem(&mut self, a: &[f64]) {
+    /// For the row `a_p` to add: `hinv_ap = H^-1 a_p`, the dual direction
+    /// `dual = S^-1 A_W H^-1 a_p` (`S = A_W H^-1 A_W'`) and the primal direction
+    /// `direction = H^-1 a_p - H^-1 A_W' dual`, along which `a_p' z` decreases.
+    fn directions(&mut self, a: &[f64], row_p: &[f64]) {
         let (n, k) = (self.n, self.working.len());
-        // H^-1 a_j for each working row, and S = A_W H^-1 A_W'.
-        for (j, &row) in self.working.iter().enumerate() {
-            let col = &mut self.hinv_a[j * n..(j + 1) * n];
-            col.copy_from_slice(&a[row * n..(row + 1) * n]);
-            cholesky_solve(&self.chol, n, col);
-        }
+        self.hinv_ap.copy_from_slice(row_p);
+        cholesky_solve(&self.chol, n, &mut self.hinv_ap);
         for i in 0..k {
+            let ai = &a[self.working[i] * n..(self.working[i] + 1) * n];
             for j in 0..k {
-                let ai = &a[self.working[i] * n..(self.working[i] + 1) * n];
                 self.s[i * k + j] = dot(ai, &self.hinv_a[j * n..(j + 1) * n]);
             }
-        }
-        // H^-1 grad, then lambda = -S^-1 A_W H^-1 grad.
-        self.tmp[..n].copy_from_slice(&self.grad);
-        cholesky_solve(&self.chol, n, &mut self.tmp);
-        for (i, &row) in self.working.iter().enumerate() {
-            self.lambda[i] = -dot(&a[row * n..(row + 1) * n], &self.tmp);
+            self.dual[i] = dot(ai, &self.hinv_ap);
         }
         if k > 0 {
-            // S is positive definite: the working rows are independent (see module doc).
-            // A failed pivot would mean rounding made them dependent; the multipliers
-            // of the leading rows still give a valid (if slower) iteration.
+            // The working rows are independent (a row enters only with a positive
+            // curvature, i.e. outside their span), so S is positive definite; should
+            // rounding say otherwise, the leading rows still give a valid direction.
             let _ = cholesky_in_place(&mut self.s[..k * k], k);
-            cholesky_solve(&self.s[..k * k], k, &mut self.lambda[..k]);
+            cholesky_solve(&self.s[..k * k], k, &mut self.dual[..k]);
         }
-        // p = -H^-1 grad - sum_j lambda_j H^-1 a_j.
         for r in 0..n {
-            let mut p = -self.tmp[r];
+            let mut d = self.hinv_ap[r];
             for j in 0..k {
-                p -= self.lambda[j] * self.hinv_a[j * n + r];
+                d -= self.dual[j] * self.hinv_a[j * n + r];
             }
-            self.step[r] = p;
+            self.direction[r] = d;
         }
+    }
+
+    fn enter(&mut self, p: usize, lambda_p: f64, a: &[f64]) {
+        let (n, k) = (self.n, self.working.len());
+        let col = &mut self.hinv_a[k * n..(k + 1) * n];
+        col.copy_from_slice(&a[p * n..(p + 1) * n]);
+        cholesky_solve(&self.chol, n, col);
+        self.working.push(p);
+        self.lambda.push(lambda_p);
+        self.in_working[p] = true;
+    }
+
+    fn leave(&mut self, j: usize) {
+        let n = self.n;
+        self.in_working[self.working[j]] = false;
+        self.working.remove(j);
+        self.lambda.remove(j);
+        self.hinv_a.copy_within((j + 1) * n.., j * n);
     }
 }
 
@@ -263,7 +289,9 @@ mod tests {
         let mut z = [0.0, 0.0];
         qp.solve(&h, &g, &a, &b, &mut z).unwrap();
         assert_eq!(z, [1.0, 1.0]);
-        assert!(qp.is_active(0) && qp.is_active(1) && qp.is_active(2));
+        // The duplicate row shares the multiplier 2 of the first: their sum is 2.
+        let shared = qp.multiplier(0) + qp.multiplier(2);
+        assert!((shared - 2.0).abs() < 1e-15 && (qp.multiplier(1) - 2.0).abs() < 1e-15);
     }
 
     #[test]
@@ -282,6 +310,15 @@ mod tests {
     }
 
     #[test]
+    fn contradicting_rows_are_infeasible() {
+        // z <= -1 and -z <= -1 (z >= 1): no point satisfies both.
+        let mut qp = ActiveSetQp::new(1, 2);
+        let mut z = [0.0];
+        let got = qp.solve(&[1.0], &[0.0], &[1.0, -1.0], &[-1.0, -1.0], &mut z);
+        assert!(matches!(got, Err(QpError::Infeasible { .. })), "{got:?}");
+    }
+
+    #[test]
     fn bad_data_is_an_error() {
         let mut qp = ActiveSetQp::new(1, 1);
         let mut z = [0.0];
@@ -292,10 +329,6 @@ mod tests {
         assert!(matches!(
             qp.solve(&[-1.0], &[0.0], &[1.0], &[1.0], &mut z),
             Err(QpError::NotPositiveDefinite { .. })
-        ));
-        assert!(matches!(
-            qp.solve(&[1.0], &[0.0], &[1.0], &[-1.0], &mut z),
-            Err(QpError::InfeasibleStart { .. })
         ));
     }
 }

@@ -47,7 +47,7 @@ fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec
 }
 
 /// The closed-loop CSV: `t,theta,q,theta_dot,q_dot,u_nom,u_ism,u,disturbance,s`, then
-/// `tip_deflection,energy` and, for more than one mode, the other modes' columns.
+/// `tip_deflection,energy,slack` and, for more than one mode, the other modes' columns.
 pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8>, ReportError> {
     let n_modes = plant.n_modes();
     let p = n_modes + 1;
@@ -65,6 +65,7 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
             "s",
             "tip_deflection",
             "energy",
+            "slack",
         ]
         .iter()
         .map(|s| s.to_string()),
@@ -92,6 +93,7 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
             traj.s[k],
             traj.tip_deflection[k],
             traj.energy[k],
+            traj.slack[k],
         ]);
         row.extend(extra.iter().map(|&i| x[i]));
         let e = &traj.estimates[k * traj.n_estimate..(k + 1) * traj.n_estimate];

@@ -5,7 +5,7 @@ use serde::Serialize;
 use super::plot::{self, Figure, line};
 use super::{OutputDir, ReportError};
 use crate::control::gains::GainCheck;
-use crate::metrics::{Metrics, max_abs_deviation};
+use crate::metrics::{Metrics, active_fraction, constraint_violation, max_abs_deviation};
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
 
@@ -21,6 +21,12 @@ pub struct RunReport {
     /// `max |q - q_nominal|` against the nominal twin, with `--compare-nominal`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs_q_deviation: Option<f64>,
+    /// Per `[[ampc.constraint]]`, in declaration order: the largest violation of its
+    /// bounds by the plant's output over the run (0 if it held).
+    pub max_constraint_violation: Vec<f64>,
+    /// Share of samples at which a constraint of the MPC move (torque, rate or output)
+    /// was binding.
+    pub active_fraction: f64,
     /// Gain guidance for the sliding-mode layer, if there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gain_check: Option<GainCheck>,
@@ -38,6 +44,13 @@ impl RunReport {
             metrics,
             max_abs_theta_deviation: deviation(Trajectory::theta),
             max_abs_q_deviation: deviation(Trajectory::q),
+            max_constraint_violation: scenario
+                .ampc
+                .output_constraints
+                .iter()
+                .map(|c| constraint_violation(traj, &scenario.plant, c))
+                .collect(),
+            active_fraction: active_fraction(traj),
             gain_check: scenario.ism.as_ref().map(|ism| {
                 GainCheck::assess(
                     &ism.law,
@@ -97,6 +110,15 @@ pub fn run_figures(
     if !scenario.disturbances.is_empty() {
         torque.push(line("disturbance v", t, &traj.disturbance, 3, true));
     }
+    let limits = &scenario.ampc.constraints;
+    let limit_lines: Vec<(String, Vec<f64>)> =
+        [("u_min", limits.u_min_nm), ("u_max", limits.u_max_nm)]
+            .into_iter()
+            .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v} N m"), vec![v; traj.len()])))
+            .collect();
+    for (label, v) in &limit_lines {
+        torque.push(line(label, t, v, 4, true));
+    }
     plot::save(
         out,
         "torque",
@@ -106,6 +128,7 @@ pub fn run_figures(
             series: torque,
         },
     )?;
+    constraint_figures(out, scenario, traj)?;
     if scenario.ism.is_some() {
         plot::save(
             out,
@@ -114,6 +137,48 @@ pub fn run_figures(
                 title: format!("{}: integral sliding variable", scenario.name),
                 y_label: "s".to_string(),
                 series: vec![line("s", t, &traj.s, 0, false)],
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// Per `[[ampc.constraint]]` `i`: `constraint_<i>_<output>`, the plant's output with the
+/// bounds drawn.
+fn constraint_figures(
+    out: &OutputDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    let plant = &scenario.plant;
+    let mut row = vec![0.0; plant.n_states()];
+    for (i, c) in scenario.ampc.output_constraints.iter().enumerate() {
+        if c.output.row(plant, &mut row, "output").is_err() {
+            continue;
+        }
+        let z: Vec<f64> = (0..traj.len())
+            .map(|k| row.iter().zip(traj.state(k)).map(|(e, x)| e * x).sum())
+            .collect();
+        let bounds: Vec<(String, Vec<f64>)> = [("min", c.min), ("max", c.max)]
+            .into_iter()
+            .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v}"), vec![v; traj.len()])))
+            .collect();
+        let mut series = vec![line(&c.output.to_string(), &traj.t, &z, 0, false)];
+        for (label, v) in &bounds {
+            series.push(line(label, &traj.t, v, 1, true));
+        }
+        let kind = if c.soft { "soft" } else { "hard" };
+        plot::save(
+            out,
+            &format!("constraint_{i}_{}", c.output),
+            &Figure {
+                title: format!(
+                    "{}: ampc.constraint[{i}], {} ({kind})",
+                    scenario.name,
+                    c.describe()
+                ),
+                y_label: format!("{} ({})", c.output, c.output.unit()),
+                series,
             },
         )?;
     }

@@ -93,6 +93,10 @@ pub struct Trajectory {
     pub s: Vec<f64>,
     pub tip_deflection: Vec<f64>,
     pub energy: Vec<f64>,
+    /// Largest slack of the soft output constraints (0 without).
+    pub slack: Vec<f64>,
+    /// Whether a constraint of the MPC move was binding.
+    pub constraint_active: Vec<bool>,
     /// The controller's state estimate, row-major, `n_estimate` per sample (empty
     /// without an estimator).
     pub estimates: Vec<f64>,
@@ -147,6 +151,8 @@ impl Trajectory {
         self.u.push(cmd.torque());
         self.disturbance.push(d);
         self.s.push(cmd.s);
+        self.slack.push(cmd.slack);
+        self.constraint_active.push(cmd.constraint_active);
         self.tip_deflection.push(plant.tip_deflection(x));
         self.energy.push(plant.energy(x));
     }
@@ -217,9 +223,11 @@ pub fn simulate(
         &mut log.s,
         &mut log.tip_deflection,
         &mut log.energy,
+        &mut log.slack,
     ] {
         v.reserve(steps + 1);
     }
+    log.constraint_active.reserve(steps + 1);
     log.states.reserve((steps + 1) * n);
 
     let mut x = x0.to_vec();
