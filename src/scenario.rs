@@ -62,9 +62,9 @@ fn model_error(table: &str, e: ModelError) -> ScenarioError {
 fn control_error(table: &str, e: ControlError) -> ScenarioError {
     match e {
         ControlError::InvalidConfig { field, reason } => {
-            // Controller fields are relative to their table, except dotted ones and the
-            // top-level sample time.
-            let field = if field.contains('.') || field == "step_s" {
+            // Controller fields are relative to their table, except the top-level
+            // `[reference]` table and sample time.
+            let field = if field.starts_with("reference.") || field == "step_s" {
                 field
             } else {
                 format!("{table}.{field}")

@@ -354,6 +354,17 @@ fn qp_oracle(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
 ) -> DVector<f64> {
+    qp_oracle_or_infeasible(h, g, a, b).expect("a strictly convex feasible QP has an optimum")
+}
+
+/// [`qp_oracle`], or `None` when no active set gives a feasible point with non-negative
+/// multipliers: a feasible strictly convex QP always has one, so the rows are infeasible.
+fn qp_oracle_or_infeasible(
+    h: &DMatrix<f64>,
+    g: &DVector<f64>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> Option<DVector<f64>> {
     let (n, m) = (h.nrows(), a.nrows());
     let mut best: Option<(f64, DVector<f64>)> = None;
     for mask in 0u32..(1 << m) {
@@ -389,8 +400,134 @@ fn qp_oracle(
             }
         }
     }
-    best.expect("a strictly convex feasible QP has an optimum")
-        .1
+    best.map(|(_, z)| z)
+}
+
+/// A random QP of the constrained move with one output constraint at two instants:
+/// `nc` moves, torque limits +-1 from `u_prev`, output rows `z_j = free_j + m_j . dU`
+/// with bounds `[lo, hi]`; with `soft`, a slack column with weight `penalty`.
+#[derive(Debug, Clone)]
+struct OutputQp {
+    nc: usize,
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    u_prev: f64,
+    free: [f64; 2],
+    m: [Vec<f64>; 2],
+    lo: f64,
+    hi: f64,
+}
+
+impl OutputQp {
+    /// The full QP in `(dU, eps)` as the oracle sees it.
+    fn dense(
+        &self,
+        soft: bool,
+        penalty: f64,
+    ) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>, DVector<f64>) {
+        let nc = self.nc;
+        let nv = nc + soft as usize;
+        let mut h = DMatrix::zeros(nv, nv);
+        h.view_mut((0, 0), (nc, nc)).copy_from(&self.h);
+        let mut g = DVector::zeros(nv);
+        g.rows_mut(0, nc).copy_from(&self.g);
+        if soft {
+            h[(nc, nc)] = penalty;
+            g[nc] = penalty;
+        }
+        let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+        for i in 0..nc {
+            let mut cum: Vec<f64> = (0..nv).map(|l| if l <= i { 1.0 } else { 0.0 }).collect();
+            if soft {
+                cum[nc] = 0.0;
+            }
+            rows.push((cum.clone(), 1.0 - self.u_prev));
+            rows.push((cum.iter().map(|v| -v).collect(), self.u_prev + 1.0));
+        }
+        for j in 0..2 {
+            let mut up: Vec<f64> = self.m[j].clone();
+            let mut down: Vec<f64> = self.m[j].iter().map(|v| -v).collect();
+            if soft {
+                up.push(-1.0);
+                down.push(-1.0);
+            }
+            rows.push((up, self.hi - self.free[j]));
+            rows.push((down, self.free[j] - self.lo));
+        }
+        if soft {
+            let mut s = vec![0.0; nv];
+            s[nc] = -1.0;
+            rows.push((s, 0.0));
+        }
+        let a = DMatrix::from_fn(rows.len(), nv, |r, c| rows[r].0[c]);
+        let b = DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
+        (h, g, a, b)
+    }
+
+    /// The controller's QP for the same problem: its next torque, or its error.
+    fn solve(
+        &self,
+        soft: bool,
+        penalty: f64,
+    ) -> (
+        Result<f64, flexlink::control::ControlError>,
+        flexlink::control::constrained::ConstrainedMove,
+    ) {
+        use flexlink::control::constrained::ConstrainedMove;
+        use flexlink::control::prediction::PredictionSink;
+        use flexlink::control::{InputConstraints, Instants, Output, OutputConstraint};
+        let constraint = OutputConstraint {
+            output: Output::Tip,
+            min: Some(self.lo),
+            max: Some(self.hi),
+            instants: Instants::At(vec![1, 2]),
+            soft,
+            penalty: soft.then_some(penalty),
+        };
+        let limits = InputConstraints {
+            u_min_nm: Some(-1.0),
+            u_max_nm: Some(1.0),
+            du_max_nm: None,
+        };
+        let mut qp = ConstrainedMove::with_outputs(self.nc, limits, &[constraint], 2, 1.0).unwrap();
+        for j in 0..2 {
+            qp.set_prediction(0, j, self.free[j], &self.m[j]);
+        }
+        let h_rows: Vec<f64> = (0..self.nc * self.nc)
+            .map(|k| self.h[(k / self.nc, k % self.nc)])
+            .collect();
+        let u = qp.next_torque(&h_rows, self.g.as_slice(), self.u_prev);
+        (u, qp)
+    }
+}
+
+fn output_qp() -> impl Strategy<Value = OutputQp> {
+    (
+        1usize..=3,
+        prop::collection::vec(1.0f64..1e4, 3),
+        -0.95f64..0.95,
+        prop::collection::vec(-1e4f64..1e4, 3),
+        prop_oneof![Just(1.0), -0.9f64..0.9],
+        prop::collection::vec(-1.0f64..1.0, 8),
+        (-1.0f64..1.0, 0.0f64..1.0),
+    )
+        .prop_map(|(nc, diag, corr, g, u_prev, coeffs, (lo, width))| {
+            let c = corr / (nc.max(2) - 1) as f64;
+            let h = DMatrix::from_fn(nc, nc, |i, j| {
+                (diag[i] * diag[j]).sqrt() * if i == j { 1.0 } else { c }
+            });
+            OutputQp {
+                nc,
+                h,
+                g: DVector::from_column_slice(&g[..nc]),
+                u_prev,
+                free: [coeffs[0], coeffs[1]],
+                m: [coeffs[2..2 + nc].to_vec(), coeffs[5..5 + nc].to_vec()],
+                lo,
+                // A zero width is an equality band: the degenerate case.
+                hi: lo + if width < 0.1 { 0.0 } else { width },
+            }
+        })
 }
 
 /// The rows of the input-constrained move for `nc` moves, as the controller builds them.
@@ -472,6 +609,75 @@ proptest! {
             prop_assert!(ax <= b[i] + 1e-12 * (1.0 + b[i].abs()), "row {} exceeded by {}", i, ax - b[i]);
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn output_constrained_move_is_the_exact_qp_solution(p in output_qp(), soft: bool, penalty in 1.0f64..1e6) {
+        let (h, g, a, b) = p.dense(soft, penalty);
+        let want = qp_oracle_or_infeasible(&h, &g, &a, &b);
+        let (got, qp) = p.solve(soft, penalty);
+        match (want, got) {
+            (None, Err(flexlink::control::ControlError::Infeasible { .. })) => prop_assert!(!soft),
+            (Some(want), Ok(u)) => {
+                // Both exact: rounding of moves of size <= 2 and of the slack.
+                let size = 1.0 + want.amax();
+                prop_assert!((u - p.u_prev - want[0]).abs() < 1e-10 * size, "du {} vs {}", u - p.u_prev, want[0]);
+                let slack = if soft { want[p.nc] } else { 0.0 };
+                prop_assert!((qp.largest_slack() - slack).abs() < 1e-10 * size, "slack {} vs {}", qp.largest_slack(), slack);
+            }
+            (want, got) => prop_assert!(false, "oracle {:?}, solver {:?}", want, got),
+        }
+    }
+
+    #[test]
+    fn soft_equals_hard_above_the_multipliers(p in output_qp()) {
+        let (hard, hard_qp) = p.solve(false, 0.0);
+        let Ok(hard) = hard else { return Ok(()) };
+        let lambda = hard_qp.multiplier_sum(0);
+        // Exact penalty: above the multipliers the slack is zero and the move the same.
+        let (soft, soft_qp) = p.solve(true, 2.0 * lambda + 1.0);
+        let soft = soft.unwrap();
+        // Zero up to the rounding of the steps that reached it (data of size <= 1e4).
+        prop_assert!(soft_qp.largest_slack() < 1e-12, "slack {}", soft_qp.largest_slack());
+        // Different active-set paths to the same point: rounding of solves with |g| <= 1e4
+        // on Hessians whose eigenvalues are >= 0.1 (1e5 eps ~ 1e-11), as for the oracle.
+        prop_assert!((soft - hard).abs() < 1e-10, "soft {} vs hard {}", soft, hard);
+        // Below them the slack opens: the threshold is real, not a tolerance. (For
+        // nearly dependent rows the multipliers reach 1e19 and the slack a weak penalty
+        // opens falls below rounding: checked for multipliers of everyday size.)
+        if lambda > 1e-3 && lambda < 1e6 {
+            let (_, weak) = p.solve(true, 0.5 * lambda);
+            prop_assert!(weak.largest_slack() > 1e-12, "lambda {}", lambda);
+        }
+    }
+}
+
+#[test]
+fn hard_tip_bound_holds_on_the_plant() {
+    let text = format!(
+        "{}\n[[ampc.constraint]]\noutput = \"tip\"\nmin = -0.05\nmax = 0.05\nsoft = false\n",
+        PAPER_SCENARIOS[2].1
+    );
+    let bounded = Scenario::from_toml_str(&text).unwrap();
+    let free = Scenario::from_toml_str(PAPER_SCENARIOS[2].1).unwrap();
+    let tip = |s: &Scenario| {
+        let t = s.run(&mut |_| {}).unwrap();
+        (max_abs(t.tip_deflection.iter().copied()), t)
+    };
+    let (free_tip, _) = tip(&free);
+    assert!(
+        free_tip > 0.09,
+        "the unconstrained run must cross the bound: {free_tip}"
+    );
+    let (bounded_tip, t) = tip(&bounded);
+    // The first instant of the 20 is the next sample, so only the linearization error
+    // of one 1 ms step separates plant and prediction (about 1e-9 m here).
+    assert!(bounded_tip <= 0.05 + 1e-6, "tip {bounded_tip}");
+    let m = Metrics::of(&t, free.ampc.reference[0]);
+    assert!(m.settling_time_s.unwrap() < 4.0, "{m:?}");
 }
 
 #[test]

@@ -309,6 +309,12 @@ fn bench_json_has_the_documented_shape() {
         }
     }
     assert!(v["closed_loop_10s_np2000_s"].as_f64().unwrap() > 0.0);
+    assert!(
+        v["ampc_step_output_constrained_np2000_us"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
 }
 
 #[test]

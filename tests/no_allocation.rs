@@ -163,6 +163,47 @@ fn constrained_step_allocates_nothing() {
 }
 
 #[test]
+fn output_constrained_step_allocates_nothing() {
+    use flexlink::control::{InputConstraints, Output, OutputConstraint};
+    let model = FlexibleLink::paper(0.045).unwrap();
+    let mut ampc = Ampc::new(
+        model,
+        AmpcConfig {
+            constraints: InputConstraints {
+                u_min_nm: Some(-1.0),
+                u_max_nm: Some(1.0),
+                du_max_nm: None,
+            },
+            // A tip bound the test states' deflection (up to 1e-3 m) crosses: active.
+            output_constraints: vec![
+                OutputConstraint::soft(Output::Tip, Some(-1e-4), Some(1e-4)),
+                OutputConstraint::soft(Output::ThetaDot, None, Some(10.0)),
+            ],
+            ..AmpcConfig::default()
+        },
+    )
+    .unwrap();
+    let xs = states();
+    let mut active = 0;
+    let (n, bytes) = counted(|| {
+        for (k, x) in xs.iter().enumerate() {
+            std::hint::black_box(ampc.control(k as f64 * 1e-3, x).unwrap());
+            active += ampc.constrained_move().unwrap().any_active() as usize;
+        }
+    });
+    assert!(
+        active > 0,
+        "the bound never bound: the test would prove nothing"
+    );
+    assert_eq!(
+        n,
+        0,
+        "{n} allocations ({bytes} bytes) over {} steps",
+        xs.len()
+    );
+}
+
+#[test]
 fn estimator_step_allocates_nothing() {
     use flexlink::control::{EstimatorConfig, Observed};
     let model = FlexibleLink::paper(0.045).unwrap();

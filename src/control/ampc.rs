@@ -15,7 +15,7 @@ use super::constrained::{ConstrainedMove, InputConstraints};
 use super::discretize::{Discretization, discretize};
 use super::horizon::{FastHorizon, dense_hessian_gradient};
 use super::output_constraint::{OutputConstraint, validate_all};
-use super::prediction::OutputPrediction;
+use super::prediction::{OutputPrediction, PredictionSink};
 use super::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 

@@ -2,15 +2,17 @@
 //! systems of the MPC move (row-major, in place, allocation-free).
 
 /// Cholesky `M = L L'` of a row-major `n x n` matrix, `L` in the lower triangle; a
-/// pivot below `1e-15` of the largest diagonal entry is reported as `(row, pivot)`.
+/// pivot below `1e-15` of its own diagonal entry (all but rounding of that row cancelled)
+/// is reported as `(row, pivot)`. Relative to its own row, so that a block of very
+/// different scale (a slack's penalty) does not make a well-posed row look singular.
 pub fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), (usize, f64)> {
-    let scale = (0..n).map(|i| m[i * n + i].abs()).fold(0.0, f64::max);
     for j in 0..n {
-        let mut d = m[j * n + j];
+        let diagonal = m[j * n + j];
+        let mut d = diagonal;
         for k in 0..j {
             d -= m[j * n + k] * m[j * n + k];
         }
-        if d.is_nan() || d <= scale * 1e-15 {
+        if d.is_nan() || d <= diagonal.abs() * 1e-15 {
             return Err((j, d));
         }
         let d = d.sqrt();

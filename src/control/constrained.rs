@@ -12,6 +12,7 @@
 //! limits.
 
 use super::output_constraint::OutputConstraint;
+use super::prediction::PredictionSink;
 use super::qp::{ActiveSetQp, QpError};
 use super::{ControlError, config_error};
 
@@ -246,34 +247,6 @@ impl ConstrainedMove {
         })
     }
 
-    /// The prediction instants of output constraint `c`, ascending.
-    pub fn instants(&self, c: usize) -> &[usize] {
-        &self.instants[c]
-    }
-
-    /// Set the rows of output constraint `c` at its `k`-th instant from the predicted
-    /// output `z = free + sum_i coefficients[i] dU_i`.
-    pub fn set_prediction(&mut self, c: usize, k: usize, free: f64, coefficients: &[f64]) {
-        let constraint = &self.constraints[c];
-        let per_instant = constraint.max.is_some() as usize + constraint.min.is_some() as usize;
-        let mut r = self.first_row[c] + k * per_instant;
-        let nv = self.nv;
-        if let Some(hi) = constraint.max {
-            self.a[r * nv..r * nv + self.nc].copy_from_slice(&coefficients[..self.nc]);
-            self.b[r] = hi - free;
-            r += 1;
-        }
-        if let Some(lo) = constraint.min {
-            for (a, m) in self.a[r * nv..r * nv + self.nc]
-                .iter_mut()
-                .zip(coefficients)
-            {
-                *a = -m;
-            }
-            self.b[r] = free - lo;
-        }
-    }
-
     /// Whether any constraint was binding at the last move.
     pub fn any_active(&self) -> bool {
         self.rows
@@ -362,6 +335,35 @@ impl ConstrainedMove {
                 self.instants[c][j]
             ),
             Row::Slack(c) => format!("the slack of `ampc.constraint[{c}]`"),
+        }
+    }
+}
+
+impl PredictionSink for ConstrainedMove {
+    fn instants(&self, c: usize) -> &[usize] {
+        &self.instants[c]
+    }
+
+    /// Set the rows of output constraint `c` at its `k`-th instant from the predicted
+    /// output `z = free + sum_i coefficients[i] dU_i`.
+    fn set_prediction(&mut self, c: usize, k: usize, free: f64, coefficients: &[f64]) {
+        let constraint = &self.constraints[c];
+        let per_instant = constraint.max.is_some() as usize + constraint.min.is_some() as usize;
+        let mut r = self.first_row[c] + k * per_instant;
+        let nv = self.nv;
+        if let Some(hi) = constraint.max {
+            self.a[r * nv..r * nv + self.nc].copy_from_slice(&coefficients[..self.nc]);
+            self.b[r] = hi - free;
+            r += 1;
+        }
+        if let Some(lo) = constraint.min {
+            for (a, m) in self.a[r * nv..r * nv + self.nc]
+                .iter_mut()
+                .zip(coefficients)
+            {
+                *a = -m;
+            }
+            self.b[r] = free - lo;
         }
     }
 }

@@ -16,9 +16,16 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::ControlError;
-use super::constrained::ConstrainedMove;
 use super::output_constraint::OutputConstraint;
 use crate::model::{FlexibleLink, MAX_STATES};
+
+/// Where predicted outputs go: the QP's rows (or a test's record).
+pub trait PredictionSink {
+    /// The prediction instants of constraint `c`, ascending.
+    fn instants(&self, c: usize) -> &[usize];
+    /// Constraint `c` at its `k`-th instant predicts `z = free + coefficients . dU`.
+    fn set_prediction(&mut self, c: usize, k: usize, free: f64, coefficients: &[f64]);
+}
 
 /// Workspace of the output prediction for `NX` states; sized once.
 #[derive(Debug, Clone)]
@@ -48,14 +55,19 @@ impl<const NX: usize> OutputPrediction<NX> {
                 .row(model, &mut row[..NX], &format!("constraint[{i}].output"))?;
             rows.push(SVector::from_column_slice(&row[..NX]));
         }
+        Ok(Self::from_rows(rows, nc, max_instant))
+    }
+
+    /// For outputs `z = e' x`, one `e` per constraint.
+    pub fn from_rows(rows: Vec<SVector<f64, NX>>, nc: usize, max_instant: usize) -> Self {
         let levels = (usize::BITS - max_instant.leading_zeros()) as usize;
-        Ok(OutputPrediction {
+        OutputPrediction {
             rows,
             powers: vec![SMatrix::zeros(); levels],
             sums: vec![SMatrix::zeros(); levels],
             window: vec![SVector::zeros(); nc + 1],
             coefficients: vec![0.0; nc],
-        })
+        }
     }
 
     /// Fill the output rows of `qp` for the model `(ad, bd)` linearized at the measured
@@ -66,7 +78,7 @@ impl<const NX: usize> OutputPrediction<NX> {
         bd: &SVector<f64, NX>,
         x: &SVector<f64, NX>,
         dx: &SVector<f64, NX>,
-        qp: &mut ConstrainedMove,
+        qp: &mut impl PredictionSink,
     ) {
         if let Some(first) = self.powers.first_mut() {
             *first = *ad;
@@ -109,6 +121,88 @@ impl<const NX: usize> OutputPrediction<NX> {
                     };
                 }
                 qp.set_prediction(c, k, now + l.dot(dx), &self.coefficients);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records every prediction.
+    struct Record {
+        instants: Vec<Vec<usize>>,
+        got: Vec<(usize, usize, f64, Vec<f64>)>,
+    }
+
+    impl PredictionSink for Record {
+        fn instants(&self, c: usize) -> &[usize] {
+            &self.instants[c]
+        }
+        fn set_prediction(&mut self, c: usize, k: usize, free: f64, coefficients: &[f64]) {
+            self.got.push((c, k, free, coefficients.to_vec()));
+        }
+    }
+
+    /// The predicted output by brute force: simulate the increments sample by sample,
+    /// once with dU = 0 (the free response) and once per unit move.
+    fn simulate(
+        ad: &SMatrix<f64, 3, 3>,
+        bd: &SVector<f64, 3>,
+        e: &SVector<f64, 3>,
+        x: &SVector<f64, 3>,
+        dx: &SVector<f64, 3>,
+        du: &[f64],
+        j: usize,
+    ) -> f64 {
+        let (mut x, mut dx) = (*x, *dx);
+        for p in 0..j {
+            dx = ad * dx + bd * du.get(p).copied().unwrap_or(0.0);
+            x += dx;
+        }
+        e.dot(&x)
+    }
+
+    #[test]
+    fn prediction_equals_sample_by_sample_simulation() {
+        // A lightly damped oscillator plus an integrator (the structure of the link).
+        let ad = SMatrix::<f64, 3, 3>::new(0.99, 0.05, 0.0, -0.3, 0.97, 0.0, 0.01, 0.0, 1.0);
+        let bd = SVector::<f64, 3>::new(0.002, 0.04, 0.0001);
+        let rows = vec![
+            SVector::<f64, 3>::new(1.0, 0.0, 0.0),
+            SVector::<f64, 3>::new(0.3, -1.2, 0.7),
+        ];
+        let x = SVector::<f64, 3>::new(0.2, -0.1, 1.0);
+        let dx = SVector::<f64, 3>::new(0.01, 0.02, -0.003);
+        let nc = 3;
+        // Instants closer than nc, repeated bases, both ends, a large jump.
+        let instants = vec![vec![1, 2, 3, 4, 9, 10, 64, 65, 333, 1000], vec![2, 700]];
+        let mut prediction = OutputPrediction::from_rows(rows.clone(), nc, 1000);
+        let mut record = Record {
+            instants: instants.clone(),
+            got: Vec::new(),
+        };
+        prediction.predict(&ad, &bd, &x, &dx, &mut record);
+        assert_eq!(record.got.len(), 12);
+        for (c, k, free, coefficients) in &record.got {
+            let (e, j) = (&rows[*c], instants[*c][*k]);
+            let want_free = simulate(&ad, &bd, e, &x, &dx, &[], j);
+            // Doubling reorders sums of up to 1000 terms of size <= 1e2: 1e-11 relative.
+            let tol = 1e-11 * (1.0 + want_free.abs());
+            assert!(
+                (free - want_free).abs() < tol,
+                "c {c} j {j}: {free} vs {want_free}"
+            );
+            for i in 0..nc {
+                let mut unit = vec![0.0; nc];
+                unit[i] = 1.0;
+                let want = simulate(&ad, &bd, e, &x, &dx, &unit, j) - want_free;
+                let got = coefficients[i];
+                assert!(
+                    (got - want).abs() < 1e-11 * (1.0 + want.abs()),
+                    "c {c} j {j} move {i}: {got} vs {want}"
+                );
             }
         }
     }

@@ -58,6 +58,9 @@ pub struct ActiveSetQp {
     working: Vec<usize>,
     lambda: Vec<f64>,
     in_working: Vec<bool>,
+    /// Rows found in the span of the working set and satisfied to rounding: not added
+    /// (they would make it dependent) until the working set loses a row.
+    dependent: Vec<bool>,
     /// `H^-1 a_p` of the row being added, the primal direction and the dual one.
     hinv_ap: Vec<f64>,
     direction: Vec<f64>,
@@ -80,6 +83,7 @@ impl ActiveSetQp {
             working: Vec::with_capacity(n),
             lambda: Vec::with_capacity(n),
             in_working: vec![false; m],
+            dependent: vec![false; m],
             hinv_ap: vec![0.0; n],
             direction: vec![0.0; n],
             dual: vec![0.0; n],
@@ -133,6 +137,7 @@ impl ActiveSetQp {
         self.working.clear();
         self.lambda.clear();
         self.in_working.iter_mut().for_each(|w| *w = false);
+        self.dependent.iter_mut().for_each(|w| *w = false);
         self.multipliers.iter_mut().for_each(|v| *v = 0.0);
         let max_iterations = 10 * (n + m) + 10;
         // The row being added and its multiplier so far.
@@ -173,6 +178,16 @@ impl ActiveSetQp {
             }
             let step = full.min(partial);
             if step == f64::INFINITY {
+                // Row p is a combination of the working rows, which hold with equality:
+                // its violation is theirs, i.e. rounding, unless the rows contradict.
+                let size = row_p.iter().map(|v| v.abs()).sum::<f64>()
+                    * z.iter().fold(0.0f64, |acc, v| acc.max(v.abs()))
+                    + b[p].abs();
+                if violation <= 1e-9 * size {
+                    self.dependent[p] = true;
+                    adding = None;
+                    continue;
+                }
                 return Err(QpError::Infeasible { row: p });
             }
             if full < f64::INFINITY {
@@ -203,7 +218,7 @@ impl ActiveSetQp {
         let z_size = z.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         let mut worst: Option<(usize, f64)> = None;
         for i in 0..self.m {
-            if self.in_working[i] || b[i] == f64::INFINITY {
+            if self.in_working[i] || self.dependent[i] || b[i] == f64::INFINITY {
                 continue;
             }
             let row = &a[i * n..(i + 1) * n];
@@ -211,8 +226,9 @@ impl ActiveSetQp {
             let excess = dot(row, z) - b[i];
             // Rounding of the product a_i' z and of b_i.
             let tolerance = 4.0 * f64::EPSILON * (row_size * z_size + b[i].abs());
-            if excess > tolerance && row_size > 0.0 {
-                let scaled = excess / row_size;
+            if excess > tolerance {
+                // A zero row that fails cannot be mended by any z: it comes first.
+                let scaled = excess / row_size.max(f64::MIN_POSITIVE);
                 if worst.is_none_or(|(_, w)| scaled > w) {
                     worst = Some((i, scaled));
                 }
@@ -263,6 +279,7 @@ impl ActiveSetQp {
 
     fn leave(&mut self, j: usize) {
         let n = self.n;
+        self.dependent.iter_mut().for_each(|d| *d = false);
         self.in_working[self.working[j]] = false;
         self.working.remove(j);
         self.lambda.remove(j);
