@@ -68,11 +68,12 @@ fn slot<'a>(table: &'a mut toml::Table, path: &[String]) -> Option<&'a mut toml:
     Some(here)
 }
 
-const SHIPPED: [&str; 4] = [
+const SHIPPED: [&str; 5] = [
     PAPER_SCENARIOS[0].1,
     PAPER_SCENARIOS[1].1,
     PAPER_SCENARIOS[2].1,
     ROBUST_STISMC_SCENARIO,
+    include_str!("../scenarios/tip_constrained.toml"),
 ];
 
 /// Extra keys a mutation may add (valid and invalid).
