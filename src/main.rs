@@ -355,21 +355,21 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
         bar.inc((k - *done) as u64);
         *done = k;
     };
+    // Steps restart from 0 in the nominal twin's run.
     let mut done = 0;
-    let traj = scenario.run(&mut |k| tick(k, &mut done)).map_err(failed)?;
-    let nominal = if compare_nominal {
-        let mut done = 0;
-        Some(
-            scenario
-                .nominal()
-                .run(&mut |k| tick(k, &mut done))
-                .map_err(failed)?,
-        )
-    } else {
-        None
-    };
+    let outcome = flexlink::report::run::run_scenario(&scenario, compare_nominal, &mut |k| {
+        if k < done {
+            done = 0;
+        }
+        tick(k, &mut done)
+    })
+    .map_err(failed)?;
     bar.finish_and_clear();
-    let report = flexlink::report::run::RunReport::new(&scenario, &traj, nominal.as_ref());
+    let flexlink::report::run::RunOutcome {
+        trajectory: traj,
+        nominal,
+        report,
+    } = outcome;
     let name = flexlink::report::printable(&scenario.name);
     dir.write(
         "trajectory.csv",

@@ -1059,6 +1059,23 @@ pub fn read_scenario_text(path: &Path) -> Result<String, ScenarioError> {
     Ok(text)
 }
 
+/// Set the dotted `key` (`ampc.np`, `plant.beam.length_m`) of a scenario's TOML to
+/// `value`, creating tables on the way (as `--set` does); validation comes after.
+pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().unwrap_or(key);
+    let mut here = table;
+    for part in parts {
+        here = here
+            .entry(part)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{part}` is not a table"))?;
+    }
+    here.insert(last.to_string(), value);
+    Ok(())
+}
+
 /// Why a scenario run failed.
 #[derive(Debug, Error)]
 pub enum RunError {

@@ -46,16 +46,27 @@ fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec
     })
 }
 
+/// The state columns of `trajectory.csv`, in its order, as `(name, state index)`:
+/// `theta, q, theta_dot, q_dot` (the first mode), then the other modes and their rates.
+pub fn state_columns(plant: &FlexibleLink) -> Vec<(String, usize)> {
+    let p = plant.n_modes() + 1;
+    let names = plant.state_names();
+    let mut columns: Vec<(String, usize)> = ["theta", "q", "theta_dot", "q_dot"]
+        .into_iter()
+        .zip([0, 1, p, p + 1])
+        .map(|(n, i)| (n.to_string(), i))
+        .collect();
+    columns.extend((2..p).chain(p + 2..2 * p).map(|i| (names[i].clone(), i)));
+    columns
+}
+
 /// The closed-loop CSV: `t,theta,q,theta_dot,q_dot,u_nom,u_ism,u,disturbance,s`, then
 /// `tip_deflection,energy,slack` and, for more than one mode, the other modes' columns.
 pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8>, ReportError> {
-    let n_modes = plant.n_modes();
-    let p = n_modes + 1;
-    let names = plant.state_names();
-    let mut header: Vec<String> = ["t", "theta", "q", "theta_dot", "q_dot"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let states = state_columns(plant);
+    let (first, extra) = states.split_at(4);
+    let mut header = vec!["t".to_string()];
+    header.extend(first.iter().map(|(n, _)| n.clone()));
     header.extend(
         [
             "u_nom",
@@ -67,11 +78,9 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
             "energy",
             "slack",
         ]
-        .iter()
-        .map(|s| s.to_string()),
+        .map(String::from),
     );
-    let extra: Vec<usize> = (2..p).chain(p + 2..2 * p).collect();
-    header.extend(extra.iter().map(|&i| names[i].clone()));
+    header.extend(extra.iter().map(|(n, _)| n.clone()));
     // The estimate of theta, q_1 and their rates, in the model's layout.
     let pm = traj.n_estimate / 2;
     let estimated: Vec<usize> = if traj.n_estimate > 0 {
@@ -84,7 +93,8 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
     }
     let rows = (0..traj.len()).map(|k| {
         let x = traj.state(k);
-        let mut row = vec![traj.t[k], x[0], x[1], x[p], x[p + 1]];
+        let mut row = vec![traj.t[k]];
+        row.extend(first.iter().map(|&(_, i)| x[i]));
         row.extend([
             traj.u_nom[k],
             traj.u_ism[k],
@@ -95,7 +105,7 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
             traj.energy[k],
             traj.slack[k],
         ]);
-        row.extend(extra.iter().map(|&i| x[i]));
+        row.extend(extra.iter().map(|&(_, i)| x[i]));
         let e = &traj.estimates[k * traj.n_estimate..(k + 1) * traj.n_estimate];
         row.extend(estimated.iter().map(|&i| e[i]));
         row

@@ -6,7 +6,7 @@ use super::plot::{self, Figure, line};
 use super::{OutputDir, ReportError};
 use crate::control::gains::GainCheck;
 use crate::metrics::{Metrics, active_fraction, constraint_violation, max_abs_deviation};
-use crate::scenario::Scenario;
+use crate::scenario::{RunError, Scenario};
 use crate::sim::Trajectory;
 
 /// `metrics.json` of `flexlink run`.
@@ -59,6 +59,37 @@ impl RunReport {
             }),
         }
     }
+}
+
+/// A finished `run`: the trajectory, the nominal twin's if asked for, and the report.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The closed loop.
+    pub trajectory: Trajectory,
+    /// The nominal twin's closed loop (`--compare-nominal`).
+    pub nominal: Option<Trajectory>,
+    /// `metrics.json`.
+    pub report: RunReport,
+}
+
+/// Run `scenario` (and its nominal twin with `compare_nominal`); `progress` gets the
+/// steps done in each run. The one way the CLI and the bindings run a scenario.
+pub fn run_scenario(
+    scenario: &Scenario,
+    compare_nominal: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<RunOutcome, RunError> {
+    let trajectory = scenario.run(progress)?;
+    let nominal = match compare_nominal {
+        true => Some(scenario.nominal().run(progress)?),
+        false => None,
+    };
+    let report = RunReport::new(scenario, &trajectory, nominal.as_ref());
+    Ok(RunOutcome {
+        trajectory,
+        nominal,
+        report,
+    })
 }
 
 /// Figures of a single run: theta, q, torques and (with a sliding-mode layer) `s`.

@@ -35,6 +35,16 @@ pub enum StudyError {
         /// The validation error.
         reason: String,
     },
+    /// A shard of draws outside the study.
+    #[error("draws {start}..{end} are not a part of the study's 0..{samples}")]
+    Shard {
+        /// First draw.
+        start: usize,
+        /// One past the last draw.
+        end: usize,
+        /// The study's draws.
+        samples: usize,
+    },
     /// Too many runs.
     #[error("the study has {runs} runs, more than the limit {MAX_STUDY_RUNS}: {hint}")]
     TooLarge {
@@ -59,26 +69,11 @@ pub struct SweepPoint {
 /// One combination of values: `(key, value)` per axis.
 type GridPoint = Vec<(String, toml::Value)>;
 
-fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().unwrap_or(key);
-    let mut here = table;
-    for part in parts {
-        here = here
-            .entry(part)
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or_else(|| format!("`{part}` is not a table"))?;
-    }
-    here.insert(last.to_string(), value);
-    Ok(())
-}
-
 /// The scenario with the point's values set, validated.
 fn scenario_at(table: &toml::Table, point: &GridPoint) -> Result<Scenario, String> {
     let mut table = table.clone();
     for (k, v) in point {
-        set_key(&mut table, k, v.clone())?;
+        crate::scenario::set_dotted(&mut table, k, v.clone())?;
     }
     Scenario::from_table(table).map_err(|e| e.to_string())
 }
@@ -257,6 +252,27 @@ pub fn monte_carlo(
     seed: u64,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepPoint>, StudyError> {
+    monte_carlo_shard(scenarios, axes, samples, seed, 0..samples, tick)
+}
+
+/// The draws `draws` (a part of `0..samples`) of [`monte_carlo`], per scenario: the same
+/// points, the same values, whichever machine runs which shard. Concatenating the shards
+/// of a partition of `0..samples` gives `monte_carlo`'s table for one scenario.
+pub fn monte_carlo_shard(
+    scenarios: &[(String, String)],
+    axes: &[RandomAxis],
+    samples: usize,
+    seed: u64,
+    draws: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepPoint>, StudyError> {
+    if draws.start > draws.end || draws.end > samples {
+        return Err(StudyError::Shard {
+            start: draws.start,
+            end: draws.end,
+            samples,
+        });
+    }
     check_size(
         (scenarios.len() as u128).saturating_mul(samples as u128),
         "fewer --samples or scenarios",
@@ -282,8 +298,8 @@ pub fn monte_carlo(
             .map(|a| draw_kind(name, table, a))
             .collect::<Result<Vec<_>, _>>()?,
     };
-    let point_of = |i: usize| draw(axes, &kinds, seed, i as u64);
-    run_study(&frozen, samples, &point_of, tick)
+    let point_of = |i: usize| draw(axes, &kinds, seed, (draws.start + i) as u64);
+    run_study(&frozen, draws.len(), &point_of, tick)
 }
 
 /// Draw `index` of the study with `seed`.
@@ -306,6 +322,29 @@ fn draw(axes: &[RandomAxis], kinds: &[Draw], seed: u64, index: u64) -> GridPoint
 mod tests {
     use super::*;
     use crate::sweep::summary_markdown;
+
+    #[test]
+    fn shards_of_a_study_are_its_table() {
+        let scenario = vec![(
+            "s".to_string(),
+            "duration_s = 0.05\n[ampc]\nnp = 100\n".to_string(),
+        )];
+        let axes: Vec<RandomAxis> = vec![
+            "plant.rigid_inertia=0.12..0.14".parse().unwrap(),
+            "ampc.np=50..150".parse().unwrap(),
+        ];
+        let whole = monte_carlo(&scenario, &axes, 7, 3, &|| {}).unwrap();
+        let mut parts = Vec::new();
+        for range in [0..3, 3..3, 3..7] {
+            parts.extend(monte_carlo_shard(&scenario, &axes, 7, 3, range, &|| {}).unwrap());
+        }
+        let text = |p: &[SweepPoint]| String::from_utf8(crate::sweep::csv(p).unwrap()).unwrap();
+        assert_eq!(text(&whole), text(&parts));
+        assert!(matches!(
+            monte_carlo_shard(&scenario, &axes, 7, 3, 5..8, &|| {}),
+            Err(StudyError::Shard { .. })
+        ));
+    }
 
     #[test]
     fn monte_carlo_is_reproducible_and_stays_in_range() {
