@@ -675,6 +675,12 @@ impl Scenario {
         Scenario::from_file_spec(file)
     }
 
+    /// Parse TOML text into a table (not yet validated), with the errors of
+    /// [`Scenario::from_toml_str`].
+    pub fn parse_table(text: &str) -> Result<toml::Table, ScenarioError> {
+        toml::from_str(text).map_err(parse_error)
+    }
+
     /// Validate a scenario given as a parsed TOML table (used by sweeps).
     pub fn from_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = table

@@ -1,0 +1,96 @@
+"""flexlink: robust predictive control of a flexible manipulator, from Python.
+
+The plant (a nonlinear flexible link, assumed modes), the paper's controller (adaptive MPC
+with in-loop linearization, plus a super-twisting integral sliding-mode layer and an
+optional EKF) and its studies, computed by flexlink's Rust core: the same code, schema
+and errors as the ``flexlink`` command line.
+
+    >>> import flexlink
+    >>> scn = flexlink.Scenario.from_toml("scenarios/paper_case3.toml")
+    >>> res = scn.run()
+    >>> res.metrics["settling_time_s"]
+"""
+
+from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__
+from ._core import montecarlo_csv as _montecarlo_csv
+
+__all__ = [
+    "Controller",
+    "Plant",
+    "RunError",
+    "RunResult",
+    "Scenario",
+    "montecarlo",
+    "__version__",
+]
+
+
+def _axes(vary):
+    if not isinstance(vary, dict) or not vary:
+        raise ValueError("`vary` must be a non-empty dict {key: (lo, hi)}")
+    axes = []
+    for key, bounds in vary.items():
+        if not isinstance(key, str):
+            raise ValueError(f"`vary` keys are dotted scenario keys (str), got {key!r}")
+        try:
+            lo, hi = (float(b) for b in bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f"`vary[{key!r}]` must be a pair (lo, hi) of numbers") from None
+        axes.append((key, lo, hi))
+    return axes
+
+
+def _shards(samples, n):
+    """`n` contiguous, non-empty ranges covering 0..samples."""
+    n = max(1, min(n, samples))
+    bounds = [samples * i // n for i in range(n + 1)]
+    return [(bounds[i], bounds[i + 1]) for i in range(n)]
+
+
+def _frame(csv_text):
+    import io
+
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ImportError("flexlink.montecarlo returns a pandas DataFrame: pip install pandas") from None
+    # Exactly the floats the Rust core wrote: round-trip parsing (the default from
+    # pandas 3 on, which deprecates the argument).
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    return pd.read_csv(io.StringIO(csv_text), **exact)
+
+
+def montecarlo(scn, vary, samples=200, seed=1, client=None, shards=None):
+    """A Monte Carlo robustness study of `scn`, one row per draw, the columns of
+    ``flexlink montecarlo``'s ``montecarlo.csv``, as a pandas DataFrame.
+
+    `vary` maps dotted scenario keys to ranges, e.g. ``{"plant.rigid_inertia": (0.12,
+    0.14)}``; each draw sets every key uniformly in its range (integer keys as
+    integers) on the true plant while the controller's model stays nominal. Draw ``i``
+    comes from its own random stream of `seed`, so the table does not depend on where
+    or in which order draws run.
+
+    ``client=None`` runs locally in parallel (all cores). With a
+    ``dask.distributed.Client`` the draws run as tasks on that cluster, in `shards`
+    contiguous parts (default: 4 per worker), and the table is identical, bit for bit,
+    to the local one.
+    """
+    if not isinstance(scn, Scenario):
+        raise TypeError("`scn` must be a flexlink.Scenario")
+    axes = _axes(vary)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise ValueError(f"`samples` must be a positive int, got {samples!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise ValueError(f"`seed` must be an int in [0, 2**64), got {seed!r}")
+    args = (scn.name, scn.to_toml(), axes, samples, seed)
+    if client is None:
+        return _frame(_montecarlo_csv(*args, 0, samples))
+    if shards is None:
+        workers = len(client.scheduler_info().get("workers", {})) or 1
+        shards = 4 * workers
+    parts = _shards(samples, int(shards))
+    futures = [client.submit(_montecarlo_csv, *args, lo, hi, pure=False) for lo, hi in parts]
+    texts = client.gather(futures)
+    header, _, _ = texts[0].partition("\n")
+    body = "".join(t.partition("\n")[2] for t in texts)
+    return _frame(header + "\n" + body)

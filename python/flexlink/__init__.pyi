@@ -1,0 +1,123 @@
+"""Type stubs of flexlink (the Rust core's Python bindings)."""
+
+import os
+from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = Union[npt.NDArray[np.float64], Sequence[float]]
+
+class RunError(RuntimeError):
+    """A run that started but failed."""
+
+    t_s: Optional[float]
+    """The simulated time of the failure (s), if known."""
+    reason: str
+
+class Scenario:
+    """A validated scenario: the CLI's TOML schema, validation and errors."""
+
+    @staticmethod
+    def from_toml(path_or_toml_text: Union[str, os.PathLike[str]]) -> "Scenario":
+        """From a TOML file or TOML text; ValueError naming the field if invalid."""
+    def set(self, key: str, value: Any) -> "Scenario":
+        """A new scenario with the dotted key (as ``--set``) set to value, validated."""
+    def run(self, compare_nominal: bool = False) -> "RunResult":
+        """Run the closed loop (GIL released); RunError if it fails."""
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def step_s(self) -> float: ...
+    @property
+    def duration_s(self) -> float: ...
+    @property
+    def n_steps(self) -> int: ...
+    @property
+    def initial_state(self) -> list[float]: ...
+
+class RunResult:
+    """A finished run: float64 arrays, one entry per sample."""
+
+    @property
+    def t(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def theta(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def q(self) -> npt.NDArray[np.float64]:
+        """The first modal coordinate."""
+    @property
+    def u(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def u_nom(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def u_ism(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def s(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def disturbance(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def tip_deflection(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def energy(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def slack(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def states(self) -> npt.NDArray[np.float64]:
+        """samples x states, columns as trajectory.csv (see state_names)."""
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The keys and values of metrics.json."""
+    @property
+    def nominal(self) -> Optional["RunResult"]: ...
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame (needs pandas)."""
+    def __len__(self) -> int: ...
+
+class Plant:
+    """The nonlinear flexible link, x_dot = f(x) + g(x) u."""
+
+    @staticmethod
+    def from_scenario(scenario: Scenario, model: bool = False) -> "Plant": ...
+    @staticmethod
+    def paper(damping_ratio: float = 0.045) -> "Plant": ...
+    @property
+    def n_states(self) -> int: ...
+    @property
+    def n_modes(self) -> int: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    def dynamics(self, x: ArrayLike, u: float) -> npt.NDArray[np.float64]: ...
+    def linearize(
+        self, x: ArrayLike, u: float
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(A, B): A is n x n, B is n x 1."""
+    def energy(self, x: ArrayLike) -> float: ...
+    def tip_deflection(self, x: ArrayLike) -> float: ...
+
+class Controller:
+    """A scenario's controller stack, for the user's own loop or rig."""
+
+    @staticmethod
+    def from_scenario(scenario: Scenario) -> "Controller": ...
+    def step(self, t: float, x: ArrayLike) -> float:
+        """The torque for the sample starting at t, from the state measured at t."""
+    @property
+    def last_command(self) -> dict[str, Any]:
+        """u_nom, u_ism, s, slack, constraint_active of the last step."""
+    def reset(self) -> None: ...
+
+def montecarlo(
+    scn: Scenario,
+    vary: Mapping[str, Tuple[float, float]],
+    samples: int = 200,
+    seed: int = 1,
+    client: Any = None,
+    shards: Optional[int] = None,
+) -> Any:
+    """A pandas DataFrame, one row per draw, the columns of montecarlo.csv."""

@@ -1,0 +1,55 @@
+//! Arrays in: shape and finiteness checked, so that a wrong call is a `ValueError`
+//! naming the argument, never a crash.
+
+use numpy::{PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A vector of `n` finite floats from a numpy array or any sequence of numbers.
+pub fn vector(arg: &str, value: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = match value.extract::<PyReadonlyArray1<'_, f64>>() {
+        Ok(array) => match array.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => array.as_array().iter().copied().collect(),
+        },
+        Err(_) => {
+            if let Ok(array) = value.cast::<numpy::PyUntypedArray>()
+                && array.ndim() != 1
+            {
+                return Err(PyValueError::new_err(format!(
+                    "`{arg}` must be 1-D with {n} entries ({what}), got shape {:?}",
+                    array.shape()
+                )));
+            }
+            value.extract::<Vec<f64>>().map_err(|_| {
+                PyValueError::new_err(format!(
+                    "`{arg}` must be a sequence of {n} numbers ({what})"
+                ))
+            })?
+        }
+    };
+    if v.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "`{arg}` must have {n} entries ({what}), got {}",
+            v.len()
+        )));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "`{arg}[{i}]` is not finite ({:?})",
+            v[i]
+        )));
+    }
+    Ok(v)
+}
+
+/// A finite float argument.
+pub fn finite(arg: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "`{arg}` must be finite, got {v:?}"
+        )))
+    }
+}

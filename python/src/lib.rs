@@ -1,0 +1,27 @@
+//! `flexlink._core`: the Python skin of the flexlink core. Every function here converts
+//! its arguments, delegates to the core library and converts the answer back; the
+//! physics, the control and the studies live in the `flexlink` crate only.
+
+mod arrays;
+mod bench;
+mod controller;
+mod errors;
+mod plant;
+mod result;
+mod scenario;
+mod study;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<result::PyRunResult>()?;
+    m.add_class::<plant::PyPlant>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add("RunError", m.py().get_type::<errors::RunError>())?;
+    m.add_function(wrap_pyfunction!(study::montecarlo_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::time_steps_ns, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

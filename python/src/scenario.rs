@@ -1,0 +1,164 @@
+//! `flexlink.Scenario`: a validated scenario and the TOML it came from (for `set`).
+
+use std::path::PathBuf;
+
+use flexlink::scenario::{Scenario, read_scenario_text, set_dotted};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+use crate::errors::{invalid, run_failed};
+use crate::result::PyRunResult;
+
+/// A scenario: the same TOML schema, validation and errors as the command line.
+#[pyclass(name = "Scenario", module = "flexlink", frozen)]
+pub struct PyScenario {
+    pub table: toml::Table,
+    pub inner: Scenario,
+}
+
+impl PyScenario {
+    fn from_table(table: toml::Table) -> PyResult<Self> {
+        let inner = Scenario::from_table(table.clone()).map_err(invalid)?;
+        Ok(PyScenario { table, inner })
+    }
+
+    /// The scenario as TOML text (what `to_toml` returns and studies ship to workers).
+    pub fn text(&self) -> String {
+        toml::to_string(&self.table).unwrap_or_default()
+    }
+}
+
+/// A Python value as a TOML value (bool, int, float, str, and lists or dicts of them).
+fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "`{key}`: {} is not a TOML value (use bool, int, float, str, list or dict)",
+            v.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        Ok(toml::Value::Boolean(v.extract()?))
+    } else if v.is_instance_of::<PyInt>() {
+        Ok(toml::Value::Integer(v.extract().map_err(|_| {
+            PyValueError::new_err(format!("`{key}`: integer out of range"))
+        })?))
+    } else if v.is_instance_of::<PyFloat>() {
+        Ok(toml::Value::Float(v.extract()?))
+    } else if v.is_instance_of::<PyString>() {
+        Ok(toml::Value::String(v.extract()?))
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract()?;
+        Ok(toml::Value::Array(
+            items
+                .iter()
+                .map(|item| toml_value(key, item))
+                .collect::<PyResult<_>>()?,
+        ))
+    } else if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, item) in d.iter() {
+            let k: String = k.extract().map_err(|_| bad())?;
+            t.insert(k, toml_value(key, &item)?);
+        }
+        Ok(toml::Value::Table(t))
+    } else if let Ok(x) = v.extract::<f64>() {
+        // numpy scalars and other numbers.
+        Ok(toml::Value::Float(x))
+    } else {
+        Err(bad())
+    }
+}
+
+#[pymethods]
+impl PyScenario {
+    /// A scenario from a TOML file (a path, `str` or `os.PathLike`) or from TOML text.
+    /// Raises `ValueError` naming the field, as `flexlink check` does.
+    #[staticmethod]
+    fn from_toml(path_or_toml_text: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = if let Ok(path) = path_or_toml_text.extract::<PathBuf>()
+            && (!path_or_toml_text.is_instance_of::<PyString>() || looks_like_path(&path))
+        {
+            read_scenario_text(&path).map_err(invalid)?
+        } else {
+            path_or_toml_text
+                .extract()
+                .map_err(|_| PyValueError::new_err("from_toml takes a path or TOML text (str)"))?
+        };
+        let table = Scenario::parse_table(&text).map_err(invalid)?;
+        Self::from_table(table)
+    }
+
+    /// A new scenario with the dotted `key` (as in `--set`, e.g. `"ampc.np"`) set to
+    /// `value`, validated.
+    fn set(&self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let mut table = self.table.clone();
+        set_dotted(&mut table, key, toml_value(key, value)?)
+            .map_err(|reason| PyValueError::new_err(format!("`{key}`: {reason}")))?;
+        Self::from_table(table)
+    }
+
+    /// Run the closed loop (and the nominal twin with `compare_nominal`); releases the
+    /// GIL while it runs. Raises `flexlink.RunError` if the run fails.
+    #[pyo3(signature = (compare_nominal = false))]
+    fn run(&self, py: Python<'_>, compare_nominal: bool) -> PyResult<PyRunResult> {
+        let scenario = &self.inner;
+        let outcome = py
+            .detach(|| flexlink::report::run::run_scenario(scenario, compare_nominal, &mut |_| {}));
+        match outcome {
+            Ok(o) => PyRunResult::new(&self.inner, o),
+            Err(e) => Err(run_failed(py, &e)),
+        }
+    }
+
+    /// The scenario's TOML text.
+    fn to_toml(&self) -> String {
+        self.text()
+    }
+
+    /// The scenario's `name`.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    /// Integration step = control sample time (s).
+    #[getter]
+    fn step_s(&self) -> f64 {
+        self.inner.settings.step_s
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.inner.settings.duration_s
+    }
+
+    /// Number of steps of a run.
+    #[getter]
+    fn n_steps(&self) -> usize {
+        self.inner.settings.n_steps()
+    }
+
+    /// The plant's initial state.
+    #[getter]
+    fn initial_state(&self) -> Vec<f64> {
+        self.inner.initial_state.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario(name={:?}, {} s in steps of {} s)",
+            self.inner.name, self.inner.settings.duration_s, self.inner.settings.step_s
+        )
+    }
+}
+
+/// A `str` argument is a path when it names an existing file or has no TOML in it.
+fn looks_like_path(path: &std::path::Path) -> bool {
+    let s = path.to_string_lossy();
+    path.is_file() || !(s.contains('=') || s.contains('\n') || s.contains('['))
+}

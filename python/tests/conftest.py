@@ -1,0 +1,19 @@
+"""Shared fixtures: the repository, the CLI binary the tests compare against."""
+
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """`flexlink` as built by `cargo build --release` (or FLEXLINK_BIN)."""
+    path = pathlib.Path(os.environ.get("FLEXLINK_BIN", REPO / "target" / "release" / "flexlink"))
+    if not path.exists():
+        subprocess.run(["cargo", "build", "--release"], cwd=REPO, check=True)
+    return str(path)
