@@ -129,7 +129,7 @@ fn a_soft_tip_bound_is_logged_in_the_csv_the_metrics_and_a_figure() {
         worst_tip = worst_tip.max(v[tip].abs() - 0.05);
     }
     // The metric is the plant's excess over the bound, recomputed here from the CSV
-    // (printed with 10 significant digits).
+    // (printed exactly: shortest round-trip text).
     let reported = violation[0].as_f64().unwrap();
     assert!(
         (reported - worst_tip.max(0.0)).abs() < 1e-9,

@@ -36,9 +36,17 @@ fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec
     };
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header).map_err(encode)?;
+    // Shortest text that reads back to the same f64 (`{:?}`), into one reused buffer:
+    // exact, and no String per field.
+    let mut field = String::new();
     for row in rows {
-        w.write_record(row.iter().map(|v| format!("{v:.9e}")))
-            .map_err(encode)?;
+        for v in &row {
+            use std::fmt::Write;
+            field.clear();
+            let _ = write!(field, "{v:?}");
+            w.write_field(&field).map_err(encode)?;
+        }
+        w.write_record(None::<&[u8]>).map_err(encode)?;
     }
     w.into_inner().map_err(|e| ReportError::Encode {
         path: "csv".to_string(),

@@ -1,0 +1,325 @@
+//! One FMU instance: its variables' values, its lifecycle, and the plant or controller
+//! it runs. Everything here is safe Rust; [`crate::api`] only converts C arguments.
+
+use flexlink::control::{Command, Controller};
+use flexlink::model::{FlexibleLink, LinkCoefficients};
+use flexlink::scenario::{Scenario, set_dotted};
+use flexlink::sim::integrator::Rk4;
+
+use crate::ffi::Log;
+use crate::variables::{Causality, Coefficient, CommandPart, Role, Unit, Variable, variables};
+
+/// Where an instance is in the FMI 2.0 co-simulation state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// After `fmi2Instantiate` or `fmi2Reset`: parameters may be set.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    Initialization,
+    /// Stepping.
+    Stepping,
+    /// After `fmi2Terminate`.
+    Terminated,
+    /// After an error: only reset, terminate or free.
+    Failed,
+}
+
+/// Why a call is refused; logged and returned as `fmi2Error`.
+pub type Refusal = String;
+
+struct PlantRun {
+    link: FlexibleLink,
+    x: Vec<f64>,
+    rk: Rk4,
+    step_s: f64,
+}
+
+struct ControllerRun {
+    stack: Box<dyn Controller + Send>,
+    step_s: f64,
+    n_states: usize,
+}
+
+enum Run {
+    None,
+    Plant(Box<PlantRun>),
+    Controller(ControllerRun),
+}
+
+/// An FMU instance.
+pub struct Instance {
+    /// The unit it is.
+    pub unit: Unit,
+    /// Messages to the importer.
+    pub log: Log,
+    /// The phase of the lifecycle.
+    pub phase: Phase,
+    table: toml::Table,
+    scenario: Scenario,
+    vars: Vec<Variable>,
+    values: Vec<f64>,
+    time: f64,
+    run: Run,
+}
+
+impl Instance {
+    /// An instance of `unit` for the packaged scenario `scenario_text`.
+    pub fn new(unit: Unit, scenario_text: &str, log: Log) -> Result<Instance, Refusal> {
+        let table = Scenario::parse_table(scenario_text)
+            .map_err(|e| format!("resources/scenario.toml: {e}"))?;
+        let scenario = Scenario::from_table(table.clone())
+            .map_err(|e| format!("resources/scenario.toml: {e}"))?;
+        let vars = variables(unit, &scenario);
+        let values = vars.iter().map(|v| v.start).collect();
+        Ok(Instance {
+            unit,
+            log,
+            phase: Phase::Instantiated,
+            table,
+            scenario,
+            vars,
+            values,
+            time: 0.0,
+            run: Run::None,
+        })
+    }
+
+    /// Back to the state after instantiation (`fmi2Reset`).
+    pub fn reset(&mut self) {
+        self.values = self.vars.iter().map(|v| v.start).collect();
+        self.run = Run::None;
+        self.time = 0.0;
+        self.phase = Phase::Instantiated;
+    }
+
+    fn variable(&self, vr: u32, integer: bool) -> Result<&Variable, Refusal> {
+        let v = self
+            .vars
+            .get(vr as usize)
+            .ok_or_else(|| format!("unknown value reference {vr}"))?;
+        if v.integer != integer {
+            let kind = if v.integer { "Integer" } else { "Real" };
+            return Err(format!(
+                "`{}` (value reference {vr}) is a {kind} variable",
+                v.name
+            ));
+        }
+        Ok(v)
+    }
+
+    /// `fmi2GetReal` / `fmi2GetInteger` (as f64) of one variable.
+    pub fn get(&self, vr: u32, integer: bool) -> Result<f64, Refusal> {
+        self.variable(vr, integer)?;
+        Ok(self.values[vr as usize])
+    }
+
+    /// `fmi2SetReal` / `fmi2SetInteger` of one variable.
+    pub fn set(&mut self, vr: u32, integer: bool, value: f64) -> Result<(), Refusal> {
+        let v = self.variable(vr, integer)?;
+        if !value.is_finite() {
+            return Err(format!("`{}` must be finite, got {value:?}", v.name));
+        }
+        match v.causality {
+            Causality::Output => {
+                return Err(format!("`{}` is an output: it cannot be set", v.name));
+            }
+            Causality::Parameter
+                if self.phase != Phase::Instantiated && self.phase != Phase::Initialization =>
+            {
+                return Err(format!(
+                    "`{}` is a fixed parameter: set it before initialization ends",
+                    v.name
+                ));
+            }
+            _ => {}
+        }
+        self.values[vr as usize] = value;
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`: build the plant or the controller from the
+    /// parameters, and compute the initial outputs.
+    pub fn initialize(&mut self) -> Result<(), Refusal> {
+        self.run = match self.unit {
+            Unit::Plant => Run::Plant(Box::new(self.build_plant()?)),
+            Unit::Controller => Run::Controller(self.build_controller()?),
+        };
+        if let Run::Plant(p) = &self.run {
+            let x = p.x.clone();
+            self.write_plant_outputs(&x);
+        }
+        self.time = 0.0;
+        Ok(())
+    }
+
+    fn build_plant(&self) -> Result<PlantRun, Refusal> {
+        let mut c: LinkCoefficients = self.scenario.plant.coefficients().clone();
+        let n = self.scenario.plant.n_states();
+        let mut x = vec![0.0; n];
+        let mut step_s = self.scenario.settings.step_s;
+        for (v, &value) in self.vars.iter().zip(&self.values) {
+            match v.role {
+                Role::Coefficient(k) => match k {
+                    Coefficient::RigidInertia => c.rigid_inertia = value,
+                    Coefficient::ViscousFriction => c.viscous_friction = value,
+                    Coefficient::Coupling(i) => c.modes[i].coupling = value,
+                    Coefficient::ModalMass(i) => c.modes[i].modal_mass = value,
+                    Coefficient::Stiffness(i) => c.modes[i].stiffness = value,
+                    Coefficient::DampingRatio(i) => c.modes[i].damping_ratio = value,
+                    Coefficient::TipMass => c.payload.mass_kg = value,
+                    Coefficient::TipInertia => c.payload.inertia_kg_m2 = value,
+                },
+                Role::InitialState(i) => x[i] = value,
+                Role::StepSize => step_s = value,
+                _ => {}
+            }
+        }
+        if !(step_s > 0.0 && step_s <= flexlink::scenario::MAX_STEP_S) {
+            return Err(format!(
+                "parameter `step_s` must be in (0, {}] s, got {step_s:?}",
+                flexlink::scenario::MAX_STEP_S
+            ));
+        }
+        let link = FlexibleLink::new(c).map_err(|e| format!("plant parameters: {e}"))?;
+        Ok(PlantRun {
+            rk: Rk4::new(n),
+            link,
+            x,
+            step_s,
+        })
+    }
+
+    fn build_controller(&self) -> Result<ControllerRun, Refusal> {
+        let mut table = self.table.clone();
+        let mut weights = self.scenario.ampc.q_weights;
+        for (v, &value) in self.vars.iter().zip(&self.values) {
+            if let Role::Tuning { key, entry } = &v.role {
+                match entry {
+                    Some(i) => weights[*i] = value,
+                    None => {
+                        let toml_value = if v.integer {
+                            toml::Value::Integer(value as i64)
+                        } else {
+                            toml::Value::Float(value)
+                        };
+                        set_dotted(&mut table, key, toml_value)?;
+                    }
+                }
+            }
+        }
+        set_dotted(
+            &mut table,
+            "ampc.q_weights",
+            toml::Value::Array(weights.iter().map(|w| toml::Value::Float(*w)).collect()),
+        )?;
+        let scenario =
+            Scenario::from_table(table).map_err(|e| format!("controller parameters: {e}"))?;
+        let stack = scenario
+            .controller()
+            .map_err(|e| format!("controller parameters: {e}"))?;
+        Ok(ControllerRun {
+            stack,
+            step_s: scenario.settings.step_s,
+            n_states: scenario.plant.n_states(),
+        })
+    }
+
+    fn write_plant_outputs(&mut self, x: &[f64]) {
+        let Run::Plant(p) = &self.run else { return };
+        let (tip, energy) = (p.link.tip_deflection(x), p.link.energy(x));
+        for (v, value) in self.vars.iter().zip(self.values.iter_mut()) {
+            match v.role {
+                Role::State(i) => *value = x[i],
+                Role::TipDeflection => *value = tip,
+                Role::Energy => *value = energy,
+                _ => {}
+            }
+        }
+    }
+
+    fn write_command(&mut self, c: &Command) {
+        for (v, value) in self.vars.iter().zip(self.values.iter_mut()) {
+            if let Role::Command(part) = v.role {
+                *value = match part {
+                    CommandPart::Torque => c.torque(),
+                    CommandPart::Nominal => c.u_nom,
+                    CommandPart::SlidingMode => c.u_ism,
+                    CommandPart::Surface => c.s,
+                    CommandPart::Slack => c.slack,
+                };
+            }
+        }
+    }
+
+    /// `fmi2DoStep(t, h)`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Refusal> {
+        if !(t.is_finite() && h.is_finite() && h > 0.0) {
+            return Err(format!(
+                "doStep needs a finite time and a positive step, got t = {t:?}, h = {h:?}"
+            ));
+        }
+        let inputs: Vec<(Role, f64)> = self
+            .vars
+            .iter()
+            .zip(&self.values)
+            .filter(|(v, _)| v.causality == Causality::Input)
+            .map(|(v, x)| (v.role.clone(), *x))
+            .collect();
+        match &mut self.run {
+            Run::None => return Err("doStep before initialization".to_string()),
+            Run::Plant(p) => {
+                let tau = inputs
+                    .iter()
+                    .find(|(r, _)| *r == Role::Torque)
+                    .map_or(0.0, |(_, v)| *v);
+                // Substeps of at most step_s: one RK4 step when h = step_s, as `run`.
+                let n = ((h / p.step_s) * (1.0 - 1e-12)).ceil().max(1.0);
+                if n > 1e7 {
+                    return Err(format!(
+                        "a step of {h:?} s would take {n:e} substeps of step_s = {:?} s",
+                        p.step_s
+                    ));
+                }
+                let dt = h / n;
+                let link = &p.link;
+                for _ in 0..n as usize {
+                    p.rk.step(&mut p.x, dt, |state, dot| link.dynamics(state, tau, dot))
+                        .map_err(|e| format!("plant at t = {t}: {e}"))?;
+                }
+                if let Some(i) = p.x.iter().position(|v| !v.is_finite()) {
+                    return Err(format!(
+                        "the plant's state entry {i} went non-finite at t = {t}"
+                    ));
+                }
+                let x = p.x.clone();
+                self.write_plant_outputs(&x);
+            }
+            Run::Controller(c) => {
+                if (h - c.step_s).abs() > 1e-9 * c.step_s {
+                    return Err(format!(
+                        "the controller is sampled: the communication step must be the scenario's step_s = {:?} s, got {h:?} s",
+                        c.step_s
+                    ));
+                }
+                let mut x = vec![0.0; c.n_states];
+                for (role, value) in &inputs {
+                    if let Role::State(i) = role {
+                        x[*i] = *value;
+                    }
+                }
+                let command = c
+                    .stack
+                    .control(t, &x)
+                    .map_err(|e| format!("controller at t = {t}: {e}"))?;
+                self.write_command(&command);
+            }
+        }
+        self.time = t + h;
+        Ok(())
+    }
+
+    /// The time reached by the last step.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
