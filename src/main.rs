@@ -273,76 +273,7 @@ fn cmd_check(path: &Path) -> Result<(), Failure> {
         "scenario `{}` is valid",
         flexlink::report::printable(&scenario.name)
     )?;
-    let s = &scenario.settings;
-    say!(
-        "  simulation: {} s in steps of {} s ({} steps), divergence bound {}",
-        s.duration_s,
-        s.step_s,
-        s.n_steps(),
-        s.divergence_bound
-    )?;
-    say!("  plant: {}", scenario.plant.describe())?;
-    if scenario.model == scenario.plant {
-        say!("  model: identical to the plant")?;
-    } else {
-        say!("  model: {}", scenario.model.describe())?;
-    }
-    let a = &scenario.ampc;
-    say!(
-        "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {:?} discretization, {:?} horizon, \
-         reference theta = {} rad, q = {}",
-        a.np,
-        a.nc,
-        a.q_weights,
-        a.r_weights,
-        a.discretization,
-        a.horizon,
-        a.reference[0],
-        a.reference[1]
-    )?;
-    say!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1])?;
-    if !a.constraints.is_empty() {
-        say!("  input limits: {}", a.constraints.describe())?;
-    }
-    for (i, c) in a.output_constraints.iter().enumerate() {
-        let instants = c.resolve_instants(a.np);
-        let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
-        let more = if instants.len() > 4 { ", ..." } else { "" };
-        let kind = if c.soft {
-            format!(
-                "soft, penalty {:e}",
-                c.penalty.unwrap_or(a.default_slack_penalty())
-            )
-        } else {
-            "hard".to_string()
-        };
-        say!(
-            "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
-            c.describe(),
-            instants.len(),
-            shown.join(", "),
-            instants.last().copied().unwrap_or(0),
-        )?;
-    }
-    match &scenario.ism {
-        Some(ism) => say!("  sliding-mode layer: {:?}, F = {:?}", ism.law, ism.f)?,
-        None => say!("  sliding-mode layer: none")?,
-    }
-    if let Some(e) = &scenario.estimator {
-        say!(
-            "  estimator: EKF, encoder noise {} rad, tip sensor noise {} m, torque process noise {} N m, seed {}",
-            e.theta_noise_rad,
-            e.tip_noise_m,
-            e.torque_noise_nm,
-            e.seed
-        )?;
-    }
-    if scenario.disturbances.is_empty() {
-        say!("  disturbances: none")?;
-    }
-    for d in &scenario.disturbances {
-        say!("  disturbance: {d:?}")?;
-    }
+    emit(&flexlink::report::describe::resolved(&scenario))?;
     Ok(())
 }
 

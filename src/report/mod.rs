@@ -5,6 +5,7 @@
 
 pub mod output_dir;
 pub mod plot;
+pub mod describe;
 pub mod run;
 
 pub use output_dir::OutputDir;

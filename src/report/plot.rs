@@ -1,8 +1,10 @@
-//! Time-series figures, each written as SVG and PNG.
+//! Time-series figures: drawn once as SVG, and the PNG rasterized from that SVG (resvg,
+//! with the embedded font) at twice its size, so that the two are the same picture.
 
-use std::sync::Once;
+use std::sync::{Arc, Once, OnceLock};
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::{OutputDir, ReportError};
@@ -46,6 +48,12 @@ pub fn line<'a>(label: &str, t: &'a [f64], y: &'a [f64], color: usize, dashed: b
 }
 
 const SIZE: (u32, u32) = (960, 540);
+/// The PNG's scale: 1920 x 1080 pixels, enough for print.
+pub const PNG_SCALE: f32 = 2.0;
+/// Height of the legend band below the plot, per row of entries.
+const LEGEND_ROW: u32 = 26;
+/// Legend entries per row.
+const LEGEND_PER_ROW: usize = 4;
 /// At most this many min/max buckets per series: the drawn envelope of a chattering
 /// signal is kept, the file size is not proportional to the run length.
 const BUCKETS: usize = 2000;
@@ -109,77 +117,58 @@ fn range(fig: &Figure) -> ((f64, f64), (f64, f64)) {
     ((t.0, t.1.max(t.0 + 1e-9)), (y.0 - pad, y.1 + pad))
 }
 
-/// The corner whose legend-sized box covers the fewest data points, so that the
-/// legend hides as little as possible.
-fn emptiest_corner(
-    series: &[Vec<(f64, f64)>],
-    (t0, t1): (f64, f64),
-    (y0, y1): (f64, f64),
-    entries: usize,
-) -> (SeriesLabelPosition, usize) {
-    let width = 0.45 * (t1 - t0);
-    let height = legend_fraction(entries) * (y1 - y0);
-    let corners = [
-        (
-            SeriesLabelPosition::UpperRight,
-            (t1 - width, t1),
-            (y1 - height, y1),
-        ),
-        (
-            SeriesLabelPosition::LowerRight,
-            (t1 - width, t1),
-            (y0, y0 + height),
-        ),
-        (
-            SeriesLabelPosition::UpperLeft,
-            (t0, t0 + width),
-            (y1 - height, y1),
-        ),
-        (
-            SeriesLabelPosition::LowerLeft,
-            (t0, t0 + width),
-            (y0, y0 + height),
-        ),
-    ];
-    let count = |(tx, ty): &((f64, f64), (f64, f64))| {
-        series
-            .iter()
-            .flatten()
-            .filter(|(t, y)| *t >= tx.0 && *t <= tx.1 && *y >= ty.0 && *y <= ty.1)
-            .count()
-    };
-    corners
-        .into_iter()
-        .map(|(p, tx, ty)| (p, count(&(tx, ty))))
-        .min_by_key(|(_, n)| *n)
-        .unwrap_or((SeriesLabelPosition::UpperRight, 0))
+/// The dash pattern of series number `i` among the solid ones (so that curves differ
+/// in greyscale too): solid, long dashes, dots, dash-dot-like short dashes.
+fn pattern(i: usize) -> Option<(u32, u32)> {
+    [None, Some((12, 5)), Some((2, 4)), Some((6, 3)), Some((16, 4))][i % 5]
 }
 
-/// Height of the legend box as a fraction of the plot height.
-fn legend_fraction(entries: usize) -> f64 {
-    (0.08 + 0.06 * entries as f64).min(0.6)
+/// Tick text without "-0.0" or a dozen zeros: decimals from the axis' range, scientific
+/// notation for very small or very large values.
+fn tick_label(v: f64, span: f64) -> String {
+    let step = span / 8.0;
+    if v.abs() < step * 1e-6 {
+        return "0".to_string();
+    }
+    let magnitude = v.abs().max(step);
+    if !(1e-3..1e5).contains(&magnitude) {
+        return format!("{v:.1e}");
+    }
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    format!("{v:.decimals$}")
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String> {
+/// Where the plot frame is, in the SVG's pixels (for the frame test).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Left, top, right, bottom.
+    pub x0: i32,
+    /// Top.
+    pub y0: i32,
+    /// Right.
+    pub x1: i32,
+    /// Bottom.
+    pub y1: i32,
+    /// Top of the legend band below the plot.
+    pub legend_top: i32,
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<Frame, String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let ((t0, t1), (y0, mut y1)) = range(fig);
+    let rows = fig.series.len().div_ceil(LEGEND_PER_ROW).max(1) as u32;
+    let (plot_area, legend_area) = root.split_vertically(SIZE.1 - rows * LEGEND_ROW - 6);
+    let ((t0, t1), (y0, y1)) = range(fig);
     let decimated: Vec<Vec<(f64, f64)>> = fig.series.iter().map(|s| decimate(s.t, s.y)).collect();
-    let (mut legend_at, covered) =
-        emptiest_corner(&decimated, (t0, t1), (y0, y1), fig.series.len());
-    if covered > 0 {
-        // Every corner has data: make room above the curves instead.
-        let f = legend_fraction(fig.series.len());
-        y1 += f / (1.0 - f) * (y1 - y0);
-        legend_at = SeriesLabelPosition::UpperRight;
-    }
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(&fig.title, ("sans-serif", 24))
         .margin(14)
+        .margin_right(34)
         .x_label_area_size(44)
-        .y_label_area_size(72)
+        .y_label_area_size(84)
         .build_cartesian_2d(t0..t1, y0..y1)
         .map_err(err)?;
+    let (x_span, y_span) = (t1 - t0, y1 - y0);
     chart
         .configure_mesh()
         .x_desc("t (s)")
@@ -187,55 +176,120 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(WHITE.mix(0.0))
+        .x_label_formatter(&|v| tick_label(*v, x_span))
+        .y_label_formatter(&|v| tick_label(*v, y_span))
         .draw()
         .map_err(err)?;
+    let mut solid = 0;
+    let mut swatches = Vec::with_capacity(fig.series.len());
     for (s, points) in fig.series.iter().zip(decimated) {
-        let color = s.color;
-        let style = ShapeStyle::from(&color).stroke_width(2);
-        let anno = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(points, 8, 5, style))
-                .map_err(err)?
+        let style = ShapeStyle::from(&s.color).stroke_width(2);
+        let dash = if s.dashed {
+            Some((8, 5))
         } else {
-            chart
-                .draw_series(LineSeries::new(points, style))
-                .map_err(err)?
+            solid += 1;
+            pattern(solid - 1)
         };
-        anno.label(s.label.as_str()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-        });
+        match dash {
+            Some((on, off)) => {
+                chart
+                    .draw_series(DashedLineSeries::new(points, on, off, style))
+                    .map_err(err)?;
+            }
+            None => {
+                chart
+                    .draw_series(LineSeries::new(points, style))
+                    .map_err(err)?;
+            }
+        }
+        swatches.push((s.label.as_str(), style, dash));
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(legend_at)
-        .draw()
-        .map_err(err)?;
+    // The legend in a band of its own below the plot: it never hides a curve.
+    let width = (SIZE.0 as i32 - 100) / LEGEND_PER_ROW as i32;
+    for (k, (label, style, dash)) in swatches.into_iter().enumerate() {
+        let (row, col) = ((k / LEGEND_PER_ROW) as i32, (k % LEGEND_PER_ROW) as i32);
+        let (x, y) = (90 + col * width, 10 + row * LEGEND_ROW as i32);
+        let segment = vec![(x, y), (x + 34, y)];
+        match dash {
+            Some((on, off)) => legend_area
+                .draw(&DashedPathElement::new(segment, on, off, style))
+                .map_err(err)?,
+            None => legend_area
+                .draw(&PathElement::new(segment, style))
+                .map_err(err)?,
+        }
+        legend_area
+            .draw(&Text::new(
+                label.to_string(),
+                (x + 42, y - 8),
+                ("sans-serif", 15).into_font(),
+            ))
+            .map_err(err)?;
+    }
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    let frame = Frame {
+        x0: xs.start,
+        y0: ys.start,
+        x1: xs.end,
+        y1: ys.end,
+        legend_top: legend_area.get_base_pixel().1,
+    };
     root.present().map_err(err)?;
-    Ok(())
+    Ok(frame)
 }
 
-/// Write `stem.svg` and `stem.png` into `out`.
-pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
+/// The figure as SVG text, and where its plot frame is.
+pub fn render_svg(fig: &Figure) -> Result<(String, Frame), String> {
     register_font();
-    for ext in ["svg", "png"] {
-        let name = format!("{stem}.{ext}");
-        let staged = out.file(&name)?;
-        let result = if ext == "svg" {
-            draw(SVGBackend::new(&staged, SIZE).into_drawing_area(), fig)
-        } else {
-            draw(BitMapBackend::new(&staged, SIZE).into_drawing_area(), fig)
-        };
-        if let Err(reason) = result {
-            let _ = std::fs::remove_file(&staged);
-            return Err(ReportError::Plot {
-                path: out.target().join(&name).display().to_string(),
-                reason,
-            });
-        }
-    }
+    let mut svg = String::new();
+    let frame = draw(SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(), fig)?;
+    Ok((svg, frame))
+}
+
+/// The fonts resvg may use: the embedded DejaVu Sans, as `sans-serif`.
+fn fonts() -> Arc<resvg::usvg::fontdb::Database> {
+    static FONTS: OnceLock<Arc<resvg::usvg::fontdb::Database>> = OnceLock::new();
+    FONTS
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_font_data(dejavu::sans::regular().to_vec());
+            db.set_sans_serif_family("DejaVu Sans");
+            Arc::new(db)
+        })
+        .clone()
+}
+
+/// Rasterize SVG text at `scale`: the pixels and their PNG encoding.
+pub fn rasterize(svg: &str, scale: f32) -> Result<resvg::tiny_skia::Pixmap, String> {
+    let options = resvg::usvg::Options {
+        fontdb: fonts(),
+        font_family: "DejaVu Sans".to_string(),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
+    let size = tree.size().to_int_size().scale_by(scale).ok_or("empty figure")?;
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or("figure too large to rasterize")?;
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
+    Ok(pixmap)
+}
+
+/// Write `stem.svg` and `stem.png` (rasterized from it) into `out`.
+pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
+    let failed = |ext: &str, reason: String| ReportError::Plot {
+        path: out.target().join(format!("{stem}.{ext}")).display().to_string(),
+        reason,
+    };
+    let (svg, _) = render_svg(fig).map_err(|r| failed("svg", r))?;
+    let png = rasterize(&svg, PNG_SCALE)
+        .and_then(|p| p.encode_png().map_err(|e| e.to_string()))
+        .map_err(|r| failed("png", r))?;
+    out.write(&format!("{stem}.svg"), svg.as_bytes())?;
+    out.write(&format!("{stem}.png"), &png)?;
     Ok(())
 }
 
