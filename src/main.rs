@@ -312,6 +312,10 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
         flexlink::report::run::run_figures(&dir, &scenario, &traj, nominal.as_ref())
             .map_err(invalid)?;
     }
+    let toml = flexlink::scenario::read_scenario_text(path).map_err(invalid)?;
+    let html = flexlink::report::html::run_page(&dir, &scenario, &toml, &report, &traj)
+        .map_err(invalid)?;
+    dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     say!(
         "{name}: {} s simulated, {steps} steps",
@@ -344,6 +348,12 @@ fn cmd_paper(out: &Path, plots: bool, damping_ratio: Option<f64>) -> Result<(), 
     let summary =
         flexlink::paper::reproduce(&dir, plots, damping_ratio, &|n| bar.inc(n)).map_err(failed)?;
     bar.finish_and_clear();
+    let scenarios: Vec<Scenario> = flexlink::scenario::PAPER_SCENARIOS
+        .iter()
+        .filter_map(|(_, text)| Scenario::from_toml_str(text).ok())
+        .collect();
+    let html = flexlink::report::html::paper_page(&dir, &scenarios).map_err(invalid)?;
+    dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&summary)?;
     say!("wrote {}", out.display())?;
@@ -504,6 +514,9 @@ fn cmd_sweep(
     dir.write("sweep.md", md.as_bytes()).map_err(invalid)?;
     dir.write("sweep.csv", &flexlink::sweep::csv(&points).map_err(failed)?)
         .map_err(invalid)?;
+    let html =
+        flexlink::report::html::study_page("flexlink sweep", &md, &points, false, &scenarios);
+    dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", out.display())?;
@@ -536,6 +549,9 @@ fn cmd_montecarlo(
         &flexlink::sweep::csv(&points).map_err(failed)?,
     )
     .map_err(invalid)?;
+    let html =
+        flexlink::report::html::study_page("flexlink montecarlo", &md, &points, true, &scenarios);
+    dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", out.display())?;

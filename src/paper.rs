@@ -266,7 +266,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
     let mut theta_series = series(results, &thetas);
     if let Some(r) = results.first() {
         theta_series.push(Series {
-            label: "theta_ref".to_string(),
+            label: "θ_ref".to_string(),
             t: &r.trajectory.t,
             y: &reference,
             color: PALETTE[4],
@@ -278,7 +278,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         "fig3_theta",
         &Figure {
             title: "Fig. 3: angular position for different prediction horizons".to_string(),
-            y_label: "theta (rad)".to_string(),
+            y_label: "θ (rad)".to_string(),
             series: theta_series,
         },
     )?;
@@ -287,7 +287,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         "fig4_q",
         &Figure {
             title: "Fig. 4: modal coordinate for different prediction horizons".to_string(),
-            y_label: "q".to_string(),
+            y_label: "q₁ (first modal coordinate)".to_string(),
             series: series(results, &qs),
         },
     )?;
@@ -297,7 +297,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         "fig5_torque",
         &Figure {
             title: "Fig. 5: nominal control torque for different prediction horizons".to_string(),
-            y_label: "u_nom (N m)".to_string(),
+            y_label: "τ_nom = u_nom (N m)".to_string(),
             series: series(results, &torques),
         },
     )?;
@@ -527,10 +527,10 @@ fn deviation_figures(
     for (stem, what, get) in [
         (
             "fig8b_theta_deviation",
-            "theta",
+            "θ",
             Trajectory::theta as fn(&Trajectory) -> Vec<f64>,
         ),
-        ("fig9b_q_deviation", "q", Trajectory::q),
+        ("fig9b_q_deviation", "q₁", Trajectory::q),
     ] {
         let reference = get(&nominal.trajectory);
         let curves: Vec<(Vec<f64>, Vec<f64>)> = cases
@@ -579,7 +579,7 @@ fn robustness_figures(
         "fig6_torque_disturbed",
         &Figure {
             title: "Fig. 6: nominal control and disturbed control".to_string(),
-            y_label: "torque (N m)".to_string(),
+            y_label: "τ (N m)".to_string(),
             series: vec![
                 line("u_nom", t, &stismc.trajectory.u_nom, 0, false),
                 line("u_nom + v", t, &disturbed_torque, 1, false),
@@ -618,7 +618,7 @@ fn robustness_figures(
         "fig7_ism_vs_disturbance",
         &Figure {
             title: "Fig. 7: ISM control and equivalent disturbance".to_string(),
-            y_label: "torque (N m)".to_string(),
+            y_label: "τ (N m)".to_string(),
             series: fig7,
         },
     )?;
@@ -626,13 +626,13 @@ fn robustness_figures(
         (
             "fig8_theta_disturbed",
             "Fig. 8: nominal and disturbed angular positions",
-            "theta (rad)",
+            "θ (rad)",
             Trajectory::theta as fn(&Trajectory) -> Vec<f64>,
         ),
         (
             "fig9_q_disturbed",
             "Fig. 9: nominal and disturbed modal coordinates",
-            "q",
+            "q₁",
             Trajectory::q,
         ),
     ] {

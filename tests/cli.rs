@@ -97,7 +97,12 @@ fn no_plots_skips_figures() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         listing(&out),
-        [".flexlink-manifest", "metrics.json", "trajectory.csv"]
+        [
+            ".flexlink-manifest",
+            "metrics.json",
+            "report.html",
+            "trajectory.csv"
+        ]
     );
 }
 

@@ -289,7 +289,12 @@ fn a_rerun_replaces_the_whole_directory_and_keeps_foreign_files() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         listing(&out),
-        [".flexlink-manifest", "metrics.json", "trajectory.csv"]
+        [
+            ".flexlink-manifest",
+            "metrics.json",
+            "report.html",
+            "trajectory.csv"
+        ]
     );
     assert!(debris(&out).is_empty(), "{:?}", debris(&out));
 
@@ -307,6 +312,7 @@ fn a_rerun_replaces_the_whole_directory_and_keeps_foreign_files() {
             ".flexlink-manifest",
             "metrics.json",
             "notes.txt",
+            "report.html",
             "trajectory.csv"
         ]
     );
@@ -400,7 +406,12 @@ fn a_second_concurrent_run_into_the_same_directory_is_refused() {
     // What is there is the first run alone.
     assert_eq!(
         listing(&out),
-        [".flexlink-manifest", "metrics.json", "trajectory.csv"]
+        [
+            ".flexlink-manifest",
+            "metrics.json",
+            "report.html",
+            "trajectory.csv"
+        ]
     );
     let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
     assert!(metrics.contains("\"long\""), "{metrics}");

@@ -30,7 +30,9 @@ fn disturbance(d: &Disturbance) -> String {
             frequency_hz,
             phase_rad,
         } => format!("sine {amplitude_nm:?} N m at {frequency_hz:?} Hz, phase {phase_rad:?} rad"),
-        Disturbance::Step { time_s, size_nm } => format!("step of {size_nm:?} N m at t = {time_s:?} s"),
+        Disturbance::Step { time_s, size_nm } => {
+            format!("step of {size_nm:?} N m at t = {time_s:?} s")
+        }
         Disturbance::Noise {
             std_nm,
             bandwidth_hz,

@@ -3,9 +3,10 @@
 //! A run's files are written through one [`OutputDir`], which makes them appear
 //! together or not at all (see [`output_dir`]).
 
+pub mod describe;
+pub mod html;
 pub mod output_dir;
 pub mod plot;
-pub mod describe;
 pub mod run;
 
 pub use output_dir::OutputDir;

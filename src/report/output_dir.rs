@@ -246,6 +246,17 @@ impl OutputDir {
         self.write(name, format!("{text}\n").as_bytes())
     }
 
+    /// The bytes of output `name`, already written by this run.
+    pub fn read(&self, name: &str) -> Result<Vec<u8>, ReportError> {
+        if !self.written().iter().any(|n| n == name) {
+            return Err(io_error(
+                &self.target.join(name),
+                std::io::Error::new(std::io::ErrorKind::NotFound, "not written by this run"),
+            ));
+        }
+        fs::read(self.staging.path().join(name)).map_err(|e| io_error(&self.target.join(name), e))
+    }
+
     /// The names written so far.
     pub fn written(&self) -> Vec<String> {
         let names = self.written.lock().unwrap_or_else(|e| e.into_inner());

@@ -120,12 +120,18 @@ fn range(fig: &Figure) -> ((f64, f64), (f64, f64)) {
 /// The dash pattern of series number `i` among the solid ones (so that curves differ
 /// in greyscale too): solid, long dashes, dots, dash-dot-like short dashes.
 fn pattern(i: usize) -> Option<(u32, u32)> {
-    [None, Some((12, 5)), Some((2, 4)), Some((6, 3)), Some((16, 4))][i % 5]
+    [
+        None,
+        Some((12, 5)),
+        Some((2, 4)),
+        Some((6, 3)),
+        Some((16, 4)),
+    ][i % 5]
 }
 
 /// Tick text without "-0.0" or a dozen zeros: decimals from the axis' range, scientific
 /// notation for very small or very large values.
-fn tick_label(v: f64, span: f64) -> String {
+pub fn tick_label(v: f64, span: f64) -> String {
     let step = span / 8.0;
     if v.abs() < step * 1e-6 {
         return "0".to_string();
@@ -242,7 +248,10 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
 pub fn render_svg(fig: &Figure) -> Result<(String, Frame), String> {
     register_font();
     let mut svg = String::new();
-    let frame = draw(SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(), fig)?;
+    let frame = draw(
+        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
+        fig,
+    )?;
     Ok((svg, frame))
 }
 
@@ -267,7 +276,11 @@ pub fn rasterize(svg: &str, scale: f32) -> Result<resvg::tiny_skia::Pixmap, Stri
         ..Default::default()
     };
     let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
-    let size = tree.size().to_int_size().scale_by(scale).ok_or("empty figure")?;
+    let size = tree
+        .size()
+        .to_int_size()
+        .scale_by(scale)
+        .ok_or("empty figure")?;
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
         .ok_or("figure too large to rasterize")?;
     resvg::render(
@@ -281,7 +294,11 @@ pub fn rasterize(svg: &str, scale: f32) -> Result<resvg::tiny_skia::Pixmap, Stri
 /// Write `stem.svg` and `stem.png` (rasterized from it) into `out`.
 pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
     let failed = |ext: &str, reason: String| ReportError::Plot {
-        path: out.target().join(format!("{stem}.{ext}")).display().to_string(),
+        path: out
+            .target()
+            .join(format!("{stem}.{ext}"))
+            .display()
+            .to_string(),
         reason,
     };
     let (svg, _) = render_svg(fig).map_err(|r| failed("svg", r))?;

@@ -101,26 +101,34 @@ pub fn run_figures(
 ) -> Result<(), ReportError> {
     let t = &traj.t;
     let theta = traj.theta();
-    let q = traj.q();
     let reference = vec![scenario.ampc.reference[0]; traj.len()];
     let (theta_nom, q_nom) = nominal.map_or((Vec::new(), Vec::new()), |n| (n.theta(), n.q()));
-    let mut theta_series = vec![line("theta", t, &theta, 0, false)];
-    let mut q_series = vec![line("q", t, &q, 0, false)];
+    let mut theta_series = vec![line("θ", t, &theta, 0, false)];
+    // Every mode of the plant, then the nominal twin's and the estimate's first mode.
+    let subscripts = ["₁", "₂", "₃", "₄", "₅"];
+    let modes: Vec<Vec<f64>> = (0..scenario.plant.n_modes())
+        .map(|i| traj.component(1 + i).collect())
+        .collect();
+    let mut q_series: Vec<_> = modes
+        .iter()
+        .enumerate()
+        .map(|(i, q)| line(&format!("q{}", subscripts[i % 5]), t, q, i, false))
+        .collect();
     if nominal.is_some() {
-        theta_series.push(line("theta, nominal run", t, &theta_nom, 1, true));
-        q_series.push(line("q, nominal run", t, &q_nom, 1, true));
+        theta_series.push(line("θ, nominal run", t, &theta_nom, 1, true));
+        q_series.push(line("q₁, nominal run", t, &q_nom, 1, true));
     }
     let q_hat = traj.estimate_component(1);
     if !q_hat.is_empty() {
-        q_series.push(line("q_hat, EKF estimate", t, &q_hat, 2, false));
+        q_series.push(line("q̂₁, EKF estimate", t, &q_hat, 2, false));
     }
-    theta_series.push(line("theta_ref", t, &reference, 4, true));
+    theta_series.push(line("θ_ref", t, &reference, 4, true));
     plot::save(
         out,
         "theta",
         &Figure {
             title: format!("{}: angular position", scenario.name),
-            y_label: "theta (rad)".to_string(),
+            y_label: "θ (rad)".to_string(),
             series: theta_series,
         },
     )?;
@@ -128,12 +136,21 @@ pub fn run_figures(
         out,
         "q",
         &Figure {
-            title: format!("{}: modal coordinate", scenario.name),
-            y_label: "q".to_string(),
+            title: format!("{}: modal coordinates", scenario.name),
+            y_label: "q (modal coordinates)".to_string(),
             series: q_series,
         },
     )?;
-    let mut torque = vec![line("u_nom", t, &traj.u_nom, 0, false)];
+    plot::save(
+        out,
+        "tip_deflection",
+        &Figure {
+            title: format!("{}: tip deflection w(L) = Σ φᵢ(L) qᵢ", scenario.name),
+            y_label: "w(L) (m)".to_string(),
+            series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
+        },
+    )?;
+    let mut torque = vec![line("τ_nom = u_nom", t, &traj.u_nom, 0, false)];
     if scenario.ism.is_some() {
         torque.push(line("u_ism", t, &traj.u_ism, 1, false));
         torque.push(line("u = u_nom + u_ism", t, &traj.u, 2, false));
@@ -155,7 +172,7 @@ pub fn run_figures(
         "torque",
         &Figure {
             title: format!("{}: torques", scenario.name),
-            y_label: "torque (N m)".to_string(),
+            y_label: "τ (N m)".to_string(),
             series: torque,
         },
     )?;
@@ -166,7 +183,7 @@ pub fn run_figures(
             "sliding_variable",
             &Figure {
                 title: format!("{}: integral sliding variable", scenario.name),
-                y_label: "s".to_string(),
+                y_label: "s (integral sliding variable)".to_string(),
                 series: vec![line("s", t, &traj.s, 0, false)],
             },
         )?;
