@@ -247,14 +247,14 @@ fn main() -> ExitCode {
     }
 }
 
-fn metrics_lines(m: &Metrics) -> String {
+fn metrics_lines(m: &Metrics, has_ism: bool) -> String {
     format!(
         "  overshoot            {} % (standard, / theta_ref); {:.2} % (paper's convention, / 2 pi)\n\
          \x20 settling time (5 %)  {}\n\
          \x20 max |q|              {:.5}\n\
          \x20 RMSE(q)              {:.5}\n\
          \x20 max |u|              {:.4} N m\n\
-         \x20 max |s|              {:.3e}\n\
+         \x20 max |s|              {}\n\
          \x20 u_ism variation      {:.4} N m/s (total variation per second)\n",
         fmt_opt(m.overshoot_pct, 2),
         m.paper_overshoot_pct,
@@ -262,7 +262,11 @@ fn metrics_lines(m: &Metrics) -> String {
         m.max_abs_q,
         m.rmse_q,
         m.max_abs_u,
-        m.max_abs_s,
+        if has_ism {
+            format!("{:.3e}", m.max_abs_s)
+        } else {
+            "– (no sliding-mode layer)".to_string()
+        },
         m.ism_total_variation_per_s,
     )
 }
@@ -321,7 +325,7 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
         "{name}: {} s simulated, {steps} steps",
         scenario.settings.duration_s
     )?;
-    emit(&metrics_lines(&report.metrics))?;
+    emit(&metrics_lines(&report.metrics, scenario.ism.is_some()))?;
     if let (Some(dt), Some(dq)) = (report.max_abs_theta_deviation, report.max_abs_q_deviation) {
         say!(
             "  vs nominal run       max |theta - theta_nom| = {dt:.3e} rad, max |q - q_nom| = {dq:.3e}"
@@ -441,6 +445,7 @@ fn cmd_simulate(args: &SimulateArgs) -> Result<(), Failure> {
             &Figure {
                 title: format!("Open loop: tip deflection under a {torque} N m torque step"),
                 y_label: "w(L) (m)".to_string(),
+                y_log10: false,
                 series: vec![Series {
                     label: format!("{} mode(s)", plant.n_modes()),
                     t: &traj.t,

@@ -279,6 +279,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         &Figure {
             title: "Fig. 3: angular position for different prediction horizons".to_string(),
             y_label: "θ (rad)".to_string(),
+            y_log10: false,
             series: theta_series,
         },
     )?;
@@ -288,6 +289,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         &Figure {
             title: "Fig. 4: modal coordinate for different prediction horizons".to_string(),
             y_label: "q₁ (first modal coordinate)".to_string(),
+            y_log10: false,
             series: series(results, &qs),
         },
     )?;
@@ -298,6 +300,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         &Figure {
             title: "Fig. 5: nominal control torque for different prediction horizons".to_string(),
             y_label: "τ_nom = u_nom (N m)".to_string(),
+            y_log10: false,
             series: series(results, &torques),
         },
     )?;
@@ -462,8 +465,12 @@ pub fn robustness_markdown(rows: &[RobustRow]) -> String {
                     .map_or("–", |l| if l { "yes" } else { "no" })
             )
         });
+        let max_s = match r.gain_check {
+            Some(_) => format!("{:.2e}", m.max_abs_s),
+            None => "–".to_string(),
+        };
         md.push_str(&format!(
-            "| {} | {:.2} | {} | {:.4} | {:.4} | {:.2e} | {:.2e} | {:.2e} | {:.3} | {} |\n",
+            "| {} | {:.2} | {} | {:.4} | {:.4} | {:.2e} | {:.2e} | {max_s} | {:.3} | {} |\n",
             r.case,
             m.paper_overshoot_pct,
             fmt_opt(m.settling_time_s, 4),
@@ -471,7 +478,6 @@ pub fn robustness_markdown(rows: &[RobustRow]) -> String {
             m.rmse_q,
             r.max_abs_theta_deviation,
             r.max_abs_q_deviation,
-            m.max_abs_s,
             m.ism_total_variation_per_s,
             gains,
         ));
@@ -485,15 +491,32 @@ pub fn robustness_markdown(rows: &[RobustRow]) -> String {
             base.case
         ));
         for r in rows.iter().filter(|r| r.gain_check.is_some()) {
+            let theta =
+                base.max_abs_theta_deviation / r.max_abs_theta_deviation.max(f64::MIN_POSITIVE);
+            let q = base.max_abs_q_deviation / r.max_abs_q_deviation.max(f64::MIN_POSITIVE);
+            let verdict = if theta < 1.0 && q < 1.0 {
+                " — worse than no compensation"
+            } else {
+                ""
+            };
             md.push_str(&format!(
-                "- {}: theta {:.0}x, q {:.0}x\n",
+                "- {}: theta {}, q {}{verdict}\n",
                 r.case,
-                base.max_abs_theta_deviation / r.max_abs_theta_deviation.max(f64::MIN_POSITIVE),
-                base.max_abs_q_deviation / r.max_abs_q_deviation.max(f64::MIN_POSITIVE),
+                ratio(theta),
+                ratio(q),
             ));
         }
     }
     md
+}
+
+/// An improvement factor: two significant digits below 10 (0.79x is worse, not "1x").
+fn ratio(x: f64) -> String {
+    if x < 10.0 {
+        format!("{x:.2}x")
+    } else {
+        format!("{x:.0}x")
+    }
 }
 
 /// Samples per window of the deviation envelope (50 ms at the paper's 1 ms step).
@@ -504,8 +527,9 @@ const ENVELOPE_WINDOW: usize = 50;
 /// spikes down to the floor at every sign change.
 fn log_deviation_envelope(t: &[f64], a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let dev: Vec<f64> = a.iter().zip(b).map(|(x, y)| (x - y).abs()).collect();
-    dev.chunks(ENVELOPE_WINDOW)
-        .zip(t.chunks(ENVELOPE_WINDOW))
+    // Whole windows only: a last window of one sample would show a spurious dip.
+    dev.chunks_exact(ENVELOPE_WINDOW)
+        .zip(t.chunks_exact(ENVELOPE_WINDOW))
         .map(|(d, tw)| {
             let peak = d.iter().copied().fold(0.0, f64::max);
             (0.5 * (tw[0] + tw[tw.len() - 1]), peak.max(1e-12).log10())
@@ -548,7 +572,8 @@ fn deviation_figures(
             stem,
             &Figure {
                 title: format!("Deviation of {what} from the nominal run (50 ms envelope)"),
-                y_label: format!("log10 max |{what} - {what}_nom|"),
+                y_label: format!("max |{what} − {what}_nom| (log scale)"),
+                y_log10: true,
                 series,
             },
         )?;
@@ -578,10 +603,19 @@ fn robustness_figures(
         out,
         "fig6_torque_disturbed",
         &Figure {
-            title: "Fig. 6: nominal control and disturbed control".to_string(),
+            title: "Fig. 6: nominal and disturbed control, STISMC Eq. (34) run".to_string(),
             y_label: "τ (N m)".to_string(),
+            y_log10: false,
+            // The AMPC re-linearizes at the measured state, which carries the layer's
+            // high-frequency correction: that is the sample-to-sample jitter of u_nom.
             series: vec![
-                line("u_nom", t, &stismc.trajectory.u_nom, 0, false),
+                line(
+                    "u_nom (jitter: the ISM's correction seen in the measured state)",
+                    t,
+                    &stismc.trajectory.u_nom,
+                    0,
+                    false,
+                ),
                 line("u_nom + v", t, &disturbed_torque, 1, false),
             ],
         },
@@ -619,7 +653,47 @@ fn robustness_figures(
         &Figure {
             title: "Fig. 7: ISM control and equivalent disturbance".to_string(),
             y_label: "τ (N m)".to_string(),
+            y_log10: false,
             series: fig7,
+        },
+    )?;
+    // Fig. 7's curves coincide with -v where the layer works: what is left over,
+    // u_ism + v, is the message (a panel of its own, on its own scale).
+    let variants: Vec<(&str, &CaseResult)> = [
+        ("Eq. (34), paper gains", Some(stismc)),
+        ("Eq. (35), paper gains", by_file("Eq. (35), paper gains")),
+        (
+            "Eq. (35), proposed gains",
+            by_file("Eq. (35), proposed gains"),
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(name, r)| r.map(|r| (name, r)))
+    .collect();
+    let residuals: Vec<Vec<f64>> = variants
+        .iter()
+        .map(|(_, r)| {
+            r.trajectory
+                .u_ism
+                .iter()
+                .zip(&r.trajectory.disturbance)
+                .map(|(u, v)| u + v)
+                .collect()
+        })
+        .collect();
+    plot::save(
+        out,
+        "fig7b_ism_residual",
+        &Figure {
+            title: "Fig. 7b: what the ISM leaves uncompensated, u_ism + v".to_string(),
+            y_label: "u_ism + v (N m)".to_string(),
+            y_log10: false,
+            series: variants
+                .iter()
+                .zip(&residuals)
+                .enumerate()
+                .map(|(i, ((name, _), r))| line(name, t, r, i, false))
+                .collect(),
         },
     )?;
     for (stem, title, y_label, get) in [
@@ -647,6 +721,7 @@ fn robustness_figures(
             &Figure {
                 title: title.to_string(),
                 y_label: y_label.to_string(),
+                y_log10: false,
                 series: vec![
                     line("nominal", t, &n, 0, false),
                     line("disturbed, no ISM", t, &o, 1, false),

@@ -231,7 +231,8 @@ fn simulate_writes_the_open_loop_csv() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    assert!(csv.starts_with("t,theta,q,q2,q3,theta_dot,q_dot,q2_dot,q3_dot,tau"));
+    // One state-column order everywhere: that of `run`'s trajectory.csv.
+    assert!(csv.starts_with("t,theta,q,theta_dot,q_dot,q2,q3,q2_dot,q3_dot,tau"));
     let o = flexlink(&[
         "simulate",
         "--damping-ratio",

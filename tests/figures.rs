@@ -50,6 +50,7 @@ fn a_chattering_series_stays_inside_the_frame() {
     let fig = Figure {
         title: "chattering".to_string(),
         y_label: "s".to_string(),
+        y_log10: false,
         series: vec![line("s", &t, &y, 0, false)],
     };
     let (svg, frame) = plot::render_svg(&fig).unwrap();
@@ -88,6 +89,7 @@ fn the_png_is_the_svg_rasterized_and_fig3_stays_in_its_axes() {
     let same_layout = Figure {
         title: "Fig. 3".to_string(),
         y_label: "θ (rad)".to_string(),
+        y_log10: false,
         series: (0..4).map(|i| line("x", &t, &y, i, false)).collect(),
     };
     let (_, frame) = plot::render_svg(&same_layout).unwrap();

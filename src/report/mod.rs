@@ -123,14 +123,17 @@ pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8
     to_csv(&header, rows)
 }
 
-/// The open-loop CSV: `t`, the state columns, `tau`, `tip_deflection`, `energy`.
+/// The open-loop CSV: `t`, the state columns (in `trajectory.csv`'s order), `tau`,
+/// `tip_deflection`, `energy`.
 pub fn open_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8>, ReportError> {
+    let states = state_columns(plant);
     let mut header = vec!["t".to_string()];
-    header.extend(plant.state_names());
+    header.extend(states.iter().map(|(n, _)| n.clone()));
     header.extend(["tau", "tip_deflection", "energy"].map(String::from));
     let rows = (0..traj.len()).map(|k| {
+        let x = traj.state(k);
         let mut row = vec![traj.t[k]];
-        row.extend_from_slice(traj.state(k));
+        row.extend(states.iter().map(|&(_, i)| x[i]));
         row.extend([traj.u[k], traj.tip_deflection[k], traj.energy[k]]);
         row
     });

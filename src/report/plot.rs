@@ -24,6 +24,8 @@ pub struct Series<'a> {
 pub struct Figure<'a> {
     pub title: String,
     pub y_label: String,
+    /// The series hold log10 of the values: ticks are labelled with the values.
+    pub y_log10: bool,
     pub series: Vec<Series<'a>>,
 }
 
@@ -144,6 +146,19 @@ pub fn tick_label(v: f64, span: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// Legend entries per row: up to four, fewer when the labels are long (about 8 px per
+/// character at 15 px, plus the swatch).
+fn legend_per_row(fig: &Figure) -> usize {
+    let longest = fig
+        .series
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let entry = 8 * longest + 60;
+    ((SIZE.0 as usize - 100) / entry.max(1)).clamp(1, LEGEND_PER_ROW)
+}
+
 /// Where the plot frame is, in the SVG's pixels (for the frame test).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
@@ -162,7 +177,8 @@ pub struct Frame {
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<Frame, String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let rows = fig.series.len().div_ceil(LEGEND_PER_ROW).max(1) as u32;
+    let per_row = legend_per_row(fig);
+    let rows = fig.series.len().div_ceil(per_row).max(1) as u32;
     let (plot_area, legend_area) = root.split_vertically(SIZE.1 - rows * LEGEND_ROW - 6);
     let ((t0, t1), (y0, y1)) = range(fig);
     let decimated: Vec<Vec<(f64, f64)>> = fig.series.iter().map(|s| decimate(s.t, s.y)).collect();
@@ -183,7 +199,13 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(WHITE.mix(0.0))
         .x_label_formatter(&|v| tick_label(*v, x_span))
-        .y_label_formatter(&|v| tick_label(*v, y_span))
+        .y_label_formatter(&|v| {
+            if fig.y_log10 {
+                format!("{:.0e}", 10f64.powf(*v))
+            } else {
+                tick_label(*v, y_span)
+            }
+        })
         .draw()
         .map_err(err)?;
     let mut solid = 0;
@@ -211,9 +233,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
         swatches.push((s.label.as_str(), style, dash));
     }
     // The legend in a band of its own below the plot: it never hides a curve.
-    let width = (SIZE.0 as i32 - 100) / LEGEND_PER_ROW as i32;
+    let width = (SIZE.0 as i32 - 100) / per_row as i32;
     for (k, (label, style, dash)) in swatches.into_iter().enumerate() {
-        let (row, col) = ((k / LEGEND_PER_ROW) as i32, (k % LEGEND_PER_ROW) as i32);
+        let (row, col) = ((k / per_row) as i32, (k % per_row) as i32);
         let (x, y) = (90 + col * width, 10 + row * LEGEND_ROW as i32);
         let segment = vec![(x, y), (x + 34, y)];
         match dash {

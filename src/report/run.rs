@@ -129,6 +129,7 @@ pub fn run_figures(
         &Figure {
             title: format!("{}: angular position", scenario.name),
             y_label: "θ (rad)".to_string(),
+            y_log10: false,
             series: theta_series,
         },
     )?;
@@ -138,6 +139,7 @@ pub fn run_figures(
         &Figure {
             title: format!("{}: modal coordinates", scenario.name),
             y_label: "q (modal coordinates)".to_string(),
+            y_log10: false,
             series: q_series,
         },
     )?;
@@ -147,6 +149,7 @@ pub fn run_figures(
         &Figure {
             title: format!("{}: tip deflection w(L) = Σ φᵢ(L) qᵢ", scenario.name),
             y_label: "w(L) (m)".to_string(),
+            y_log10: false,
             series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
         },
     )?;
@@ -173,6 +176,7 @@ pub fn run_figures(
         &Figure {
             title: format!("{}: torques", scenario.name),
             y_label: "τ (N m)".to_string(),
+            y_log10: false,
             series: torque,
         },
     )?;
@@ -184,6 +188,7 @@ pub fn run_figures(
             &Figure {
                 title: format!("{}: integral sliding variable", scenario.name),
                 y_label: "s (integral sliding variable)".to_string(),
+                y_log10: false,
                 series: vec![line("s", t, &traj.s, 0, false)],
             },
         )?;
@@ -226,6 +231,7 @@ fn constraint_figures(
                     c.describe()
                 ),
                 y_label: format!("{} ({})", c.output, c.output.unit()),
+                y_log10: false,
                 series,
             },
         )?;
