@@ -43,6 +43,23 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         damping_ratio: Option<f64>,
     },
+    /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
+    Animate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// The GIF to write.
+        #[arg(long, default_value = "flexlink.gif")]
+        out: PathBuf,
+        /// Frames per second of the animation (real time).
+        #[arg(long, default_value_t = 15.0)]
+        fps: f64,
+        /// Side of the square image (pixels).
+        #[arg(long, default_value_t = 480)]
+        size: u32,
+        /// Animate only the first SECONDS of the run (default: all of it).
+        #[arg(long, allow_hyphen_values = true)]
+        seconds: Option<f64>,
+    },
     /// Simulate a closed-loop scenario file.
     Run {
         /// Scenario file (TOML; see docs/scenario.md).
@@ -216,6 +233,13 @@ fn main() -> ExitCode {
             compare_nominal,
         } => cmd_run(&scenario, &out, !no_plots, compare_nominal),
         Command::Check { scenario } => cmd_check(&scenario),
+        Command::Animate {
+            scenario,
+            out,
+            fps,
+            size,
+            seconds,
+        } => cmd_animate(&scenario, &out, fps, size, seconds),
         Command::Sweep {
             scenarios,
             axes,
@@ -278,6 +302,79 @@ fn cmd_check(path: &Path) -> Result<(), Failure> {
         flexlink::report::printable(&scenario.name)
     )?;
     emit(&flexlink::report::describe::resolved(&scenario))?;
+    Ok(())
+}
+
+fn cmd_animate(
+    path: &Path,
+    out: &Path,
+    fps: f64,
+    size: u32,
+    seconds: Option<f64>,
+) -> Result<(), Failure> {
+    use flexlink::report::gif::{MAX_GIF_FRAMES, MAX_GIF_SIZE};
+    if !(fps.is_finite() && (1.0..=60.0).contains(&fps)) {
+        return Err(invalid(format!("--fps must be in 1..=60, got {fps:?}")));
+    }
+    if !(64..=MAX_GIF_SIZE).contains(&size) {
+        return Err(invalid(format!(
+            "--size must be in 64..={MAX_GIF_SIZE} pixels, got {size}"
+        )));
+    }
+    let scenario = Scenario::from_path(path).map_err(invalid)?;
+    let span = match seconds {
+        Some(s) if s.is_finite() && s > 0.0 => s.min(scenario.settings.duration_s),
+        Some(s) => return Err(invalid(format!("--seconds must be positive, got {s:?}"))),
+        None => scenario.settings.duration_s,
+    };
+    let frames = (span * fps).round() as usize + 1;
+    if frames > MAX_GIF_FRAMES {
+        return Err(invalid(format!(
+            "{frames} frames (--seconds x --fps) exceed the limit {MAX_GIF_FRAMES}"
+        )));
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    // Written beside the target and renamed over it: the GIF appears whole or not at all.
+    let staged = tempfile::NamedTempFile::new_in(&parent)
+        .map_err(|e| invalid(format!("cannot write into {}: {e}", parent.display())))?;
+    let bar = progress_bar(scenario.settings.n_steps() as u64, "simulating");
+    let mut done = 0;
+    let traj = scenario
+        .run(&mut |k| {
+            bar.inc((k - done) as u64);
+            done = k;
+        })
+        .map_err(failed)?;
+    bar.finish_and_clear();
+    let steps = ((span / scenario.settings.step_s).round() as usize).min(traj.len() - 1);
+    let mut shown = traj.clone();
+    shown.t.truncate(steps + 1);
+    shown.states.truncate((steps + 1) * traj.n_states);
+    let motion = flexlink::report::motion::LinkMotion::of(&scenario, &shown, frames);
+    let bytes = flexlink::report::gif::encode(&motion, size, fps, &scenario.name)
+        .map_err(|e| failed(format!("encoding the GIF: {e}")))?;
+    std::fs::write(staged.path(), &bytes)
+        .and_then(|()| {
+            use std::os::unix::fs::PermissionsExt;
+            // A temporary file is private; the GIF is an ordinary file.
+            staged
+                .as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))
+        })
+        .map_err(|e| invalid(format!("cannot write {}: {e}", out.display())))?;
+    staged
+        .persist(out)
+        .map_err(|e| invalid(format!("cannot write {}: {}", out.display(), e.error)))?;
+    say!(
+        "wrote {} ({} frames, {:.1} s at {fps} fps, deflection x {})",
+        out.display(),
+        motion.t.len(),
+        span,
+        motion.exaggeration
+    )?;
     Ok(())
 }
 

@@ -397,3 +397,45 @@ fn sweep_and_montecarlo_write_their_tables() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn animate_writes_a_looping_gif_and_refuses_bad_flags() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper_case3.toml");
+    let gif = tmp.path().join("link.gif");
+    let o = flexlink(&[
+        "animate",
+        scenario,
+        "--out",
+        gif.to_str().unwrap(),
+        "--seconds",
+        "1",
+        "--fps",
+        "10",
+        "--size",
+        "120",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert!(bytes.starts_with(b"GIF89a"));
+    // 1 s at 10 fps, both ends: 11 frames, each a graphic-control block (0x21 0xF9).
+    let frames = bytes.windows(2).filter(|w| w == &[0x21, 0xF9]).count();
+    assert!(frames >= 11, "{frames} frames");
+    for (flag, value) in [("--fps", "0"), ("--size", "100000"), ("--seconds", "-1")] {
+        let o = flexlink(&[
+            "animate",
+            scenario,
+            "--out",
+            gif.to_str().unwrap(),
+            flag,
+            value,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read(&gif).unwrap(),
+        bytes,
+        "a refused run left the GIF alone"
+    );
+}

@@ -7,15 +7,13 @@
 
 use std::fmt::Write;
 
+use super::motion::{LinkMotion, spread};
 use super::{OutputDir, ReportError};
-use crate::model::beam::{ModeShape, clamped_free_root};
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
 
 /// Most animation frames (25 per second of the run, at most this many).
 const MAX_FRAMES: usize = 500;
-/// Points along the beam in the animation.
-const BEAM_POINTS: usize = 25;
 /// Points of the trace panels.
 const TRACE_POINTS: usize = 1000;
 
@@ -154,16 +152,6 @@ pub fn scenario(resolved: &str, toml: Option<&str>) -> String {
     html
 }
 
-/// `n` indices spread over `0..len`, both ends included.
-fn spread(len: usize, n: usize) -> Vec<usize> {
-    if len <= n {
-        return (0..len).collect();
-    }
-    (0..n)
-        .map(|i| ((i as f64) * (len - 1) as f64 / (n - 1) as f64).round() as usize)
-        .collect()
-}
-
 fn json_array(v: impl IntoIterator<Item = f64>) -> String {
     let items: Vec<String> = v
         .into_iter()
@@ -182,45 +170,11 @@ fn json_array(v: impl IntoIterator<Item = f64>) -> String {
 /// its deflection `w(x, t) = sum phi_i(x) q_i(t)` (exaggerated, factor on screen), play,
 /// pause, a time slider, and `theta(t)` and torque traces with a cursor.
 pub fn animation(scenario: &Scenario, traj: &Trajectory) -> String {
-    let plant = &scenario.plant;
-    let c = plant.coefficients();
-    let length = c.payload.lever_m;
-    let n_modes = plant.n_modes();
-    // phi_i(x) = phi_i(L) psi_i(x) / psi_i(L): the clamped-free shapes, scaled to the
-    // model's tip values (exact for both presets, whose modes are these shapes).
-    let xs: Vec<f64> = (0..BEAM_POINTS)
-        .map(|j| length * j as f64 / (BEAM_POINTS - 1) as f64)
-        .collect();
-    let shapes: Vec<Vec<f64>> = c
-        .modes
-        .iter()
-        .enumerate()
-        .map(|(i, m)| {
-            let psi = ModeShape::new(clamped_free_root(i), length);
-            xs.iter()
-                .map(|&x| m.tip_shape * psi.value(x) / psi.value(length))
-                .collect()
-        })
-        .collect();
     let duration = traj.t.last().copied().unwrap_or(0.0);
-    let frames = spread(
-        traj.len(),
-        ((duration * 25.0) as usize + 1).clamp(2, MAX_FRAMES),
-    );
-    let deflection = |k: usize| -> Vec<f64> {
-        let x = traj.state(k);
-        (0..BEAM_POINTS)
-            .map(|j| (0..n_modes).map(|i| shapes[i][j] * x[1 + i]).sum())
-            .collect()
-    };
-    let w: Vec<Vec<f64>> = frames.iter().map(|&k| deflection(k)).collect();
-    let peak = w.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    // Exaggerate so that the largest deflection shows as a quarter of the length.
-    let exaggeration = if peak > 0.0 {
-        (0.25 * length / peak).max(1.0).round()
-    } else {
-        1.0
-    };
+    let n = ((duration * 25.0) as usize + 1).clamp(2, MAX_FRAMES);
+    let motion = LinkMotion::of(scenario, traj, n);
+    let (length, exaggeration) = (motion.length_m, motion.exaggeration);
+    let (xs, frames, w) = (&motion.x, &motion.samples, &motion.w);
     let trace = spread(traj.len(), TRACE_POINTS);
     let data = format!(
         "{{\"length_m\":{length:.6e},\"exaggeration\":{exaggeration},\"theta_ref\":{:.6e},\

@@ -4,7 +4,9 @@
 //! together or not at all (see [`output_dir`]).
 
 pub mod describe;
+pub mod gif;
 pub mod html;
+pub mod motion;
 pub mod output_dir;
 pub mod plot;
 pub mod run;
