@@ -571,7 +571,10 @@ fn deviation_figures(
             out,
             stem,
             &Figure {
-                title: format!("Deviation of {what} from the nominal run (50 ms envelope)"),
+                title: format!(
+                    "Fig. {}b: deviation of {what} from the nominal run (50 ms envelope)",
+                    if stem.starts_with("fig8") { 8 } else { 9 }
+                ),
                 y_label: format!("max |{what} − {what}_nom| (log scale)"),
                 y_log10: true,
                 series,
@@ -715,18 +718,35 @@ fn robustness_figures(
             get(&open.trajectory),
             get(&stismc.trajectory),
         );
+        let mut series = vec![
+            line("nominal", t, &n, 0, false),
+            line("disturbed, no ISM", t, &o, 1, false),
+            line("disturbed, STISMC Eq. (34)", t, &s, 2, false),
+        ];
+        // The setpoint of the output drawn (θ_ref for Fig. 8, q_ref for Fig. 9).
+        let setpoint = vec![nominal.scenario.ampc.reference[stem.contains("q_") as usize]; t.len()];
+        series.push(line(
+            if stem.contains("theta") {
+                "θ_ref"
+            } else {
+                "q_ref"
+            },
+            t,
+            &setpoint,
+            4,
+            true,
+        ));
         plot::save(
             out,
             stem,
             &Figure {
-                title: title.to_string(),
+                title: format!(
+                    "{title} (coinciding: Fig. {}b shows the deviations)",
+                    if stem.starts_with("fig8") { 8 } else { 9 }
+                ),
                 y_label: y_label.to_string(),
                 y_log10: false,
-                series: vec![
-                    line("nominal", t, &n, 0, false),
-                    line("disturbed, no ISM", t, &o, 1, false),
-                    line("disturbed, STISMC Eq. (34)", t, &s, 2, true),
-                ],
+                series,
             },
         )?;
     }
