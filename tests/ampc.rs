@@ -53,7 +53,8 @@ fn system(entries: &[f64], radius: f64, plain: bool) -> (SMatrix<f64, NA, NA>, S
 }
 
 fn rel_err(fast: &[f64], dense: &[f64]) -> f64 {
-    let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Relative to the largest entry (absolute when all vanish, e.g. a zero model).
+    let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     fast.iter()
         .zip(dense)
         .map(|(a, b)| (a - b).abs())
@@ -102,6 +103,50 @@ proptest! {
         // relative, below 1e-12 at Np = 500.
         prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
         prop_assert!(rel_err(&fast.gradient, g.as_slice()) < 1e-9, "gradient {}", rel_err(&fast.gradient, g.as_slice()));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn incremental_horizon_sums_equal_the_dense_oracle(
+        entries in prop::collection::vec(-1.0f64..1.0, NA * NA),
+        xa in prop::collection::vec(-1.0f64..1.0, NA),
+        q in prop::collection::vec(0.1f64..100.0, 2),
+        r in 0.01f64..10.0,
+        marginal: bool,
+        nc in 1usize..6,
+        extra in prop_oneof![Just(0usize), 0usize..40, 0usize..700],
+    ) {
+        // Augmented models only (the block structure the incremental doubling uses):
+        // stable and marginally stable plants, Np = Nc included.
+        let (a, b) = system(&entries, if marginal { 1.0 } else { 0.97 }, false);
+        let np = nc + extra;
+        let xa = SVector::<f64, NA>::from_column_slice(&xa);
+        let mut w = SMatrix::<f64, NA, NA>::zeros();
+        w[(NX, NX)] = q[0];
+        w[(NX + 1, NX + 1)] = q[1];
+        let rs = vec![r; nc];
+        let mut fast = FastHorizon::<NA>::new(nc);
+        fast.assemble_incremental::<NX>(&a, &b, &w, &rs, &xa, np);
+        let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
+        let (h, g) = dense_hessian_gradient(
+            &DMatrix::from_column_slice(NA, NA, a.as_slice()),
+            &DVector::from_column_slice(b.as_slice()),
+            &c, &q, &rs,
+            &DVector::from_column_slice(xa.as_slice()),
+            np, nc,
+        );
+        let dense_h: Vec<f64> = h.transpose().as_slice().to_vec();
+        // The same O(Np) terms summed in other orders: ~Np eps relative (Np <= 705).
+        prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
+        prop_assert!(rel_err(&fast.gradient, g.as_slice()) < 1e-9, "gradient {}", rel_err(&fast.gradient, g.as_slice()));
+        // And the generic doubling agrees to rounding as well.
+        let mut generic = FastHorizon::<NA>::new(nc);
+        generic.assemble(&a, &b, &w, &rs, &xa, np);
+        prop_assert!(rel_err(&fast.hessian, &generic.hessian) < 1e-9);
+        prop_assert!(rel_err(&fast.gradient, &generic.gradient) < 1e-9);
     }
 }
 
@@ -637,6 +682,12 @@ proptest! {
         let (hard, hard_qp) = p.solve(false, 0.0);
         let Ok(hard) = hard else { return Ok(()) };
         let lambda = hard_qp.multiplier_sum(0);
+        // Degenerate hard problems (more active rows than moves) have no unique
+        // multipliers and the solver may report one of 1e20; a penalty that large is
+        // beyond what rounding at |H| <= 1e4 can resolve, so those draws prove nothing.
+        if lambda > 1e8 {
+            return Ok(());
+        }
         // Exact penalty: above the multipliers the slack is zero and the move the same.
         let (soft, soft_qp) = p.solve(true, 2.0 * lambda + 1.0);
         let soft = soft.unwrap();

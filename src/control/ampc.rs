@@ -404,10 +404,14 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             dx,
         } = self.augmented(x)?;
         match self.cfg.horizon {
-            HorizonMethod::Fast => {
-                self.horizon
-                    .assemble(&aa, &ba, &self.w, &self.r, &xa, self.cfg.np)
-            }
+            HorizonMethod::Fast => self.horizon.assemble_incremental::<NX>(
+                &aa,
+                &ba,
+                &self.w,
+                &self.r,
+                &xa,
+                self.cfg.np,
+            ),
             HorizonMethod::Dense => {
                 dense_assemble(&aa, &ba, &self.cfg, &self.r, &xa, &mut self.horizon)
             }

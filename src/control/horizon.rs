@@ -41,6 +41,83 @@ pub fn lyapunov_sum<const M: usize>(
     acc_sum
 }
 
+/// The Lyapunov sum `L_n` of an incremental model `Aa = [[Ad, 0], [M_1, I]]` with output
+/// weight `W = [[0, 0], [0, Q]]`, kept in blocks: with `M_k = C sum_{p=1..k} Ad^p` (the
+/// output part of `Aa^k`), `L_n = [[G_n, SM_n' Q], [Q SM_n, n Q]]`, `G_n = sum_{k<n} M_k' Q
+/// M_k`, `SM_n = sum_{k<n} M_k`. Combining two runs of terms costs three `NX x NX` products
+/// instead of six `(NX + 2)`-sized ones: the structure the generic doubling ignores.
+#[derive(Debug, Clone, Copy)]
+struct IncrementalSum<const NX: usize> {
+    /// `Ad^n`.
+    power: SMatrix<f64, NX, NX>,
+    /// `M_n`.
+    m: SMatrix<f64, 2, NX>,
+    /// `SM_n`.
+    sm: SMatrix<f64, 2, NX>,
+    /// `G_n`.
+    g: SMatrix<f64, NX, NX>,
+    /// `n`.
+    n: f64,
+}
+
+impl<const NX: usize> IncrementalSum<NX> {
+    /// No terms.
+    fn empty() -> Self {
+        IncrementalSum {
+            power: SMatrix::identity(),
+            m: SMatrix::zeros(),
+            sm: SMatrix::zeros(),
+            g: SMatrix::zeros(),
+            n: 0.0,
+        }
+    }
+
+    /// The first term, `L_1 = W`, of the model `Ad`, `M_1 = C Ad`.
+    fn one(ad: &SMatrix<f64, NX, NX>, c_ad: &SMatrix<f64, 2, NX>) -> Self {
+        IncrementalSum {
+            power: *ad,
+            m: *c_ad,
+            n: 1.0,
+            ..Self::empty()
+        }
+    }
+
+    /// The terms of `self` followed by those of `next`: `L_{a+b} = L_a + (Aa^a)' L_b Aa^a`,
+    /// with `M_{a+k} = M_a + M_k Ad^a`.
+    fn then(&self, next: &Self, q: &SMatrix<f64, 2, 2>) -> Self {
+        let qm = q * self.m;
+        let shifted_sm = next.sm * self.power;
+        let cross = qm.transpose() * shifted_sm;
+        IncrementalSum {
+            power: self.power * next.power,
+            m: self.m + next.m * self.power,
+            sm: self.sm + self.m * next.n + shifted_sm,
+            g: self.g
+                + self.m.transpose() * qm * next.n
+                + cross
+                + cross.transpose()
+                + self.power.transpose() * next.g * self.power,
+            n: self.n + next.n,
+        }
+    }
+
+    /// `L_n Ba` for `Ba = [Bd; C Bd]`.
+    fn times<const NA: usize>(
+        &self,
+        bd: &SVector<f64, NX>,
+        c_bd: &SVector<f64, 2>,
+        q: &SMatrix<f64, 2, 2>,
+    ) -> SVector<f64, NA> {
+        let q_cbd = q * c_bd;
+        let top = self.g * bd + self.sm.transpose() * q_cbd;
+        let bottom = q * (self.sm * bd) + q_cbd * self.n;
+        let mut out = SVector::<f64, NA>::zeros();
+        out.fixed_rows_mut::<NX>(0).copy_from(&top);
+        out.fixed_rows_mut::<2>(NX).copy_from(&bottom);
+        out
+    }
+}
+
 /// Why a horizon problem has no solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HorizonError {
@@ -100,12 +177,66 @@ impl<const M: usize> FastHorizon<M> {
         for l in (0..nc - 1).rev() {
             self.sums[l] = w + a.transpose() * self.sums[l + 1] * a;
         }
+        for (weighted, sum) in self.weighted.iter_mut().zip(&self.sums) {
+            *weighted = sum * b;
+        }
+        self.moves_and_products(a, b, r, xa);
+    }
+
+    /// [`FastHorizon::assemble`] for an incremental model `Aa = [[Ad, 0], [C Ad, I]]`,
+    /// `Ba = [Bd; C Bd]` with the weight on the two outputs only, `W = [[0, 0], [0, Q]]`
+    /// (the AMPC's): the same Hessian and gradient, the sums kept in blocks of the
+    /// `NX`-state model (see `IncrementalSum`), about half the work at one mode.
+    #[allow(clippy::too_many_arguments)] // the model's blocks, one argument each
+    pub fn assemble_incremental<const NX: usize>(
+        &mut self,
+        a: &SMatrix<f64, M, M>,
+        b: &SVector<f64, M>,
+        w: &SMatrix<f64, M, M>,
+        r: &[f64],
+        xa: &SVector<f64, M>,
+        np: usize,
+    ) {
+        debug_assert_eq!(NX + 2, M);
+        let nc = self.nc;
+        let ad: SMatrix<f64, NX, NX> = a.fixed_view::<NX, NX>(0, 0).into_owned();
+        let c_ad: SMatrix<f64, 2, NX> = a.fixed_view::<2, NX>(NX, 0).into_owned();
+        let bd: SVector<f64, NX> = b.fixed_rows::<NX>(0).into_owned();
+        let c_bd: SVector<f64, 2> = b.fixed_rows::<2>(NX).into_owned();
+        let q: SMatrix<f64, 2, 2> = w.fixed_view::<2, 2>(NX, NX).into_owned();
+        // L_{np-nc+1} by binary doubling, then one term at a time up to L_np.
+        let one = IncrementalSum::one(&ad, &c_ad);
+        let (mut acc, mut block, mut rest) = (IncrementalSum::empty(), one, np - nc + 1);
+        while rest > 0 {
+            if rest & 1 == 1 {
+                acc = acc.then(&block, &q);
+            }
+            rest >>= 1;
+            if rest > 0 {
+                block = block.then(&block, &q);
+            }
+        }
+        for l in (0..nc).rev() {
+            self.weighted[l] = acc.times(&bd, &c_bd, &q);
+            if l > 0 {
+                acc = acc.then(&one, &q);
+            }
+        }
+        self.moves_and_products(a, b, r, xa);
+    }
+
+    /// Hessian and gradient from `weighted[l] = L_{Np-l} Ba`.
+    fn moves_and_products(
+        &mut self,
+        a: &SMatrix<f64, M, M>,
+        b: &SVector<f64, M>,
+        r: &[f64],
+        xa: &SVector<f64, M>,
+    ) {
+        let nc = self.nc;
         self.moves[0] = *b;
         for d in 1..nc {
             self.moves[d] = a * self.moves[d - 1];
-        }
-        for (weighted, sum) in self.weighted.iter_mut().zip(&self.sums) {
-            *weighted = sum * b;
         }
         let mut propagated = a * xa; // Aa^(i+1) xa
         for (i, r_i) in r.iter().enumerate() {

@@ -65,6 +65,8 @@ pub struct ActiveSetQp {
     hinv_ap: Vec<f64>,
     direction: Vec<f64>,
     dual: Vec<f64>,
+    /// Scratch for the span test.
+    proj: Vec<f64>,
     /// Multipliers of all rows at the last solution (0 for inactive rows).
     multipliers: Vec<f64>,
     /// Iterations of the last solve.
@@ -87,6 +89,7 @@ impl ActiveSetQp {
             hinv_ap: vec![0.0; n],
             direction: vec![0.0; n],
             dual: vec![0.0; n],
+            proj: vec![0.0; n],
             multipliers: vec![0.0; m],
             iterations: 0,
         }
@@ -163,7 +166,12 @@ impl ActiveSetQp {
             let curvature = dot(row_p, &self.direction);
             let violation = dot(row_p, z) - b[p];
             let reach = dot(row_p, &self.hinv_ap);
-            let full = if curvature > 1e-12 * reach && self.working.len() < n {
+            // Small curvature in H's metric can also come from a disparity of scales in H
+            // (a slack weighted 1e13 against moves weighted 1e3): then ask Euclidean
+            // geometry whether row p really lies in the working rows' span.
+            let independent = curvature > 1e-12 * reach
+                || (curvature > 0.0 && self.span_residual(a, row_p) > 1e-9);
+            let full = if independent && self.working.len() < n {
                 violation.max(0.0) / curvature
             } else {
                 f64::INFINITY
@@ -265,6 +273,36 @@ impl ActiveSetQp {
             }
             self.direction[r] = d;
         }
+    }
+
+    /// `|a_p - P a_p| / |a_p|` with `P` the Euclidean projection on the working rows'
+    /// span (0: row p is a combination of them). Uses `s` and `proj` as scratch.
+    fn span_residual(&mut self, a: &[f64], row_p: &[f64]) -> f64 {
+        let (n, k) = (self.n, self.working.len());
+        let size = dot(row_p, row_p).sqrt();
+        if k == 0 || size == 0.0 {
+            return 1.0;
+        }
+        for i in 0..k {
+            let ai = &a[self.working[i] * n..(self.working[i] + 1) * n];
+            for j in 0..k {
+                self.s[i * k + j] = dot(ai, &a[self.working[j] * n..(self.working[j] + 1) * n]);
+            }
+            self.proj[i] = dot(ai, row_p);
+        }
+        if cholesky_in_place(&mut self.s[..k * k], k).is_err() {
+            return 1.0;
+        }
+        cholesky_solve(&self.s[..k * k], k, &mut self.proj[..k]);
+        let mut residual = 0.0;
+        for c in 0..n {
+            let mut v = row_p[c];
+            for i in 0..k {
+                v -= self.proj[i] * a[self.working[i] * n + c];
+            }
+            residual += v * v;
+        }
+        residual.sqrt() / size
     }
 
     fn enter(&mut self, p: usize, lambda_p: f64, a: &[f64]) {
