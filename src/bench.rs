@@ -37,6 +37,11 @@ pub struct BenchReport {
     /// Median fast step at `Np = 2000` with torque and rate limits (±1 N m, 0.05 N m
     /// per sample), which adds a QP (µs).
     pub ampc_step_constrained_np2000_us: f64,
+    /// Median AMPC step (µs) per mode count of a beam model (Np = 2000, Nc = 2), keys
+    /// "1".."5".
+    pub ampc_step_modes_us: BTreeMap<String, f64>,
+    /// Median EKF step (µs: predict + correct) per mode count, keys "1".."5".
+    pub ekf_step_modes_us: BTreeMap<String, f64>,
     /// Median step (µs) with a soft tip bound |w(L)| <= 0.02 m at 20 instants, over the
     /// first second of the manoeuvre (binding in 84 % of its samples).
     pub ampc_step_output_constrained_np2000_us: f64,
@@ -127,6 +132,55 @@ fn step_times(
     timed.times_us
 }
 
+/// A beam model of `modes` modes under the paper's tuning, 1 s.
+fn beam_scenario(modes: usize) -> Scenario {
+    Scenario::from_toml_str(&format!(
+        "duration_s = 1.0\n[plant]\npreset = \"beam\"\n[plant.beam]\nmodes = {modes}\n"
+    ))
+    .expect("beam scenario")
+}
+
+/// Median AMPC and EKF steps (µs) of a `modes`-mode beam along its closed loop.
+fn mode_steps(modes: usize, max_steps: usize) -> (f64, f64) {
+    use crate::control::{Ekf, EstimatorConfig, estimator::Sensors};
+    let scenario = beam_scenario(modes);
+    let mut timed = Timed {
+        ampc: Ampc::new(scenario.model.clone(), scenario.ampc.clone()).expect("valid config"),
+        times_us: Vec::with_capacity(max_steps + 1),
+    };
+    let settings = SimSettings {
+        duration_s: max_steps as f64 * scenario.settings.step_s,
+        ..scenario.settings
+    };
+    let traj = simulate(
+        &scenario.plant,
+        &mut timed,
+        &mut DisturbanceSignal::none(),
+        &scenario.initial_state,
+        &settings,
+        &mut |_| {},
+    )
+    .expect("bench closed loop runs");
+    let cfg = EstimatorConfig {
+        theta_noise_rad: 1e-4,
+        tip_noise_m: 1e-3,
+        torque_noise_nm: 0.1,
+        seed: 0,
+        sample_time_s: scenario.settings.step_s,
+    };
+    let mut ekf = Ekf::new(scenario.model.clone(), &cfg).expect("valid filter");
+    let mut sensors = Sensors::new(&scenario.plant, &cfg);
+    let mut ekf_us = Vec::with_capacity(traj.len());
+    for k in 0..traj.len() {
+        let y = sensors.measure(traj.state(k));
+        let applied = (k > 0).then(|| traj.u[k - 1]);
+        let t0 = Instant::now();
+        black_box(ekf.step(black_box(y), applied)).expect("filter step");
+        ekf_us.push(t0.elapsed().as_secs_f64() * 1e6);
+    }
+    (median(timed.times_us), median(ekf_us))
+}
+
 /// Median wall time (s) of a whole run.
 fn time_closed_loop(scenario: &Scenario, repeats: usize) -> f64 {
     let times_ms = (0..repeats)
@@ -170,7 +224,15 @@ pub fn run(quick: bool) -> BenchReport {
         &[],
     );
     let tip_bound = OutputConstraint::soft(Output::Tip, Some(-0.02), Some(0.02));
+    let (mut ampc_step_modes_us, mut ekf_step_modes_us) = (BTreeMap::new(), BTreeMap::new());
+    for modes in 1..=5 {
+        let (ampc, ekf) = mode_steps(modes, if quick { 200 } else { 1000 });
+        ampc_step_modes_us.insert(modes.to_string(), ampc);
+        ekf_step_modes_us.insert(modes.to_string(), ekf);
+    }
     BenchReport {
+        ampc_step_modes_us,
+        ekf_step_modes_us,
         ampc_step_np2000_p99_us: quantile(tail.clone(), 0.99),
         ampc_step_np2000_max_us: quantile(tail, 1.0),
         ampc_step_constrained_np2000_us: median(step_times(
@@ -228,6 +290,19 @@ impl BenchReport {
              with a soft tip bound at 20 instants, Np = 2000: {:.2} µs\n",
             self.ampc_step_constrained_np2000_us, self.ampc_step_output_constrained_np2000_us
         ));
+        s.push_str(
+            "per mode count (beam model, Np = 2000):  modes  AMPC step (µs)  EKF step (µs)\n",
+        );
+        for (modes, ampc) in &self.ampc_step_modes_us {
+            let ekf = self
+                .ekf_step_modes_us
+                .get(modes)
+                .copied()
+                .unwrap_or(f64::NAN);
+            s.push_str(&format!(
+                "                                         {modes:>5} {ampc:>15.2} {ekf:>14.2}\n"
+            ));
+        }
         if let Some(t) = self.ampc_step_us.get("2000") {
             s.push_str(&format!(
                 "real-time load at Ts = 1 ms, Np = 2000: {:.2} % of one core (median), \

@@ -38,11 +38,61 @@ pub enum DiscretizeError {
     },
 }
 
+/// Highest Taylor order of the ZOH series (reached at `||A h|| = 1/2`).
+const MAX_ORDER: usize = 16;
+
+/// The smallest Taylor order `m` whose tail bound `theta^(m+1) / (m+2)!` (of the series
+/// `S = sum_k (A h)^k / (k+1)!`, `theta = ||A h||_inf <= 1/2`) is below the unit roundoff:
+/// order 9 for the paper's model at 1 ms (`theta = 0.14`), 12 or so at `theta = 1/2`.
+fn taylor_order(theta: f64) -> usize {
+    let mut term = theta / 2.0; // theta^(m+1) / (m+2)! at m = 0
+    for m in 0..MAX_ORDER {
+        if term <= f64::EPSILON / 2.0 {
+            return m.max(1);
+        }
+        term *= theta / (m as f64 + 3.0);
+    }
+    MAX_ORDER
+}
+
+/// `S = sum_{k=0}^{m} X^k / (k+1)!` by Paterson–Stockmeyer: the powers `X^2..X^p`
+/// (`p ~ sqrt(m+1)`), then Horner in `X^p` over blocks of `p` coefficients, about
+/// `2 sqrt(m)` matrix products instead of `m`.
+fn phi1_series<const N: usize>(x: &SMatrix<f64, N, N>, m: usize) -> SMatrix<f64, N, N> {
+    let identity = SMatrix::<f64, N, N>::identity();
+    let p = ((m + 1) as f64).sqrt().ceil() as usize;
+    // powers[j] = X^j for j = 0..=p (at most 5 for m <= 16, on the stack).
+    let mut powers = [identity; 6];
+    powers[1] = *x;
+    for j in 2..=p {
+        powers[j] = powers[j - 1] * x;
+    }
+    let coefficient = |k: usize| (1..=k + 1).fold(1.0, |f, i| f / i as f64);
+    let blocks = (m + 1).div_ceil(p);
+    let mut acc = SMatrix::<f64, N, N>::zeros();
+    for blk in (0..blocks).rev() {
+        let mut part = SMatrix::<f64, N, N>::zeros();
+        for (j, power) in powers.iter().enumerate().take(p) {
+            let k = blk * p + j;
+            if k <= m {
+                part += power * coefficient(k);
+            }
+        }
+        acc = if blk + 1 == blocks {
+            part
+        } else {
+            acc * powers[p] + part
+        };
+    }
+    acc
+}
+
 /// Discretize `(A, B)` with sample time `t`.
 ///
 /// ZOH uses scaling and squaring on the pair `E(h) = e^(A h)`, `G(h) = ∫_0^h e^(A s) ds`:
-/// a Taylor series of order 12 at `h = t / 2^s` with `||A h||_inf <= 1/2` (truncation
-/// below 1e-14), then `G(2h) = G(h) + E(h) G(h)`, `E(2h) = E(h)^2`.
+/// a Taylor series at `h = t / 2^s` with `||A h||_inf <= 1/2`, of the lowest order whose
+/// truncation is below rounding (`taylor_order`), evaluated by Paterson–Stockmeyer, then
+/// `G(2h) = G(h) + E(h) G(h)`, `E(2h) = E(h)^2`.
 pub fn discretize<const N: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
@@ -71,12 +121,8 @@ pub fn discretize<const N: usize>(
             };
             let h = t / 2f64.powi(squarings as i32);
             let ah = a * h;
-            // Horner: S = sum_{k=0}^{12} (A h)^k / (k+1)!  (so G = h S, E = I + A h S).
-            const ORDER: usize = 12;
-            let mut series = identity;
-            for k in (1..=ORDER).rev() {
-                series = identity + ah * series / (k as f64 + 1.0);
-            }
+            // S = sum_k (A h)^k / (k+1)!, so that G = h S and E = I + A h S.
+            let series = phi1_series(&ah, taylor_order(norm / 2f64.powi(squarings as i32)));
             let mut e = identity + ah * series;
             let mut g_b = series * b * h;
             for _ in 0..squarings {
@@ -115,6 +161,56 @@ mod tests {
         let exact_b = SVector::<f64, 2>::new((1.0 - c) / (w * w), s / w);
         assert!((ad - exact).norm() < 1e-11, "{}", (ad - exact).norm());
         assert!((bd - exact_b).norm() < 1e-13);
+    }
+
+    /// The former evaluation: order-12 Horner at `||A h|| <= 1/2`.
+    fn reference(
+        a: &SMatrix<f64, 6, 6>,
+        b: &SVector<f64, 6>,
+        t: f64,
+    ) -> (SMatrix<f64, 6, 6>, SVector<f64, 6>) {
+        let norm = (0..6)
+            .map(|r| a.row(r).iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+            * t;
+        let s = if norm > 0.5 {
+            (norm / 0.5).log2().ceil() as i32
+        } else {
+            0
+        };
+        let h = t / 2f64.powi(s);
+        let (i, ah) = (SMatrix::<f64, 6, 6>::identity(), a * h);
+        let mut series = i;
+        for k in (1..=20).rev() {
+            series = i + ah * series / (k as f64 + 1.0);
+        }
+        let (mut e, mut g) = (i + ah * series, series * b * h);
+        for _ in 0..s {
+            g += e * g;
+            e = e * e;
+        }
+        (e, g)
+    }
+
+    #[test]
+    fn lower_orders_and_paterson_stockmeyer_equal_a_long_series() {
+        assert_eq!(taylor_order(0.14), 9);
+        assert!(taylor_order(0.5) <= 13);
+        for scale in [0.001, 0.14, 0.5, 3.0, 266.0] {
+            let mut a = SMatrix::<f64, 6, 6>::from_fn(|r, c| ((r * 7 + c * 3) % 5) as f64 - 2.0);
+            let n = (0..6)
+                .map(|r| a.row(r).iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            a *= scale / n;
+            let b = SVector::<f64, 6>::from_fn(|r, _| 1.0 / (r as f64 + 1.0));
+            let (ad, bd) = discretize(&a, &b, 1.0, Discretization::Zoh).unwrap();
+            let (ad0, bd0) = reference(&a, &b, 1.0);
+            // Truncation below the unit roundoff per series; squarings amplify rounding
+            // like the reference's, by up to ||E||^s: relative 1e-12.
+            let rel = |x: f64, y: f64| x / (1.0 + y);
+            assert!(rel((ad - ad0).norm(), ad0.norm()) < 1e-12, "scale {scale}");
+            assert!(rel((bd - bd0).norm(), bd0.norm()) < 1e-12, "scale {scale}");
+        }
     }
 
     #[test]
