@@ -101,22 +101,33 @@ impl<const NX: usize> IncrementalSum<NX> {
         }
     }
 
-    /// `L_n Ba` for `Ba = [Bd; C Bd]`.
-    fn times<const NA: usize>(
+    /// `L_n x` for `x = [x_top; x_out]` (state increment and outputs).
+    fn apply<const NA: usize>(
         &self,
-        bd: &SVector<f64, NX>,
-        c_bd: &SVector<f64, 2>,
+        x: &SVector<f64, NA>,
         q: &SMatrix<f64, 2, 2>,
     ) -> SVector<f64, NA> {
-        let q_cbd = q * c_bd;
-        let top = self.g * bd + self.sm.transpose() * q_cbd;
-        let bottom = q * (self.sm * bd) + q_cbd * self.n;
+        let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
+        let q_out = q * x.fixed_rows::<2>(NX);
         let mut out = SVector::<f64, NA>::zeros();
-        out.fixed_rows_mut::<NX>(0).copy_from(&top);
-        out.fixed_rows_mut::<2>(NX).copy_from(&bottom);
+        out.fixed_rows_mut::<NX>(0)
+            .copy_from(&(self.g * top + self.sm.transpose() * q_out));
+        out.fixed_rows_mut::<2>(NX)
+            .copy_from(&(q * (self.sm * top) + q_out * self.n));
         out
     }
+
+    /// `Aa^n` as a matrix, `[[Ad^n, 0], [M_n, I]]`.
+    fn power_matrix<const NA: usize>(&self) -> SMatrix<f64, NA, NA> {
+        let mut p = SMatrix::<f64, NA, NA>::identity();
+        p.fixed_view_mut::<NX, NX>(0, 0).copy_from(&self.power);
+        p.fixed_view_mut::<2, NX>(NX, 0).copy_from(&self.m);
+        p
+    }
 }
+
+/// Most binary digits of a prediction horizon (`MAX_NP` < 2^20).
+const MAX_BITS: usize = 21;
 
 /// Why a horizon problem has no solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -137,6 +148,11 @@ pub struct FastHorizon<const M: usize> {
     moves: Vec<SVector<f64, M>>,
     /// `weighted[l] = L_{Np-l} Ba`, shared by a row of the Hessian and the gradient.
     weighted: Vec<SVector<f64, M>>,
+    /// Incremental path: per binary chunk of the horizon, `Aa^b` and `L_b` applied to the
+    /// shifted moves (`MAX_BITS x nc`); the moves shifted so far.
+    chunk_powers: Vec<SMatrix<f64, M, M>>,
+    chunk_w: Vec<SVector<f64, M>>,
+    shifted: Vec<SVector<f64, M>>,
     /// `Phi' Qbar Phi + Rbar`, row-major `nc x nc`.
     pub hessian: Vec<f64>,
     /// `Phi' Qbar F xa`.
@@ -150,6 +166,9 @@ impl<const M: usize> FastHorizon<M> {
             sums: vec![SMatrix::zeros(); nc],
             moves: vec![SVector::zeros(); nc],
             weighted: vec![SVector::zeros(); nc],
+            chunk_powers: vec![SMatrix::zeros(); MAX_BITS],
+            chunk_w: vec![SVector::zeros(); MAX_BITS * nc],
+            shifted: vec![SVector::zeros(); nc],
             hessian: vec![0.0; nc * nc],
             gradient: vec![0.0; nc],
         }
@@ -186,7 +205,7 @@ impl<const M: usize> FastHorizon<M> {
     /// [`FastHorizon::assemble`] for an incremental model `Aa = [[Ad, 0], [C Ad, I]]`,
     /// `Ba = [Bd; C Bd]` with the weight on the two outputs only, `W = [[0, 0], [0, Q]]`
     /// (the AMPC's): the same Hessian and gradient, the sums kept in blocks of the
-    /// `NX`-state model (see `IncrementalSum`), about half the work at one mode.
+    /// `NX`-state model (see `IncrementalSum`) and applied to vectors only.
     #[allow(clippy::too_many_arguments)] // the model's blocks, one argument each
     pub fn assemble_incremental<const NX: usize>(
         &mut self,
@@ -201,26 +220,51 @@ impl<const M: usize> FastHorizon<M> {
         let nc = self.nc;
         let ad: SMatrix<f64, NX, NX> = a.fixed_view::<NX, NX>(0, 0).into_owned();
         let c_ad: SMatrix<f64, 2, NX> = a.fixed_view::<2, NX>(NX, 0).into_owned();
-        let bd: SVector<f64, NX> = b.fixed_rows::<NX>(0).into_owned();
-        let c_bd: SVector<f64, 2> = b.fixed_rows::<2>(NX).into_owned();
         let q: SMatrix<f64, 2, 2> = w.fixed_view::<2, 2>(NX, NX).into_owned();
-        // L_{np-nc+1} by binary doubling, then one term at a time up to L_np.
-        let one = IncrementalSum::one(&ad, &c_ad);
-        let (mut acc, mut block, mut rest) = (IncrementalSum::empty(), one, np - nc + 1);
+        // Only L_N applied to vectors is needed. With N0 = np - nc + 1 split into binary
+        // chunks b_1, b_2, ... (low bits first), L_N0 x = sum_i (Aa^s_i)' L_b_i Aa^s_i x,
+        // s_i the chunks before i: a forward pass of vectors through the chunks and a
+        // Horner pass back. Only the chunk blocks themselves are squared as matrices.
+        self.moves[0] = *b;
+        for d in 1..nc {
+            self.moves[d] = a * self.moves[d - 1];
+        }
+        self.shifted.copy_from_slice(&self.moves);
+        let n0 = np - nc + 1;
+        let (mut block, mut rest, mut chunks) = (IncrementalSum::one(&ad, &c_ad), n0, 0);
         while rest > 0 {
             if rest & 1 == 1 {
-                acc = acc.then(&block, &q);
+                for d in 0..nc {
+                    self.chunk_w[chunks * nc + d] = block.apply(&self.shifted[d], &q);
+                }
+                let power = block.power_matrix::<M>();
+                for x in self.shifted.iter_mut() {
+                    *x = power * *x;
+                }
+                self.chunk_powers[chunks] = power;
+                chunks += 1;
             }
             rest >>= 1;
             if rest > 0 {
                 block = block.then(&block, &q);
             }
         }
-        for l in (0..nc).rev() {
-            self.weighted[l] = acc.times(&bd, &c_bd, &q);
-            if l > 0 {
-                acc = acc.then(&one, &q);
+        // shifted[d] <- L_N0 moves[d], by Horner from the last chunk back.
+        for d in 0..nc {
+            let mut acc = self.chunk_w[(chunks - 1) * nc + d];
+            for i in (0..chunks - 1).rev() {
+                acc = self.chunk_w[i * nc + d] + self.chunk_powers[i].tr_mul(&acc);
             }
+            self.shifted[d] = acc;
+        }
+        // L_{N0+d} Ba = L_d Ba + (Aa^d)' L_N0 Aa^d Ba, with L_d Ba = sum_{k<d} (Aa^k)' W
+        // Aa^k Ba.
+        let mut power = SMatrix::<f64, M, M>::identity();
+        let mut short = SVector::<f64, M>::zeros();
+        for d in 0..nc {
+            self.weighted[nc - 1 - d] = short + power.tr_mul(&self.shifted[d]);
+            short += power.tr_mul(&(w * self.moves[d]));
+            power *= a;
         }
         self.moves_and_products(a, b, r, xa);
     }
