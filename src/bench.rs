@@ -12,7 +12,7 @@ use crate::control::{
     OutputConstraint,
 };
 use crate::scenario::{PAPER_SCENARIOS, Scenario};
-use crate::sim::{DisturbanceSignal, SimSettings, simulate};
+use crate::sim::{DisturbanceSignal, SimSettings, Trajectory, simulate};
 
 /// The horizons the bench measures.
 pub const HORIZONS: [usize; 4] = [100, 500, 2000, 20000];
@@ -96,6 +96,29 @@ fn quantile(mut times: Vec<f64>, q: f64) -> f64 {
     (times[k] * 1e3).round() / 1e3
 }
 
+/// `scenario`'s closed loop under an AMPC configured by `cfg`, at most `max_steps`
+/// steps: every step's wall time (µs) and the trajectory.
+fn timed_loop(scenario: &Scenario, cfg: AmpcConfig, max_steps: usize) -> (Vec<f64>, Trajectory) {
+    let mut timed = Timed {
+        ampc: Ampc::new(scenario.model.clone(), cfg).expect("valid config"),
+        times_us: Vec::with_capacity(max_steps + 1),
+    };
+    let settings = SimSettings {
+        duration_s: (max_steps as f64 * scenario.settings.step_s).min(scenario.settings.duration_s),
+        ..scenario.settings
+    };
+    let traj = simulate(
+        &scenario.plant,
+        &mut timed,
+        &mut DisturbanceSignal::none(),
+        &scenario.initial_state,
+        &settings,
+        &mut |_| {},
+    )
+    .expect("bench closed loop runs");
+    (timed.times_us, traj)
+}
+
 /// Every step's wall time (µs) in the closed loop, with input and output constraints.
 fn step_times(
     method: HorizonMethod,
@@ -112,24 +135,7 @@ fn step_times(
         output_constraints: output_constraints.to_vec(),
         ..scenario.ampc.clone()
     };
-    let mut timed = Timed {
-        ampc: Ampc::new(scenario.model.clone(), cfg).expect("valid config"),
-        times_us: Vec::with_capacity(max_steps + 1),
-    };
-    let settings = SimSettings {
-        duration_s: (max_steps as f64 * scenario.settings.step_s).min(scenario.settings.duration_s),
-        ..scenario.settings
-    };
-    simulate(
-        &scenario.plant,
-        &mut timed,
-        &mut DisturbanceSignal::none(),
-        &scenario.initial_state,
-        &settings,
-        &mut |_| {},
-    )
-    .expect("bench closed loop runs");
-    timed.times_us
+    timed_loop(&scenario, cfg, max_steps).0
 }
 
 /// A beam model of `modes` modes under the paper's tuning, 1 s.
@@ -144,23 +150,7 @@ fn beam_scenario(modes: usize) -> Scenario {
 fn mode_steps(modes: usize, max_steps: usize) -> (f64, f64) {
     use crate::control::{Ekf, EstimatorConfig, estimator::Sensors};
     let scenario = beam_scenario(modes);
-    let mut timed = Timed {
-        ampc: Ampc::new(scenario.model.clone(), scenario.ampc.clone()).expect("valid config"),
-        times_us: Vec::with_capacity(max_steps + 1),
-    };
-    let settings = SimSettings {
-        duration_s: max_steps as f64 * scenario.settings.step_s,
-        ..scenario.settings
-    };
-    let traj = simulate(
-        &scenario.plant,
-        &mut timed,
-        &mut DisturbanceSignal::none(),
-        &scenario.initial_state,
-        &settings,
-        &mut |_| {},
-    )
-    .expect("bench closed loop runs");
+    let (ampc_us, traj) = timed_loop(&scenario, scenario.ampc.clone(), max_steps);
     let cfg = EstimatorConfig {
         theta_noise_rad: 1e-4,
         tip_noise_m: 1e-3,
@@ -178,7 +168,7 @@ fn mode_steps(modes: usize, max_steps: usize) -> (f64, f64) {
         black_box(ekf.step(black_box(y), applied)).expect("filter step");
         ekf_us.push(t0.elapsed().as_secs_f64() * 1e6);
     }
-    (median(timed.times_us), median(ekf_us))
+    (median(ampc_us), median(ekf_us))
 }
 
 /// Median wall time (s) of a whole run.

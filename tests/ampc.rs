@@ -52,6 +52,30 @@ fn system(entries: &[f64], radius: f64, plain: bool) -> (SMatrix<f64, NA, NA>, S
     (aa, ba)
 }
 
+/// The dense oracle's Hessian (row-major) and gradient for outputs `y = xa[NX..]`.
+fn dense(
+    a: &SMatrix<f64, NA, NA>,
+    b: &SVector<f64, NA>,
+    q: &[f64],
+    rs: &[f64],
+    xa: &SVector<f64, NA>,
+    np: usize,
+    nc: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
+    let (h, g) = dense_hessian_gradient(
+        &DMatrix::from_column_slice(NA, NA, a.as_slice()),
+        &DVector::from_column_slice(b.as_slice()),
+        &c,
+        q,
+        rs,
+        &DVector::from_column_slice(xa.as_slice()),
+        np,
+        nc,
+    );
+    (h.transpose().as_slice().to_vec(), g.as_slice().to_vec())
+}
+
 fn rel_err(fast: &[f64], dense: &[f64]) -> f64 {
     // Relative to the largest entry (absolute when all vanish, e.g. a zero model).
     let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
@@ -90,19 +114,11 @@ proptest! {
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble(&a, &b, &w, &rs, &xa, np);
 
-        let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
-        let (h, g) = dense_hessian_gradient(
-            &DMatrix::from_column_slice(NA, NA, a.as_slice()),
-            &DVector::from_column_slice(b.as_slice()),
-            &c, &q, &rs,
-            &DVector::from_column_slice(xa.as_slice()),
-            np, nc,
-        );
-        let dense_h: Vec<f64> = h.transpose().as_slice().to_vec();
+        let (dense_h, dense_g) = dense(&a, &b, &q, &rs, &xa, np, nc);
         // Both sum the same O(Np) terms in different orders: rounding is ~Np * eps
         // relative, below 1e-12 at Np = 500.
         prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
-        prop_assert!(rel_err(&fast.gradient, g.as_slice()) < 1e-9, "gradient {}", rel_err(&fast.gradient, g.as_slice()));
+        prop_assert!(rel_err(&fast.gradient, &dense_g) < 1e-9, "gradient {}", rel_err(&fast.gradient, &dense_g));
     }
 }
 
@@ -130,18 +146,10 @@ proptest! {
         let rs = vec![r; nc];
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble_incremental::<NX>(&a, &b, &w, &rs, &xa, np);
-        let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
-        let (h, g) = dense_hessian_gradient(
-            &DMatrix::from_column_slice(NA, NA, a.as_slice()),
-            &DVector::from_column_slice(b.as_slice()),
-            &c, &q, &rs,
-            &DVector::from_column_slice(xa.as_slice()),
-            np, nc,
-        );
-        let dense_h: Vec<f64> = h.transpose().as_slice().to_vec();
+        let (dense_h, dense_g) = dense(&a, &b, &q, &rs, &xa, np, nc);
         // The same O(Np) terms summed in other orders: ~Np eps relative (Np <= 705).
         prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
-        prop_assert!(rel_err(&fast.gradient, g.as_slice()) < 1e-9, "gradient {}", rel_err(&fast.gradient, g.as_slice()));
+        prop_assert!(rel_err(&fast.gradient, &dense_g) < 1e-9, "gradient {}", rel_err(&fast.gradient, &dense_g));
         // And the generic doubling agrees to rounding as well.
         let mut generic = FastHorizon::<NA>::new(nc);
         generic.assemble(&a, &b, &w, &rs, &xa, np);
