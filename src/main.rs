@@ -43,6 +43,17 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         damping_ratio: Option<f64>,
     },
+    /// Write FMI 2.0 co-simulation units of SCENARIO (default: the paper's case 3):
+    /// DIR/flexlink_plant.fmu and DIR/flexlink_controller.fmu. Runs the packager
+    /// `flexlink-fmu` built beside this binary (`cargo build --release -p flexlink-fmi`);
+    /// from a checkout it builds it first.
+    Fmu {
+        /// Scenario file (TOML).
+        scenario: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "flexlink-fmu")]
+        out: PathBuf,
+    },
     /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
     Animate {
         /// Scenario file (TOML).
@@ -233,6 +244,7 @@ fn main() -> ExitCode {
             compare_nominal,
         } => cmd_run(&scenario, &out, !no_plots, compare_nominal),
         Command::Check { scenario } => cmd_check(&scenario),
+        Command::Fmu { scenario, out } => cmd_fmu(scenario.as_deref(), &out),
         Command::Animate {
             scenario,
             out,
@@ -303,6 +315,48 @@ fn cmd_check(path: &Path) -> Result<(), Failure> {
     )?;
     emit(&flexlink::report::describe::resolved(&scenario))?;
     Ok(())
+}
+
+fn cmd_fmu(scenario: Option<&Path>, out: &Path) -> Result<(), Failure> {
+    let exe = std::env::current_exe().map_err(|e| failed(e.to_string()))?;
+    let packager = exe.with_file_name("flexlink-fmu");
+    if !packager.exists() {
+        // target/<profile>/flexlink inside a checkout: build the FMI crate with cargo.
+        let checkout = exe.parent().and_then(Path::parent).and_then(Path::parent);
+        let Some(root) = checkout.filter(|r| r.join("fmi").join("Cargo.toml").is_file()) else {
+            return Err(invalid(format!(
+                "the FMI packager {} is not built: run `cargo build --release -p flexlink-fmi` \
+                 in a flexlink checkout",
+                packager.display()
+            )));
+        };
+        say!("building the FMI units' library (cargo build --release -p flexlink-fmi)...")?;
+        let built = std::process::Command::new("cargo")
+            .args(["build", "--release", "-p", "flexlink-fmi"])
+            .current_dir(root)
+            .status()
+            .map_err(|e| failed(format!("cannot run cargo: {e}")))?;
+        if !built.success() || !packager.exists() {
+            return Err(failed("building flexlink-fmi failed"));
+        }
+    }
+    let mut command = std::process::Command::new(&packager);
+    command.arg("--out").arg(out);
+    if let Some(s) = scenario {
+        command.arg(s);
+    }
+    let status = command
+        .status()
+        .map_err(|e| failed(format!("cannot run {}: {e}", packager.display())))?;
+    match status.code() {
+        Some(0) => Ok(()),
+        // The packager has said why on standard error already.
+        Some(code) => Err(Failure {
+            code: code.clamp(1, 255) as u8,
+            message: String::new(),
+        }),
+        None => Err(failed(format!("{} was killed", packager.display()))),
+    }
 }
 
 fn cmd_animate(

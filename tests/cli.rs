@@ -439,3 +439,34 @@ fn animate_writes_a_looping_gif_and_refuses_bad_flags() {
         "a refused run left the GIF alone"
     );
 }
+
+#[test]
+fn fmu_delegates_to_the_packager() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fmus");
+    let packager =
+        std::path::Path::new(env!("CARGO_BIN_EXE_flexlink")).with_file_name("flexlink-fmu");
+    if !packager.exists() {
+        // Building it from here would nest cargo in the test run; .ci/run builds it first.
+        return;
+    }
+    // The packager refuses a missing scenario by name, and its exit code comes through.
+    let o = flexlink(&[
+        "fmu",
+        "--out",
+        out.to_str().unwrap(),
+        "/no/such/scenario.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scenario.toml"), "{}", stderr(&o));
+    let o = flexlink(&["fmu", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        listing(&out),
+        [
+            ".flexlink-manifest",
+            "flexlink_controller.fmu",
+            "flexlink_plant.fmu"
+        ]
+    );
+}
