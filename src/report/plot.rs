@@ -159,6 +159,30 @@ fn legend_per_row(fig: &Figure) -> usize {
     ((SIZE.0 as usize - 100) / entry.max(1)).clamp(1, LEGEND_PER_ROW)
 }
 
+/// Markers per data curve.
+const MARKERS: usize = 10;
+
+/// Marker `kind` (0 filled circle, 1 triangle, 2 cross) at each of `spots`.
+fn draw_markers<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &mut DrawingArea<DB, CT>,
+    spots: &[CT::From],
+    kind: Option<usize>,
+    style: ShapeStyle,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    CT::From: Clone,
+{
+    for p in spots {
+        match kind {
+            Some(0) => area.draw(&Circle::new(p.clone(), 4, style.filled()))?,
+            Some(1) => area.draw(&TriangleMarker::new(p.clone(), 6, style.filled()))?,
+            Some(_) => area.draw(&Cross::new(p.clone(), 5, style))?,
+            None => {}
+        }
+    }
+    Ok(())
+}
+
 /// Where the plot frame is, in the SVG's pixels (for the frame test).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
@@ -218,6 +242,18 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
             solid += 1;
             pattern(solid - 1)
         };
+        // Data curves carry a few markers too (shape by curve), offset along the curve so
+        // that coinciding curves still show each marker.
+        let marker = (!s.dashed).then_some((solid - 1) % 3);
+        let spots: Vec<(f64, f64)> = match marker {
+            Some(_) if !points.is_empty() => (0..MARKERS)
+                .map(|j| {
+                    let at = (j as f64 + 0.5 + 0.23 * (solid - 1) as f64) / MARKERS as f64;
+                    points[((at * points.len() as f64) as usize).min(points.len() - 1)]
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
         match dash {
             Some((on, off)) => {
                 chart
@@ -230,11 +266,12 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
                     .map_err(err)?;
             }
         }
-        swatches.push((s.label.as_str(), style, dash));
+        draw_markers(&mut chart.plotting_area().clone(), &spots, marker, style).map_err(err)?;
+        swatches.push((s.label.as_str(), style, dash, marker));
     }
     // The legend in a band of its own below the plot: it never hides a curve.
     let width = (SIZE.0 as i32 - 100) / per_row as i32;
-    for (k, (label, style, dash)) in swatches.into_iter().enumerate() {
+    for (k, (label, style, dash, marker)) in swatches.into_iter().enumerate() {
         let (row, col) = ((k / per_row) as i32, (k % per_row) as i32);
         let (x, y) = (90 + col * width, 10 + row * LEGEND_ROW as i32);
         let segment = vec![(x, y), (x + 34, y)];
@@ -246,6 +283,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
                 .draw(&PathElement::new(segment, style))
                 .map_err(err)?,
         }
+        draw_markers(&mut legend_area.clone(), &[(x + 17, y)], marker, style).map_err(err)?;
         legend_area
             .draw(&Text::new(
                 label.to_string(),
