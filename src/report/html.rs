@@ -283,7 +283,7 @@ header{background:#0b3d5c;color:#fff;padding:18px 28px}header h1{margin:0;font-s
 .by{margin:4px 0 0;opacity:.8;font-size:.9em}main{max-width:1200px;margin:0 auto;padding:10px 28px 40px}
 section{background:#fff;border:1px solid #ddd;border-radius:6px;padding:6px 20px 16px;margin:18px 0}
 h2{font-size:1.2em;color:#0b3d5c}table{border-collapse:collapse;margin:8px 0;font-size:.92em}
-th,td{border:1px solid #ccc;padding:4px 9px;text-align:left;overflow-wrap:anywhere}th{background:#eef3f7}
+th,td{border:1px solid #ccc;padding:4px 9px;text-align:left}table.kv td{overflow-wrap:anywhere}th{background:#eef3f7}
 table.kv th{font-weight:normal;font-family:monospace}pre{background:#f4f4f4;padding:10px;overflow-x:auto;font-size:.85em}
 figure{margin:14px 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
 .animation{display:flex;flex-wrap:wrap;gap:20px;align-items:flex-start}
