@@ -403,11 +403,8 @@ fn cmd_animate(
         })
         .map_err(failed)?;
     bar.finish_and_clear();
-    let steps = ((span / scenario.settings.step_s).round() as usize).min(traj.len() - 1);
-    let mut shown = traj.clone();
-    shown.t.truncate(steps + 1);
-    shown.states.truncate((steps + 1) * traj.n_states);
-    let motion = flexlink::report::motion::LinkMotion::of(&scenario, &shown, frames);
+    let samples = (span / scenario.settings.step_s).round() as usize + 1;
+    let motion = flexlink::report::motion::LinkMotion::of(&scenario, &traj, samples, frames);
     let bytes = flexlink::report::gif::encode(&motion, size, fps, &scenario.name)
         .map_err(|e| failed(format!("encoding the GIF: {e}")))?;
     std::fs::write(staged.path(), &bytes)

@@ -98,19 +98,31 @@ impl Metrics {
     }
 }
 
+/// Constraint `c`'s output along the plant's trajectory, computed from the plant's own
+/// state (its tip shape, all its modes); `None` if the plant lacks the output.
+pub fn constrained_output(
+    traj: &Trajectory,
+    plant: &FlexibleLink,
+    c: &OutputConstraint,
+) -> Option<Vec<f64>> {
+    let mut row = vec![0.0; plant.n_states()];
+    c.output.row(plant, &mut row, "output").ok()?;
+    Some(
+        (0..traj.len())
+            .map(|k| row.iter().zip(traj.state(k)).map(|(e, x)| e * x).sum())
+            .collect(),
+    )
+}
+
 /// The largest violation of output constraint `c` along the plant's trajectory,
-/// `max_k max(0, z_k - max, min - z_k)`, with `z` the output computed from the plant's
-/// own state (its tip shape, all its modes): the bound on the prediction is judged by
-/// what the plant did.
+/// `max_k max(0, z_k - max, min - z_k)`: the bound on the prediction is judged by what
+/// the plant did.
 pub fn constraint_violation(traj: &Trajectory, plant: &FlexibleLink, c: &OutputConstraint) -> f64 {
-    let n = plant.n_states();
-    let mut row = vec![0.0; n];
-    if c.output.row(plant, &mut row, "output").is_err() {
+    let Some(z) = constrained_output(traj, plant, c) else {
         return f64::NAN;
-    }
-    (0..traj.len())
-        .map(|k| {
-            let z: f64 = row.iter().zip(traj.state(k)).map(|(e, x)| e * x).sum();
+    };
+    z.iter()
+        .map(|z| {
             let above = c.max.map_or(0.0, |hi| z - hi);
             let below = c.min.map_or(0.0, |lo| lo - z);
             above.max(below).max(0.0)

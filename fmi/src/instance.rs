@@ -37,7 +37,8 @@ struct PlantRun {
 struct ControllerRun {
     stack: Box<dyn Controller + Send>,
     step_s: f64,
-    n_states: usize,
+    /// The measured state, filled from the inputs at each step.
+    x: Vec<f64>,
 }
 
 enum Run {
@@ -145,8 +146,7 @@ impl Instance {
             Unit::Controller => Run::Controller(self.build_controller()?),
         };
         if let Run::Plant(p) = &self.run {
-            let x = p.x.clone();
-            self.write_plant_outputs(&x);
+            write_plant_outputs(&self.vars, &mut self.values, &p.link, &p.x);
         }
         self.time = 0.0;
         Ok(())
@@ -220,35 +220,8 @@ impl Instance {
         Ok(ControllerRun {
             stack,
             step_s: scenario.settings.step_s,
-            n_states: scenario.plant.n_states(),
+            x: vec![0.0; scenario.plant.n_states()],
         })
-    }
-
-    fn write_plant_outputs(&mut self, x: &[f64]) {
-        let Run::Plant(p) = &self.run else { return };
-        let (tip, energy) = (p.link.tip_deflection(x), p.link.energy(x));
-        for (v, value) in self.vars.iter().zip(self.values.iter_mut()) {
-            match v.role {
-                Role::State(i) => *value = x[i],
-                Role::TipDeflection => *value = tip,
-                Role::Energy => *value = energy,
-                _ => {}
-            }
-        }
-    }
-
-    fn write_command(&mut self, c: &Command) {
-        for (v, value) in self.vars.iter().zip(self.values.iter_mut()) {
-            if let Role::Command(part) = v.role {
-                *value = match part {
-                    CommandPart::Torque => c.torque(),
-                    CommandPart::Nominal => c.u_nom,
-                    CommandPart::SlidingMode => c.u_ism,
-                    CommandPart::Surface => c.s,
-                    CommandPart::Slack => c.slack,
-                };
-            }
-        }
     }
 
     /// `fmi2DoStep(t, h)`.
@@ -258,20 +231,17 @@ impl Instance {
                 "doStep needs a finite time and a positive step, got t = {t:?}, h = {h:?}"
             ));
         }
-        let inputs: Vec<(Role, f64)> = self
-            .vars
-            .iter()
-            .zip(&self.values)
-            .filter(|(v, _)| v.causality == Causality::Input)
-            .map(|(v, x)| (v.role.clone(), *x))
-            .collect();
-        match &mut self.run {
+        let Instance {
+            vars, values, run, ..
+        } = self;
+        match run {
             Run::None => return Err("doStep before initialization".to_string()),
             Run::Plant(p) => {
-                let tau = inputs
+                let tau = vars
                     .iter()
-                    .find(|(r, _)| *r == Role::Torque)
-                    .map_or(0.0, |(_, v)| *v);
+                    .zip(values.iter())
+                    .find(|(v, _)| v.role == Role::Torque)
+                    .map_or(0.0, |(_, x)| *x);
                 // Substeps of at most step_s: one RK4 step when h = step_s, as `run`.
                 let n = ((h / p.step_s) * (1.0 - 1e-12)).ceil().max(1.0);
                 if n > 1e7 {
@@ -291,8 +261,7 @@ impl Instance {
                         "the plant's state entry {i} went non-finite at t = {t}"
                     ));
                 }
-                let x = p.x.clone();
-                self.write_plant_outputs(&x);
+                write_plant_outputs(vars, values, &p.link, &p.x);
             }
             Run::Controller(c) => {
                 if (h - c.step_s).abs() > 1e-9 * c.step_s {
@@ -301,17 +270,16 @@ impl Instance {
                         c.step_s
                     ));
                 }
-                let mut x = vec![0.0; c.n_states];
-                for (role, value) in &inputs {
-                    if let Role::State(i) = role {
-                        x[*i] = *value;
+                for (v, value) in vars.iter().zip(values.iter()) {
+                    if let (Causality::Input, Role::State(i)) = (v.causality, &v.role) {
+                        c.x[*i] = *value;
                     }
                 }
                 let command = c
                     .stack
-                    .control(t, &x)
+                    .control(t, &c.x)
                     .map_err(|e| format!("controller at t = {t}: {e}"))?;
-                self.write_command(&command);
+                write_command(vars, values, &command);
             }
         }
         self.time = t + h;
@@ -321,5 +289,33 @@ impl Instance {
     /// The time reached by the last step.
     pub fn time(&self) -> f64 {
         self.time
+    }
+}
+
+/// The plant's outputs (state entries, tip deflection, energy) at `x`.
+fn write_plant_outputs(vars: &[Variable], values: &mut [f64], link: &FlexibleLink, x: &[f64]) {
+    let (tip, energy) = (link.tip_deflection(x), link.energy(x));
+    for (v, value) in vars.iter().zip(values.iter_mut()) {
+        match v.role {
+            Role::State(i) => *value = x[i],
+            Role::TipDeflection => *value = tip,
+            Role::Energy => *value = energy,
+            _ => {}
+        }
+    }
+}
+
+/// The controller's outputs from its command.
+fn write_command(vars: &[Variable], values: &mut [f64], c: &Command) {
+    for (v, value) in vars.iter().zip(values.iter_mut()) {
+        if let Role::Command(part) = v.role {
+            *value = match part {
+                CommandPart::Torque => c.torque(),
+                CommandPart::Nominal => c.u_nom,
+                CommandPart::SlidingMode => c.u_ism,
+                CommandPart::Surface => c.s,
+                CommandPart::Slack => c.slack,
+            };
+        }
     }
 }

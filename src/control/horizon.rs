@@ -199,7 +199,8 @@ impl<const M: usize> FastHorizon<M> {
         for (weighted, sum) in self.weighted.iter_mut().zip(&self.sums) {
             *weighted = sum * b;
         }
-        self.moves_and_products(a, b, r, xa);
+        self.fill_moves(a, b);
+        self.products(a, r, xa);
     }
 
     /// [`FastHorizon::assemble`] for an incremental model `Aa = [[Ad, 0], [C Ad, I]]`,
@@ -225,10 +226,7 @@ impl<const M: usize> FastHorizon<M> {
         // chunks b_1, b_2, ... (low bits first), L_N0 x = sum_i (Aa^s_i)' L_b_i Aa^s_i x,
         // s_i the chunks before i: a forward pass of vectors through the chunks and a
         // Horner pass back. Only the chunk blocks themselves are squared as matrices.
-        self.moves[0] = *b;
-        for d in 1..nc {
-            self.moves[d] = a * self.moves[d - 1];
-        }
+        self.fill_moves(a, b);
         self.shifted.copy_from_slice(&self.moves);
         let n0 = np - nc + 1;
         let (mut block, mut rest, mut chunks) = (IncrementalSum::one(&ad, &c_ad), n0, 0);
@@ -266,22 +264,20 @@ impl<const M: usize> FastHorizon<M> {
             short += power.tr_mul(&(w * self.moves[d]));
             power *= a;
         }
-        self.moves_and_products(a, b, r, xa);
+        self.products(a, r, xa);
     }
 
-    /// Hessian and gradient from `weighted[l] = L_{Np-l} Ba`.
-    fn moves_and_products(
-        &mut self,
-        a: &SMatrix<f64, M, M>,
-        b: &SVector<f64, M>,
-        r: &[f64],
-        xa: &SVector<f64, M>,
-    ) {
-        let nc = self.nc;
+    /// `moves[d] = Aa^d Ba`.
+    fn fill_moves(&mut self, a: &SMatrix<f64, M, M>, b: &SVector<f64, M>) {
         self.moves[0] = *b;
-        for d in 1..nc {
+        for d in 1..self.nc {
             self.moves[d] = a * self.moves[d - 1];
         }
+    }
+
+    /// Hessian and gradient from `moves` and `weighted[l] = L_{Np-l} Ba`.
+    fn products(&mut self, a: &SMatrix<f64, M, M>, r: &[f64], xa: &SVector<f64, M>) {
+        let nc = self.nc;
         let mut propagated = a * xa; // Aa^(i+1) xa
         for (i, r_i) in r.iter().enumerate() {
             self.gradient[i] = self.weighted[i].dot(&propagated);

@@ -172,7 +172,7 @@ fn json_array(v: impl IntoIterator<Item = f64>) -> String {
 pub fn animation(scenario: &Scenario, traj: &Trajectory) -> String {
     let duration = traj.t.last().copied().unwrap_or(0.0);
     let n = ((duration * 25.0) as usize + 1).clamp(2, MAX_FRAMES);
-    let motion = LinkMotion::of(scenario, traj, n);
+    let motion = LinkMotion::of(scenario, traj, traj.len(), n);
     let (length, exaggeration) = (motion.length_m, motion.exaggeration);
     let (xs, frames, w) = (&motion.x, &motion.samples, &motion.w);
     let trace = spread(traj.len(), TRACE_POINTS);

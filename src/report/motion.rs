@@ -40,8 +40,9 @@ pub fn spread(len: usize, n: usize) -> Vec<usize> {
 }
 
 impl LinkMotion {
-    /// `frames` frames of `traj`, a run of `scenario`'s plant.
-    pub fn of(scenario: &Scenario, traj: &Trajectory, frames: usize) -> LinkMotion {
+    /// `frames` frames of the first `samples` samples of `traj`, a run of `scenario`'s
+    /// plant.
+    pub fn of(scenario: &Scenario, traj: &Trajectory, samples: usize, frames: usize) -> LinkMotion {
         let plant = &scenario.plant;
         let c = plant.coefficients();
         let length = c.payload.lever_m;
@@ -61,7 +62,7 @@ impl LinkMotion {
                     .collect()
             })
             .collect();
-        let samples = spread(traj.len(), frames);
+        let samples = spread(samples.min(traj.len()), frames);
         let w: Vec<Vec<f64>> = samples
             .iter()
             .map(|&k| {

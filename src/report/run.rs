@@ -5,7 +5,9 @@ use serde::Serialize;
 use super::plot::{self, Figure, line};
 use super::{OutputDir, ReportError};
 use crate::control::gains::GainCheck;
-use crate::metrics::{Metrics, active_fraction, constraint_violation, max_abs_deviation};
+use crate::metrics::{
+    Metrics, active_fraction, constrained_output, constraint_violation, max_abs_deviation,
+};
 use crate::scenario::{RunError, Scenario};
 use crate::sim::Trajectory;
 
@@ -203,15 +205,10 @@ fn constraint_figures(
     scenario: &Scenario,
     traj: &Trajectory,
 ) -> Result<(), ReportError> {
-    let plant = &scenario.plant;
-    let mut row = vec![0.0; plant.n_states()];
     for (i, c) in scenario.ampc.output_constraints.iter().enumerate() {
-        if c.output.row(plant, &mut row, "output").is_err() {
+        let Some(z) = constrained_output(traj, &scenario.plant, c) else {
             continue;
-        }
-        let z: Vec<f64> = (0..traj.len())
-            .map(|k| row.iter().zip(traj.state(k)).map(|(e, x)| e * x).sum())
-            .collect();
+        };
         let bounds: Vec<(String, Vec<f64>)> = [("min", c.min), ("max", c.max)]
             .into_iter()
             .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v}"), vec![v; traj.len()])))
