@@ -24,6 +24,7 @@
 //! ```
 
 pub mod bench;
+pub mod compare;
 pub mod control;
 pub mod metrics;
 pub mod model;
@@ -32,3 +33,4 @@ pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod tuning;

@@ -118,6 +118,31 @@ enum Command {
         #[arg(long, default_value = "flexlink-montecarlo")]
         out: PathBuf,
     },
+    /// Compare controllers on equal terms: every controller under every condition
+    /// (built in: the paper's AMPC + STISMC, the AMPC alone, LQR, PD + strain feedback
+    /// and an input-shaped PD, each tuned by a stated rule; nominal, the paper's sine
+    /// disturbance, 20 % inertia mismatch, an unmodelled tip payload, a ±1 N m torque
+    /// limit, noisy sensors with the EKF). Writes compare.md, compare.json,
+    /// compare.csv, figures and report.html.
+    Compare {
+        /// Add a controller: a scenario file with `[controller]` (and `[ampc]`, `[ism]`
+        /// as needed), merged over the common base; its `name` labels the rows.
+        #[arg(long = "controller", value_name = "FILE")]
+        controllers: Vec<PathBuf>,
+        /// Add a condition: a scenario file (plant, model, disturbances, estimator,
+        /// actuator) merged over the base before the controller.
+        #[arg(long = "condition", value_name = "FILE")]
+        conditions: Vec<PathBuf>,
+        /// Use only the given files on each axis that has some (no built-in entries).
+        #[arg(long)]
+        only: bool,
+        /// Output directory.
+        #[arg(long, default_value = "flexlink-compare")]
+        out: PathBuf,
+        /// Skip the figures.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Check a scenario file and print what it resolves to, without simulating.
     Check { scenario: PathBuf },
     /// Open-loop simulation of the plant under a torque step.
@@ -244,6 +269,13 @@ fn main() -> ExitCode {
             compare_nominal,
         } => cmd_run(&scenario, &out, !no_plots, compare_nominal),
         Command::Check { scenario } => cmd_check(&scenario),
+        Command::Compare {
+            controllers,
+            conditions,
+            only,
+            out,
+            no_plots,
+        } => cmd_compare(&controllers, &conditions, only, &out, !no_plots),
         Command::Fmu { scenario, out } => cmd_fmu(scenario.as_deref(), &out),
         Command::Animate {
             scenario,
@@ -705,6 +737,51 @@ fn cmd_montecarlo(
     let html =
         flexlink::report::html::study_page("flexlink montecarlo", &md, &points, true, &scenarios);
     dir.write("report.html", html.as_bytes()).map_err(invalid)?;
+    dir.commit().map_err(invalid)?;
+    emit(&md)?;
+    say!("wrote {}", out.display())?;
+    Ok(())
+}
+
+/// The built-in entries (unless `only` and files are given) followed by the files'.
+fn compare_entries(
+    files: &[PathBuf],
+    defaults: Vec<flexlink::compare::Entry>,
+    only: bool,
+) -> Result<Vec<flexlink::compare::Entry>, Failure> {
+    let mut entries = if only && !files.is_empty() {
+        Vec::new()
+    } else {
+        defaults
+    };
+    for f in files {
+        let text = flexlink::scenario::read_scenario_text(f).map_err(invalid)?;
+        entries.push(
+            flexlink::compare::Entry::parse(&f.display().to_string(), &text).map_err(invalid)?,
+        );
+    }
+    Ok(entries)
+}
+
+fn cmd_compare(
+    controller_files: &[PathBuf],
+    condition_files: &[PathBuf],
+    only: bool,
+    out: &Path,
+    plots: bool,
+) -> Result<(), Failure> {
+    let (builtin_controllers, builtin_conditions) = flexlink::compare::defaults();
+    let controllers = compare_entries(controller_files, builtin_controllers, only)?;
+    let conditions = compare_entries(condition_files, builtin_conditions, only)?;
+    let dir = OutputDir::create(out).map_err(invalid)?;
+    let bar = progress_bar((controllers.len() * conditions.len()) as u64, "compare");
+    let comparison =
+        flexlink::compare::run(flexlink::compare::BASE, &controllers, &conditions, &|| {
+            bar.inc(1)
+        })
+        .map_err(invalid)?;
+    bar.finish_and_clear();
+    let md = flexlink::report::compare::write(&dir, &comparison, plots).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", out.display())?;

@@ -21,6 +21,8 @@ pub struct Metrics {
     /// samples); `None` if the run ends outside the band.
     pub settling_time_s: Option<f64>,
     pub max_abs_q: f64,
+    /// Peak tip deflection `max |w(L)|` (m), all of the plant's modes.
+    pub max_abs_tip_m: f64,
     /// `sqrt(mean q(k)^2)` over all samples.
     pub rmse_q: f64,
     /// Peak applied torque `max |u|`.
@@ -31,15 +33,26 @@ pub struct Metrics {
     pub ism_total_variation_per_s: f64,
     /// Total variation per second of the applied torque.
     pub u_total_variation_per_s: f64,
+    /// Total variation of the applied torque, `sum |du|` (N m).
+    pub u_total_variation_nm: f64,
+    /// Energy of the input, `∫ u^2 dt` (N^2 m^2 s, trapezoidal).
+    pub input_energy_n2m2s: f64,
     /// With a state estimator: RMS of `theta_hat - theta` (rad) and `q_hat - q` (first
     /// mode) over all samples.
     pub rmse_theta_estimation_error: Option<f64>,
     pub rmse_q_estimation_error: Option<f64>,
 }
 
+fn total_variation(v: &[f64]) -> f64 {
+    v.windows(2).map(|w| (w[1] - w[0]).abs()).sum()
+}
+
 fn total_variation_per_s(v: &[f64], duration: f64) -> f64 {
-    let tv: f64 = v.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
-    if duration > 0.0 { tv / duration } else { 0.0 }
+    if duration > 0.0 {
+        total_variation(v) / duration
+    } else {
+        0.0
+    }
 }
 
 fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
@@ -87,11 +100,19 @@ impl Metrics {
                 SETTLING_BAND * theta_ref.abs(),
             ),
             max_abs_q: max_abs(q.iter().copied()),
+            max_abs_tip_m: max_abs(traj.tip_deflection.iter().copied()),
             rmse_q: (q.iter().map(|v| v * v).sum::<f64>() / q.len() as f64).sqrt(),
             max_abs_u: max_abs(traj.u.iter().copied()),
             max_abs_s: max_abs(traj.s.iter().copied()),
             ism_total_variation_per_s: total_variation_per_s(&traj.u_ism, duration),
             u_total_variation_per_s: total_variation_per_s(&traj.u, duration),
+            u_total_variation_nm: total_variation(&traj.u),
+            input_energy_n2m2s: traj
+                .t
+                .windows(2)
+                .zip(traj.u.windows(2))
+                .map(|(t, u)| 0.5 * (t[1] - t[0]) * (u[0] * u[0] + u[1] * u[1]))
+                .sum(),
             rmse_theta_estimation_error: rms_error(&traj.estimate_component(0), &theta),
             rmse_q_estimation_error: rms_error(&traj.estimate_component(1), &q),
         }

@@ -393,6 +393,37 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
         })
     }
 
+    /// See [`Ampc::linear_feedback`].
+    fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
+        let mut probe = self.clone();
+        probe.x_prev = None;
+        probe.u_prev = 0.0;
+        let Augmented { aa, ba, .. } = probe.augmented(x)?;
+        let mut gain = DVector::zeros(NA);
+        for j in 0..NA {
+            let unit = SVector::<f64, NA>::from_fn(|i, _| (i == j) as u8 as f64);
+            match self.cfg.horizon {
+                HorizonMethod::Fast => probe.horizon.assemble_incremental::<NX>(
+                    &aa,
+                    &ba,
+                    &probe.w,
+                    &probe.r,
+                    &unit,
+                    self.cfg.np,
+                ),
+                HorizonMethod::Dense => {
+                    dense_assemble(&aa, &ba, &self.cfg, &probe.r, &unit, &mut probe.horizon)
+                }
+            }
+            gain[j] = -probe.horizon.first_move()?;
+        }
+        Ok(LinearFeedback {
+            a: DMatrix::from_column_slice(NA, NA, aa.as_slice()),
+            b: DVector::from_column_slice(ba.as_slice()),
+            gain,
+        })
+    }
+
     fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
         let Augmented {
             aa,
@@ -431,6 +462,17 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
         self.u_prev = u;
         Ok(u)
     }
+}
+
+/// The unconstrained AMPC's first move as a linear law (see [`Ampc::linear_feedback`]).
+#[derive(Debug, Clone)]
+pub struct LinearFeedback {
+    /// The incremental model `Aa` (`[x(k) - x(k-1); y(k) - r]`).
+    pub a: DMatrix<f64>,
+    /// Its input vector `Ba` (the move `dU`).
+    pub b: DVector<f64>,
+    /// `dU_0 = -gain' xa`.
+    pub gain: DVector<f64>,
 }
 
 /// The textbook dense construction (allocates; baseline only), into the same buffers
@@ -494,6 +536,19 @@ impl Ampc {
     /// One AMPC step: the nominal torque for the measured state `x`.
     pub fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
         with_core!(&mut self.dim, c => c.step(x))
+    }
+
+    /// Move the hub-angle setpoint (the first output's, for a shaped reference).
+    pub fn set_theta_reference(&mut self, theta_ref: f64) {
+        with_core!(&mut self.dim, c => c.cfg.reference[0] = theta_ref)
+    }
+
+    /// The unconstrained AMPC as a linear law at the measured state `x`, starting from
+    /// rest (no previous sample, no previous torque): its first move is
+    /// `dU_0 = -gain' xa` on the incremental model `xa+ = a xa + b dU` it builds there.
+    /// For analysis and tuning rules; allocates, leaves the controller untouched.
+    pub fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
+        with_core!(&self.dim, c => c.linear_feedback(x))
     }
 
     /// The constrained move of the last step, if constraints are configured.

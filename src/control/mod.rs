@@ -43,9 +43,15 @@ pub mod estimator;
 pub mod gains;
 pub mod horizon;
 pub mod ism;
+pub mod linear;
+pub mod lqr;
 pub mod output_constraint;
+pub mod pd;
 pub mod prediction;
 pub mod qp;
+pub mod riccati;
+pub mod saturation;
+pub mod shaper;
 
 use thiserror::Error;
 
@@ -56,7 +62,11 @@ pub use constrained::InputConstraints;
 pub use discretize::{Discretization, DiscretizeError};
 pub use estimator::{Ekf, EstimatorConfig, Observed};
 pub use ism::{IsmConfig, IsmLaw, SlidingModeLayer, SuperTwistingForm};
+pub use lqr::{Lqr, LqrConfig};
 pub use output_constraint::{Instants, OutputConstraint};
+pub use pd::{Pd, PdConfig};
+pub use saturation::Saturated;
+pub use shaper::{ShapedReference, Shaper, ShaperKind, Tracking};
 
 /// What a controller applies at one sample, and what it wants logged.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -337,6 +337,12 @@ impl FlexibleLink {
         2 * self.n_coords()
     }
 
+    /// The inertia about the hub of the whole link moving rigidly, payload included
+    /// (kg m^2): what a rigid-body tuning rule sees.
+    pub fn hub_inertia(&self) -> f64 {
+        self.hub_inertia
+    }
+
     /// The same model without any damping or friction (for energy checks).
     pub fn undamped(&self) -> Self {
         let mut c = self.coeffs.clone();

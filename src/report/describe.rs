@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use crate::control::{Discretization, HorizonMethod, IsmLaw, SuperTwistingForm};
-use crate::scenario::Scenario;
+use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::Disturbance;
 
 fn law(l: &IsmLaw) -> String {
@@ -64,47 +64,80 @@ pub fn resolved(scenario: &Scenario) -> String {
         line!("  model: {}", scenario.model.describe());
     }
     let a = &scenario.ampc;
-    line!(
-        "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
-         reference theta = {} rad, q = {}",
-        a.np,
-        a.nc,
-        a.q_weights,
-        a.r_weights,
-        match a.discretization {
-            Discretization::Zoh => "zero-order-hold",
-            Discretization::Euler => "forward-Euler",
-        },
-        match a.horizon {
-            HorizonMethod::Fast => "fast (doubling)",
-            HorizonMethod::Dense => "dense",
-        },
-        a.reference[0],
-        a.reference[1]
-    );
-    line!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1]);
-    if !a.constraints.is_empty() {
-        line!("  input limits: {}", a.constraints.describe());
+    let choice = &scenario.controller_choice;
+    match &choice.kind {
+        ControllerKind::Ampc => {}
+        ControllerKind::Lqr(c) => line!(
+            "  controller: lqr, Q = {:?}, R = {:?}, {}, reference theta = {} rad",
+            c.q_weights,
+            c.r_weight,
+            match c.integral_weight {
+                Some(w) => format!("integral action (weight {w:?})"),
+                None => "no integral action".to_string(),
+            },
+            a.reference[0]
+        ),
+        ControllerKind::Pd(c) | ControllerKind::ShapedPd(c) => line!(
+            "  controller: {}, kp = {:?} N m/rad, kd = {:?} N m s/rad, k_strain = {:?} N m/m, reference theta = {} rad",
+            choice.name(),
+            c.kp,
+            c.kd,
+            c.k_strain,
+            a.reference[0]
+        ),
     }
-    for (i, c) in a.output_constraints.iter().enumerate() {
-        let instants = c.resolve_instants(a.np);
-        let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
-        let more = if instants.len() > 4 { ", ..." } else { "" };
-        let kind = if c.soft {
-            format!(
-                "soft, penalty {:e}",
-                c.penalty.unwrap_or(a.default_slack_penalty())
-            )
-        } else {
-            "hard".to_string()
-        };
+    for rule in &choice.tuning {
+        line!("    tuned: {rule}");
+    }
+    if choice.shaper.is_some() && choice.tuning.iter().all(|r| !r.starts_with("shaper")) {
+        line!("    shaper on the reference");
+    }
+    if let Some(l) = scenario.torque_limit_nm {
+        line!("  actuator: torque limited to ±{l} N m");
+    }
+    if matches!(choice.kind, ControllerKind::Ampc) {
         line!(
-            "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
-            c.describe(),
-            instants.len(),
-            shown.join(", "),
-            instants.last().copied().unwrap_or(0),
+            "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
+         reference theta = {} rad, q = {}",
+            a.np,
+            a.nc,
+            a.q_weights,
+            a.r_weights,
+            match a.discretization {
+                Discretization::Zoh => "zero-order-hold",
+                Discretization::Euler => "forward-Euler",
+            },
+            match a.horizon {
+                HorizonMethod::Fast => "fast (doubling)",
+                HorizonMethod::Dense => "dense",
+            },
+            a.reference[0],
+            a.reference[1]
         );
+        line!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1]);
+        if !a.constraints.is_empty() {
+            line!("  input limits: {}", a.constraints.describe());
+        }
+        for (i, c) in a.output_constraints.iter().enumerate() {
+            let instants = c.resolve_instants(a.np);
+            let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
+            let more = if instants.len() > 4 { ", ..." } else { "" };
+            let kind = if c.soft {
+                format!(
+                    "soft, penalty {:e}",
+                    c.penalty.unwrap_or(a.default_slack_penalty())
+                )
+            } else {
+                "hard".to_string()
+            };
+            line!(
+                "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
+                c.describe(),
+                instants.len(),
+                shown.join(", "),
+                instants.last().copied().unwrap_or(0),
+            );
+        }
     }
     match &scenario.ism {
         Some(ism) => line!("  sliding-mode layer: {}, F = {:?}", law(&ism.law), ism.f),

@@ -3,6 +3,7 @@
 //! A run's files are written through one [`OutputDir`], which makes them appear
 //! together or not at all (see [`output_dir`]).
 
+pub mod compare;
 pub mod describe;
 pub mod gif;
 pub mod html;

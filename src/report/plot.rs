@@ -30,13 +30,22 @@ pub struct Figure<'a> {
 }
 
 /// Colours that stay distinguishable in print and for most colour-blind readers.
-pub const PALETTE: [RGBColor; 5] = [
+/// (Okabe–Ito.) Number 4, grey, is for reference lines.
+pub const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
     RGBColor(204, 121, 167),
     RGBColor(86, 86, 86),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
 ];
+
+/// The colour number of data curve `i`: the palette without the reference grey.
+pub fn curve_color(i: usize) -> usize {
+    const CURVES: [usize; 6] = [0, 1, 2, 3, 5, 6];
+    CURVES[i % CURVES.len()]
+}
 
 /// A solid or dashed line in the palette's colour number `color`.
 pub fn line<'a>(label: &str, t: &'a [f64], y: &'a [f64], color: usize, dashed: bool) -> Series<'a> {

@@ -3,6 +3,8 @@
 //! Every key is documented in `docs/scenario.md`. Parsing is strict: unknown keys are
 //! errors, and every validation error names the field it is about.
 
+mod controller_spec;
+
 use std::path::Path;
 
 use serde::Deserialize;
@@ -13,7 +15,7 @@ use crate::control::output_constraint::DEFAULT_POINTS;
 use crate::control::{
     Ampc, AmpcConfig, Command, ControlError, Controller, Discretization, EstimatorConfig,
     HorizonMethod, InputConstraints, Instants, IsmConfig, IsmLaw, Observed, Output,
-    OutputConstraint, SlidingModeLayer, SuperTwistingForm, ism,
+    OutputConstraint, Saturated, SlidingModeLayer, SuperTwistingForm, ism,
 };
 use crate::model::{
     BeamParameters, FlexibleLink, LinkCoefficients, MAX_STATES, ModeNormalization, ModelError,
@@ -23,6 +25,8 @@ use crate::sim::{
     DEFAULT_DIVERGENCE_BOUND, Disturbance, DisturbanceSignal, SimError, SimSettings, Trajectory,
     simulate,
 };
+
+pub use controller_spec::{ControllerChoice, ControllerKind, KINDS, nominal_controller};
 
 /// Largest accepted integration step (s).
 pub const MAX_STEP_S: f64 = 0.1;
@@ -494,12 +498,20 @@ struct ScenarioFile {
     model: Option<PlantSpec>,
     #[serde(default)]
     reference: ReferenceSpec,
-    #[serde(default)]
-    ampc: AmpcSpec,
+    ampc: Option<AmpcSpec>,
+    controller: Option<controller_spec::ControllerSpec>,
+    actuator: Option<ActuatorSpec>,
     ism: Option<IsmSpec>,
     estimator: Option<EstimatorSpec>,
     #[serde(default)]
     disturbance: Vec<DisturbanceSpec>,
+}
+
+/// The `[actuator]` table: what the motor can give, whatever the controller asks.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuatorSpec {
+    torque_limit_nm: Option<f64>,
 }
 
 /// A validated scenario: everything a closed-loop run needs.
@@ -512,7 +524,12 @@ pub struct Scenario {
     /// The controller's nominal model (may have fewer modes than the plant).
     pub model: FlexibleLink,
     pub initial_state: Vec<f64>,
+    /// The AMPC's tuning; its reference and sample time serve every controller kind.
     pub ampc: AmpcConfig,
+    /// The nominal controller (`[controller]`): the AMPC or a baseline.
+    pub controller_choice: ControllerChoice,
+    /// The actuator's torque limit (N m): every command is clipped to it.
+    pub torque_limit_nm: Option<f64>,
     pub ism: Option<IsmConfig>,
     /// A state estimator between the plant's sensors and the controller; `None`: the
     /// controller measures the full state (the paper's assumption).
@@ -772,7 +789,25 @@ impl Scenario {
             }
         };
 
-        let spec = &file.ampc;
+        let controller_spec = file.controller.clone().unwrap_or_default();
+        let kind = controller_spec.kind_name();
+        if file.ampc.is_some() && kind != "ampc" {
+            return Err(invalid(
+                "ampc",
+                format!("applies to controller.kind = \"ampc\" only (this one is {kind:?})"),
+            ));
+        }
+        let torque_limit_nm = match file.actuator.as_ref().and_then(|a| a.torque_limit_nm) {
+            None => None,
+            Some(l) if l.is_finite() && l > 0.0 => Some(l),
+            Some(l) => {
+                return Err(invalid(
+                    "actuator.torque_limit_nm",
+                    format!("must be positive and finite, got {l:?}"),
+                ));
+            }
+        };
+        let spec = &file.ampc.clone().unwrap_or_default();
         if spec.q_weights.len() != 2 {
             return Err(invalid(
                 "ampc.q_weights",
@@ -813,8 +848,15 @@ impl Scenario {
                 finite("reference.q", file.reference.q)?,
             ],
             constraints: InputConstraints {
-                u_min_nm: spec.u_min_nm,
-                u_max_nm: spec.u_max_nm,
+                // The MPC plans with the actuator's limit unless told otherwise.
+                u_min_nm: spec.u_min_nm.or(match (spec.u_max_nm, torque_limit_nm) {
+                    (None, Some(l)) => Some(-l),
+                    _ => None,
+                }),
+                u_max_nm: spec.u_max_nm.or(match (spec.u_min_nm, torque_limit_nm) {
+                    (None, Some(l)) => Some(l),
+                    _ => None,
+                }),
                 du_max_nm: spec.du_max_nm,
             },
             output_constraints: spec
@@ -825,7 +867,12 @@ impl Scenario {
                 .collect::<Result<_, _>>()?,
         };
         // Building the controller validates the tuning against the model (outputs).
-        Ampc::new(model.clone(), ampc.clone()).map_err(|e| control_error("ampc", e))?;
+        if kind == "ampc" {
+            Ampc::new(model.clone(), ampc.clone()).map_err(|e| control_error("ampc", e))?;
+        }
+        let controller_choice = controller_spec.build(&model, &ampc)?;
+        nominal_controller(&controller_choice, &model, &ampc)
+            .map_err(|e| control_error("controller", e))?;
 
         let ism = match &file.ism {
             None => None,
@@ -880,6 +927,8 @@ impl Scenario {
             model,
             initial_state,
             ampc,
+            controller_choice,
+            torque_limit_nm,
             ism,
             estimator,
             disturbances,
@@ -973,15 +1022,18 @@ impl Scenario {
 
     /// The controller stack this scenario describes, on the controller's model.
     pub fn controller(&self) -> Result<Box<dyn Controller + Send>, ControlError> {
-        let ampc = Ampc::new(self.model.clone(), self.ampc.clone())?;
-        let stack: Box<dyn Controller + Send> = match &self.ism {
-            None => Box::new(ampc),
+        let nominal = nominal_controller(&self.controller_choice, &self.model, &self.ampc)?;
+        let mut stack: Box<dyn Controller + Send> = match &self.ism {
+            None => nominal,
             Some(cfg) => Box::new(SlidingModeLayer::new(
-                ampc,
+                nominal,
                 self.model.clone(),
                 cfg.clone(),
             )?),
         };
+        if let Some(limit) = self.torque_limit_nm {
+            stack = Box::new(Saturated::new(stack, limit));
+        }
         if let Some(cfg) = &self.estimator {
             // The sensors see the true plant (all its modes); the filter runs on the model.
             return Ok(Box::new(Observed::new(
@@ -1122,14 +1174,14 @@ impl Controller for ReducedMeasurement {
 pub const PAPER_SCENARIOS: [(&str, &str); 3] = [
     (
         "paper_case1.toml",
-        include_str!("../scenarios/paper_case1.toml"),
+        include_str!("../../scenarios/paper_case1.toml"),
     ),
     (
         "paper_case2.toml",
-        include_str!("../scenarios/paper_case2.toml"),
+        include_str!("../../scenarios/paper_case2.toml"),
     ),
     (
         "paper_case3.toml",
-        include_str!("../scenarios/paper_case3.toml"),
+        include_str!("../../scenarios/paper_case3.toml"),
     ),
 ];
