@@ -49,6 +49,9 @@ pub struct BenchReport {
     pub closed_loop_10s_np2000_s: f64,
     /// The same closed loop with the super-twisting layer and the sine disturbance (s).
     pub closed_loop_10s_np2000_stismc_s: f64,
+    /// Median wall time of `flexlink compare`'s default matrix (5 controllers × 6
+    /// conditions, 10 s each, in parallel on every core; tuning and runs, no files) (s).
+    pub compare_default_matrix_s: f64,
 }
 
 /// The median, rounded to 3 decimals (the clock and the machine are not better).
@@ -184,6 +187,22 @@ fn time_closed_loop(scenario: &Scenario, repeats: usize) -> f64 {
     (median(times_ms) * 1e3).round() / 1e6
 }
 
+/// Median wall time (s) of the default comparison matrix.
+fn time_compare(repeats: usize) -> f64 {
+    let (controllers, conditions) = crate::compare::defaults();
+    let times_ms = (0..repeats)
+        .map(|_| {
+            let t0 = Instant::now();
+            black_box(
+                crate::compare::run(crate::compare::BASE, &controllers, &conditions, &|| {})
+                    .expect("the default matrix runs"),
+            );
+            t0.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    (median(times_ms) * 1e3).round() / 1e6
+}
+
 /// Run all measurements. `quick` shortens them (for smoke tests, not for figures).
 pub fn run(quick: bool) -> BenchReport {
     // The dense baseline gets a step budget that keeps it near a second per horizon.
@@ -242,6 +261,7 @@ pub fn run(quick: bool) -> BenchReport {
         ampc_step_us,
         closed_loop_10s_np2000_s: time_closed_loop(&plain, repeats),
         closed_loop_10s_np2000_stismc_s: time_closed_loop(&robust, repeats),
+        compare_default_matrix_s: time_compare(if quick { 1 } else { 3 }),
     }
 }
 
@@ -308,6 +328,11 @@ impl BenchReport {
             self.closed_loop_10s_np2000_s,
             self.closed_loop_10s_np2000_stismc_s,
             100.0 * (self.closed_loop_10s_np2000_stismc_s / self.closed_loop_10s_np2000_s - 1.0)
+        ));
+        s.push_str(&format!(
+            "compare, default matrix (5 controllers × 6 conditions, {} threads): {:.3} s\n",
+            rayon::current_num_threads(),
+            self.compare_default_matrix_s
         ));
         s
     }

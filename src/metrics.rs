@@ -21,6 +21,9 @@ pub struct Metrics {
     /// samples); `None` if the run ends outside the band.
     pub settling_time_s: Option<f64>,
     pub max_abs_q: f64,
+    /// `max |theta - theta_ref|` over the second half of the run (rad): what is left of
+    /// the tracking error once the manoeuvre is over (a disturbance not rejected).
+    pub late_max_abs_theta_error_rad: f64,
     /// Peak tip deflection `max |w(L)|` (m), all of the plant's modes.
     pub max_abs_tip_m: f64,
     /// `sqrt(mean q(k)^2)` over all samples.
@@ -101,6 +104,13 @@ impl Metrics {
             ),
             max_abs_q: max_abs(q.iter().copied()),
             max_abs_tip_m: max_abs(traj.tip_deflection.iter().copied()),
+            late_max_abs_theta_error_rad: max_abs(
+                traj.t
+                    .iter()
+                    .zip(&theta)
+                    .filter(|(t, _)| **t >= traj.t[0] + 0.5 * duration)
+                    .map(|(_, th)| th - theta_ref),
+            ),
             rmse_q: (q.iter().map(|v| v * v).sum::<f64>() / q.len() as f64).sqrt(),
             max_abs_u: max_abs(traj.u.iter().copied()),
             max_abs_s: max_abs(traj.s.iter().copied()),

@@ -315,6 +315,7 @@ fn bench_json_has_the_documented_shape() {
         }
     }
     assert!(v["closed_loop_10s_np2000_s"].as_f64().unwrap() > 0.0);
+    assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
     assert!(
         v["ampc_step_output_constrained_np2000_us"]
             .as_f64()

@@ -3,7 +3,7 @@
 
 use flexlink::control::{Command, Controller};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
-use flexlink::scenario::{Scenario, set_dotted};
+use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
 use flexlink::sim::integrator::Rk4;
 
 use crate::ffi::Log;
@@ -207,11 +207,13 @@ impl Instance {
                 }
             }
         }
-        set_dotted(
-            &mut table,
-            "ampc.q_weights",
-            toml::Value::Array(weights.iter().map(|w| toml::Value::Float(*w)).collect()),
-        )?;
+        if self.scenario.controller_choice.kind == ControllerKind::Ampc {
+            set_dotted(
+                &mut table,
+                "ampc.q_weights",
+                toml::Value::Array(weights.iter().map(|w| toml::Value::Float(*w)).collect()),
+            )?;
+        }
         let scenario =
             Scenario::from_table(table).map_err(|e| format!("controller parameters: {e}"))?;
         let stack = scenario

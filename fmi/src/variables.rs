@@ -3,7 +3,7 @@
 
 use flexlink::control::IsmLaw;
 use flexlink::report::state_columns;
-use flexlink::scenario::Scenario;
+use flexlink::scenario::{ControllerKind, Scenario};
 
 /// Which unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -320,7 +320,11 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                     CommandPart::Torque,
                     "torque to apply over the step, u_nom + u_ism",
                 ),
-                ("u_nom", CommandPart::Nominal, "AMPC torque"),
+                (
+                    "u_nom",
+                    CommandPart::Nominal,
+                    "nominal torque (the AMPC or the baseline)",
+                ),
                 ("u_ism", CommandPart::SlidingMode, "sliding-mode torque"),
                 ("s", CommandPart::Surface, "integral sliding variable"),
                 (
@@ -357,41 +361,44 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                     )
                 })
             };
-            int("np", a.np, "ampc.np", "prediction horizon (samples)");
-            int("nc", a.nc, "ampc.nc", "control horizon (samples)");
-            v.push(Variable::real(
-                "q_theta",
-                Parameter,
-                a.q_weights[0],
-                None,
-                "weight of the first predicted output",
-                Role::Tuning {
-                    key: "ampc.q_weights",
-                    entry: Some(0),
-                },
-            ));
-            v.push(Variable::real(
-                "q_q1",
-                Parameter,
-                a.q_weights[1],
-                None,
-                "weight of the second predicted output",
-                Role::Tuning {
-                    key: "ampc.q_weights",
-                    entry: Some(1),
-                },
-            ));
-            v.push(Variable::real(
-                "r",
-                Parameter,
-                a.r_weights[0],
-                None,
-                "input increment weight (every move)",
-                Role::Tuning {
-                    key: "ampc.r_weight",
-                    entry: None,
-                },
-            ));
+            // The AMPC's tuning; a baseline controller keeps its scenario's gains.
+            if scenario.controller_choice.kind == ControllerKind::Ampc {
+                int("np", a.np, "ampc.np", "prediction horizon (samples)");
+                int("nc", a.nc, "ampc.nc", "control horizon (samples)");
+                v.push(Variable::real(
+                    "q_theta",
+                    Parameter,
+                    a.q_weights[0],
+                    None,
+                    "weight of the first predicted output",
+                    Role::Tuning {
+                        key: "ampc.q_weights",
+                        entry: Some(0),
+                    },
+                ));
+                v.push(Variable::real(
+                    "q_q1",
+                    Parameter,
+                    a.q_weights[1],
+                    None,
+                    "weight of the second predicted output",
+                    Role::Tuning {
+                        key: "ampc.q_weights",
+                        entry: Some(1),
+                    },
+                ));
+                v.push(Variable::real(
+                    "r",
+                    Parameter,
+                    a.r_weights[0],
+                    None,
+                    "input increment weight (every move)",
+                    Role::Tuning {
+                        key: "ampc.r_weight",
+                        entry: None,
+                    },
+                ));
+            }
             v.push(Variable::real(
                 "theta_ref",
                 Parameter,

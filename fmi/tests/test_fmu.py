@@ -153,6 +153,22 @@ def test_a_tuning_parameter_set_through_fmi_equals_the_changed_scenario(units, c
     assert np.max(np.abs(default["theta"] - want["theta"])) > 1e-3, "np must matter"
 
 
+def test_a_baseline_controller_unit_equals_its_flexlink_run(packager, cli, tmp_path):
+    # An input-shaped PD: no AMPC tuning is declared, the scenario's gains are used.
+    text = "name = \"shaped pd\"\nduration_s = 3.0\n[controller]\nkind = \"shaped-pd\"\n"
+    scenario = tmp_path / "shaped.toml"
+    scenario.write_text(text)
+    out = tmp_path / "fmus"
+    subprocess.run([packager, str(scenario), "--out", str(out)], check=True, capture_output=True)
+    controller = str(out / "flexlink_controller.fmu")
+    names = {v.name for v in read_model_description(controller).modelVariables}
+    assert "np" not in names and "theta_ref" in names
+    got = master_loop(str(out / "flexlink_plant.fmu"), controller, tmp_path / "c", 3000)
+    want = run_cli(cli, text, tmp_path, "shaped")
+    np.testing.assert_allclose(got["theta"], want["theta"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got["u"], want["u"], rtol=0, atol=1e-9)
+
+
 def test_lifecycle_in_legal_orders_and_two_instances_side_by_side(units, tmp_path):
     plant_a, p = open_unit(units[0], "a", tmp_path)
     plant_b, _ = open_unit(units[0], "b", tmp_path)

@@ -17,7 +17,7 @@ struct Column {
 }
 
 /// The metrics every row shows (lower is better for each).
-const COLUMNS: [Column; 8] = [
+const COLUMNS: [Column; 9] = [
     Column {
         heading: "overshoot %",
         value: |m| m.overshoot_pct,
@@ -27,6 +27,11 @@ const COLUMNS: [Column; 8] = [
         heading: "t_s 5 % (s)",
         value: |m| m.settling_time_s,
         digits: 3,
+    },
+    Column {
+        heading: "late max abs θ err (mrad)",
+        value: |m| Some(1e3 * m.late_max_abs_theta_error_rad),
+        digits: 2,
     },
     Column {
         heading: "max abs q",

@@ -2,7 +2,9 @@
 from the page itself that it works: the animation advanced frames, the slider moved it,
 every figure rendered, no script error; and that a screenshot is not blank.
 
-    python tests/browser/check_reports.py RUN_DIR PAPER_DIR MONTECARLO_DIR
+    python tests/browser/check_reports.py RUN_DIR PAPER_DIR MONTECARLO_DIR [OTHER_DIR...]
+
+Any further directories (a sweep, a comparison) get the checks of a non-animated page.
 """
 
 import json
@@ -55,9 +57,9 @@ def not_blank(png):
     assert colours > 50 and ink > 0.03, f"{png}: looks blank ({colours} colours, {ink:.1%} ink)"
 
 
-def main(run_dir, paper_dir, mc_dir):
+def main(run_dir, paper_dir, mc_dir, *others):
     checks = [(pathlib.Path(run_dir), True), (pathlib.Path(paper_dir), False),
-              (pathlib.Path(mc_dir), False)]
+              (pathlib.Path(mc_dir), False)] + [(pathlib.Path(d), False) for d in others]
     for directory, animated in checks:
         report = (directory / "report.html").resolve()
         s = selftest(report)
@@ -80,4 +82,4 @@ def main(run_dir, paper_dir, mc_dir):
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:4])
+    main(*sys.argv[1:])
