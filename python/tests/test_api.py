@@ -120,6 +120,21 @@ def test_a_closed_loop_written_in_python_reproduces_run():
     assert ctrl.last_command["u_ism"] == 0.0
 
 
+@pytest.mark.parametrize("kind", ["lqr", "pd", "shaped-pd"])
+def test_a_baseline_controller_in_a_python_loop_reproduces_run(kind):
+    scn = flexlink.Scenario.from_toml(f'duration_s = 2.0\n[controller]\nkind = "{kind}"\n')
+    plant = flexlink.Plant.from_scenario(scn)
+    ctrl = flexlink.Controller.from_scenario(scn)
+    dt, x = scn.step_s, np.array(scn.initial_state)
+    theta = []
+    for k in range(scn.n_steps + 1):
+        theta.append(x[0])
+        x = rk4(plant, x, ctrl.step(k * dt, x), dt)
+    res = scn.run()
+    assert np.max(np.abs(np.array(theta) - res.theta)) < 1e-9
+    assert res.metrics["max_abs_tip_m"] > 0.0
+
+
 def test_reset_starts_the_controller_over():
     scn = flexlink.Scenario.from_toml(REPO / "scenarios" / "robust_stismc_eq35.toml")
     ctrl = flexlink.Controller.from_scenario(scn)

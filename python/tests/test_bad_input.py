@@ -21,6 +21,8 @@ def test_invalid_scenarios_name_the_field():
         ("duration_s = [1.0\n", "line"),
         ("[plant]\nmodal_mass = -0.3\n", "plant.modal_mass"),
         ('[[ampc.constraint]]\noutput = "tip"\nmin = 1.0\nmax = 0.0\n', "ampc.constraint[0].min"),
+        ('[controller]\nkind = "mpc"\n', "controller.kind"),
+        ('[controller]\nkind = "lqr"\nkp = 1.0\n', "controller.kp"),
     ]
     for text, field in cases:
         with pytest.raises(ValueError, match=field.replace("[", r"\[").replace("]", r"\]")):
