@@ -71,7 +71,28 @@ pub fn key_values(value: &serde_json::Value) -> String {
     format!("<table class=\"kv\">\n{rows}</table>")
 }
 
-/// Markdown as written by flexlink (headings, pipe tables, paragraphs) as HTML.
+/// Escaped `text` with `**bold**` spans as `<strong>`.
+fn inline(text: &str) -> String {
+    let parts: Vec<&str> = text.split("**").collect();
+    if parts.len() % 2 == 0 {
+        // An unpaired `**`: show the text as written.
+        return escape(text);
+    }
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if i % 2 == 1 {
+                format!("<strong>{}</strong>", escape(p))
+            } else {
+                escape(p)
+            }
+        })
+        .collect()
+}
+
+/// Markdown as written by flexlink (headings, pipe tables, `- ` lists, paragraphs,
+/// `**bold**`) as HTML.
 pub fn markdown(md: &str) -> String {
     let mut html = String::new();
     let mut table: Vec<Vec<String>> = Vec::new();
@@ -88,13 +109,14 @@ pub fn markdown(md: &str) -> String {
             let tag = if i == 0 { "th" } else { "td" };
             html.push_str("<tr>");
             for cell in row {
-                let _ = write!(html, "<{tag}>{}</{tag}>", escape(cell.trim()));
+                let _ = write!(html, "<{tag}>{}</{tag}>", inline(cell.trim()));
             }
             html.push_str("</tr>\n");
         }
         html.push_str("</table>\n");
         table.clear();
     };
+    let mut in_list = false;
     for line in md.lines() {
         let line = line.trim_end();
         if let Some(row) = line.strip_prefix('|') {
@@ -103,15 +125,29 @@ pub fn markdown(md: &str) -> String {
             continue;
         }
         flush(&mut table, &mut html);
-        if let Some(h) = line.strip_prefix("## ") {
-            let _ = writeln!(html, "<h3>{}</h3>", escape(h));
+        let item = line.strip_prefix("- ");
+        if in_list && item.is_none() {
+            html.push_str("</ul>\n");
+            in_list = false;
+        }
+        if let Some(item) = item {
+            if !in_list {
+                html.push_str("<ul>\n");
+                in_list = true;
+            }
+            let _ = writeln!(html, "<li>{}</li>", inline(item));
+        } else if let Some(h) = line.strip_prefix("## ") {
+            let _ = writeln!(html, "<h3>{}</h3>", inline(h));
         } else if let Some(h) = line.strip_prefix("# ") {
-            let _ = writeln!(html, "<h3>{}</h3>", escape(h));
+            let _ = writeln!(html, "<h3>{}</h3>", inline(h));
         } else if !line.is_empty() {
-            let _ = writeln!(html, "<p>{}</p>", escape(line));
+            let _ = writeln!(html, "<p>{}</p>", inline(line));
         }
     }
     flush(&mut table, &mut html);
+    if in_list {
+        html.push_str("</ul>\n");
+    }
     html
 }
 
@@ -523,4 +559,18 @@ pub fn study_page(
         &scenario(&resolved, None),
     ));
     page(title, &body)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::markdown;
+
+    #[test]
+    fn markdown_has_bold_lists_and_escapes() {
+        let html = markdown("| a | b |\n|---|---|\n| **1** | 2 < 3 |\n\n- **x**: y\n- z\n\nend **");
+        assert!(html.contains("<td><strong>1</strong></td><td>2 &lt; 3</td>"), "{html}");
+        assert!(html.contains("<ul>\n<li><strong>x</strong>: y</li>\n<li>z</li>\n</ul>"), "{html}");
+        // An unpaired marker stays as written.
+        assert!(html.contains("<p>end **</p>"), "{html}");
+    }
 }
