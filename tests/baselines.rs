@@ -6,7 +6,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use flexlink::control::linear::{SampledLink, close_loop, sampled_modes};
 use flexlink::control::riccati::{lqr_gain, relative_residual, solve_dare};
-use flexlink::control::{Ampc, AmpcConfig, LqrConfig, ShaperKind};
+use flexlink::control::{Ampc, AmpcConfig, LqrConfig, LqrDesign, ShaperKind};
 use flexlink::model::{FlexibleLink, PAPER_DAMPING_RATIO};
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::Trajectory;
@@ -36,7 +36,7 @@ fn lqr_gain_satisfies_the_riccati_equation() {
                 theta_ref: 1.0,
                 sample_time_s: 0.001,
             };
-            let (a, b, qm) = cfg.design(&model).unwrap();
+            let LqrDesign { a, b, q: qm } = cfg.design(&model).unwrap();
             let p = solve_dare(&a, &b, &qm, cfg.r_weight, "q").unwrap();
             let residual = relative_residual(&a, &b, &qm, cfg.r_weight, &p);
             assert!(

@@ -35,12 +35,20 @@ pub struct Lqr {
     sample_time_s: f64,
 }
 
+/// The LQR's design problem: `x+ = a x + b u`, cost `sum x'q x + r u^2`.
+#[derive(Debug, Clone)]
+pub struct LqrDesign {
+    /// Sampled state matrix (with the integral state last, if any).
+    pub a: DMatrix<f64>,
+    /// Sampled input vector.
+    pub b: DVector<f64>,
+    /// Diagonal state weights.
+    pub q: DMatrix<f64>,
+}
+
 impl LqrConfig {
     /// The design model (sampled, with the integral state if asked) and its weights.
-    pub fn design(
-        &self,
-        model: &FlexibleLink,
-    ) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), ControlError> {
+    pub fn design(&self, model: &FlexibleLink) -> Result<LqrDesign, ControlError> {
         let n = model.n_states();
         if self.q_weights.len() != n {
             return Err(config_error(
@@ -68,11 +76,11 @@ impl LqrConfig {
         }
         let link = SampledLink::at_rest(model, self.sample_time_s)?;
         let Some(qz) = self.integral_weight else {
-            return Ok((
-                link.a,
-                link.b,
-                DMatrix::from_diagonal(&self.q_weights.clone().into()),
-            ));
+            return Ok(LqrDesign {
+                a: link.a,
+                b: link.b,
+                q: DMatrix::from_diagonal(&self.q_weights.clone().into()),
+            });
         };
         if !(qz.is_finite() && qz > 0.0) {
             return Err(config_error(
@@ -88,14 +96,18 @@ impl LqrConfig {
         b.rows_mut(0, n).copy_from(&link.b);
         let mut q = self.q_weights.clone();
         q.push(qz);
-        Ok((a, b, DMatrix::from_diagonal(&q.into())))
+        Ok(LqrDesign {
+            a,
+            b,
+            q: DMatrix::from_diagonal(&q.into()),
+        })
     }
 }
 
 impl Lqr {
     /// Solve the design for `model` (the controller's nominal model).
     pub fn new(model: &FlexibleLink, cfg: &LqrConfig) -> Result<Self, ControlError> {
-        let (a, b, q) = cfg.design(model)?;
+        let LqrDesign { a, b, q } = cfg.design(model)?;
         let p = solve_dare(&a, &b, &q, cfg.r_weight, "q_weights")?;
         let k = lqr_gain(&a, &b, cfg.r_weight, &p);
         let mut gain = [0.0; MAX_STATES + 1];

@@ -62,7 +62,7 @@ pub use constrained::InputConstraints;
 pub use discretize::{Discretization, DiscretizeError};
 pub use estimator::{Ekf, EstimatorConfig, Observed};
 pub use ism::{IsmConfig, IsmLaw, SlidingModeLayer, SuperTwistingForm};
-pub use lqr::{Lqr, LqrConfig};
+pub use lqr::{Lqr, LqrConfig, LqrDesign};
 pub use output_constraint::{Instants, OutputConstraint};
 pub use pd::{Pd, PdConfig};
 pub use saturation::Saturated;

@@ -46,7 +46,7 @@ pub fn solve_dare(
         }
         // The change shrinks quadratically; stop at rounding level.
         if change <= 1e-14 * hk.norm().max(f64::MIN_POSITIVE) {
-            return stabilizing(a, b, q, r, hk).map_err(|why| fail(why));
+            return stabilizing(a, b, q, r, hk).map_err(&fail);
         }
     }
     Err(fail(

@@ -74,7 +74,7 @@ pub fn key_values(value: &serde_json::Value) -> String {
 /// Escaped `text` with `**bold**` spans as `<strong>`.
 fn inline(text: &str) -> String {
     let parts: Vec<&str> = text.split("**").collect();
-    if parts.len() % 2 == 0 {
+    if parts.len().is_multiple_of(2) {
         // An unpaired `**`: show the text as written.
         return escape(text);
     }
@@ -568,8 +568,14 @@ mod tests {
     #[test]
     fn markdown_has_bold_lists_and_escapes() {
         let html = markdown("| a | b |\n|---|---|\n| **1** | 2 < 3 |\n\n- **x**: y\n- z\n\nend **");
-        assert!(html.contains("<td><strong>1</strong></td><td>2 &lt; 3</td>"), "{html}");
-        assert!(html.contains("<ul>\n<li><strong>x</strong>: y</li>\n<li>z</li>\n</ul>"), "{html}");
+        assert!(
+            html.contains("<td><strong>1</strong></td><td>2 &lt; 3</td>"),
+            "{html}"
+        );
+        assert!(
+            html.contains("<ul>\n<li><strong>x</strong>: y</li>\n<li>z</li>\n</ul>"),
+            "{html}"
+        );
         // An unpaired marker stays as written.
         assert!(html.contains("<p>end **</p>"), "{html}");
     }

@@ -178,7 +178,7 @@ impl ControllerSpec {
             }
             "lqr" => {
                 let cfg = self.lqr(model, ampc, &mut tuning)?;
-                let (a, b, q) = cfg
+                let crate::control::LqrDesign { a, b, q } = cfg
                     .design(model)
                     .map_err(|e| control_error("controller", e))?;
                 let p = solve_dare(&a, &b, &q, cfg.r_weight, "q_weights")
