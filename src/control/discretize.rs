@@ -87,12 +87,77 @@ fn phi1_series<const N: usize>(x: &SMatrix<f64, N, N>, m: usize) -> SMatrix<f64,
     acc
 }
 
+/// `||M||_inf`.
+fn inf_norm<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
+    (0..N)
+        .map(|r| m.row(r).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// Most balancing sweeps (each is O(N^2); two or three suffice for the link's models).
+const MAX_BALANCING_SWEEPS: usize = 10;
+
+/// Parlett & Reinsch's balancing (LAPACK's `dgebal`, scaling only): `D^-1 A D` with `D`
+/// diagonal powers of two (so exact in floating point), row and column norms made
+/// comparable. The link's `[[0, I], [-M^-1 K, -M^-1 D]]` has `||A||` near `omega_max^2`
+/// but a spectral radius near `omega_max`; balancing brings the norm down to the
+/// latter, and scaling and squaring needs that many fewer squarings.
+fn balance<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, [f64; N]) {
+    let mut m = *a;
+    let mut d = [1.0; N];
+    for _ in 0..MAX_BALANCING_SWEEPS {
+        let mut converged = true;
+        for i in 0..N {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in (0..N).filter(|j| *j != i) {
+                c += m[(j, i)].abs();
+                r += m[(i, j)].abs();
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let total = c + r;
+            let mut f = 1.0;
+            while c < r / 2.0 {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            while c >= r * 2.0 {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if (c + r) / f < 0.95 * total {
+                converged = false;
+                d[i] *= f;
+                for j in 0..N {
+                    m[(i, j)] /= f;
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    (m, d)
+}
+
+/// Squarings that bring `norm` to at most 1/2.
+fn squarings_for(norm: f64) -> u32 {
+    if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as u32
+    } else {
+        0
+    }
+}
+
 /// Discretize `(A, B)` with sample time `t`.
 ///
 /// ZOH uses scaling and squaring on the pair `E(h) = e^(A h)`, `G(h) = ∫_0^h e^(A s) ds`:
 /// a Taylor series at `h = t / 2^s` with `||A h||_inf <= 1/2`, of the lowest order whose
 /// truncation is below rounding (`taylor_order`), evaluated by Paterson–Stockmeyer, then
-/// `G(2h) = G(h) + E(h) G(h)`, `E(2h) = E(h)^2`.
+/// `G(2h) = G(h) + E(h) G(h)`, `E(2h) = E(h)^2`. When squarings are needed, `A` is
+/// balanced first (`e^(A T) = D e^(D^-1 A D T) D^-1`) if that saves some.
 pub fn discretize<const N: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
@@ -102,36 +167,51 @@ pub fn discretize<const N: usize>(
     if !(a.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite()) && t.is_finite()) {
         return Err(DiscretizeError::NonFinite);
     }
-    let identity = SMatrix::<f64, N, N>::identity();
     match method {
-        Discretization::Euler => Ok((identity + a * t, b * t)),
+        Discretization::Euler => Ok((SMatrix::<f64, N, N>::identity() + a * t, b * t)),
         Discretization::Zoh => {
-            let norm = (0..N)
-                .map(|r| a.row(r).iter().map(|v| v.abs()).sum::<f64>())
-                .fold(0.0, f64::max)
-                * t;
+            let norm = inf_norm(a) * t;
             let max = 0.5 * 2f64.powi(MAX_SQUARINGS as i32);
             if norm.is_nan() || norm > max {
                 return Err(DiscretizeError::TooStiff { norm, max });
             }
-            let squarings = if norm > 0.5 {
-                (norm / 0.5).log2().ceil() as u32
-            } else {
-                0
-            };
-            let h = t / 2f64.powi(squarings as i32);
-            let ah = a * h;
-            // S = sum_k (A h)^k / (k+1)!, so that G = h S and E = I + A h S.
-            let series = phi1_series(&ah, taylor_order(norm / 2f64.powi(squarings as i32)));
-            let mut e = identity + ah * series;
-            let mut g_b = series * b * h;
-            for _ in 0..squarings {
-                g_b += e * g_b;
-                e = e * e;
+            if squarings_for(norm) == 0 {
+                return Ok(zoh(a, b, t, norm));
             }
-            Ok((e, g_b))
+            let (balanced, d) = balance(a);
+            let balanced_norm = inf_norm(&balanced) * t;
+            if squarings_for(balanced_norm) >= squarings_for(norm) {
+                return Ok(zoh(a, b, t, norm));
+            }
+            let scaled_b = SVector::<f64, N>::from_fn(|i, _| b[i] / d[i]);
+            let (e, g_b) = zoh(&balanced, &scaled_b, t, balanced_norm);
+            Ok((
+                SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)] * d[i] / d[j]),
+                SVector::<f64, N>::from_fn(|i, _| g_b[i] * d[i]),
+            ))
         }
     }
+}
+
+/// The ZOH pair by scaling and squaring, `norm = ||A t||_inf`.
+fn zoh<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+    t: f64,
+    norm: f64,
+) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+    let squarings = squarings_for(norm);
+    let h = t / 2f64.powi(squarings as i32);
+    let ah = a * h;
+    // S = sum_k (A h)^k / (k+1)!, so that G = h S and E = I + A h S.
+    let series = phi1_series(&ah, taylor_order(norm / 2f64.powi(squarings as i32)));
+    let mut e = SMatrix::<f64, N, N>::identity() + ah * series;
+    let mut g_b = series * b * h;
+    for _ in 0..squarings {
+        g_b += e * g_b;
+        e = e * e;
+    }
+    (e, g_b)
 }
 
 #[cfg(test)]
@@ -210,6 +290,43 @@ mod tests {
             let rel = |x: f64, y: f64| x / (1.0 + y);
             assert!(rel((ad - ad0).norm(), ad0.norm()) < 1e-12, "scale {scale}");
             assert!(rel((bd - bd0).norm(), bd0.norm()) < 1e-12, "scale {scale}");
+        }
+    }
+
+    #[test]
+    fn balancing_saves_squarings_on_a_five_mode_beam_and_changes_nothing() {
+        use crate::model::{BeamParameters, FlexibleLink};
+        let coeffs = BeamParameters {
+            modes: 5,
+            ..BeamParameters::default()
+        }
+        .coefficients()
+        .unwrap();
+        let model = FlexibleLink::new(coeffs).unwrap();
+        let t = 1e-3;
+        // At rest and moving (the Jacobian then has the gyroscopic terms).
+        let mut x = [0.0; 12];
+        for state in [[0.0; 12], {
+            x[1] = 0.01;
+            x[6] = 2.0;
+            x[7] = -0.3;
+            x
+        }] {
+            let (mut ja, mut jb) = ([0.0; 144], [0.0; 12]);
+            model.jacobian(&state, 0.1, &mut ja, &mut jb).unwrap();
+            let a = SMatrix::<f64, 12, 12>::from_row_slice(&ja);
+            let b = SVector::<f64, 12>::from_column_slice(&jb);
+            let norm = inf_norm(&a) * t;
+            let (balanced, d) = balance(&a);
+            assert!(d.iter().all(|v| v.log2().fract() == 0.0), "powers of two");
+            let (before, after) = (squarings_for(norm), squarings_for(inf_norm(&balanced) * t));
+            assert!(after + 5 <= before, "squarings {before} -> {after}");
+            let (ad, bd) = discretize(&a, &b, t, Discretization::Zoh).unwrap();
+            let (ad0, bd0) = zoh(&a, &b, t, norm);
+            // Both are accurate to rounding amplified by their squarings (10 before):
+            // relative 1e-12.
+            assert!((ad - ad0).norm() < 1e-12 * ad0.norm(), "{}", (ad - ad0).norm());
+            assert!((bd - bd0).norm() < 1e-12 * bd0.norm(), "{}", (bd - bd0).norm());
         }
     }
 
