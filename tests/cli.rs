@@ -316,6 +316,21 @@ fn bench_json_has_the_documented_shape() {
     }
     assert!(v["closed_loop_10s_np2000_s"].as_f64().unwrap() > 0.0);
     assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
+    for modes in ["1", "5"] {
+        let p = &v["ampc_step_phases"][modes];
+        for phase in ["jacobian", "zoh", "horizon", "solve"] {
+            assert!(p[phase]["ns"].as_f64().unwrap() > 0.0, "{modes} {phase}");
+        }
+        for phase in ["zoh", "horizon", "solve"] {
+            assert!(p[phase]["flops"].as_u64().unwrap() > 0, "{modes} {phase}");
+        }
+        assert!(p["gflops"].as_f64().unwrap() > 0.0);
+    }
+    // The horizon does more work at 5 modes than at 1.
+    assert!(
+        v["ampc_step_phases"]["5"]["horizon"]["flops"].as_u64()
+            > v["ampc_step_phases"]["1"]["horizon"]["flops"].as_u64()
+    );
     assert!(
         v["ampc_step_output_constrained_np2000_us"]
             .as_f64()

@@ -281,6 +281,28 @@ struct Augmented<const NX: usize, const NA: usize> {
     dx: SVector<f64, NX>,
 }
 
+/// The incremental model of `x+ = ad x + bd u` with outputs `y = c x`:
+/// `Aa = [[Ad, 0], [C Ad, I]]`, `Ba = [Bd; C Bd]` (state `[x(k) - x(k-1); y(k)]`).
+pub fn incremental_model<const NX: usize, const NA: usize>(
+    ad: &SMatrix<f64, NX, NX>,
+    bd: &SVector<f64, NX>,
+    c: &SMatrix<f64, N_OUTPUTS, NX>,
+) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
+    let mut aa = SMatrix::<f64, NA, NA>::zeros();
+    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(ad);
+    let mut ba = SVector::<f64, NA>::zeros();
+    ba.fixed_rows_mut::<NX>(0).copy_from(bd);
+    let (c_ad, c_bd) = (c * ad, c * bd);
+    for o in 0..N_OUTPUTS {
+        for j in 0..NX {
+            aa[(NX + o, j)] = c_ad[(o, j)];
+        }
+        aa[(NX + o, NX + o)] = 1.0;
+        ba[NX + o] = c_bd[o];
+    }
+    (aa, ba)
+}
+
 /// The AMPC for `NX` states and `NA = NX + 2` augmented states.
 #[derive(Debug, Clone)]
 struct Core<const NX: usize, const NA: usize> {
@@ -365,20 +387,11 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
         let (ad, bd) = discretize(&a, &b, self.cfg.sample_time_s, self.cfg.discretization)?;
         let xk = SVector::<f64, NX>::from_column_slice(x);
         let dx = self.x_prev.map_or(SVector::zeros(), |prev| xk - prev);
-
-        let mut aa = SMatrix::<f64, NA, NA>::zeros();
-        aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(&ad);
-        let mut ba = SVector::<f64, NA>::zeros();
-        ba.fixed_rows_mut::<NX>(0).copy_from(&bd);
+        let (aa, ba) = incremental_model::<NX, NA>(&ad, &bd, &self.c);
         let mut xa = SVector::<f64, NA>::zeros();
         xa.fixed_rows_mut::<NX>(0).copy_from(&dx);
-        let (c_ad, c_bd, y) = (self.c * ad, self.c * bd, self.c * xk);
+        let y = self.c * xk;
         for o in 0..N_OUTPUTS {
-            for j in 0..NX {
-                aa[(NX + o, j)] = c_ad[(o, j)];
-            }
-            aa[(NX + o, NX + o)] = 1.0;
-            ba[NX + o] = c_bd[o];
             xa[NX + o] = y[o] - self.cfg.reference[o];
         }
         self.x_prev = Some(xk);

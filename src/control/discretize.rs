@@ -170,26 +170,89 @@ pub fn discretize<const N: usize>(
     match method {
         Discretization::Euler => Ok((SMatrix::<f64, N, N>::identity() + a * t, b * t)),
         Discretization::Zoh => {
-            let norm = inf_norm(a) * t;
-            let max = 0.5 * 2f64.powi(MAX_SQUARINGS as i32);
-            if norm.is_nan() || norm > max {
-                return Err(DiscretizeError::TooStiff { norm, max });
+            let chosen = choose(a, t)?;
+            match chosen.scaling {
+                None => Ok(zoh(a, b, t, chosen.norm)),
+                Some((balanced, d)) => {
+                    let scaled_b = SVector::<f64, N>::from_fn(|i, _| b[i] / d[i]);
+                    let (e, g_b) = zoh(&balanced, &scaled_b, t, chosen.norm);
+                    Ok((
+                        SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)] * d[i] / d[j]),
+                        SVector::<f64, N>::from_fn(|i, _| g_b[i] * d[i]),
+                    ))
+                }
             }
-            if squarings_for(norm) == 0 {
-                return Ok(zoh(a, b, t, norm));
-            }
-            let (balanced, d) = balance(a);
-            let balanced_norm = inf_norm(&balanced) * t;
-            if squarings_for(balanced_norm) >= squarings_for(norm) {
-                return Ok(zoh(a, b, t, norm));
-            }
-            let scaled_b = SVector::<f64, N>::from_fn(|i, _| b[i] / d[i]);
-            let (e, g_b) = zoh(&balanced, &scaled_b, t, balanced_norm);
-            Ok((
-                SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)] * d[i] / d[j]),
-                SVector::<f64, N>::from_fn(|i, _| g_b[i] * d[i]),
-            ))
         }
+    }
+}
+
+/// The matrix the ZOH series runs on: `A` itself or, when that saves squarings, its
+/// balanced `D^-1 A D` and `D`; `norm` is that matrix's `||. t||_inf`.
+struct Choice<const N: usize> {
+    scaling: Option<(SMatrix<f64, N, N>, [f64; N])>,
+    norm: f64,
+}
+
+fn choose<const N: usize>(a: &SMatrix<f64, N, N>, t: f64) -> Result<Choice<N>, DiscretizeError> {
+    let norm = inf_norm(a) * t;
+    let max = 0.5 * 2f64.powi(MAX_SQUARINGS as i32);
+    if norm.is_nan() || norm > max {
+        return Err(DiscretizeError::TooStiff { norm, max });
+    }
+    let unscaled = Choice {
+        scaling: None,
+        norm,
+    };
+    if squarings_for(norm) == 0 {
+        return Ok(unscaled);
+    }
+    let (balanced, d) = balance(a);
+    let balanced_norm = inf_norm(&balanced) * t;
+    if squarings_for(balanced_norm) >= squarings_for(norm) {
+        return Ok(unscaled);
+    }
+    Ok(Choice {
+        scaling: Some((balanced, d)),
+        norm: balanced_norm,
+    })
+}
+
+/// How the ZOH of a model is computed: for the bench's flop counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ZohPlan {
+    /// Squarings after the series.
+    pub squarings: u32,
+    /// Taylor order of the series.
+    pub order: usize,
+    /// Whether `A` was balanced first.
+    pub balanced: bool,
+}
+
+impl ZohPlan {
+    /// The plan [`discretize`] follows for `(a, t)` with [`Discretization::Zoh`].
+    pub fn of<const N: usize>(a: &SMatrix<f64, N, N>, t: f64) -> Result<Self, DiscretizeError> {
+        let chosen = choose(a, t)?;
+        let squarings = squarings_for(chosen.norm);
+        Ok(ZohPlan {
+            squarings,
+            order: taylor_order(chosen.norm / 2f64.powi(squarings as i32)),
+            balanced: chosen.scaling.is_some(),
+        })
+    }
+
+    /// Floating-point operations for `N = n` states (a multiply-add counts 2), as
+    /// `phi1_series`, `zoh` and the unscaling do them; the balancing sweeps (O(n^2))
+    /// are left out.
+    pub fn flops(&self, n: usize) -> u64 {
+        let (n, m) = (n as u64, self.order as u64);
+        let product = 2 * n * n * n;
+        let p = ((m + 1) as f64).sqrt().ceil() as u64;
+        let blocks = (m + 1).div_ceil(p);
+        let series = (p - 1) * product + (blocks - 1) * (product + n * n) + (m + 1) * 2 * n * n;
+        let start = product + n * n + 2 * n * n + n; // E = I + Ah S, G b = S b h
+        let squarings = self.squarings as u64 * (product + 2 * n * n + n);
+        let unscale = if self.balanced { 2 * n * n + 2 * n } else { 0 };
+        series + start + squarings + unscale
     }
 }
 
@@ -325,9 +388,43 @@ mod tests {
             let (ad0, bd0) = zoh(&a, &b, t, norm);
             // Both are accurate to rounding amplified by their squarings (10 before):
             // relative 1e-12.
-            assert!((ad - ad0).norm() < 1e-12 * ad0.norm(), "{}", (ad - ad0).norm());
-            assert!((bd - bd0).norm() < 1e-12 * bd0.norm(), "{}", (bd - bd0).norm());
+            assert!(
+                (ad - ad0).norm() < 1e-12 * ad0.norm(),
+                "{}",
+                (ad - ad0).norm()
+            );
+            assert!(
+                (bd - bd0).norm() < 1e-12 * bd0.norm(),
+                "{}",
+                (bd - bd0).norm()
+            );
         }
+    }
+
+    #[test]
+    fn the_plan_is_what_discretize_does() {
+        // The paper's model at 1 ms: order 9, no squaring, no balancing.
+        let model = crate::model::FlexibleLink::paper(0.045).unwrap();
+        let (mut ja, mut jb) = ([0.0; 144], [0.0; 12]);
+        model.jacobian(&[0.0; 4], 0.0, &mut ja, &mut jb).unwrap();
+        let a = SMatrix::<f64, 4, 4>::from_row_slice(&ja[..16]);
+        let plan = ZohPlan::of(&a, 1e-3).unwrap();
+        assert_eq!(
+            plan,
+            ZohPlan {
+                squarings: 0,
+                order: 9,
+                balanced: false
+            }
+        );
+        // The fast oscillator: balancing cuts 10 squarings to 5 (norm 320 -> 10).
+        let w: f64 = 40.0;
+        let osc = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, 0.0);
+        let plan = ZohPlan::of(&osc, 0.2).unwrap();
+        assert!(plan.balanced && plan.squarings == 5, "{plan:?}");
+        // A product of two n x n matrices alone is 2 n^3 flops: the count is above that
+        // for every product the plan makes (p - 1 + blocks + squarings).
+        assert!(plan.flops(2) >= 2 * 8 * (plan.squarings as u64 + 1));
     }
 
     #[test]

@@ -138,6 +138,31 @@ pub enum HorizonError {
     NonFinite,
 }
 
+/// Floating-point operations of [`FastHorizon::assemble_incremental`] for `nx` model
+/// states, control horizon `nc` and prediction horizon `np` (a multiply-add counts 2),
+/// counted operation by operation from the code below: for the bench's GFLOP/s.
+pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
+    let (x, c, m) = (nx as u64, nc as u64, nx as u64 + 2);
+    let matvec = 2 * m * m;
+    let apply = 2 * x * x + 8 * x + 18;
+    let then = 6 * x * x * x + 17 * x * x + 16 * x;
+    let n0 = np - nc + 1;
+    let chunks = n0.count_ones() as u64;
+    let doublings = (usize::BITS - n0.leading_zeros()) as u64 - 1;
+    let moves = (c - 1) * matvec;
+    let chunk_pass = chunks * c * (apply + matvec) + doublings * then;
+    let horner = c * (chunks - 1) * (matvec + m);
+    let weighted = c * (2 * m * m * m + 3 * matvec + 2 * m);
+    let products = matvec + c * (2 * m + matvec) + c * (c + 1) * m;
+    moves + chunk_pass + horner + weighted + products
+}
+
+/// Floating-point operations of [`FastHorizon::first_move`]'s Cholesky solve.
+pub fn solve_flops(nc: usize) -> u64 {
+    let c = nc as u64;
+    (2 * c * c * c).div_ceil(3) + 2 * c * c
+}
+
 /// Workspace of the fast horizon for control horizon `nc`; sized once, reused.
 #[derive(Debug, Clone)]
 pub struct FastHorizon<const M: usize> {
