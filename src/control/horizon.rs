@@ -96,7 +96,7 @@ impl<const NX: usize> IncrementalSum<NX> {
                 + self.m.transpose() * qm * next.n
                 + cross
                 + cross.transpose()
-                + self.power.transpose() * next.g * self.power,
+                + symmetric_sandwich(&self.power, &next.g),
             n: self.n + next.n,
         }
     }
@@ -126,6 +126,24 @@ impl<const NX: usize> IncrementalSum<NX> {
     }
 }
 
+/// `P' G P` for a symmetric `G`: `G P` in full, then only the upper triangle of
+/// `P' (G P)` (column dot products), mirrored: three quarters of the two products.
+fn symmetric_sandwich<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    g: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    let gp = g * p;
+    let mut out = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        for i in 0..=j {
+            let v = p.column(i).dot(&gp.column(j));
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
 /// Most binary digits of a prediction horizon (`MAX_NP` < 2^20).
 const MAX_BITS: usize = 21;
 
@@ -145,7 +163,7 @@ pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
     let (x, c, m) = (nx as u64, nc as u64, nx as u64 + 2);
     let matvec = 2 * m * m;
     let apply = 2 * x * x + 8 * x + 18;
-    let then = 6 * x * x * x + 17 * x * x + 16 * x;
+    let then = 5 * x * x * x + 18 * x * x + 16 * x; // the sandwich 3/4 of two products
     let n0 = np - nc + 1;
     let chunks = n0.count_ones() as u64;
     let doublings = (usize::BITS - n0.leading_zeros()) as u64 - 1;
