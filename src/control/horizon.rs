@@ -117,6 +117,16 @@ impl<const NX: usize> IncrementalSum<NX> {
         out
     }
 
+    /// `Aa^n x = [Ad^n x_top; M_n x_top + x_out]`, by blocks.
+    fn shift<const NA: usize>(&self, x: &SVector<f64, NA>) -> SVector<f64, NA> {
+        let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
+        let mut out = *x;
+        out.fixed_rows_mut::<NX>(0).copy_from(&(self.power * top));
+        let outputs = self.m * top + x.fixed_rows::<2>(NX);
+        out.fixed_rows_mut::<2>(NX).copy_from(&outputs);
+        out
+    }
+
     /// `Aa^n` as a matrix, `[[Ad^n, 0], [M_n, I]]`.
     fn power_matrix<const NA: usize>(&self) -> SMatrix<f64, NA, NA> {
         let mut p = SMatrix::<f64, NA, NA>::identity();
@@ -124,6 +134,18 @@ impl<const NX: usize> IncrementalSum<NX> {
         p.fixed_view_mut::<2, NX>(NX, 0).copy_from(&self.m);
         p
     }
+}
+
+/// `(Aa^n)' x = [(Ad^n)' x_top + M_n' x_out; x_out]` from `Aa^n` stored whole, by blocks.
+fn shift_back<const NX: usize, const M: usize>(
+    power: &SMatrix<f64, M, M>,
+    x: &SVector<f64, M>,
+) -> SVector<f64, M> {
+    let top = power.fixed_view::<NX, NX>(0, 0).tr_mul(&x.fixed_rows::<NX>(0))
+        + power.fixed_view::<2, NX>(NX, 0).tr_mul(&x.fixed_rows::<2>(NX));
+    let mut out = *x;
+    out.fixed_rows_mut::<NX>(0).copy_from(&top);
+    out
 }
 
 /// `P' G P` for a symmetric `G`: `G P` in full, then only the upper triangle of
@@ -168,9 +190,10 @@ pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
     let chunks = n0.count_ones() as u64;
     let doublings = (usize::BITS - n0.leading_zeros()) as u64 - 1;
     let moves = (c - 1) * matvec;
-    let chunk_pass = chunks * c * (apply + matvec) + doublings * then;
-    let horner = c * (chunks - 1) * (matvec + m);
-    let weighted = c * (2 * m * m * m + 3 * matvec + 2 * m);
+    let shift = 2 * x * x + 4 * x + 2;
+    let chunk_pass = chunks * c * (apply + shift) + doublings * then;
+    let horner = c * (chunks - 1) * (shift + x + m);
+    let weighted = c * (matvec + m) + (c - 1) * (2 * m * m * m + 2 * matvec + m);
     let products = matvec + c * (2 * m + matvec) + c * (c + 1) * m;
     moves + chunk_pass + horner + weighted + products
 }
@@ -278,11 +301,10 @@ impl<const M: usize> FastHorizon<M> {
                 for d in 0..nc {
                     self.chunk_w[chunks * nc + d] = block.apply(&self.shifted[d], &q);
                 }
-                let power = block.power_matrix::<M>();
                 for x in self.shifted.iter_mut() {
-                    *x = power * *x;
+                    *x = block.shift(x);
                 }
-                self.chunk_powers[chunks] = power;
+                self.chunk_powers[chunks] = block.power_matrix::<M>();
                 chunks += 1;
             }
             rest >>= 1;
@@ -294,7 +316,7 @@ impl<const M: usize> FastHorizon<M> {
         for d in 0..nc {
             let mut acc = self.chunk_w[(chunks - 1) * nc + d];
             for i in (0..chunks - 1).rev() {
-                acc = self.chunk_w[i * nc + d] + self.chunk_powers[i].tr_mul(&acc);
+                acc = self.chunk_w[i * nc + d] + shift_back::<NX, M>(&self.chunk_powers[i], &acc);
             }
             self.shifted[d] = acc;
         }
@@ -304,6 +326,9 @@ impl<const M: usize> FastHorizon<M> {
         let mut short = SVector::<f64, M>::zeros();
         for d in 0..nc {
             self.weighted[nc - 1 - d] = short + power.tr_mul(&self.shifted[d]);
+            if d + 1 == nc {
+                break; // the last move needs neither the next sum nor the next power
+            }
             short += power.tr_mul(&(w * self.moves[d]));
             power *= a;
         }
