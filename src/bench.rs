@@ -483,7 +483,7 @@ impl BenchReport {
         for (modes, p) in &self.ampc_step_phases {
             let kflop = |ph: &Phase| {
                 ph.flops
-                    .map_or("–".to_string(), |f| format!("{:.1}", f as f64 / 1e3))
+                    .map_or("–".to_string(), |f| format!("{:.2}", f as f64 / 1e3))
             };
             s.push_str(&format!(
                 "{modes:>7} {:>8.0}    {:>6.0} ({:>5})   {:>6.0} ({:>6})   {:>5.0} ({:>4}) {:>8.0} {:>8.2}\n",

@@ -141,8 +141,12 @@ fn shift_back<const NX: usize, const M: usize>(
     power: &SMatrix<f64, M, M>,
     x: &SVector<f64, M>,
 ) -> SVector<f64, M> {
-    let top = power.fixed_view::<NX, NX>(0, 0).tr_mul(&x.fixed_rows::<NX>(0))
-        + power.fixed_view::<2, NX>(NX, 0).tr_mul(&x.fixed_rows::<2>(NX));
+    let top = power
+        .fixed_view::<NX, NX>(0, 0)
+        .tr_mul(&x.fixed_rows::<NX>(0))
+        + power
+            .fixed_view::<2, NX>(NX, 0)
+            .tr_mul(&x.fixed_rows::<2>(NX));
     let mut out = *x;
     out.fixed_rows_mut::<NX>(0).copy_from(&top);
     out
