@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::constrained::{ConstrainedMove, InputConstraints};
-use super::discretize::{Discretization, discretize};
+use super::discretize::{Balancing, Discretization, discretize_balanced};
 use super::horizon::{FastHorizon, dense_hessian_gradient};
 use super::output_constraint::{OutputConstraint, validate_all};
 use super::prediction::{OutputPrediction, PredictionSink};
@@ -281,6 +281,15 @@ struct Augmented<const NX: usize, const NA: usize> {
     dx: SVector<f64, NX>,
 }
 
+/// The ZOH scaling for `model`: balancing its Jacobian at rest (none if that fails).
+pub(crate) fn at_rest_balancing<const NX: usize>(model: &FlexibleLink) -> Balancing<NX> {
+    let (mut a, mut b) = ([0.0; MAX_STATES * MAX_STATES], [0.0; MAX_STATES]);
+    match model.jacobian(&[0.0; NX], 0.0, &mut a, &mut b) {
+        Ok(()) => Balancing::of(&SMatrix::<f64, NX, NX>::from_row_slice(&a[..NX * NX])),
+        Err(_) => Balancing::none(),
+    }
+}
+
 /// The incremental model of `x+ = ad x + bd u` with outputs `y = c x`:
 /// `Aa = [[Ad, 0], [C Ad, I]]`, `Ba = [Bd; C Bd]` (state `[x(k) - x(k-1); y(k)]`).
 pub fn incremental_model<const NX: usize, const NA: usize>(
@@ -319,6 +328,8 @@ struct Core<const NX: usize, const NA: usize> {
     c: SMatrix<f64, N_OUTPUTS, NX>,
     x_prev: Option<SVector<f64, NX>>,
     u_prev: f64,
+    /// The ZOH's scaling, found once on the model at rest.
+    balancing: Balancing<NX>,
     jac_a: [f64; MAX_STATES * MAX_STATES],
     jac_b: [f64; MAX_STATES],
 }
@@ -361,7 +372,9 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             }
             _ => None,
         };
+        let balancing = at_rest_balancing(&model);
         Ok(Core {
+            balancing,
             model,
             r: cfg.per_move_r(),
             horizon: FastHorizon::new(cfg.nc),
@@ -384,7 +397,13 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             .jacobian(x, self.u_prev, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
         let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
-        let (ad, bd) = discretize(&a, &b, self.cfg.sample_time_s, self.cfg.discretization)?;
+        let (ad, bd) = discretize_balanced(
+            &a,
+            &b,
+            self.cfg.sample_time_s,
+            self.cfg.discretization,
+            &self.balancing,
+        )?;
         let xk = SVector::<f64, NX>::from_column_slice(x);
         let dx = self.x_prev.map_or(SVector::zeros(), |prev| xk - prev);
         let (aa, ba) = incremental_model::<NX, NA>(&ad, &bd, &self.c);

@@ -164,13 +164,56 @@ pub fn discretize<const N: usize>(
     t: f64,
     method: Discretization,
 ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
+    discretize_with(a, b, t, method, None)
+}
+
+/// A diagonal scaling for the ZOH, found once (balancing a model's Jacobian at rest)
+/// and reused at every sample: the link's structure, and with it the scaling that suits
+/// it, does not change with the state. Any such scaling is an exact similarity; only
+/// the number of squarings depends on how well it fits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Balancing<const N: usize> {
+    d: [f64; N],
+}
+
+impl<const N: usize> Balancing<N> {
+    /// The balancing of `a`.
+    pub fn of(a: &SMatrix<f64, N, N>) -> Self {
+        Balancing { d: balance(a).1 }
+    }
+
+    /// No scaling.
+    pub fn none() -> Self {
+        Balancing { d: [1.0; N] }
+    }
+}
+
+/// [`discretize`] with a scaling found beforehand instead of balancing `a` anew.
+pub fn discretize_balanced<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+    t: f64,
+    method: Discretization,
+    balancing: &Balancing<N>,
+) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
+    discretize_with(a, b, t, method, Some(&balancing.d))
+}
+
+#[inline(always)] // so that each caller keeps its own specialized copy
+fn discretize_with<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+    t: f64,
+    method: Discretization,
+    scaling: Option<&[f64; N]>,
+) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
     if !(a.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite()) && t.is_finite()) {
         return Err(DiscretizeError::NonFinite);
     }
     match method {
         Discretization::Euler => Ok((SMatrix::<f64, N, N>::identity() + a * t, b * t)),
         Discretization::Zoh => {
-            let chosen = choose(a, t)?;
+            let chosen = choose(a, t, scaling)?;
             match chosen.scaling {
                 None => Ok(zoh(a, b, t, chosen.norm)),
                 Some((balanced, d)) => {
@@ -193,7 +236,12 @@ struct Choice<const N: usize> {
     norm: f64,
 }
 
-fn choose<const N: usize>(a: &SMatrix<f64, N, N>, t: f64) -> Result<Choice<N>, DiscretizeError> {
+/// `scaling`: a diagonal `D` to use, or `None` to balance `a` here.
+fn choose<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    t: f64,
+    scaling: Option<&[f64; N]>,
+) -> Result<Choice<N>, DiscretizeError> {
     let norm = inf_norm(a) * t;
     let max = 0.5 * 2f64.powi(MAX_SQUARINGS as i32);
     if norm.is_nan() || norm > max {
@@ -206,7 +254,13 @@ fn choose<const N: usize>(a: &SMatrix<f64, N, N>, t: f64) -> Result<Choice<N>, D
     if squarings_for(norm) == 0 {
         return Ok(unscaled);
     }
-    let (balanced, d) = balance(a);
+    let (balanced, d) = match scaling {
+        None => balance(a),
+        Some(d) => (
+            SMatrix::<f64, N, N>::from_fn(|i, j| a[(i, j)] * d[j] / d[i]),
+            *d,
+        ),
+    };
     let balanced_norm = inf_norm(&balanced) * t;
     if squarings_for(balanced_norm) >= squarings_for(norm) {
         return Ok(unscaled);
@@ -231,7 +285,7 @@ pub struct ZohPlan {
 impl ZohPlan {
     /// The plan [`discretize`] follows for `(a, t)` with [`Discretization::Zoh`].
     pub fn of<const N: usize>(a: &SMatrix<f64, N, N>, t: f64) -> Result<Self, DiscretizeError> {
-        let chosen = choose(a, t)?;
+        let chosen = choose(a, t, None)?;
         let squarings = squarings_for(chosen.norm);
         Ok(ZohPlan {
             squarings,

@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::discretize::{Discretization, discretize};
+use super::discretize::{Balancing, Discretization, discretize_balanced};
 use super::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 use crate::sim::integrator::Rk4;
@@ -92,6 +92,8 @@ struct Core<const NX: usize> {
     h: SMatrix<f64, N_MEASUREMENTS, NX>,
     r: SMatrix<f64, N_MEASUREMENTS, N_MEASUREMENTS>,
     rk: Rk4,
+    /// The ZOH's scaling, found once on the model at rest.
+    balancing: Balancing<NX>,
     jac_a: [f64; MAX_STATES * MAX_STATES],
     jac_b: [f64; MAX_STATES],
     started: bool,
@@ -128,6 +130,7 @@ impl<const NX: usize> Core<NX> {
             };
         }
         Ok(Core {
+            balancing: super::ampc::at_rest_balancing(&model),
             rk: Rk4::new(NX),
             model,
             dt: cfg.sample_time_s,
@@ -147,12 +150,13 @@ impl<const NX: usize> Core<NX> {
             .jacobian(self.x.as_slice(), u, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
         let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
-        let (ad, bd) = discretize(&a, &b, self.dt, Discretization::Zoh)?;
+        let (ad, bd) = discretize_balanced(&a, &b, self.dt, Discretization::Zoh, &self.balancing)?;
         let model = &self.model;
         self.rk.step(self.x.as_mut_slice(), self.dt, |s, d| {
             model.dynamics(s, u, d)
         })?;
-        self.p = ad * self.p * ad.transpose() + bd * bd.transpose() * self.torque_var;
+        self.p = super::horizon::symmetric_sandwich(&ad.transpose(), &self.p)
+            + bd * bd.transpose() * self.torque_var;
         Ok(())
     }
 
@@ -164,8 +168,11 @@ impl<const NX: usize> Core<NX> {
         })?;
         let gain = self.p * self.h.transpose() * s_inv;
         self.x += gain * innovation;
-        let i_kh = SMatrix::<f64, NX, NX>::identity() - gain * self.h;
-        self.p = i_kh * self.p * i_kh.transpose() + gain * self.r * gain.transpose();
+        // Joseph form (I - KH) P (I - KH)' + K R K', each side applied through the
+        // rank-2 structure of KH: (I - KH) X = X - K (H X), O(n^2) instead of O(n^3).
+        let left = self.p - gain * (self.h * self.p);
+        let both = left - (left * self.h.transpose()) * gain.transpose();
+        self.p = both + gain * self.r * gain.transpose();
         if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
             return Err(ControlError::Estimator {
                 reason: "the estimate or its covariance went non-finite",

@@ -154,7 +154,8 @@ fn shift_back<const NX: usize, const M: usize>(
 
 /// `P' G P` for a symmetric `G`: `G P` in full, then only the upper triangle of
 /// `P' (G P)` (column dot products), mirrored: three quarters of the two products.
-fn symmetric_sandwich<const N: usize>(
+#[inline(always)] // small and in the doubling's inner loop; shared with the EKF
+pub(crate) fn symmetric_sandwich<const N: usize>(
     p: &SMatrix<f64, N, N>,
     g: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
