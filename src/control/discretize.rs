@@ -113,7 +113,9 @@ fn balance<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, [f64;
                 c += m[(j, i)].abs();
                 r += m[(i, j)].abs();
             }
-            if c == 0.0 || r == 0.0 {
+            // Nothing to balance, or nothing finite to balance with (the loops below
+            // would never end on an infinity).
+            if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
                 continue;
             }
             let total = c + r;
@@ -177,9 +179,13 @@ pub struct Balancing<const N: usize> {
 }
 
 impl<const N: usize> Balancing<N> {
-    /// The balancing of `a`.
+    /// The balancing of `a` (none if `a` is not finite).
     pub fn of(a: &SMatrix<f64, N, N>) -> Self {
-        Balancing { d: balance(a).1 }
+        if a.iter().all(|v| v.is_finite()) {
+            Balancing { d: balance(a).1 }
+        } else {
+            Self::none()
+        }
     }
 
     /// No scaling.
@@ -479,6 +485,16 @@ mod tests {
         // A product of two n x n matrices alone is 2 n^3 flops: the count is above that
         // for every product the plan makes (p - 1 + blocks + squarings).
         assert!(plan.flops(2) >= 2 * 8 * (plan.squarings as u64 + 1));
+    }
+
+    #[test]
+    fn balancing_ends_on_extreme_and_infinite_entries() {
+        for v in [1e308, f64::INFINITY, f64::NAN, 1e-308] {
+            let a = SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, 0.0, -v, 2.0, 3.0, 0.0, -1.0);
+            let (_, d) = balance(&a);
+            assert!(d.iter().all(|x| *x > 0.0), "{v}: {d:?}");
+            let _ = Balancing::of(&a);
+        }
     }
 
     #[test]
