@@ -221,7 +221,7 @@ fn phase_ns(states: usize, mut f: impl FnMut(usize)) -> f64 {
 /// [`StepPhases`] of the `NX`-state beam model (`NA = NX + 2`).
 fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize) -> StepPhases {
     use crate::control::ampc::incremental_model;
-    use crate::control::discretize::{Discretization, ZohPlan, discretize};
+    use crate::control::discretize::{Discretization, ZohPlan, discretize_balanced};
     use crate::control::horizon::{
         FastHorizon, incremental_flops, solve_flops, solve_spd_in_place,
     };
@@ -250,9 +250,12 @@ fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize)
         )
     };
     let linear: Vec<_> = (0..n).map(jacobian).collect();
+    let balancing = crate::control::ampc::at_rest_balancing::<NX>(model);
     let sampled: Vec<_> = linear
         .iter()
-        .map(|(a, b)| discretize(a, b, t, Discretization::Zoh).expect("bench model"))
+        .map(|(a, b)| {
+            discretize_balanced(a, b, t, Discretization::Zoh, &balancing).expect("bench model")
+        })
         .collect();
     let mut c = SMatrix::<f64, 2, NX>::zeros();
     c[(0, 0)] = 1.0;
@@ -280,9 +283,10 @@ fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize)
     let jac_ns = phase_ns(n, |k| {
         black_box(jacobian(black_box(k)));
     });
+    // As the AMPC does it: with the scaling found once on the model at rest.
     let zoh_ns = phase_ns(n, |k| {
         let (a, b) = &linear[k];
-        black_box(discretize(black_box(a), b, t, Discretization::Zoh).ok());
+        black_box(discretize_balanced(black_box(a), b, t, Discretization::Zoh, &balancing).ok());
     });
     let horizon_ns = phase_ns(n, |k| {
         let (aa, ba, xa) = &problems[k];
