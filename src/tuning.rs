@@ -2,7 +2,7 @@
 //! the AMPC can be judged fair: each baseline is tuned from the AMPC's own weights or
 //! from the AMPC's measured closed-loop speed, never by hand.
 
-use crate::control::linear::{SampledLink, close_loop, sampled_modes};
+use crate::control::linear::{SampledLink, close_loop, sampled_modes, spectral_radius};
 use crate::control::{Ampc, AmpcConfig, ControlError, PdConfig, config_error};
 use crate::model::FlexibleLink;
 use crate::sim::{DisturbanceSignal, SimSettings, simulate};
@@ -109,10 +109,7 @@ pub fn max_damping_strain_gain(
             theta_ref: 0.0,
         };
         let loop_ = close_loop(&link.a, &link.b, &cfg.state_gain(model)?);
-        let stable = loop_
-            .complex_eigenvalues()
-            .iter()
-            .all(|z| z.norm() < 1.0 - 1e-12);
+        let stable = spectral_radius(&loop_) < 1.0 - 1e-12;
         let least = sampled_modes(&loop_, sample_time_s)?
             .iter()
             .map(|m| m.damping_ratio)

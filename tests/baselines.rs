@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use flexlink::control::linear::{SampledLink, close_loop, sampled_modes};
+use flexlink::control::linear::{SampledLink, close_loop, sampled_modes, spectral_radius};
 use flexlink::control::riccati::{lqr_gain, relative_residual, solve_dare};
 use flexlink::control::{Ampc, AmpcConfig, LqrConfig, LqrDesign, ShaperKind};
 use flexlink::model::{FlexibleLink, PAPER_DAMPING_RATIO};
@@ -46,10 +46,7 @@ fn lqr_gain_satisfies_the_riccati_equation() {
             );
             // The stabilizing solution: the closed loop is stable.
             let k = lqr_gain(&a, &b, cfg.r_weight, &p);
-            let radius = close_loop(&a, &b, &k)
-                .complex_eigenvalues()
-                .iter()
-                .fold(0.0f64, |m, z| m.max(z.norm()));
+            let radius = spectral_radius(&close_loop(&a, &b, &k));
             assert!(radius < 1.0, "spectral radius {radius}");
         }
     }

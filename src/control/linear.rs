@@ -81,6 +81,14 @@ fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, ControlError> {
     Ok(schur.complex_eigenvalues().iter().copied().collect())
 }
 
+/// The largest `|z|` over the eigenvalues of `m` (infinite if they cannot be found):
+/// below 1, the sampled loop `x+ = m x` is stable.
+pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
+    eigenvalues(m).map_or(f64::INFINITY, |zs| {
+        zs.iter().fold(0.0f64, |r, z| r.max(z.norm()))
+    })
+}
+
 /// The continuous-time modes of a matrix `dx/dt = m x`, one per pole with `Im s >= 0`.
 pub fn continuous_modes(m: &DMatrix<f64>) -> Result<Vec<Mode>, ControlError> {
     Ok(eigenvalues(m)?

@@ -72,14 +72,7 @@ fn stabilizing(
     }
     let k = lqr_gain(a, b, r, &p);
     let closed = a - b * k.transpose();
-    let radius = nalgebra::Schur::try_new(closed, f64::EPSILON, 10_000)
-        .map(|s| {
-            s.complex_eigenvalues()
-                .iter()
-                .fold(0.0f64, |m, z| m.max(z.norm()))
-        })
-        .unwrap_or(f64::INFINITY);
-    if radius >= 1.0 {
+    if super::linear::spectral_radius(&closed) >= 1.0 {
         return Err("the closed loop is not stable (a mode the input cannot reach?)");
     }
     Ok(p)
@@ -146,10 +139,7 @@ mod tests {
         assert!(relative_residual(&a, &b, &q, 0.1, &p) < 1e-12);
         let k = lqr_gain(&a, &b, 0.1, &p);
         let closed = &a - &b * k.transpose();
-        let radius = closed
-            .complex_eigenvalues()
-            .iter()
-            .fold(0.0f64, |m, z| m.max(z.norm()));
+        let radius = crate::control::linear::spectral_radius(&closed);
         assert!(radius < 1.0, "closed-loop spectral radius {radius}");
     }
 
