@@ -179,14 +179,16 @@ pub struct Cell {
     pub condition: String,
     /// The metrics, or why the run has none (it diverged or failed), on one line.
     pub metrics: Result<Metrics, String>,
-    /// Time (s), hub angle (rad) and tip deflection (m) of the run, for the figures
-    /// (empty if it failed).
+    /// Time (s), hub angle (rad), tip deflection (m) and applied torque (N m) of the
+    /// run, for the figures (empty if it failed).
     #[serde(skip)]
     pub t: Vec<f64>,
     #[serde(skip)]
     pub theta: Vec<f64>,
     #[serde(skip)]
     pub tip: Vec<f64>,
+    #[serde(skip)]
+    pub u: Vec<f64>,
 }
 
 /// The matrix, controllers outer, conditions inner.
@@ -264,19 +266,19 @@ pub fn run(
 
 fn run_cell(scenario: &Scenario, controller: &Entry, condition: &Entry) -> Cell {
     let outcome = scenario.run(&mut |_| {});
-    let (metrics, t, theta, tip) = match outcome {
-        Ok(traj) => (
-            Ok(Metrics::of(&traj, scenario.ampc.reference[0])),
-            traj.t.clone(),
-            traj.theta(),
-            traj.tip_deflection.clone(),
-        ),
+    let (metrics, t, theta, tip, u) = match outcome {
+        Ok(traj) => {
+            let metrics = Metrics::of(&traj, scenario.ampc.reference[0]);
+            let theta = traj.theta();
+            (Ok(metrics), traj.t, theta, traj.tip_deflection, traj.u)
+        }
         Err(e) => (
             Err(e
                 .to_string()
                 .split_whitespace()
                 .collect::<Vec<_>>()
                 .join(" ")),
+            Vec::new(),
             Vec::new(),
             Vec::new(),
             Vec::new(),
@@ -290,6 +292,7 @@ fn run_cell(scenario: &Scenario, controller: &Entry, condition: &Entry) -> Cell 
         t,
         theta,
         tip,
+        u,
     }
 }
 

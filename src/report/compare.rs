@@ -220,8 +220,8 @@ pub fn slug(label: &str) -> String {
     if s.is_empty() { "condition".into() } else { s }
 }
 
-/// Per condition (numbered, so names never collide): `NN_<slug>_theta` and
-/// `NN_<slug>_tip`, one curve per controller.
+/// Per condition (numbered, so names never collide): `NN_<slug>_theta`,
+/// `NN_<slug>_tip` and `NN_<slug>_torque`, one curve per controller.
 pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
     for (n, condition) in c.conditions.iter().enumerate() {
         let rows: Vec<&Cell> = c
@@ -270,6 +270,21 @@ pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
                 y_label: "w(L) (mm)".into(),
                 y_log10: false,
                 series: tip,
+            },
+        )?;
+        let torque: Vec<_> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| line(&r.label, &r.t, &r.u, plot::curve_color(i), false))
+            .collect();
+        plot::save(
+            out,
+            &format!("{stem}_torque"),
+            &Figure {
+                title: format!("{condition}: applied torque"),
+                y_label: "u (N m)".into(),
+                y_log10: false,
+                series: torque,
             },
         )?;
     }
