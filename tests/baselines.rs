@@ -182,6 +182,25 @@ fn shapers_are_the_closed_forms_for_the_closed_loops_flexible_mode() {
     }
 }
 
+#[test]
+fn the_ampcs_optional_shaper_is_tuned_to_its_own_closed_loop() {
+    let s = Scenario::from_toml_str("[controller]\nkind = \"ampc\"\nshaper = \"zv\"\n").unwrap();
+    let shaper = s.controller_choice.shaper.unwrap();
+    let (w, z) = (shaper.frequency_rad_s, shaper.damping_ratio);
+    // A pole of the unconstrained AMPC's loop at rest, Aa - Ba K.
+    let law = Ampc::new(s.model.clone(), s.ampc.clone())
+        .unwrap()
+        .linear_feedback(&[0.0; 4])
+        .unwrap();
+    let closed = close_loop(&law.a, &law.b, &law.gain);
+    let pole = Complex::new(-z * w, w * (1.0 - z * z).sqrt()) * s.settings.step_s;
+    assert!(distance_to_eigenvalue(&closed, pole.exp()) < 1e-10);
+    // And it runs: the shaped AMPC reaches the setpoint.
+    let run = s.run(&mut |_| {}).unwrap();
+    let last = *run.theta().last().unwrap();
+    assert!((last - s.ampc.reference[0]).abs() < 0.01, "{last}");
+}
+
 /// The amplitude of the closed loop's flexible mode in the tip deflection from `t0` on:
 /// a least-squares fit of the tip signal on the loop's own modes (each real pole
 /// `e^{s t}`, each oscillatory pair `e^{-zeta w t} cos / sin(w_d t)`), the flexible
