@@ -12,6 +12,7 @@ and errors as the ``flexlink`` command line.
 """
 
 from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__
+from ._core import compare_csv as _compare_csv
 from ._core import montecarlo_csv as _montecarlo_csv
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "RunError",
     "RunResult",
     "Scenario",
+    "compare",
     "montecarlo",
     "__version__",
 ]
@@ -53,7 +55,7 @@ def _frame(csv_text):
     try:
         import pandas as pd
     except ImportError:
-        raise ImportError("flexlink.montecarlo returns a pandas DataFrame: pip install pandas") from None
+        raise ImportError("flexlink returns studies as pandas DataFrames: pip install pandas") from None
     # Exactly the floats the Rust core wrote: round-trip parsing (the default from
     # pandas 3 on, which deprecates the argument).
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
@@ -94,3 +96,22 @@ def montecarlo(scn, vary, samples=200, seed=1, client=None, shards=None):
     header, _, _ = texts[0].partition("\n")
     body = "".join(t.partition("\n")[2] for t in texts)
     return _frame(header + "\n" + body)
+
+
+def compare(controllers=(), conditions=(), only=False):
+    """``flexlink compare`` as a pandas DataFrame: one row per controller × condition,
+    the columns of ``compare.csv`` (``controller`` = the kind, ``label``, ``condition``,
+    the metrics, ``error``).
+
+    `controllers` and `conditions` add scenario files (paths or TOML text) to the
+    built-in matrix (the paper's AMPC + STISMC, the AMPC, LQR, PD + strain and a shaped
+    PD; six conditions); ``only=True`` keeps just the given ones on each side that has
+    some. Every cell is ``scenarios/compare/base.toml`` with the condition merged over
+    it, then the controller.
+    """
+    for name, value in (("controllers", controllers), ("conditions", conditions)):
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+            raise ValueError(f"`{name}` must be a list of paths or TOML texts, got {value!r}")
+    if not isinstance(only, bool):
+        raise ValueError(f"`only` must be a bool, got {only!r}")
+    return _frame(_compare_csv(list(controllers), list(conditions), only))

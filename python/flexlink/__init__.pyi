@@ -1,7 +1,7 @@
 """Type stubs of flexlink (the Rust core's Python bindings)."""
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -121,3 +121,10 @@ def montecarlo(
     shards: Optional[int] = None,
 ) -> Any:
     """A pandas DataFrame, one row per draw, the columns of montecarlo.csv."""
+
+def compare(
+    controllers: Iterable[Union[str, "os.PathLike[str]"]] = (),
+    conditions: Iterable[Union[str, "os.PathLike[str]"]] = (),
+    only: bool = False,
+) -> Any:
+    """A pandas DataFrame, one row per controller × condition, the columns of compare.csv."""

@@ -79,15 +79,7 @@ impl PyScenario {
     /// Raises `ValueError` naming the field, as `flexlink check` does.
     #[staticmethod]
     fn from_toml(path_or_toml_text: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let text: String = if let Ok(path) = path_or_toml_text.extract::<PathBuf>()
-            && (!path_or_toml_text.is_instance_of::<PyString>() || looks_like_path(&path))
-        {
-            read_scenario_text(&path).map_err(invalid)?
-        } else {
-            path_or_toml_text
-                .extract()
-                .map_err(|_| PyValueError::new_err("from_toml takes a path or TOML text (str)"))?
-        };
+        let (_, text) = toml_source(path_or_toml_text, "from_toml")?;
         let table = Scenario::parse_table(&text).map_err(invalid)?;
         Self::from_table(table)
     }
@@ -158,6 +150,21 @@ impl PyScenario {
 }
 
 /// A `str` argument is a path when it names an existing file or has no TOML in it.
+/// `(name, text)` of a path (read, size-checked) or of TOML text given as a `str`; the
+/// name is the file's, or `"<text>"`. `what` names the caller for the error.
+pub fn toml_source(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(String, String)> {
+    if let Ok(path) = value.extract::<PathBuf>()
+        && (!value.is_instance_of::<PyString>() || looks_like_path(&path))
+    {
+        let text = read_scenario_text(&path).map_err(invalid)?;
+        return Ok((path.display().to_string(), text));
+    }
+    let text = value
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("{what} takes a path or TOML text (str)")))?;
+    Ok(("<text>".to_string(), text))
+}
+
 fn looks_like_path(path: &std::path::Path) -> bool {
     let s = path.to_string_lossy();
     path.is_file() || !(s.contains('=') || s.contains('\n') || s.contains('['))

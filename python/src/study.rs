@@ -1,10 +1,48 @@
 //! Studies: the draws of a Monte Carlo study as the rows of `montecarlo.csv`, so that
-//! shards run anywhere (a Dask worker) concatenate into the local table.
+//! shards run anywhere (a Dask worker) concatenate into the local table; the baseline
+//! comparison as the rows of `compare.csv`.
 
+use flexlink::compare::Entry;
 use flexlink::sweep::{RandomAxis, monte_carlo_shard};
 use pyo3::prelude::*;
 
 use crate::errors::invalid;
+use crate::scenario::toml_source;
+
+/// `compare.csv` of `flexlink compare`: the built-in controllers and conditions (unless
+/// `only` and some are given) followed by the given ones (paths or TOML text); releases
+/// the GIL while the matrix runs.
+#[pyfunction]
+#[pyo3(signature = (controllers, conditions, only))]
+pub fn compare_csv(
+    py: Python<'_>,
+    controllers: Vec<Bound<'_, PyAny>>,
+    conditions: Vec<Bound<'_, PyAny>>,
+    only: bool,
+) -> PyResult<String> {
+    let entries = |given: &[Bound<'_, PyAny>], builtin: Vec<Entry>| -> PyResult<Vec<Entry>> {
+        let mut all = if only && !given.is_empty() {
+            Vec::new()
+        } else {
+            builtin
+        };
+        for value in given {
+            let (name, text) = toml_source(value, "compare")?;
+            all.push(Entry::parse(&name, &text).map_err(invalid)?);
+        }
+        Ok(all)
+    };
+    let (builtin_controllers, builtin_conditions) = flexlink::compare::defaults();
+    let controllers = entries(&controllers, builtin_controllers)?;
+    let conditions = entries(&conditions, builtin_conditions)?;
+    let comparison = py
+        .detach(|| {
+            flexlink::compare::run(flexlink::compare::BASE, &controllers, &conditions, &|| {})
+        })
+        .map_err(invalid)?;
+    let bytes = flexlink::report::compare::csv(&comparison).map_err(invalid)?;
+    String::from_utf8(bytes).map_err(invalid)
+}
 
 /// `montecarlo.csv` of draws `start..stop` of a study of `samples` draws with `seed`,
 /// each axis `(key, lo, hi)` drawn uniformly; releases the GIL while it runs.
