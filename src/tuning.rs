@@ -47,13 +47,20 @@ pub fn rise_time(t: &[f64], y: &[f64], target: f64) -> Option<f64> {
 }
 
 /// The AMPC's closed-loop bandwidth: the `omega` of the critically damped second-order
-/// system with the same 10–90 % rise time as the AMPC `cfg`'s step response on its own
-/// model (nominal, undisturbed, from rest, `duration_s` long).
+/// system with the same 10–90 % rise time as the step response of the AMPC `cfg`
+/// without its constraints (so that an actuator limit of the scenario does not change
+/// the baselines' tuning) on its own model (nominal, undisturbed, from rest,
+/// `duration_s` long).
 pub fn ampc_bandwidth_rad_s(
     model: &FlexibleLink,
     cfg: &AmpcConfig,
     duration_s: f64,
 ) -> Result<f64, ControlError> {
+    let cfg = &AmpcConfig {
+        constraints: Default::default(),
+        output_constraints: Vec::new(),
+        ..cfg.clone()
+    };
     let mut ampc = Ampc::new(model.clone(), cfg.clone())?;
     let settings = SimSettings {
         step_s: cfg.sample_time_s,

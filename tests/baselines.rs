@@ -283,6 +283,20 @@ fn shaping_leaves_a_tenth_of_the_unshaped_residual_vibration() {
 }
 
 #[test]
+fn an_actuator_limit_does_not_change_the_baselines_tuning() {
+    // The rules measure the unconstrained AMPC: a condition limiting the torque must
+    // compare the same PD, not one retuned to a slower AMPC.
+    let gains = |extra: &str| {
+        let s = Scenario::from_toml_str(&format!("{extra}[controller]\nkind = \"pd\"\n")).unwrap();
+        match s.controller_choice.kind {
+            ControllerKind::Pd(c) => (c.kp, c.kd, c.k_strain),
+            _ => panic!("kind"),
+        }
+    };
+    assert_eq!(gains(""), gains("[actuator]\ntorque_limit_nm = 1.0\n"));
+}
+
+#[test]
 fn the_actuator_limit_holds_for_every_kind() {
     for kind in ["ampc", "lqr", "pd", "shaped-pd"] {
         let s = Scenario::from_toml_str(&format!(
