@@ -5,11 +5,11 @@ use serde::Deserialize;
 
 use super::{ScenarioError, control_error, invalid};
 use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
-use crate::control::riccati::{lqr_gain, solve_dare};
-use crate::control::{Ampc, ControlError};
+use crate::control::{Ampc, ControlError, Lqr};
 use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
 use crate::model::FlexibleLink;
 use crate::tuning;
+use nalgebra::{DMatrix, DVector};
 
 /// The controller kinds, as `controller.kind` spells them.
 pub const KINDS: [&str; 4] = ["ampc", "lqr", "pd", "shaped-pd"];
@@ -159,57 +159,25 @@ impl ControllerSpec {
             (None, _) => None,
         };
         let mut tuning = Vec::new();
-        let link = SampledLink::at_rest(model, ampc.sample_time_s)
-            .map_err(|e| control_error("controller", e))?;
-        // The loop each kind closes at rest: the shaper's frequency is its first
-        // flexible mode.
-        let wants_loop = shaper_kind.is_some();
-        let (kind, closed_loop) = match kind {
-            "ampc" => {
-                let closed = if wants_loop {
-                    let law = Ampc::new(model.clone(), ampc.clone())
-                        .and_then(|a| a.linear_feedback(&vec![0.0; model.n_states()]))
-                        .map_err(|e| control_error("ampc", e))?;
-                    Some(close_loop(&law.a, &law.b, &law.gain))
-                } else {
-                    None
-                };
-                (ControllerKind::Ampc, closed)
-            }
-            "lqr" => {
-                let cfg = self.lqr(model, ampc, &mut tuning)?;
-                let crate::control::LqrDesign { a, b, q } = cfg
-                    .design(model)
-                    .map_err(|e| control_error("controller", e))?;
-                let p = solve_dare(&a, &b, &q, cfg.r_weight, "q_weights")
-                    .map_err(|e| control_error("controller", e))?;
-                let k = lqr_gain(&a, &b, cfg.r_weight, &p);
-                (ControllerKind::Lqr(cfg), Some(close_loop(&a, &b, &k)))
-            }
-            _ => {
-                let shaped = kind == "shaped-pd";
-                let cfg = self.pd(model, ampc, shaped, &mut tuning)?;
-                let k = cfg
-                    .state_gain(model)
-                    .map_err(|e| control_error("controller", e))?;
-                let closed = close_loop(&link.a, &link.b, &k);
-                let kind = if shaped {
-                    ControllerKind::ShapedPd(cfg)
-                } else {
-                    ControllerKind::Pd(cfg)
-                };
-                (kind, Some(closed))
-            }
+        let kind = match kind {
+            "ampc" => ControllerKind::Ampc,
+            "lqr" => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
+            "pd" => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
+            _ => ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?),
         };
         let shaper = match shaper_kind {
             None => None,
             Some(s) => {
-                let no_mode = |why: &str| invalid("controller.shaper", why.to_string());
-                let closed_loop = closed_loop.unwrap_or_else(|| link.a.clone());
+                // The shaper's frequency: the first flexible mode of the loop the
+                // controller closes on the model at rest.
+                let link = SampledLink::at_rest(model, ampc.sample_time_s)
+                    .map_err(|e| control_error("controller", e))?;
+                let closed_loop = closed_loop_at_rest(&kind, model, ampc, &link)?;
                 let mode = closed_loop_flexible_mode(&link, &closed_loop)
                     .map_err(|e| control_error("controller", e))?
                     .ok_or_else(|| {
-                        no_mode(
+                        invalid(
+                            "controller.shaper",
                             "the model has no flexible (oscillatory) mode for a shaper \
                              (every mode overdamped, or the closed loop does not oscillate)",
                         )
@@ -369,6 +337,38 @@ impl ControllerSpec {
     }
 }
 
+/// The sampled loop `kind` closes on `model` at rest.
+fn closed_loop_at_rest(
+    kind: &ControllerKind,
+    model: &FlexibleLink,
+    ampc: &AmpcConfig,
+    link: &SampledLink,
+) -> Result<DMatrix<f64>, ScenarioError> {
+    let controller = |e| control_error("controller", e);
+    Ok(match kind {
+        ControllerKind::Ampc => {
+            let law = Ampc::new(model.clone(), ampc.clone())
+                .and_then(|a| a.linear_feedback(&vec![0.0; model.n_states()]))
+                .map_err(|e| control_error("ampc", e))?;
+            close_loop(&law.a, &law.b, &law.gain)
+        }
+        ControllerKind::Lqr(cfg) => {
+            let design = cfg.design(model).map_err(controller)?;
+            let lqr = Lqr::new(model, cfg).map_err(controller)?;
+            close_loop(
+                &design.a,
+                &design.b,
+                &DVector::from_column_slice(lqr.gain()),
+            )
+        }
+        ControllerKind::Pd(cfg) | ControllerKind::ShapedPd(cfg) => close_loop(
+            &link.a,
+            &link.b,
+            &cfg.state_gain(model).map_err(controller)?,
+        ),
+    })
+}
+
 fn round4(v: f64) -> f64 {
     (v * 1e4).round() / 1e4
 }
@@ -379,7 +379,7 @@ pub fn nominal_controller(
     model: &FlexibleLink,
     ampc: &AmpcConfig,
 ) -> Result<Box<dyn crate::control::Controller + Send>, ControlError> {
-    use crate::control::{Lqr, Pd, ShapedReference, Tracking};
+    use crate::control::{Pd, ShapedReference, Tracking};
     fn shaped<C: Tracking + Send + 'static>(
         c: C,
         shaper: Option<Shaper>,

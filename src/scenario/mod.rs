@@ -13,9 +13,9 @@ use thiserror::Error;
 use crate::control::gains::PerturbationBounds;
 use crate::control::output_constraint::DEFAULT_POINTS;
 use crate::control::{
-    Ampc, AmpcConfig, Command, ControlError, Controller, Discretization, EstimatorConfig,
-    HorizonMethod, InputConstraints, Instants, IsmConfig, IsmLaw, Observed, Output,
-    OutputConstraint, Saturated, SlidingModeLayer, SuperTwistingForm, ism,
+    AmpcConfig, Command, ControlError, Controller, Discretization, EstimatorConfig, HorizonMethod,
+    InputConstraints, Instants, IsmConfig, IsmLaw, Observed, Output, OutputConstraint, Saturated,
+    SlidingModeLayer, SuperTwistingForm, ism,
 };
 use crate::model::{
     BeamParameters, FlexibleLink, LinkCoefficients, MAX_STATES, ModeNormalization, ModelError,
@@ -867,12 +867,10 @@ impl Scenario {
                 .collect::<Result<_, _>>()?,
         };
         // Building the controller validates the tuning against the model (outputs).
-        if kind == "ampc" {
-            Ampc::new(model.clone(), ampc.clone()).map_err(|e| control_error("ampc", e))?;
-        }
         let controller_choice = controller_spec.build(&model, &ampc)?;
+        let table = if kind == "ampc" { "ampc" } else { "controller" };
         nominal_controller(&controller_choice, &model, &ampc)
-            .map_err(|e| control_error("controller", e))?;
+            .map_err(|e| control_error(table, e))?;
 
         let ism = match &file.ism {
             None => None,
