@@ -338,6 +338,8 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
     fn new(model: FlexibleLink, cfg: AmpcConfig) -> Result<Self, ControlError> {
         assert_eq!(model.n_states(), NX);
         assert_eq!(NA, NX + N_OUTPUTS);
+        // Choose the kernel now (it may read the environment), not in the first step.
+        super::kernel::Kernel::active();
         let mut w = SMatrix::<f64, NA, NA>::zeros();
         for (o, q) in cfg.q_weights.iter().enumerate() {
             w[(NX + o, NX + o)] = *q;

@@ -3,6 +3,8 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
+use super::kernel::{Kernel, mul, mul_vec};
+
 /// How the linearized model is discretized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -58,14 +60,18 @@ fn taylor_order(theta: f64) -> usize {
 /// `S = sum_{k=0}^{m} X^k / (k+1)!` by Paterson–Stockmeyer: the powers `X^2..X^p`
 /// (`p ~ sqrt(m+1)`), then Horner in `X^p` over blocks of `p` coefficients, about
 /// `2 sqrt(m)` matrix products instead of `m`.
-fn phi1_series<const N: usize>(x: &SMatrix<f64, N, N>, m: usize) -> SMatrix<f64, N, N> {
+#[inline(always)] // compiled into each kernel's copy (see `kernel`)
+fn phi1_series<const N: usize, const FMA: bool>(
+    x: &SMatrix<f64, N, N>,
+    m: usize,
+) -> SMatrix<f64, N, N> {
     let identity = SMatrix::<f64, N, N>::identity();
     let p = ((m + 1) as f64).sqrt().ceil() as usize;
     // powers[j] = X^j for j = 0..=p (at most 5 for m <= 16, on the stack).
     let mut powers = [identity; 6];
     powers[1] = *x;
     for j in 2..=p {
-        powers[j] = powers[j - 1] * x;
+        powers[j] = mul::<FMA, N, N, N>(&powers[j - 1], x);
     }
     let coefficient = |k: usize| (1..=k + 1).fold(1.0, |f, i| f / i as f64);
     let blocks = (m + 1).div_ceil(p);
@@ -81,7 +87,7 @@ fn phi1_series<const N: usize>(x: &SMatrix<f64, N, N>, m: usize) -> SMatrix<f64,
         acc = if blk + 1 == blocks {
             part
         } else {
-            acc * powers[p] + part
+            mul::<FMA, N, N, N>(&acc, &powers[p]) + part
         };
     }
     acc
@@ -166,7 +172,7 @@ pub fn discretize<const N: usize>(
     t: f64,
     method: Discretization,
 ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
-    discretize_with(a, b, t, method, None)
+    discretize_dispatched(a, b, t, method, None)
 }
 
 /// A diagonal scaling for the ZOH, found once (balancing a model's Jacobian at rest)
@@ -202,11 +208,38 @@ pub fn discretize_balanced<const N: usize>(
     method: Discretization,
     balancing: &Balancing<N>,
 ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
-    discretize_with(a, b, t, method, Some(&balancing.d))
+    discretize_dispatched(a, b, t, method, Some(&balancing.d))
 }
 
+/// [`discretize_with`] in the active kernel's copy.
 #[inline(always)] // so that each caller keeps its own specialized copy
-fn discretize_with<const N: usize>(
+fn discretize_dispatched<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+    t: f64,
+    method: Discretization,
+    scaling: Option<&[f64; N]>,
+) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::active() == Kernel::Avx2Fma {
+        #[target_feature(enable = "avx2,fma")]
+        fn fused<const N: usize>(
+            a: &SMatrix<f64, N, N>,
+            b: &SVector<f64, N>,
+            t: f64,
+            method: Discretization,
+            scaling: Option<&[f64; N]>,
+        ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
+            discretize_with::<N, true>(a, b, t, method, scaling)
+        }
+        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA (`Kernel`).
+        return unsafe { fused(a, b, t, method, scaling) };
+    }
+    discretize_with::<N, false>(a, b, t, method, scaling)
+}
+
+#[inline(always)]
+pub(crate) fn discretize_with<const N: usize, const FMA: bool>(
     a: &SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
     t: f64,
@@ -221,10 +254,10 @@ fn discretize_with<const N: usize>(
         Discretization::Zoh => {
             let chosen = choose(a, t, scaling)?;
             match chosen.scaling {
-                None => Ok(zoh(a, b, t, chosen.norm)),
+                None => Ok(zoh::<N, FMA>(a, b, t, chosen.norm)),
                 Some((balanced, d)) => {
                     let scaled_b = SVector::<f64, N>::from_fn(|i, _| b[i] / d[i]);
-                    let (e, g_b) = zoh(&balanced, &scaled_b, t, chosen.norm);
+                    let (e, g_b) = zoh::<N, FMA>(&balanced, &scaled_b, t, chosen.norm);
                     Ok((
                         SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)] * d[i] / d[j]),
                         SVector::<f64, N>::from_fn(|i, _| g_b[i] * d[i]),
@@ -317,7 +350,8 @@ impl ZohPlan {
 }
 
 /// The ZOH pair by scaling and squaring, `norm = ||A t||_inf`.
-fn zoh<const N: usize>(
+#[inline(always)]
+fn zoh<const N: usize, const FMA: bool>(
     a: &SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
     t: f64,
@@ -327,12 +361,12 @@ fn zoh<const N: usize>(
     let h = t / 2f64.powi(squarings as i32);
     let ah = a * h;
     // S = sum_k (A h)^k / (k+1)!, so that G = h S and E = I + A h S.
-    let series = phi1_series(&ah, taylor_order(norm / 2f64.powi(squarings as i32)));
-    let mut e = SMatrix::<f64, N, N>::identity() + ah * series;
-    let mut g_b = series * b * h;
+    let series = phi1_series::<N, FMA>(&ah, taylor_order(norm / 2f64.powi(squarings as i32)));
+    let mut e = SMatrix::<f64, N, N>::identity() + mul::<FMA, N, N, N>(&ah, &series);
+    let mut g_b = mul_vec::<FMA, N, N>(&series, b) * h;
     for _ in 0..squarings {
-        g_b += e * g_b;
-        e = e * e;
+        g_b += mul_vec::<FMA, N, N>(&e, &g_b);
+        e = mul::<FMA, N, N, N>(&e, &e);
     }
     (e, g_b)
 }
@@ -445,7 +479,7 @@ mod tests {
             let (before, after) = (squarings_for(norm), squarings_for(inf_norm(&balanced) * t));
             assert!(after + 5 <= before, "squarings {before} -> {after}");
             let (ad, bd) = discretize(&a, &b, t, Discretization::Zoh).unwrap();
-            let (ad0, bd0) = zoh(&a, &b, t, norm);
+            let (ad0, bd0) = zoh::<12, false>(&a, &b, t, norm);
             // Both are accurate to rounding amplified by their squarings (10 before):
             // relative 1e-12.
             assert!(
@@ -458,6 +492,14 @@ mod tests {
                 "{}",
                 (bd - bd0).norm()
             );
+            // The two kernel copies differ only in rounding (one per fused multiply-add
+            // instead of two), amplified by the same squarings: the same 1e-12.
+            let (ad1, bd1) =
+                discretize_with::<12, true>(&a, &b, t, Discretization::Zoh, None).unwrap();
+            let (ad2, bd2) =
+                discretize_with::<12, false>(&a, &b, t, Discretization::Zoh, None).unwrap();
+            assert!((ad1 - ad2).norm() < 1e-12 * ad2.norm());
+            assert!((bd1 - bd2).norm() < 1e-12 * bd2.norm());
         }
     }
 

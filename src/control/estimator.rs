@@ -101,6 +101,8 @@ struct Core<const NX: usize> {
 
 impl<const NX: usize> Core<NX> {
     fn new(model: FlexibleLink, cfg: &EstimatorConfig) -> Result<Self, ControlError> {
+        // Choose the kernel now (it may read the environment), not in the first step.
+        super::kernel::Kernel::active();
         let p_coords = model.n_coords();
         let mut h = SMatrix::<f64, N_MEASUREMENTS, NX>::zeros();
         h[(0, 0)] = 1.0;
@@ -155,7 +157,7 @@ impl<const NX: usize> Core<NX> {
         self.rk.step(self.x.as_mut_slice(), self.dt, |s, d| {
             model.dynamics(s, u, d)
         })?;
-        self.p = super::horizon::symmetric_sandwich(&ad.transpose(), &self.p)
+        self.p = super::kernel::symmetric_sandwich_active(&ad.transpose(), &self.p)
             + bd * bd.transpose() * self.torque_var;
         Ok(())
     }

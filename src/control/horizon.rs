@@ -16,6 +16,8 @@
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
+use super::kernel::{Kernel, mul, mul_vec, sandwich_transposed};
+
 /// `L_n = sum_{k<n} (A')^k W A^k` by binary doubling.
 pub fn lyapunov_sum<const M: usize>(
     a: &SMatrix<f64, M, M>,
@@ -44,16 +46,18 @@ pub fn lyapunov_sum<const M: usize>(
 /// The Lyapunov sum `L_n` of an incremental model `Aa = [[Ad, 0], [M_1, I]]` with output
 /// weight `W = [[0, 0], [0, Q]]`, kept in blocks: with `M_k = C sum_{p=1..k} Ad^p` (the
 /// output part of `Aa^k`), `L_n = [[G_n, SM_n' Q], [Q SM_n, n Q]]`, `G_n = sum_{k<n} M_k' Q
-/// M_k`, `SM_n = sum_{k<n} M_k`. Combining two runs of terms costs three `NX x NX` products
+/// M_k`, `SM_n = sum_{k<n} M_k`. Doubling a run of terms costs three `NX x NX` products
 /// instead of six `(NX + 2)`-sized ones: the structure the generic doubling ignores.
+/// `M_n` and `SM_n` are kept transposed (`NX x 2`), so that every product has `NX` rows
+/// and vectorizes.
 #[derive(Debug, Clone, Copy)]
 struct IncrementalSum<const NX: usize> {
     /// `Ad^n`.
     power: SMatrix<f64, NX, NX>,
-    /// `M_n`.
-    m: SMatrix<f64, 2, NX>,
-    /// `SM_n`.
-    sm: SMatrix<f64, 2, NX>,
+    /// `M_n'`.
+    m_t: SMatrix<f64, NX, 2>,
+    /// `SM_n'`.
+    sm_t: SMatrix<f64, NX, 2>,
     /// `G_n`.
     g: SMatrix<f64, NX, NX>,
     /// `n`.
@@ -61,48 +65,43 @@ struct IncrementalSum<const NX: usize> {
 }
 
 impl<const NX: usize> IncrementalSum<NX> {
-    /// No terms.
-    fn empty() -> Self {
-        IncrementalSum {
-            power: SMatrix::identity(),
-            m: SMatrix::zeros(),
-            sm: SMatrix::zeros(),
-            g: SMatrix::zeros(),
-            n: 0.0,
-        }
-    }
-
     /// The first term, `L_1 = W`, of the model `Ad`, `M_1 = C Ad`.
     fn one(ad: &SMatrix<f64, NX, NX>, c_ad: &SMatrix<f64, 2, NX>) -> Self {
         IncrementalSum {
             power: *ad,
-            m: *c_ad,
+            m_t: c_ad.transpose(),
+            sm_t: SMatrix::zeros(),
+            g: SMatrix::zeros(),
             n: 1.0,
-            ..Self::empty()
         }
     }
 
-    /// The terms of `self` followed by those of `next`: `L_{a+b} = L_a + (Aa^a)' L_b Aa^a`,
-    /// with `M_{a+k} = M_a + M_k Ad^a`.
-    fn then(&self, next: &Self, q: &SMatrix<f64, 2, 2>) -> Self {
-        let qm = q * self.m;
-        let shifted_sm = next.sm * self.power;
-        let cross = qm.transpose() * shifted_sm;
+    /// The terms of `self` twice over: `L_2n = L_n + (Aa^n)' L_n Aa^n`, with `M_{n+k} =
+    /// M_n + M_k Ad^n`; `q` is the output weight (symmetric).
+    #[inline(always)] // compiled into each kernel's copy (see `kernel`)
+    fn doubled<const FMA: bool>(&self, q: &SMatrix<f64, 2, 2>) -> Self {
+        let p = &self.power;
+        let p_t = p.transpose();
+        let qm_t = mul::<FMA, NX, 2, 2>(&self.m_t, q); // (Q M)'
+        let shifted_sm_t = mul::<FMA, NX, NX, 2>(&p_t, &self.sm_t); // (SM Ad^n)'
+        let cross = mul::<FMA, NX, 2, NX>(&qm_t, &shifted_sm_t.transpose());
+        let own = mul::<FMA, NX, 2, NX>(&self.m_t, &(qm_t * self.n).transpose());
         IncrementalSum {
-            power: self.power * next.power,
-            m: self.m + next.m * self.power,
-            sm: self.sm + self.m * next.n + shifted_sm,
+            power: mul::<FMA, NX, NX, NX>(p, p),
+            m_t: self.m_t + mul::<FMA, NX, NX, 2>(&p_t, &self.m_t),
+            sm_t: self.sm_t + self.m_t * self.n + shifted_sm_t,
             g: self.g
-                + self.m.transpose() * qm * next.n
+                + own
                 + cross
                 + cross.transpose()
-                + symmetric_sandwich(&self.power, &next.g),
-            n: self.n + next.n,
+                + sandwich_transposed::<FMA, NX>(&p_t, p, &self.g),
+            n: 2.0 * self.n,
         }
     }
 
     /// `L_n x` for `x = [x_top; x_out]` (state increment and outputs).
-    fn apply<const NA: usize>(
+    #[inline(always)]
+    fn apply<const FMA: bool, const NA: usize>(
         &self,
         x: &SVector<f64, NA>,
         q: &SMatrix<f64, 2, 2>,
@@ -110,19 +109,22 @@ impl<const NX: usize> IncrementalSum<NX> {
         let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
         let q_out = q * x.fixed_rows::<2>(NX);
         let mut out = SVector::<f64, NA>::zeros();
-        out.fixed_rows_mut::<NX>(0)
-            .copy_from(&(self.g * top + self.sm.transpose() * q_out));
+        out.fixed_rows_mut::<NX>(0).copy_from(
+            &(mul_vec::<FMA, NX, NX>(&self.g, &top) + mul_vec::<FMA, NX, 2>(&self.sm_t, &q_out)),
+        );
         out.fixed_rows_mut::<2>(NX)
-            .copy_from(&(q * (self.sm * top) + q_out * self.n));
+            .copy_from(&(q * self.sm_t.tr_mul(&top) + q_out * self.n));
         out
     }
 
     /// `Aa^n x = [Ad^n x_top; M_n x_top + x_out]`, by blocks.
-    fn shift<const NA: usize>(&self, x: &SVector<f64, NA>) -> SVector<f64, NA> {
+    #[inline(always)]
+    fn shift<const FMA: bool, const NA: usize>(&self, x: &SVector<f64, NA>) -> SVector<f64, NA> {
         let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
         let mut out = *x;
-        out.fixed_rows_mut::<NX>(0).copy_from(&(self.power * top));
-        let outputs = self.m * top + x.fixed_rows::<2>(NX);
+        out.fixed_rows_mut::<NX>(0)
+            .copy_from(&mul_vec::<FMA, NX, NX>(&self.power, &top));
+        let outputs = self.m_t.tr_mul(&top) + x.fixed_rows::<2>(NX);
         out.fixed_rows_mut::<2>(NX).copy_from(&outputs);
         out
     }
@@ -131,7 +133,8 @@ impl<const NX: usize> IncrementalSum<NX> {
     fn power_matrix<const NA: usize>(&self) -> SMatrix<f64, NA, NA> {
         let mut p = SMatrix::<f64, NA, NA>::identity();
         p.fixed_view_mut::<NX, NX>(0, 0).copy_from(&self.power);
-        p.fixed_view_mut::<2, NX>(NX, 0).copy_from(&self.m);
+        p.fixed_view_mut::<2, NX>(NX, 0)
+            .copy_from(&self.m_t.transpose());
         p
     }
 }
@@ -149,25 +152,6 @@ fn shift_back<const NX: usize, const M: usize>(
             .tr_mul(&x.fixed_rows::<2>(NX));
     let mut out = *x;
     out.fixed_rows_mut::<NX>(0).copy_from(&top);
-    out
-}
-
-/// `P' G P` for a symmetric `G`: `G P` in full, then only the upper triangle of
-/// `P' (G P)` (column dot products), mirrored: three quarters of the two products.
-#[inline(always)] // small and in the doubling's inner loop; shared with the EKF
-pub(crate) fn symmetric_sandwich<const N: usize>(
-    p: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, N>,
-) -> SMatrix<f64, N, N> {
-    let gp = g * p;
-    let mut out = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        for i in 0..=j {
-            let v = p.column(i).dot(&gp.column(j));
-            out[(i, j)] = v;
-            out[(j, i)] = v;
-        }
-    }
     out
 }
 
@@ -288,6 +272,39 @@ impl<const M: usize> FastHorizon<M> {
         xa: &SVector<f64, M>,
         np: usize,
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if Kernel::active() == Kernel::Avx2Fma {
+            #[target_feature(enable = "avx2,fma")]
+            #[allow(clippy::too_many_arguments)]
+            fn fused<const M: usize, const NX: usize>(
+                h: &mut FastHorizon<M>,
+                a: &SMatrix<f64, M, M>,
+                b: &SVector<f64, M>,
+                w: &SMatrix<f64, M, M>,
+                r: &[f64],
+                xa: &SVector<f64, M>,
+                np: usize,
+            ) {
+                h.assemble_incremental_with::<NX, true>(a, b, w, r, xa, np)
+            }
+            // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA (`Kernel`).
+            return unsafe { fused::<M, NX>(self, a, b, w, r, xa, np) };
+        }
+        self.assemble_incremental_with::<NX, false>(a, b, w, r, xa, np)
+    }
+
+    /// [`FastHorizon::assemble_incremental`] in the kernel copy `FMA` (see `kernel`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble_incremental_with<const NX: usize, const FMA: bool>(
+        &mut self,
+        a: &SMatrix<f64, M, M>,
+        b: &SVector<f64, M>,
+        w: &SMatrix<f64, M, M>,
+        r: &[f64],
+        xa: &SVector<f64, M>,
+        np: usize,
+    ) {
         debug_assert_eq!(NX + 2, M);
         let nc = self.nc;
         let ad: SMatrix<f64, NX, NX> = a.fixed_view::<NX, NX>(0, 0).into_owned();
@@ -304,17 +321,17 @@ impl<const M: usize> FastHorizon<M> {
         while rest > 0 {
             if rest & 1 == 1 {
                 for d in 0..nc {
-                    self.chunk_w[chunks * nc + d] = block.apply(&self.shifted[d], &q);
+                    self.chunk_w[chunks * nc + d] = block.apply::<FMA, M>(&self.shifted[d], &q);
                 }
                 for x in self.shifted.iter_mut() {
-                    *x = block.shift(x);
+                    *x = block.shift::<FMA, M>(x);
                 }
                 self.chunk_powers[chunks] = block.power_matrix::<M>();
                 chunks += 1;
             }
             rest >>= 1;
             if rest > 0 {
-                block = block.then(&block, &q);
+                block = block.doubled::<FMA>(&q);
             }
         }
         // shifted[d] <- L_N0 moves[d], by Horner from the last chunk back.
@@ -447,6 +464,42 @@ mod tests {
                 "n = {n}"
             );
         }
+    }
+
+    #[test]
+    fn both_kernel_copies_assemble_the_same_horizon() {
+        // A marginally stable incremental model [[Ad, 0], [C Ad, I]] (Ad: a rotation
+        // and a decaying block), Np = 2000: the copies differ only in rounding (fused
+        // multiply-adds), ~ log2(Np) doublings x 6 ulps, far below 1e-12 relative.
+        const NX: usize = 4;
+        const M: usize = NX + 2;
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let ad = SMatrix::<f64, NX, NX>::new(
+            c, -s, 0.1, 0.0, s, c, 0.0, 0.2, 0.0, 0.0, 0.9, 0.05, 0.0, 0.0, -0.05, 0.8,
+        );
+        let bd = SVector::<f64, NX>::new(0.1, -0.2, 0.3, 0.05);
+        let mut a = SMatrix::<f64, M, M>::identity();
+        a.fixed_view_mut::<NX, NX>(0, 0).copy_from(&ad);
+        a.fixed_view_mut::<2, NX>(NX, 0)
+            .copy_from(&ad.fixed_rows::<2>(0));
+        let mut b = SVector::<f64, M>::zeros();
+        b.fixed_rows_mut::<NX>(0).copy_from(&bd);
+        b.fixed_rows_mut::<2>(NX).copy_from(&bd.fixed_rows::<2>(0));
+        let mut w = SMatrix::<f64, M, M>::zeros();
+        w[(NX, NX)] = 3.0;
+        w[(NX + 1, NX + 1)] = 0.5;
+        let xa = SVector::<f64, M>::from_fn(|i, _| (i as f64 - 2.5) / 3.0);
+        let r = [0.1, 0.2, 0.3];
+        let (mut fused, mut portable) = (FastHorizon::<M>::new(3), FastHorizon::<M>::new(3));
+        fused.assemble_incremental_with::<NX, true>(&a, &b, &w, &r, &xa, 2000);
+        portable.assemble_incremental_with::<NX, false>(&a, &b, &w, &r, &xa, 2000);
+        let close = |x: &[f64], y: &[f64]| {
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-12 * scale)
+        };
+        assert!(close(&fused.hessian, &portable.hessian));
+        assert!(close(&fused.gradient, &portable.gradient));
+        assert_ne!(portable.hessian, vec![0.0; 9]);
     }
 
     #[test]

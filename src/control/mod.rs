@@ -43,6 +43,7 @@ pub mod estimator;
 pub mod gains;
 pub mod horizon;
 pub mod ism;
+pub mod kernel;
 pub mod linear;
 pub mod lqr;
 pub mod output_constraint;

@@ -1,0 +1,230 @@
+//! The small dense products of the hot loops (ZOH, horizon doubling, EKF covariance),
+//! written once and compiled twice: for baseline x86-64 (SSE2, separate multiply and
+//! add) and with AVX2 + FMA, the copy chosen once per process from what the CPU has.
+//!
+//! Binaries stay runnable on any x86-64; on a CPU with AVX2 and FMA (Intel since 2013,
+//! AMD since 2015) a 12x12 product runs about 1.8x faster. The two copies differ only
+//! in rounding (a fused multiply-add rounds once); `FLEXLINK_KERNEL=portable` pins the
+//! portable copy for results that are bit-identical across machines.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use nalgebra::{SMatrix, SVector};
+
+/// Which compiled copy of the hot loops runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// Baseline x86-64 (or any other target): separate multiply and add.
+    Portable,
+    /// AVX2 with fused multiply-add (x86-64 CPUs that have both).
+    Avx2Fma,
+}
+
+/// The environment variable that pins a kernel: `portable` or `auto` (the default).
+pub const KERNEL_ENV: &str = "FLEXLINK_KERNEL";
+
+/// Why a kernel cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KernelError {
+    /// `FLEXLINK_KERNEL` holds something else than `auto` or `portable`.
+    #[error("{KERNEL_ENV} = {value:?}: expected \"auto\" or \"portable\"")]
+    BadEnv {
+        /// The variable's value.
+        value: String,
+    },
+    /// AVX2 + FMA was asked for on a CPU without them.
+    #[error("this CPU has no AVX2 + FMA")]
+    Unsupported,
+}
+
+/// 0: not chosen yet; else `1 + Kernel as u8`.
+static ACTIVE: AtomicU8 = AtomicU8::new(0);
+
+impl Kernel {
+    /// The fastest kernel this CPU runs.
+    pub fn best_supported() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Kernel::Avx2Fma;
+        }
+        Kernel::Portable
+    }
+
+    /// The kernel `FLEXLINK_KERNEL` asks for (unset or `auto`: the best supported).
+    pub fn from_env() -> Result<Kernel, KernelError> {
+        match std::env::var(KERNEL_ENV) {
+            Err(_) => Ok(Self::best_supported()),
+            Ok(v) if v.eq_ignore_ascii_case("auto") || v.is_empty() => Ok(Self::best_supported()),
+            Ok(v) if v.eq_ignore_ascii_case("portable") => Ok(Kernel::Portable),
+            Ok(value) => Err(KernelError::BadEnv { value }),
+        }
+    }
+
+    /// The kernel in use: chosen on the first call (from `FLEXLINK_KERNEL`, falling back
+    /// to the best supported when the variable is malformed; the CLI refuses that
+    /// instead), then an atomic load. Controllers call it when they are built, so the
+    /// control step itself never reads the environment.
+    pub fn active() -> Kernel {
+        match ACTIVE.load(Ordering::Relaxed) {
+            1 => Kernel::Portable,
+            2 => Kernel::Avx2Fma,
+            _ => {
+                let chosen = Self::from_env().unwrap_or_else(|_| Self::best_supported());
+                ACTIVE.store(1 + chosen as u8, Ordering::Relaxed);
+                chosen
+            }
+        }
+    }
+
+    /// Use `kernel` from now on, process-wide (for benchmarks comparing the two).
+    pub fn set_active(kernel: Kernel) -> Result<(), KernelError> {
+        if kernel == Kernel::Avx2Fma && Self::best_supported() != Kernel::Avx2Fma {
+            return Err(KernelError::Unsupported);
+        }
+        ACTIVE.store(1 + kernel as u8, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// `"portable"` or `"avx2+fma"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Avx2Fma => "avx2+fma",
+        }
+    }
+}
+
+/// `a b + c`, fused into one rounding in the FMA copy.
+#[inline(always)]
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// `A B`, column by column as axpys of `A`'s columns (contiguous, so they vectorize).
+#[inline(always)]
+pub(crate) fn mul<const FMA: bool, const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<f64, R, K>,
+    b: &SMatrix<f64, K, C>,
+) -> SMatrix<f64, R, C> {
+    let mut out = SMatrix::<f64, R, C>::zeros();
+    let a = a.as_slice();
+    for j in 0..C {
+        let mut col = [0.0; R];
+        for k in 0..K {
+            let s = b[(k, j)];
+            let a_k = &a[k * R..(k + 1) * R];
+            for i in 0..R {
+                col[i] = madd::<FMA>(a_k[i], s, col[i]);
+            }
+        }
+        out.column_mut(j).copy_from_slice(&col);
+    }
+    out
+}
+
+/// `A x`.
+#[inline(always)]
+pub(crate) fn mul_vec<const FMA: bool, const R: usize, const K: usize>(
+    a: &SMatrix<f64, R, K>,
+    x: &SVector<f64, K>,
+) -> SVector<f64, R> {
+    mul::<FMA, R, K, 1>(a, x)
+}
+
+/// `P' G P` for a symmetric `G`: both products in full (faster than three quarters of
+/// them as dot products), the upper triangle mirrored so the result is exactly symmetric.
+#[inline(always)]
+pub(crate) fn symmetric_sandwich<const FMA: bool, const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    g: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    sandwich_transposed::<FMA, N>(&p.transpose(), p, g)
+}
+
+/// [`symmetric_sandwich`] in the active kernel's copy.
+pub(crate) fn symmetric_sandwich_active<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    g: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::active() == Kernel::Avx2Fma {
+        #[target_feature(enable = "avx2,fma")]
+        fn fused<const N: usize>(
+            p: &SMatrix<f64, N, N>,
+            g: &SMatrix<f64, N, N>,
+        ) -> SMatrix<f64, N, N> {
+            symmetric_sandwich::<true, N>(p, g)
+        }
+        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA.
+        return unsafe { fused(p, g) };
+    }
+    symmetric_sandwich::<false, N>(p, g)
+}
+
+/// [`symmetric_sandwich`] with `P'` at hand.
+#[inline(always)]
+pub(crate) fn sandwich_transposed<const FMA: bool, const N: usize>(
+    p_t: &SMatrix<f64, N, N>,
+    p: &SMatrix<f64, N, N>,
+    g: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    let gp = mul::<FMA, N, N, N>(g, p);
+    let mut out = mul::<FMA, N, N, N>(p_t, &gp);
+    for j in 0..N {
+        for i in 0..j {
+            out[(j, i)] = out[(i, j)];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample<const R: usize, const C: usize>(seed: usize) -> SMatrix<f64, R, C> {
+        SMatrix::from_fn(|i, j| (((i * 7 + j * 3 + seed * 5) % 11) as f64 - 5.0) / 7.0)
+    }
+
+    /// Both copies equal nalgebra's product to rounding: each entry is a sum of `K`
+    /// products, so `K` ulps of the sum of magnitudes bound the difference.
+    fn check_mul<const FMA: bool>() {
+        let (a, b) = (sample::<5, 7>(1), sample::<7, 3>(2));
+        let bound = 7.0 * f64::EPSILON * (a.abs() * b.abs()).max();
+        assert!((mul::<FMA, 5, 7, 3>(&a, &b) - a * b).amax() <= bound);
+        let x = sample::<7, 1>(3);
+        assert!((mul_vec::<FMA, 5, 7>(&a, &x) - a * x).amax() <= bound);
+    }
+
+    #[test]
+    fn products_equal_nalgebra() {
+        check_mul::<false>();
+        check_mul::<true>();
+    }
+
+    #[test]
+    fn sandwich_is_symmetric_and_right() {
+        let p = sample::<6, 6>(4);
+        let g0 = sample::<6, 6>(5);
+        let g = g0 + g0.transpose();
+        let s = symmetric_sandwich::<false, 6>(&p, &g);
+        assert_eq!(s, s.transpose());
+        let exact = p.transpose() * g * p;
+        assert!((s - exact).amax() <= 1e-13 * exact.amax());
+    }
+
+    #[test]
+    fn only_a_supported_kernel_becomes_active() {
+        // (Switching kernels here would race the other tests of this binary.)
+        let k = Kernel::active();
+        assert!(k == Kernel::Portable || Kernel::best_supported() == Kernel::Avx2Fma);
+        assert_eq!(Kernel::set_active(k), Ok(()));
+        if Kernel::best_supported() == Kernel::Portable {
+            assert_eq!(
+                Kernel::set_active(Kernel::Avx2Fma),
+                Err(KernelError::Unsupported)
+            );
+        }
+    }
+}
