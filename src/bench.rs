@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::control::kernel::Kernel;
 use crate::control::{
     Ampc, AmpcConfig, Command, ControlError, Controller, HorizonMethod, InputConstraints, Output,
     OutputConstraint,
@@ -54,6 +55,9 @@ pub struct StepPhases {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
+    /// The kernel copy every other figure was measured with (`"avx2+fma"` or
+    /// `"portable"`, see `control::kernel`).
+    pub kernel: &'static str,
     /// Per prediction horizon `Np` (with `Nc = 2`).
     pub ampc_step_us: BTreeMap<String, StepTimes>,
     /// 99th percentile and maximum of the fast step at `Np = 2000` over the 10 s loop
@@ -69,6 +73,9 @@ pub struct BenchReport {
     pub ampc_step_modes_us: BTreeMap<String, f64>,
     /// Median EKF step (µs: predict + correct) per mode count, keys "1".."5".
     pub ekf_step_modes_us: BTreeMap<String, f64>,
+    /// The same two with the portable kernel (what a CPU without AVX2 + FMA gets).
+    pub ampc_step_modes_portable_us: BTreeMap<String, f64>,
+    pub ekf_step_modes_portable_us: BTreeMap<String, f64>,
     /// The step by phase for 1 and 5 modes, keys "1" and "5".
     pub ampc_step_phases: BTreeMap<String, StepPhases>,
     /// Median step (µs) with a soft tip bound |w(L)| <= 0.02 m at 20 instants, over the
@@ -394,21 +401,37 @@ pub fn run(quick: bool) -> BenchReport {
         &[],
     );
     let tip_bound = OutputConstraint::soft(Output::Tip, Some(-0.02), Some(0.02));
-    let (mut ampc_step_modes_us, mut ekf_step_modes_us) = (BTreeMap::new(), BTreeMap::new());
-    for modes in 1..=5 {
-        let (ampc, ekf) = mode_steps(modes, if quick { 200 } else { 1000 });
-        ampc_step_modes_us.insert(modes.to_string(), ampc);
-        ekf_step_modes_us.insert(modes.to_string(), ekf);
-    }
+    let per_mode = || {
+        let (mut ampc_us, mut ekf_us) = (BTreeMap::new(), BTreeMap::new());
+        for modes in 1..=5 {
+            let (ampc, ekf) = mode_steps(modes, if quick { 200 } else { 1000 });
+            ampc_us.insert(modes.to_string(), ampc);
+            ekf_us.insert(modes.to_string(), ekf);
+        }
+        (ampc_us, ekf_us)
+    };
+    let kernel = Kernel::active();
+    let (ampc_step_modes_us, ekf_step_modes_us) = per_mode();
+    let (ampc_step_modes_portable_us, ekf_step_modes_portable_us) = if kernel == Kernel::Portable {
+        (ampc_step_modes_us.clone(), ekf_step_modes_us.clone())
+    } else {
+        Kernel::set_active(Kernel::Portable).expect("always supported");
+        let portable = per_mode();
+        Kernel::set_active(kernel).expect("was active");
+        portable
+    };
     let phase_steps = if quick { 200 } else { 1000 };
     let ampc_step_phases = BTreeMap::from([
         ("1".to_string(), step_phases::<4, 6>(1, phase_steps)),
         ("5".to_string(), step_phases::<12, 14>(5, phase_steps)),
     ]);
     BenchReport {
+        kernel: kernel.name(),
         ampc_step_phases,
         ampc_step_modes_us,
         ekf_step_modes_us,
+        ampc_step_modes_portable_us,
+        ekf_step_modes_portable_us,
         ampc_step_np2000_p99_us: quantile(tail.clone(), 0.99),
         ampc_step_np2000_max_us: quantile(tail, 1.0),
         ampc_step_constrained_np2000_us: median(step_times(
@@ -435,7 +458,11 @@ pub fn run(quick: bool) -> BenchReport {
 impl BenchReport {
     /// A human-readable table.
     pub fn table(&self) -> String {
-        let mut s = String::from(
+        let mut s = format!(
+            "kernel: {} (FLEXLINK_KERNEL=portable pins the portable one)\n",
+            self.kernel
+        );
+        s.push_str(
             "AMPC step (linearize + discretize + horizon + move), Nc = 2, median:\n\
              \x20     Np     fast (µs)    dense (µs)   dense/fast\n",
         );
@@ -467,17 +494,18 @@ impl BenchReport {
              with a soft tip bound at 20 instants, Np = 2000: {:.2} µs\n",
             self.ampc_step_constrained_np2000_us, self.ampc_step_output_constrained_np2000_us
         ));
-        s.push_str(
-            "per mode count (beam model, Np = 2000):  modes  AMPC step (µs)  EKF step (µs)\n",
-        );
+        s.push_str(&format!(
+            "per mode count (beam model, Np = 2000), µs, kernel {} | portable:\n\
+             \x20 modes      AMPC step      EKF step\n",
+            self.kernel
+        ));
+        let at = |map: &BTreeMap<String, f64>, k: &str| map.get(k).copied().unwrap_or(f64::NAN);
         for (modes, ampc) in &self.ampc_step_modes_us {
-            let ekf = self
-                .ekf_step_modes_us
-                .get(modes)
-                .copied()
-                .unwrap_or(f64::NAN);
             s.push_str(&format!(
-                "                                         {modes:>5} {ampc:>15.2} {ekf:>14.2}\n"
+                "{modes:>7} {ampc:>7.2} |{:>6.2} {:>6.2} |{:>6.2}\n",
+                at(&self.ampc_step_modes_portable_us, modes),
+                at(&self.ekf_step_modes_us, modes),
+                at(&self.ekf_step_modes_portable_us, modes),
             ));
         }
         s.push_str(

@@ -256,7 +256,31 @@ fn progress_bar(total: u64, label: &str) -> ProgressBar {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
+    // fastest kernel, which is not what someone pinning `portable` wants).
+    use flexlink::control::kernel::Kernel;
+    let result = Kernel::from_env()
+        .and_then(Kernel::set_active)
+        .map_err(invalid)
+        .and_then(|()| run_command(cli.command));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            if !f.message.is_empty() {
+                // Standard error may be closed too: nothing more to tell then.
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "error: {}",
+                    flexlink::report::printable(&f.message)
+                );
+            }
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn run_command(command: Command) -> Result<(), Failure> {
+    match command {
         Command::Paper {
             out,
             no_plots,
@@ -298,20 +322,6 @@ fn main() -> ExitCode {
         } => cmd_montecarlo(&scenarios, &axes, samples, seed, &out),
         Command::Simulate(args) => cmd_simulate(&args),
         Command::Bench { json, quick } => cmd_bench(json, quick),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(f) => {
-            if !f.message.is_empty() {
-                // Standard error may be closed too: nothing more to tell then.
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "error: {}",
-                    flexlink::report::printable(&f.message)
-                );
-            }
-            ExitCode::from(f.code)
-        }
     }
 }
 

@@ -337,6 +337,63 @@ fn bench_json_has_the_documented_shape() {
             .unwrap()
             > 0.0
     );
+    // The kernel measured, and the per-mode steps with both kernels.
+    let kernel = v["kernel"].as_str().unwrap();
+    assert!(kernel == "portable" || kernel == "avx2+fma", "{kernel}");
+    for key in [
+        "ampc_step_modes_us",
+        "ekf_step_modes_us",
+        "ampc_step_modes_portable_us",
+        "ekf_step_modes_portable_us",
+    ] {
+        for modes in ["1", "2", "3", "4", "5"] {
+            assert!(v[key][modes].as_f64().unwrap() > 0.0, "{key} {modes}");
+        }
+    }
+}
+
+#[test]
+fn a_malformed_kernel_variable_is_refused_and_portable_gives_the_same_run() {
+    let o = common::bin()
+        .env("FLEXLINK_KERNEL", "fastest")
+        .args(["check", "scenarios/paper_case3.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("FLEXLINK_KERNEL") && stderr(&o).contains("portable"));
+    // Pinned to the portable kernel, a run equals the default one to rounding: the two
+    // copies of the products differ by one rounding per multiply-add, which the stable
+    // closed loop does not amplify beyond 1e-9 over 1 s.
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = write_scenario(tmp.path(), SHORT);
+    let theta = |kernel: &str, dir: &str| {
+        let out = tmp.path().join(dir);
+        let o = common::bin()
+            .env("FLEXLINK_KERNEL", kernel)
+            .args([
+                "run",
+                &scenario,
+                "--no-plots",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (auto, portable) = (theta("auto", "auto"), theta("portable", "portable"));
+    assert_eq!(auto.len(), portable.len());
+    let worst = auto
+        .iter()
+        .zip(&portable)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
 }
 
 #[test]

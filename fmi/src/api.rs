@@ -112,6 +112,12 @@ fn instantiate(
             "flexlink's units are co-simulation FMUs only".to_string(),
         ));
     }
+    // As the CLI and Python: a malformed FLEXLINK_KERNEL is an error, not ignored.
+    if let Err(e) = flexlink::control::kernel::Kernel::from_env()
+        .and_then(flexlink::control::kernel::Kernel::set_active)
+    {
+        return Err((log, e.to_string()));
+    }
     let Some(dir) = text(resources).and_then(resource_path) else {
         return Err((log, "fmuResourceLocation is not a file: URI".to_string()));
     };

@@ -240,3 +240,15 @@ def test_fmu_files_are_reproducible(packager, tmp_path):
                        capture_output=True)
     for name in ("flexlink_plant.fmu", "flexlink_controller.fmu"):
         assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes()
+
+
+def test_a_malformed_kernel_pin_fails_instantiation_with_the_reason(units, tmp_path, capfd,
+                                                                   monkeypatch):
+    monkeypatch.setenv("FLEXLINK_KERNEL", "turbo")
+    plant, _ = open_unit(units[0], "k", tmp_path)
+    with pytest.raises(Exception, match="instantiate"):
+        plant.instantiate()
+    assert "FLEXLINK_KERNEL" in capfd.readouterr().out
+    monkeypatch.setenv("FLEXLINK_KERNEL", "portable")
+    plant.instantiate()
+    plant.freeInstance()

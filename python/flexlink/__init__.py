@@ -11,7 +11,7 @@ and errors as the ``flexlink`` command line.
     >>> res.metrics["settling_time_s"]
 """
 
-from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__
+from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__, kernel
 from ._core import compare_csv as _compare_csv
 from ._core import montecarlo_csv as _montecarlo_csv
 
@@ -22,6 +22,7 @@ __all__ = [
     "RunResult",
     "Scenario",
     "compare",
+    "kernel",
     "montecarlo",
     "__version__",
 ]

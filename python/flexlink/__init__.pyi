@@ -8,6 +8,11 @@ import numpy.typing as npt
 
 __version__: str
 
+def kernel() -> str:
+    """The compiled copy of the numerical kernels in use: "avx2+fma" or "portable"
+    (``FLEXLINK_KERNEL=portable`` in the environment before the import pins the
+    portable one, bit-identical on every x86-64)."""
+
 ArrayLike = Union[npt.NDArray[np.float64], Sequence[float]]
 
 class RunError(RuntimeError):

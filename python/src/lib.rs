@@ -11,10 +11,21 @@ mod result;
 mod scenario;
 mod study;
 
+use flexlink::control::kernel::Kernel;
 use pyo3::prelude::*;
+
+/// The compiled copy of the numerical kernels in use: `"avx2+fma"` or `"portable"`
+/// (pinned by `FLEXLINK_KERNEL=portable` before the import).
+#[pyfunction]
+fn kernel() -> &'static str {
+    Kernel::active().name()
+}
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // As the CLI: a malformed FLEXLINK_KERNEL fails the import instead of being ignored.
+    let chosen = Kernel::from_env().map_err(errors::invalid)?;
+    Kernel::set_active(chosen).map_err(errors::invalid)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::PyRunResult>()?;
     m.add_class::<plant::PyPlant>()?;
@@ -23,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::montecarlo_csv, m)?)?;
     m.add_function(wrap_pyfunction!(study::compare_csv, m)?)?;
     m.add_function(wrap_pyfunction!(bench::time_steps_ns, m)?)?;
+    m.add_function(wrap_pyfunction!(kernel, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -98,3 +98,19 @@ def test_montecarlo_arguments_are_checked(scn):
         flexlink.montecarlo(scn, vary={"plant.rigid_inertya": (0.1, 0.2)}, samples=2)
     with pytest.raises(ValueError, match="limit"):
         flexlink.montecarlo(scn, vary={"plant.rigid_inertia": (0.1, 0.2)}, samples=10**9)
+
+
+def test_the_kernel_is_reported_and_a_malformed_pin_fails_the_import():
+    import os
+    import subprocess
+    import sys
+
+    assert flexlink.kernel() in ("avx2+fma", "portable")
+    probe = "import flexlink; print(flexlink.kernel())"
+    env = dict(os.environ, FLEXLINK_KERNEL="portable")
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "portable", out.stderr
+    env["FLEXLINK_KERNEL"] = "turbo"
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "ValueError" in out.stderr and "FLEXLINK_KERNEL" in out.stderr

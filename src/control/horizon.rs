@@ -173,14 +173,14 @@ pub enum HorizonError {
 pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
     let (x, c, m) = (nx as u64, nc as u64, nx as u64 + 2);
     let matvec = 2 * m * m;
-    let apply = 2 * x * x + 8 * x + 18;
-    let then = 5 * x * x * x + 18 * x * x + 16 * x; // the sandwich 3/4 of two products
+    let apply = 2 * x * x + 9 * x + 20;
+    let doubled = 6 * x * x * x + 20 * x * x + 18 * x; // P^2, and the sandwich's two products
     let n0 = np - nc + 1;
     let chunks = n0.count_ones() as u64;
     let doublings = (usize::BITS - n0.leading_zeros()) as u64 - 1;
     let moves = (c - 1) * matvec;
     let shift = 2 * x * x + 4 * x + 2;
-    let chunk_pass = chunks * c * (apply + shift) + doublings * then;
+    let chunk_pass = chunks * c * (apply + shift) + doublings * doubled;
     let horner = c * (chunks - 1) * (shift + x + m);
     let weighted = c * (matvec + m) + (c - 1) * (2 * m * m * m + 2 * matvec + m);
     let products = matvec + c * (2 * m + matvec) + c * (c + 1) * m;
