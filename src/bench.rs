@@ -58,6 +58,9 @@ pub struct BenchReport {
     /// The kernel copy every other figure was measured with (`"avx2+fma"` or
     /// `"portable"`, see `control::kernel`).
     pub kernel: &'static str,
+    /// Median time (ns) of one 12x12 product (the 5-mode ZOH's and doubling's unit of
+    /// work) per kernel copy this CPU runs, keys `"portable"` and `"avx2+fma"`.
+    pub kernel_product_12x12_ns: BTreeMap<String, f64>,
     /// Per prediction horizon `Np` (with `Nc = 2`).
     pub ampc_step_us: BTreeMap<String, StepTimes>,
     /// 99th percentile and maximum of the fast step at `Np = 2000` over the 10 s loop
@@ -342,6 +345,29 @@ fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize)
     }
 }
 
+/// Median ns of one 12x12 product in the active kernel (a chain of 1000, so that each
+/// product waits for the last, as the squarings do).
+fn time_product() -> f64 {
+    use crate::control::kernel::mul_active;
+    // A dense orthogonal matrix (a Householder reflection), so that the chain neither
+    // grows nor decays into subnormal numbers, which would time something else.
+    let v = nalgebra::SVector::<f64, 12>::from_fn(|i, _| 1.0 + i as f64);
+    let a =
+        nalgebra::SMatrix::<f64, 12, 12>::identity() - v * v.transpose() * (2.0 / v.norm_squared());
+    let times = (0..200)
+        .map(|_| {
+            let mut p = a;
+            let t0 = Instant::now();
+            for _ in 0..1000 {
+                p = black_box(mul_active(&p, &a));
+            }
+            black_box(p);
+            t0.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    median(times)
+}
+
 /// Median wall time (s) of a whole run.
 fn time_closed_loop(scenario: &Scenario, repeats: usize) -> f64 {
     let times_ms = (0..repeats)
@@ -411,11 +437,13 @@ pub fn run(quick: bool) -> BenchReport {
         (ampc_us, ekf_us)
     };
     let kernel = Kernel::active();
+    let mut kernel_product_12x12_ns = BTreeMap::from([(kernel.name().to_string(), time_product())]);
     let (ampc_step_modes_us, ekf_step_modes_us) = per_mode();
     let (ampc_step_modes_portable_us, ekf_step_modes_portable_us) = if kernel == Kernel::Portable {
         (ampc_step_modes_us.clone(), ekf_step_modes_us.clone())
     } else {
         Kernel::set_active(Kernel::Portable).expect("always supported");
+        kernel_product_12x12_ns.insert(Kernel::Portable.name().to_string(), time_product());
         let portable = per_mode();
         Kernel::set_active(kernel).expect("was active");
         portable
@@ -427,6 +455,7 @@ pub fn run(quick: bool) -> BenchReport {
     ]);
     BenchReport {
         kernel: kernel.name(),
+        kernel_product_12x12_ns,
         ampc_step_phases,
         ampc_step_modes_us,
         ekf_step_modes_us,
@@ -459,9 +488,13 @@ impl BenchReport {
     /// A human-readable table.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "kernel: {} (FLEXLINK_KERNEL=portable pins the portable one)\n",
+            "kernel: {} (FLEXLINK_KERNEL=portable pins the portable one); one 12x12 product:",
             self.kernel
         );
+        for (name, ns) in &self.kernel_product_12x12_ns {
+            s.push_str(&format!(" {name} {ns:.0} ns"));
+        }
+        s.push('\n');
         s.push_str(
             "AMPC step (linearize + discretize + horizon + move), Nc = 2, median:\n\
              \x20     Np     fast (µs)    dense (µs)   dense/fast\n",

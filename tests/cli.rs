@@ -340,6 +340,8 @@ fn bench_json_has_the_documented_shape() {
     // The kernel measured, and the per-mode steps with both kernels.
     let kernel = v["kernel"].as_str().unwrap();
     assert!(kernel == "portable" || kernel == "avx2+fma", "{kernel}");
+    assert!(v["kernel_product_12x12_ns"][kernel].as_f64().unwrap() > 0.0);
+    assert!(v["kernel_product_12x12_ns"]["portable"].as_f64().unwrap() > 0.0);
     for key in [
         "ampc_step_modes_us",
         "ekf_step_modes_us",

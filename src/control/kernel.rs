@@ -3,7 +3,7 @@
 //! add) and with AVX2 + FMA, the copy chosen once per process from what the CPU has.
 //!
 //! Binaries stay runnable on any x86-64; on a CPU with AVX2 and FMA (Intel since 2013,
-//! AMD since 2015) a 12x12 product runs about 1.8x faster. The two copies differ only
+//! AMD since 2015) a 12x12 product runs about twice as fast (`flexlink bench`). The two copies differ only
 //! in rounding (a fused multiply-add rounds once); `FLEXLINK_KERNEL=portable` pins the
 //! portable copy for results that are bit-identical across machines.
 
@@ -140,6 +140,26 @@ pub(crate) fn symmetric_sandwich<const FMA: bool, const N: usize>(
     g: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
     sandwich_transposed::<FMA, N>(&p.transpose(), p, g)
+}
+
+/// `A B` in the active kernel's copy (for the bench's per-product figure).
+pub(crate) fn mul_active<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::active() == Kernel::Avx2Fma {
+        #[target_feature(enable = "avx2,fma")]
+        fn fused<const N: usize>(
+            a: &SMatrix<f64, N, N>,
+            b: &SMatrix<f64, N, N>,
+        ) -> SMatrix<f64, N, N> {
+            mul::<true, N, N, N>(a, b)
+        }
+        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA.
+        return unsafe { fused(a, b) };
+    }
+    mul::<false, N, N, N>(a, b)
 }
 
 /// [`symmetric_sandwich`] in the active kernel's copy.
