@@ -3,9 +3,10 @@
 //! add) and with AVX2 + FMA, the copy chosen once per process from what the CPU has.
 //!
 //! Binaries stay runnable on any x86-64; on a CPU with AVX2 and FMA (Intel since 2013,
-//! AMD since 2015) a 12x12 product runs about twice as fast (`flexlink bench`). The two copies differ only
-//! in rounding (a fused multiply-add rounds once); `FLEXLINK_KERNEL=portable` pins the
-//! portable copy for results that are bit-identical across machines.
+//! AMD since 2015) a 12x12 product runs about 1.7x faster (`flexlink bench`). The two
+//! copies differ only in rounding (a fused multiply-add rounds once);
+//! `FLEXLINK_KERNEL=portable` pins the portable copy, for results bit-identical across
+//! x86-64 machines.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
