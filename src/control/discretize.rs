@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::kernel::{Kernel, mul, mul_vec};
+use super::kernel::{KernelWork, dispatch, mul, mul_vec};
 
 /// How the linearized model is discretized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -220,22 +220,27 @@ fn discretize_dispatched<const N: usize>(
     method: Discretization,
     scaling: Option<&[f64; N]>,
 ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
-    #[cfg(target_arch = "x86_64")]
-    if Kernel::active() == Kernel::Avx2Fma {
-        #[target_feature(enable = "avx2,fma")]
-        fn fused<const N: usize>(
-            a: &SMatrix<f64, N, N>,
-            b: &SVector<f64, N>,
-            t: f64,
-            method: Discretization,
-            scaling: Option<&[f64; N]>,
-        ) -> Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError> {
-            discretize_with::<N, true>(a, b, t, method, scaling)
-        }
-        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA (`Kernel`).
-        return unsafe { fused(a, b, t, method, scaling) };
+    struct Zoh<'a, const N: usize> {
+        a: &'a SMatrix<f64, N, N>,
+        b: &'a SVector<f64, N>,
+        t: f64,
+        method: Discretization,
+        scaling: Option<&'a [f64; N]>,
     }
-    discretize_with::<N, false>(a, b, t, method, scaling)
+    impl<const N: usize> KernelWork for Zoh<'_, N> {
+        type Output = Result<(SMatrix<f64, N, N>, SVector<f64, N>), DiscretizeError>;
+        #[inline(always)]
+        fn run<const FMA: bool>(self) -> Self::Output {
+            discretize_with::<N, FMA>(self.a, self.b, self.t, self.method, self.scaling)
+        }
+    }
+    dispatch(Zoh {
+        a,
+        b,
+        t,
+        method,
+        scaling,
+    })
 }
 
 #[inline(always)]

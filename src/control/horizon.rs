@@ -16,7 +16,7 @@
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-use super::kernel::{Kernel, mul, mul_vec, sandwich_transposed};
+use super::kernel::{KernelWork, dispatch, mul, mul_vec, sandwich_transposed};
 
 /// `L_n = sum_{k<n} (A')^k W A^k` by binary doubling.
 pub fn lyapunov_sum<const M: usize>(
@@ -272,25 +272,40 @@ impl<const M: usize> FastHorizon<M> {
         xa: &SVector<f64, M>,
         np: usize,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if Kernel::active() == Kernel::Avx2Fma {
-            #[target_feature(enable = "avx2,fma")]
-            #[allow(clippy::too_many_arguments)]
-            fn fused<const M: usize, const NX: usize>(
-                h: &mut FastHorizon<M>,
-                a: &SMatrix<f64, M, M>,
-                b: &SVector<f64, M>,
-                w: &SMatrix<f64, M, M>,
-                r: &[f64],
-                xa: &SVector<f64, M>,
-                np: usize,
-            ) {
-                h.assemble_incremental_with::<NX, true>(a, b, w, r, xa, np)
-            }
-            // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA (`Kernel`).
-            return unsafe { fused::<M, NX>(self, a, b, w, r, xa, np) };
+        struct Assemble<'a, const M: usize, const NX: usize> {
+            horizon: &'a mut FastHorizon<M>,
+            a: &'a SMatrix<f64, M, M>,
+            b: &'a SVector<f64, M>,
+            w: &'a SMatrix<f64, M, M>,
+            r: &'a [f64],
+            xa: &'a SVector<f64, M>,
+            np: usize,
         }
-        self.assemble_incremental_with::<NX, false>(a, b, w, r, xa, np)
+        impl<const M: usize, const NX: usize> KernelWork for Assemble<'_, M, NX> {
+            type Output = ();
+            #[inline(always)]
+            fn run<const FMA: bool>(self) {
+                let Assemble {
+                    horizon,
+                    a,
+                    b,
+                    w,
+                    r,
+                    xa,
+                    np,
+                } = self;
+                horizon.assemble_incremental_with::<NX, FMA>(a, b, w, r, xa, np)
+            }
+        }
+        dispatch(Assemble::<M, NX> {
+            horizon: self,
+            a,
+            b,
+            w,
+            r,
+            xa,
+            np,
+        })
     }
 
     /// [`FastHorizon::assemble_incremental`] in the kernel copy `FMA` (see `kernel`).

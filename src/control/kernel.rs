@@ -143,24 +143,47 @@ pub(crate) fn symmetric_sandwich<const FMA: bool, const N: usize>(
     sandwich_transposed::<FMA, N>(&p.transpose(), p, g)
 }
 
+/// A computation written once for both kernel copies: `run::<FMA>` (marked
+/// `#[inline(always)]`, as everything it calls) is compiled into the portable copy and
+/// into the AVX2 + FMA one, and [`dispatch`] runs the active one.
+pub(crate) trait KernelWork {
+    /// What the computation returns.
+    type Output;
+    /// The computation in kernel copy `FMA`.
+    fn run<const FMA: bool>(self) -> Self::Output;
+}
+
+/// Run `work` in the active kernel's copy: the only place where the AVX2 + FMA copy is
+/// entered.
+#[inline(always)]
+pub(crate) fn dispatch<W: KernelWork>(work: W) -> W::Output {
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::active() == Kernel::Avx2Fma {
+        #[target_feature(enable = "avx2,fma")]
+        fn fused<W: KernelWork>(work: W) -> W::Output {
+            work.run::<true>()
+        }
+        // SAFETY: `Avx2Fma` is only ever active on a CPU that has AVX2 and FMA: it is
+        // chosen by `best_supported` (CPUID) or refused by `set_active`.
+        return unsafe { fused(work) };
+    }
+    work.run::<false>()
+}
+
 /// `A B` in the active kernel's copy (for the bench's per-product figure).
 pub(crate) fn mul_active<const N: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
-    #[cfg(target_arch = "x86_64")]
-    if Kernel::active() == Kernel::Avx2Fma {
-        #[target_feature(enable = "avx2,fma")]
-        fn fused<const N: usize>(
-            a: &SMatrix<f64, N, N>,
-            b: &SMatrix<f64, N, N>,
-        ) -> SMatrix<f64, N, N> {
-            mul::<true, N, N, N>(a, b)
+    struct Product<'a, const N: usize>(&'a SMatrix<f64, N, N>, &'a SMatrix<f64, N, N>);
+    impl<const N: usize> KernelWork for Product<'_, N> {
+        type Output = SMatrix<f64, N, N>;
+        #[inline(always)]
+        fn run<const FMA: bool>(self) -> Self::Output {
+            mul::<FMA, N, N, N>(self.0, self.1)
         }
-        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA.
-        return unsafe { fused(a, b) };
     }
-    mul::<false, N, N, N>(a, b)
+    dispatch(Product(a, b))
 }
 
 /// [`symmetric_sandwich`] in the active kernel's copy.
@@ -168,19 +191,15 @@ pub(crate) fn symmetric_sandwich_active<const N: usize>(
     p: &SMatrix<f64, N, N>,
     g: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
-    #[cfg(target_arch = "x86_64")]
-    if Kernel::active() == Kernel::Avx2Fma {
-        #[target_feature(enable = "avx2,fma")]
-        fn fused<const N: usize>(
-            p: &SMatrix<f64, N, N>,
-            g: &SMatrix<f64, N, N>,
-        ) -> SMatrix<f64, N, N> {
-            symmetric_sandwich::<true, N>(p, g)
+    struct Sandwich<'a, const N: usize>(&'a SMatrix<f64, N, N>, &'a SMatrix<f64, N, N>);
+    impl<const N: usize> KernelWork for Sandwich<'_, N> {
+        type Output = SMatrix<f64, N, N>;
+        #[inline(always)]
+        fn run<const FMA: bool>(self) -> Self::Output {
+            symmetric_sandwich::<FMA, N>(self.0, self.1)
         }
-        // SAFETY: `Avx2Fma` is active only on a CPU with AVX2 and FMA.
-        return unsafe { fused(p, g) };
     }
-    symmetric_sandwich::<false, N>(p, g)
+    dispatch(Sandwich(p, g))
 }
 
 /// [`symmetric_sandwich`] with `P'` at hand.
