@@ -57,6 +57,19 @@ fn taylor_order(theta: f64) -> usize {
     MAX_ORDER
 }
 
+/// `1 / (k+1)!` for `k = 0..=MAX_ORDER`, divided out once at compile time (a chain of
+/// divisions per coefficient and call cost a third of the 1-mode ZOH), in the same
+/// order as before, so the coefficients are the same to the bit.
+const SERIES_COEFFICIENTS: [f64; MAX_ORDER + 1] = {
+    let mut c = [1.0; MAX_ORDER + 1];
+    let mut k = 1;
+    while k <= MAX_ORDER {
+        c[k] = c[k - 1] / (k + 1) as f64;
+        k += 1;
+    }
+    c
+};
+
 /// `S = sum_{k=0}^{m} X^k / (k+1)!` by Paterson–Stockmeyer: the powers `X^2..X^p`
 /// (`p ~ sqrt(m+1)`), then Horner in `X^p` over blocks of `p` coefficients, about
 /// `2 sqrt(m)` matrix products instead of `m`.
@@ -73,7 +86,6 @@ fn phi1_series<const N: usize, const FMA: bool>(
     for j in 2..=p {
         powers[j] = mul::<FMA, N, N, N>(&powers[j - 1], x);
     }
-    let coefficient = |k: usize| (1..=k + 1).fold(1.0, |f, i| f / i as f64);
     let blocks = (m + 1).div_ceil(p);
     let mut acc = SMatrix::<f64, N, N>::zeros();
     for blk in (0..blocks).rev() {
@@ -81,7 +93,7 @@ fn phi1_series<const N: usize, const FMA: bool>(
         for (j, power) in powers.iter().enumerate().take(p) {
             let k = blk * p + j;
             if k <= m {
-                part += power * coefficient(k);
+                part += power * SERIES_COEFFICIENTS[k];
             }
         }
         acc = if blk + 1 == blocks {
@@ -379,6 +391,21 @@ fn zoh<const N: usize, const FMA: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn series_coefficients_are_the_inverse_factorials() {
+        // (k+1)! is an exact f64 up to 17!, so 1/(k+1)! is one correctly rounded
+        // division; the table's chain of k+1 divisions may differ by k+1 roundings.
+        let mut factorial = 1.0;
+        for (k, c) in SERIES_COEFFICIENTS.iter().enumerate() {
+            factorial *= (k + 1) as f64;
+            let exact = 1.0 / factorial;
+            assert!(
+                (c - exact).abs() <= (k + 1) as f64 * f64::EPSILON * exact,
+                "k = {k}"
+            );
+        }
+    }
 
     #[test]
     fn zoh_of_double_integrator_is_exact() {
