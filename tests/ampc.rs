@@ -158,6 +158,89 @@ proptest! {
     }
 }
 
+/// The incremental horizon of a random `NX`-state plant (spectral radius `radius`)
+/// against the dense oracle: the relative errors of the Hessian and the gradient.
+fn incremental_vs_dense<const NX: usize, const NA: usize>(
+    seed: &[f64],
+    radius: f64,
+    q: &[f64],
+    r: f64,
+    nc: usize,
+    np: usize,
+) -> (f64, f64) {
+    let at = |k: usize| seed[k % seed.len()] * (1.0 + (k / seed.len()) as f64 * 0.37).sin();
+    let a = SMatrix::<f64, NX, NX>::from_fn(|i, j| at(i * NX + j));
+    let rho = DMatrix::from_column_slice(NX, NX, a.as_slice())
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| c.norm())
+        .fold(0.0, f64::max);
+    let a = a * (radius / rho.max(1e-9));
+    let b = SVector::<f64, NX>::from_fn(|i, _| at(7 * i + 3));
+    let mut aa = SMatrix::<f64, NA, NA>::identity();
+    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(&a);
+    let mut ba = SVector::<f64, NA>::zeros();
+    ba.fixed_rows_mut::<NX>(0).copy_from(&b);
+    for o in 0..2 {
+        for j in 0..NX {
+            aa[(NX + o, j)] = a[(o, j)];
+        }
+        ba[NX + o] = b[o];
+    }
+    let xa = SVector::<f64, NA>::from_fn(|i, _| at(5 * i + 1));
+    let mut w = SMatrix::<f64, NA, NA>::zeros();
+    w[(NX, NX)] = q[0];
+    w[(NX + 1, NX + 1)] = q[1];
+    let rs = vec![r; nc];
+    let mut fast = FastHorizon::<NA>::new(nc);
+    fast.assemble_incremental::<NX>(&aa, &ba, &w, &rs, &xa, np);
+    let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
+    let (h, g) = dense_hessian_gradient(
+        &DMatrix::from_column_slice(NA, NA, aa.as_slice()),
+        &DVector::from_column_slice(ba.as_slice()),
+        &c,
+        q,
+        &rs,
+        &DVector::from_column_slice(xa.as_slice()),
+        np,
+        nc,
+    );
+    (
+        rel_err(&fast.hessian, h.transpose().as_slice()),
+        rel_err(&fast.gradient, g.as_slice()),
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    #[test]
+    fn incremental_horizon_equals_the_dense_oracle_at_every_mode_count(
+        seed in prop::collection::vec(-1.0f64..1.0, 16),
+        q in prop::collection::vec(0.1f64..100.0, 2),
+        r in 0.01f64..10.0,
+        marginal: bool,
+        modes in 1usize..=5,
+        nc in 1usize..5,
+        extra in prop_oneof![Just(0usize), 0usize..300],
+    ) {
+        // The state sizes the AMPC runs (4..12 states, 6..14 augmented), so that every
+        // shape of the kernels' products is checked on the copy this machine runs.
+        let radius = if marginal { 1.0 } else { 0.97 };
+        let np = nc + extra;
+        let (h, g) = match modes {
+            1 => incremental_vs_dense::<4, 6>(&seed, radius, &q, r, nc, np),
+            2 => incremental_vs_dense::<6, 8>(&seed, radius, &q, r, nc, np),
+            3 => incremental_vs_dense::<8, 10>(&seed, radius, &q, r, nc, np),
+            4 => incremental_vs_dense::<10, 12>(&seed, radius, &q, r, nc, np),
+            _ => incremental_vs_dense::<12, 14>(&seed, radius, &q, r, nc, np),
+        };
+        // As above: the same O(Np) terms in other orders, ~Np eps relative (Np <= 304).
+        prop_assert!(h < 1e-9, "hessian {h}");
+        prop_assert!(g < 1e-9, "gradient {g}");
+    }
+}
+
 #[test]
 fn fast_and_dense_controllers_apply_the_same_torque() {
     // The whole step, through the public controller, along a closed loop.
