@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::control::kernel::Kernel;
+use crate::control::kernel::{Kernel, peak_gflops};
 use crate::control::{
     Ampc, AmpcConfig, Command, ControlError, Controller, HorizonMethod, InputConstraints, Output,
     OutputConstraint,
@@ -61,6 +61,10 @@ pub struct BenchReport {
     /// Median time (ns) of one 12x12 product (the 5-mode ZOH's and doubling's unit of
     /// work) per kernel copy this CPU runs, keys `"portable"` and `"avx2+fma"`.
     pub kernel_product_12x12_ns: BTreeMap<String, f64>,
+    /// The arithmetic peak of one core in each copy's instructions (GFLOP/s, median of
+    /// 200 runs; see `kernel::peak_gflops`): what the phases' GFLOP/s are measured
+    /// against.
+    pub peak_gflops: BTreeMap<String, f64>,
     /// Per prediction horizon `Np` (with `Nc = 2`).
     pub ampc_step_us: BTreeMap<String, StepTimes>,
     /// 99th percentile and maximum of the fast step at `Np = 2000` over the 10 s loop
@@ -368,6 +372,12 @@ fn time_product() -> f64 {
     median(times)
 }
 
+/// Median of 200 [`peak_gflops`] runs for `kernel` (none if the CPU lacks it).
+fn time_peak(kernel: Kernel) -> Option<f64> {
+    let runs: Option<Vec<f64>> = (0..200).map(|_| peak_gflops(kernel)).collect();
+    runs.map(median)
+}
+
 /// Median wall time (s) of a whole run.
 fn time_closed_loop(scenario: &Scenario, repeats: usize) -> f64 {
     let times_ms = (0..repeats)
@@ -438,6 +448,10 @@ pub fn run(quick: bool) -> BenchReport {
     };
     let kernel = Kernel::active();
     let mut kernel_product_12x12_ns = BTreeMap::from([(kernel.name().to_string(), time_product())]);
+    let peak_gflops = [Kernel::Portable, Kernel::Avx2Fma]
+        .into_iter()
+        .filter_map(|k| time_peak(k).map(|g| (k.name().to_string(), g)))
+        .collect();
     let (ampc_step_modes_us, ekf_step_modes_us) = per_mode();
     let (ampc_step_modes_portable_us, ekf_step_modes_portable_us) = if kernel == Kernel::Portable {
         (ampc_step_modes_us.clone(), ekf_step_modes_us.clone())
@@ -456,6 +470,7 @@ pub fn run(quick: bool) -> BenchReport {
     BenchReport {
         kernel: kernel.name(),
         kernel_product_12x12_ns,
+        peak_gflops,
         ampc_step_phases,
         ampc_step_modes_us,
         ekf_step_modes_us,
@@ -541,9 +556,18 @@ impl BenchReport {
                 at(&self.ekf_step_modes_portable_us, modes),
             ));
         }
+        let peak = self
+            .peak_gflops
+            .get(self.kernel)
+            .copied()
+            .unwrap_or(f64::NAN);
+        s.push_str(&format!(
+            "AMPC step by phase (beam model, Np = 2000, Nc = 2), median ns and kflop; \
+             this core's peak in the {} kernel's instructions: {peak:.1} GFLOP/s\n",
+            self.kernel
+        ));
         s.push_str(
-            "AMPC step by phase (beam model, Np = 2000, Nc = 2), median ns and kflop:\n\
-             \x20 modes   jacobian        zoh              horizon           solve      step    GFLOP/s\n",
+            "  modes   jacobian        zoh              horizon           solve      step    GFLOP/s  of peak\n",
         );
         for (modes, p) in &self.ampc_step_phases {
             let kflop = |ph: &Phase| {
@@ -551,7 +575,7 @@ impl BenchReport {
                     .map_or("–".to_string(), |f| format!("{:.2}", f as f64 / 1e3))
             };
             s.push_str(&format!(
-                "{modes:>7} {:>8.0}    {:>6.0} ({:>5})   {:>6.0} ({:>6})   {:>5.0} ({:>4}) {:>8.0} {:>8.2}\n",
+                "{modes:>7} {:>8.0}    {:>6.0} ({:>5})   {:>6.0} ({:>6})   {:>5.0} ({:>4}) {:>8.0} {:>8.2} {:>6.0} %\n",
                 p.jacobian.ns,
                 p.zoh.ns,
                 kflop(&p.zoh),
@@ -560,7 +584,8 @@ impl BenchReport {
                 p.solve.ns,
                 kflop(&p.solve),
                 p.step_ns,
-                p.gflops
+                p.gflops,
+                100.0 * p.gflops / peak
             ));
         }
         if let Some(t) = self.ampc_step_us.get("2000") {

@@ -342,6 +342,8 @@ fn bench_json_has_the_documented_shape() {
     assert!(kernel == "portable" || kernel == "avx2+fma", "{kernel}");
     assert!(v["kernel_product_12x12_ns"][kernel].as_f64().unwrap() > 0.0);
     assert!(v["kernel_product_12x12_ns"]["portable"].as_f64().unwrap() > 0.0);
+    assert!(v["peak_gflops"][kernel].as_f64().unwrap() > 0.0);
+    assert!(v["peak_gflops"]["portable"].as_f64().unwrap() > 0.0);
     for key in [
         "ampc_step_modes_us",
         "ekf_step_modes_us",

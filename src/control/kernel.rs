@@ -170,6 +170,69 @@ pub(crate) fn dispatch<W: KernelWork>(work: W) -> W::Output {
     work.run::<false>()
 }
 
+/// Chains and rounds of [`peak_gflops`].
+const PEAK_CHAINS: usize = 32;
+const PEAK_ROUNDS: usize = 10_000;
+
+/// The arithmetic peak of `kernel`'s instructions on this core (GFLOP/s, one run): 32
+/// independent chains `x <- x b + c`, nothing loaded or stored, in the instructions the
+/// copy is made of — SSE2 multiply and add for the portable one, AVX2 fused
+/// multiply-adds for the other (`None` if the CPU has none). Written with intrinsics:
+/// the compiler does not vectorize such a loop by itself, and a ceiling must be one.
+pub(crate) fn peak_gflops(kernel: Kernel) -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        use std::hint::black_box;
+        // b < 1 and c > 0: every chain converges to c / (1 - b); no overflow, no
+        // subnormal numbers.
+        let (b, c) = (black_box(0.999_999_9), black_box(1e-7));
+        #[target_feature(enable = "sse2")]
+        fn sse2(b: f64, c: f64) -> f64 {
+            let (b, c) = (_mm_set1_pd(b), _mm_set1_pd(c));
+            let mut x = [_mm_set1_pd(1.0); PEAK_CHAINS / 2];
+            for _ in 0..PEAK_ROUNDS {
+                for v in x.iter_mut() {
+                    *v = _mm_add_pd(_mm_mul_pd(*v, b), c);
+                }
+            }
+            let sum = x.iter().fold(_mm_setzero_pd(), |s, v| _mm_add_pd(s, *v));
+            _mm_cvtsd_f64(sum)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn fused(b: f64, c: f64) -> f64 {
+            let (b, c) = (_mm256_set1_pd(b), _mm256_set1_pd(c));
+            let mut x = [_mm256_set1_pd(1.0); PEAK_CHAINS / 4];
+            for _ in 0..PEAK_ROUNDS {
+                for v in x.iter_mut() {
+                    *v = _mm256_fmadd_pd(*v, b, c);
+                }
+            }
+            let sum = x
+                .iter()
+                .fold(_mm256_setzero_pd(), |s, v| _mm256_add_pd(s, *v));
+            _mm256_cvtsd_f64(sum)
+        }
+        let t0 = std::time::Instant::now();
+        let sum = match kernel {
+            // SAFETY: SSE2 is part of every x86-64 CPU.
+            Kernel::Portable => unsafe { sse2(b, c) },
+            Kernel::Avx2Fma if Kernel::best_supported() == Kernel::Avx2Fma => {
+                // SAFETY: checked just above (CPUID).
+                unsafe { fused(b, c) }
+            }
+            Kernel::Avx2Fma => return None,
+        };
+        black_box(sum);
+        Some((2 * PEAK_CHAINS * PEAK_ROUNDS) as f64 / t0.elapsed().as_secs_f64() / 1e9)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = kernel;
+        None
+    }
+}
+
 /// `A B` in the active kernel's copy (for the bench's per-product figure).
 pub(crate) fn mul_active<const N: usize>(
     a: &SMatrix<f64, N, N>,
