@@ -258,11 +258,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
     // fastest kernel, which is not what someone pinning `portable` wants).
-    use flexlink::control::kernel::Kernel;
-    let result = Kernel::from_env()
-        .and_then(Kernel::set_active)
+    let result = flexlink::control::kernel::Kernel::activate_from_env()
         .map_err(invalid)
-        .and_then(|()| run_command(cli.command));
+        .and_then(|_| run_command(cli.command));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {

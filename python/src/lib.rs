@@ -24,8 +24,7 @@ fn kernel() -> &'static str {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // As the CLI: a malformed FLEXLINK_KERNEL fails the import instead of being ignored.
-    let chosen = Kernel::from_env().map_err(errors::invalid)?;
-    Kernel::set_active(chosen).map_err(errors::invalid)?;
+    Kernel::activate_from_env().map_err(errors::invalid)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::PyRunResult>()?;
     m.add_class::<plant::PyPlant>()?;

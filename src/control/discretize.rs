@@ -57,9 +57,8 @@ fn taylor_order(theta: f64) -> usize {
     MAX_ORDER
 }
 
-/// `1 / (k+1)!` for `k = 0..=MAX_ORDER`, divided out once at compile time (a chain of
-/// divisions per coefficient and call cost a third of the 1-mode ZOH), in the same
-/// order as before, so the coefficients are the same to the bit.
+/// `1 / (k+1)!` for `k = 0..=MAX_ORDER`, divided out once at compile time: a chain of
+/// divisions per coefficient and call cost a third of the 1-mode ZOH.
 const SERIES_COEFFICIENTS: [f64; MAX_ORDER + 1] = {
     let mut c = [1.0; MAX_ORDER + 1];
     let mut k = 1;
@@ -255,6 +254,8 @@ fn discretize_dispatched<const N: usize>(
     })
 }
 
+/// [`discretize`] in kernel copy `FMA` (see `kernel`), with the diagonal scaling
+/// `scaling`, or balancing `a` here when `None`.
 #[inline(always)]
 pub(crate) fn discretize_with<const N: usize, const FMA: bool>(
     a: &SMatrix<f64, N, N>,

@@ -78,6 +78,15 @@ impl Kernel {
         }
     }
 
+    /// Read `FLEXLINK_KERNEL` and use what it asks for from now on, or say why not: what
+    /// each front door (CLI, Python import, FMI instantiation) calls first, so that a
+    /// malformed value is refused there instead of silently replaced.
+    pub fn activate_from_env() -> Result<Kernel, KernelError> {
+        let kernel = Self::from_env()?;
+        Self::set_active(kernel)?;
+        Ok(kernel)
+    }
+
     /// Use `kernel` from now on, process-wide (for benchmarks comparing the two).
     pub fn set_active(kernel: Kernel) -> Result<(), KernelError> {
         if kernel == Kernel::Avx2Fma && Self::best_supported() != Kernel::Avx2Fma {
