@@ -38,22 +38,30 @@ fn system(entries: &[f64], radius: f64, plain: bool) -> (SMatrix<f64, NA, NA>, S
     let a = SMatrix::<f64, NX, NX>::from_iterator(entries.iter().copied().take(NX * NX));
     let a = a * (radius / spectral_radius(&a).max(1e-9));
     let b = SVector::<f64, NX>::from_iterator(entries.iter().rev().copied().take(NX));
-    let mut aa = SMatrix::<f64, NA, NA>::zeros();
-    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(&a);
+    augment::<NX, NA>(&a, &b)
+}
+
+/// The incremental model `[[A, 0], [C A, I]]`, `[B; C B]` of `(A, B)` with outputs the
+/// first two states (`C = [I 0]`).
+fn augment<const NX: usize, const NA: usize>(
+    a: &SMatrix<f64, NX, NX>,
+    b: &SVector<f64, NX>,
+) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
+    let mut aa = SMatrix::<f64, NA, NA>::identity();
+    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(a);
     let mut ba = SVector::<f64, NA>::zeros();
-    ba.fixed_rows_mut::<NX>(0).copy_from(&b);
+    ba.fixed_rows_mut::<NX>(0).copy_from(b);
     for o in 0..2 {
         for j in 0..NX {
             aa[(NX + o, j)] = a[(o, j)];
         }
-        aa[(NX + o, NX + o)] = 1.0;
         ba[NX + o] = b[o];
     }
     (aa, ba)
 }
 
 /// The dense oracle's Hessian (row-major) and gradient for outputs `y = xa[NX..]`.
-fn dense(
+fn dense<const NX: usize, const NA: usize>(
     a: &SMatrix<f64, NA, NA>,
     b: &SVector<f64, NA>,
     q: &[f64],
@@ -114,7 +122,7 @@ proptest! {
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble(&a, &b, &w, &rs, &xa, np);
 
-        let (dense_h, dense_g) = dense(&a, &b, &q, &rs, &xa, np, nc);
+        let (dense_h, dense_g) = dense::<NX, NA>(&a, &b, &q, &rs, &xa, np, nc);
         // Both sum the same O(Np) terms in different orders: rounding is ~Np * eps
         // relative, below 1e-12 at Np = 500.
         prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
@@ -146,7 +154,7 @@ proptest! {
         let rs = vec![r; nc];
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble_incremental::<NX>(&a, &b, &w, &rs, &xa, np);
-        let (dense_h, dense_g) = dense(&a, &b, &q, &rs, &xa, np, nc);
+        let (dense_h, dense_g) = dense::<NX, NA>(&a, &b, &q, &rs, &xa, np, nc);
         // The same O(Np) terms summed in other orders: ~Np eps relative (Np <= 705).
         prop_assert!(rel_err(&fast.hessian, &dense_h) < 1e-9, "hessian {}", rel_err(&fast.hessian, &dense_h));
         prop_assert!(rel_err(&fast.gradient, &dense_g) < 1e-9, "gradient {}", rel_err(&fast.gradient, &dense_g));
@@ -177,16 +185,7 @@ fn incremental_vs_dense<const NX: usize, const NA: usize>(
         .fold(0.0, f64::max);
     let a = a * (radius / rho.max(1e-9));
     let b = SVector::<f64, NX>::from_fn(|i, _| at(7 * i + 3));
-    let mut aa = SMatrix::<f64, NA, NA>::identity();
-    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(&a);
-    let mut ba = SVector::<f64, NA>::zeros();
-    ba.fixed_rows_mut::<NX>(0).copy_from(&b);
-    for o in 0..2 {
-        for j in 0..NX {
-            aa[(NX + o, j)] = a[(o, j)];
-        }
-        ba[NX + o] = b[o];
-    }
+    let (aa, ba) = augment::<NX, NA>(&a, &b);
     let xa = SVector::<f64, NA>::from_fn(|i, _| at(5 * i + 1));
     let mut w = SMatrix::<f64, NA, NA>::zeros();
     w[(NX, NX)] = q[0];
@@ -194,21 +193,8 @@ fn incremental_vs_dense<const NX: usize, const NA: usize>(
     let rs = vec![r; nc];
     let mut fast = FastHorizon::<NA>::new(nc);
     fast.assemble_incremental::<NX>(&aa, &ba, &w, &rs, &xa, np);
-    let c = DMatrix::from_fn(2, NA, |o, j| if j == NX + o { 1.0 } else { 0.0 });
-    let (h, g) = dense_hessian_gradient(
-        &DMatrix::from_column_slice(NA, NA, aa.as_slice()),
-        &DVector::from_column_slice(ba.as_slice()),
-        &c,
-        q,
-        &rs,
-        &DVector::from_column_slice(xa.as_slice()),
-        np,
-        nc,
-    );
-    (
-        rel_err(&fast.hessian, h.transpose().as_slice()),
-        rel_err(&fast.gradient, g.as_slice()),
-    )
+    let (h, g) = dense::<NX, NA>(&aa, &ba, q, &rs, &xa, np, nc);
+    (rel_err(&fast.hessian, &h), rel_err(&fast.gradient, &g))
 }
 
 proptest! {
