@@ -54,11 +54,16 @@ impl Kernel {
 
     /// The kernel `FLEXLINK_KERNEL` asks for (unset or `auto`: the best supported).
     pub fn from_env() -> Result<Kernel, KernelError> {
-        match std::env::var(KERNEL_ENV) {
-            Err(_) => Ok(Self::best_supported()),
-            Ok(v) if v.eq_ignore_ascii_case("auto") || v.is_empty() => Ok(Self::best_supported()),
-            Ok(v) if v.eq_ignore_ascii_case("portable") => Ok(Kernel::Portable),
-            Ok(value) => Err(KernelError::BadEnv { value }),
+        let Some(raw) = std::env::var_os(KERNEL_ENV) else {
+            return Ok(Self::best_supported());
+        };
+        match raw.to_str() {
+            Some(v) if v.is_empty() || v.eq_ignore_ascii_case("auto") => Ok(Self::best_supported()),
+            Some(v) if v.eq_ignore_ascii_case("portable") => Ok(Kernel::Portable),
+            // Not UTF-8 is malformed too, not unset.
+            _ => Err(KernelError::BadEnv {
+                value: raw.to_string_lossy().into_owned(),
+            }),
         }
     }
 
