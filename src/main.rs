@@ -755,24 +755,20 @@ fn cmd_montecarlo(
     Ok(())
 }
 
-/// The built-in entries (unless `only` and files are given) followed by the files'.
+/// One axis of the matrix: `files` read and parsed, then `compare::axis`.
 fn compare_entries(
     files: &[PathBuf],
     defaults: Vec<flexlink::compare::Entry>,
     only: bool,
 ) -> Result<Vec<flexlink::compare::Entry>, Failure> {
-    let mut entries = if only && !files.is_empty() {
-        Vec::new()
-    } else {
-        defaults
-    };
-    for f in files {
-        let text = flexlink::scenario::read_scenario_text(f).map_err(invalid)?;
-        entries.push(
-            flexlink::compare::Entry::parse(&f.display().to_string(), &text).map_err(invalid)?,
-        );
-    }
-    Ok(entries)
+    let given = files
+        .iter()
+        .map(|f| {
+            let text = flexlink::scenario::read_scenario_text(f).map_err(invalid)?;
+            flexlink::compare::Entry::parse(&f.display().to_string(), &text).map_err(invalid)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(flexlink::compare::axis(defaults, given, only))
 }
 
 fn cmd_compare(

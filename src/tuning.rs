@@ -2,7 +2,7 @@
 //! the AMPC can be judged fair: each baseline is tuned from the AMPC's own weights or
 //! from the AMPC's measured closed-loop speed, never by hand.
 
-use crate::control::linear::{SampledLink, close_loop, sampled_modes, spectral_radius};
+use crate::control::linear::{SampledLink, close_loop, sampled_radius_and_modes};
 use crate::control::{Ampc, AmpcConfig, ControlError, PdConfig, config_error};
 use crate::model::FlexibleLink;
 use crate::sim::{DisturbanceSignal, SimSettings, simulate};
@@ -56,14 +56,15 @@ pub fn ampc_bandwidth_rad_s(
     cfg: &AmpcConfig,
     duration_s: f64,
 ) -> Result<f64, ControlError> {
-    let cfg = &AmpcConfig {
+    let cfg = AmpcConfig {
         constraints: Default::default(),
         output_constraints: Vec::new(),
         ..cfg.clone()
     };
-    let mut ampc = Ampc::new(model.clone(), cfg.clone())?;
+    let (step_s, theta_ref) = (cfg.sample_time_s, cfg.reference[0]);
+    let mut ampc = Ampc::new(model.clone(), cfg)?;
     let settings = SimSettings {
-        step_s: cfg.sample_time_s,
+        step_s,
         duration_s,
         divergence_bound: crate::sim::DEFAULT_DIVERGENCE_BOUND,
     };
@@ -76,7 +77,7 @@ pub fn ampc_bandwidth_rad_s(
         &mut |_| {},
     )
     .map_err(|e| config_error("bandwidth_rad_s", format!("the AMPC's step response: {e}")))?;
-    let tr = rise_time(&run.t, &run.theta(), cfg.reference[0]).ok_or_else(|| {
+    let tr = rise_time(&run.t, &run.theta(), theta_ref).ok_or_else(|| {
         config_error(
             "bandwidth_rad_s",
             "the AMPC's step response does not rise to 90 % within the run: give kp and kd",
@@ -116,8 +117,9 @@ pub fn max_damping_strain_gain(
             theta_ref: 0.0,
         };
         let loop_ = close_loop(&link.a, &link.b, &cfg.state_gain(model)?);
-        let stable = spectral_radius(&loop_) < 1.0 - 1e-12;
-        let least = sampled_modes(&loop_, sample_time_s)?
+        let (radius, modes) = sampled_radius_and_modes(&loop_, sample_time_s)?;
+        let stable = radius < 1.0 - 1e-12;
+        let least = modes
             .iter()
             .map(|m| m.damping_ratio)
             .fold(f64::INFINITY, f64::min);

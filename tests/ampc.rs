@@ -1,6 +1,7 @@
 //! The AMPC against independent truths: the dense textbook construction of `Phi` and
 //! `F`, and the paper's Table 3.
 
+use flexlink::control::ampc::incremental_model;
 use flexlink::control::horizon::{FastHorizon, dense_hessian_gradient};
 use flexlink::control::{Ampc, AmpcConfig, Discretization, HorizonMethod};
 use flexlink::metrics::Metrics;
@@ -13,12 +14,9 @@ use proptest::prelude::*;
 const NX: usize = 3;
 const NA: usize = NX + 2;
 
-/// Spectral radius by repeated squaring of the norm (an upper bound is enough here).
-fn spectral_radius(a: &SMatrix<f64, NX, NX>) -> f64 {
-    a.complex_eigenvalues()
-        .iter()
-        .map(|c| c.norm())
-        .fold(0.0, f64::max)
+/// The spectral radius of a square matrix (the library's, from a Schur decomposition).
+fn spectral_radius<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
+    flexlink::control::linear::spectral_radius(&DMatrix::from_column_slice(N, N, a.as_slice()))
 }
 
 /// An incremental augmented model `[[A, 0], [C A, I]]` of a random `A` scaled to the
@@ -27,11 +25,7 @@ fn spectral_radius(a: &SMatrix<f64, NX, NX>) -> f64 {
 fn system(entries: &[f64], radius: f64, plain: bool) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
     if plain {
         let a = SMatrix::<f64, NA, NA>::from_iterator(entries.iter().copied().take(NA * NA));
-        let rho = a
-            .complex_eigenvalues()
-            .iter()
-            .map(|c| c.norm())
-            .fold(0.0, f64::max);
+        let rho = spectral_radius(&a);
         let b = SVector::<f64, NA>::from_iterator(entries.iter().rev().copied().take(NA));
         return (a * (radius / rho.max(1e-9)), b);
     }
@@ -41,23 +35,22 @@ fn system(entries: &[f64], radius: f64, plain: bool) -> (SMatrix<f64, NA, NA>, S
     augment::<NX, NA>(&a, &b)
 }
 
-/// The incremental model `[[A, 0], [C A, I]]`, `[B; C B]` of `(A, B)` with outputs the
-/// first two states (`C = [I 0]`).
+/// The AMPC's incremental model `[[A, 0], [C A, I]]`, `[B; C B]` of `(A, B)` with
+/// outputs the first two states (`C = [I 0]`).
 fn augment<const NX: usize, const NA: usize>(
     a: &SMatrix<f64, NX, NX>,
     b: &SVector<f64, NX>,
 ) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
-    let mut aa = SMatrix::<f64, NA, NA>::identity();
-    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(a);
-    let mut ba = SVector::<f64, NA>::zeros();
-    ba.fixed_rows_mut::<NX>(0).copy_from(b);
-    for o in 0..2 {
-        for j in 0..NX {
-            aa[(NX + o, j)] = a[(o, j)];
-        }
-        ba[NX + o] = b[o];
-    }
-    (aa, ba)
+    let c = SMatrix::<f64, 2, NX>::from_fn(|o, j| (o == j) as u8 as f64);
+    incremental_model::<NX, NA>(a, b, &c)
+}
+
+/// The output weight `W = diag(0, .., 0, q_0, q_1)` of the augmented model.
+fn output_weight<const NX: usize, const NA: usize>(q: &[f64]) -> SMatrix<f64, NA, NA> {
+    let mut w = SMatrix::<f64, NA, NA>::zeros();
+    w[(NX, NX)] = q[0];
+    w[(NX + 1, NX + 1)] = q[1];
+    w
 }
 
 /// The dense oracle's Hessian (row-major) and gradient for outputs `y = xa[NX..]`.
@@ -115,9 +108,7 @@ proptest! {
         };
         let np = (nc + extra).min(500);
         let xa = SVector::<f64, NA>::from_column_slice(&xa);
-        let mut w = SMatrix::<f64, NA, NA>::zeros();
-        w[(NX, NX)] = q[0];
-        w[(NX + 1, NX + 1)] = q[1];
+        let w = output_weight::<NX, NA>(&q);
         let rs = vec![r; nc];
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble(&a, &b, &w, &rs, &xa, np);
@@ -148,9 +139,7 @@ proptest! {
         let (a, b) = system(&entries, if marginal { 1.0 } else { 0.97 }, false);
         let np = nc + extra;
         let xa = SVector::<f64, NA>::from_column_slice(&xa);
-        let mut w = SMatrix::<f64, NA, NA>::zeros();
-        w[(NX, NX)] = q[0];
-        w[(NX + 1, NX + 1)] = q[1];
+        let w = output_weight::<NX, NA>(&q);
         let rs = vec![r; nc];
         let mut fast = FastHorizon::<NA>::new(nc);
         fast.assemble_incremental::<NX>(&a, &b, &w, &rs, &xa, np);
@@ -178,18 +167,11 @@ fn incremental_vs_dense<const NX: usize, const NA: usize>(
 ) -> (f64, f64) {
     let at = |k: usize| seed[k % seed.len()] * (1.0 + (k / seed.len()) as f64 * 0.37).sin();
     let a = SMatrix::<f64, NX, NX>::from_fn(|i, j| at(i * NX + j));
-    let rho = DMatrix::from_column_slice(NX, NX, a.as_slice())
-        .complex_eigenvalues()
-        .iter()
-        .map(|c| c.norm())
-        .fold(0.0, f64::max);
-    let a = a * (radius / rho.max(1e-9));
+    let a = a * (radius / spectral_radius(&a).max(1e-9));
     let b = SVector::<f64, NX>::from_fn(|i, _| at(7 * i + 3));
     let (aa, ba) = augment::<NX, NA>(&a, &b);
     let xa = SVector::<f64, NA>::from_fn(|i, _| at(5 * i + 1));
-    let mut w = SMatrix::<f64, NA, NA>::zeros();
-    w[(NX, NX)] = q[0];
-    w[(NX + 1, NX + 1)] = q[1];
+    let w = output_weight::<NX, NA>(q);
     let rs = vec![r; nc];
     let mut fast = FastHorizon::<NA>::new(nc);
     fast.assemble_incremental::<NX>(&aa, &ba, &w, &rs, &xa, np);

@@ -21,16 +21,14 @@ pub fn compare_csv(
     only: bool,
 ) -> PyResult<String> {
     let entries = |given: &[Bound<'_, PyAny>], builtin: Vec<Entry>| -> PyResult<Vec<Entry>> {
-        let mut all = if only && !given.is_empty() {
-            Vec::new()
-        } else {
-            builtin
-        };
-        for value in given {
-            let (name, text) = toml_source(value, "compare")?;
-            all.push(Entry::parse(&name, &text).map_err(invalid)?);
-        }
-        Ok(all)
+        let given = given
+            .iter()
+            .map(|value| {
+                let (name, text) = toml_source(value, "compare")?;
+                Entry::parse(&name, &text).map_err(invalid)
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(flexlink::compare::axis(builtin, given, only))
     };
     let (builtin_controllers, builtin_conditions) = flexlink::compare::defaults();
     let controllers = entries(&controllers, builtin_controllers)?;

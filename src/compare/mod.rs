@@ -305,3 +305,15 @@ pub fn defaults() -> (Vec<Entry>, Vec<Entry>) {
     };
     (parse(&CONTROLLERS), parse(&CONDITIONS))
 }
+
+/// One axis of the matrix: the built-in entries (unless `only` and some are `given`),
+/// then the given ones, in order. What `--only` means for the CLI and Python alike.
+pub fn axis(builtin: Vec<Entry>, given: Vec<Entry>, only: bool) -> Vec<Entry> {
+    let mut entries = if only && !given.is_empty() {
+        Vec::new()
+    } else {
+        builtin
+    };
+    entries.extend(given);
+    entries
+}

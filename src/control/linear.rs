@@ -100,11 +100,22 @@ pub fn continuous_modes(m: &DMatrix<f64>) -> Result<Vec<Mode>, ControlError> {
 
 /// The modes of a sampled loop `x+ = m x`, each pole `z` mapped to `s = ln(z) / T`.
 pub fn sampled_modes(m: &DMatrix<f64>, sample_time_s: f64) -> Result<Vec<Mode>, ControlError> {
-    Ok(eigenvalues(m)?
+    sampled_radius_and_modes(m, sample_time_s).map(|(_, modes)| modes)
+}
+
+/// [`spectral_radius`] and [`sampled_modes`] of `m` from one eigenvalue computation.
+pub fn sampled_radius_and_modes(
+    m: &DMatrix<f64>,
+    sample_time_s: f64,
+) -> Result<(f64, Vec<Mode>), ControlError> {
+    let poles = eigenvalues(m)?;
+    let radius = poles.iter().fold(0.0f64, |r, z| r.max(z.norm()));
+    let modes = poles
         .into_iter()
         .filter(|z| z.im >= 0.0 && z.norm() > 0.0)
         .map(|z| Mode::of(z.ln() / sample_time_s))
-        .collect())
+        .collect();
+    Ok((radius, modes))
 }
 
 /// The model's first flexible mode: its slowest oscillatory open-loop pole pair (the

@@ -107,18 +107,27 @@ impl LqrConfig {
 impl Lqr {
     /// Solve the design for `model` (the controller's nominal model).
     pub fn new(model: &FlexibleLink, cfg: &LqrConfig) -> Result<Self, ControlError> {
-        let LqrDesign { a, b, q } = cfg.design(model)?;
-        let p = solve_dare(&a, &b, &q, cfg.r_weight, "q_weights")?;
-        let k = lqr_gain(&a, &b, cfg.r_weight, &p);
+        Self::designed(model, cfg).map(|(lqr, _)| lqr)
+    }
+
+    /// [`Lqr::new`] and the design it solved (for analysing the loop it closes).
+    pub fn designed(
+        model: &FlexibleLink,
+        cfg: &LqrConfig,
+    ) -> Result<(Self, LqrDesign), ControlError> {
+        let design = cfg.design(model)?;
+        let p = solve_dare(&design.a, &design.b, &design.q, cfg.r_weight, "q_weights")?;
+        let k = lqr_gain(&design.a, &design.b, cfg.r_weight, &p);
         let mut gain = [0.0; MAX_STATES + 1];
         gain[..k.len()].copy_from_slice(k.as_slice());
-        Ok(Lqr {
+        let lqr = Lqr {
             gain,
             n: model.n_states(),
             integral: cfg.integral_weight.map(|_| 0.0),
             theta_ref: cfg.theta_ref,
             sample_time_s: cfg.sample_time_s,
-        })
+        };
+        Ok((lqr, design))
     }
 
     /// The gain `K` (and `k_z` last, with integral action).

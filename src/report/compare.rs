@@ -166,11 +166,15 @@ pub fn json_rows(c: &Comparison) -> serde_json::Value {
 
 /// The same rows as CSV (metrics as in `compare.json`; empty where undefined).
 pub fn csv(c: &Comparison) -> Result<Vec<u8>, ReportError> {
+    csv_of(&json_rows(c))
+}
+
+/// [`csv`] of rows already made by [`json_rows`].
+fn csv_of(rows: &serde_json::Value) -> Result<Vec<u8>, ReportError> {
     let encode = |e: csv::Error| ReportError::Encode {
         path: "compare.csv".to_string(),
         reason: e.to_string(),
     };
-    let rows = json_rows(c);
     let empty = Vec::new();
     let rows = rows.as_array().unwrap_or(&empty);
     // Every key that any row has, in the order of the first full row.
@@ -252,41 +256,27 @@ pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
             .enumerate()
             .map(|(i, (r, y))| line(&r.label, &r.t, y, plot::curve_color(i), false))
             .collect();
-        plot::save(
-            out,
-            &format!("{stem}_theta"),
-            &Figure {
-                title: format!("{condition}: hub angle"),
-                y_label: "θ (rad)".into(),
-                y_log10: false,
-                series: theta,
-            },
-        )?;
-        plot::save(
-            out,
-            &format!("{stem}_tip"),
-            &Figure {
-                title: format!("{condition}: tip deflection"),
-                y_label: "w(L) (mm)".into(),
-                y_log10: false,
-                series: tip,
-            },
-        )?;
         let torque: Vec<_> = rows
             .iter()
             .enumerate()
             .map(|(i, r)| line(&r.label, &r.t, &r.u, plot::curve_color(i), false))
             .collect();
-        plot::save(
-            out,
-            &format!("{stem}_torque"),
-            &Figure {
-                title: format!("{condition}: applied torque"),
-                y_label: "u (N m)".into(),
-                y_log10: false,
-                series: torque,
-            },
-        )?;
+        for (suffix, what, y_label, series) in [
+            ("theta", "hub angle", "θ (rad)", theta),
+            ("tip", "tip deflection", "w(L) (mm)", tip),
+            ("torque", "applied torque", "u (N m)", torque),
+        ] {
+            plot::save(
+                out,
+                &format!("{stem}_{suffix}"),
+                &Figure {
+                    title: format!("{condition}: {what}"),
+                    y_label: y_label.into(),
+                    y_log10: false,
+                    series,
+                },
+            )?;
+        }
     }
     Ok(())
 }
@@ -308,8 +298,9 @@ pub fn write(out: &OutputDir, c: &Comparison, plots: bool) -> Result<String, Rep
         "compare.md",
         format!("# flexlink compare\n\n{md}").as_bytes(),
     )?;
-    out.write_json("compare.json", &json_rows(c))?;
-    out.write("compare.csv", &csv(c)?)?;
+    let rows = json_rows(c);
+    out.write_json("compare.json", &rows)?;
+    out.write("compare.csv", &csv_of(&rows)?)?;
     if plots {
         figures(out, c)?;
     }

@@ -119,7 +119,7 @@ impl ControllerSpec {
         model: &FlexibleLink,
         ampc: &AmpcConfig,
     ) -> Result<ControllerChoice, ScenarioError> {
-        let kind = self.kind.as_deref().unwrap_or("ampc");
+        let kind = self.kind_name();
         let applies: &[&str] = match kind {
             "ampc" => &["shaper"],
             "lqr" => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
@@ -353,8 +353,7 @@ fn closed_loop_at_rest(
             close_loop(&law.a, &law.b, &law.gain)
         }
         ControllerKind::Lqr(cfg) => {
-            let design = cfg.design(model).map_err(controller)?;
-            let lqr = Lqr::new(model, cfg).map_err(controller)?;
+            let (lqr, design) = Lqr::designed(model, cfg).map_err(controller)?;
             close_loop(
                 &design.a,
                 &design.b,
