@@ -113,7 +113,7 @@ fn instantiate(
         ));
     }
     // As the CLI and Python: a malformed FLEXLINK_KERNEL is an error, not ignored.
-    if let Err(e) = flexlink::control::kernel::Kernel::activate_from_env() {
+    if let Err(e) = flexlink::numerics::kernel::Kernel::activate_from_env() {
         return Err((log, e.to_string()));
     }
     let Some(dir) = text(resources).and_then(resource_path) else {

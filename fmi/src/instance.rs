@@ -4,7 +4,7 @@
 use flexlink::control::{Command, Controller};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
 use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
-use flexlink::sim::integrator::Rk4;
+use flexlink::numerics::Rk4;
 
 use crate::ffi::Log;
 use crate::variables::{Causality, Coefficient, CommandPart, Role, Unit, Variable, variables};

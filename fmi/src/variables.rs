@@ -2,7 +2,7 @@
 //! model description and the runtime read, so that value references cannot drift apart.
 
 use flexlink::control::IsmLaw;
-use flexlink::report::state_columns;
+use flexlink::sim::state_columns;
 use flexlink::scenario::{ControllerKind, Scenario};
 
 /// Which unit.

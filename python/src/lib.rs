@@ -11,7 +11,7 @@ mod result;
 mod scenario;
 mod study;
 
-use flexlink::control::kernel::Kernel;
+use flexlink::numerics::kernel::Kernel;
 use pyo3::prelude::*;
 
 /// The compiled copy of the numerical kernels in use: `"avx2+fma"` or `"portable"`

@@ -1,7 +1,7 @@
 //! `flexlink.RunResult`: a finished run as numpy arrays and the `metrics.json` dict.
 
-use flexlink::report::run::RunOutcome;
-use flexlink::report::state_columns;
+use flexlink::studies::run::RunOutcome;
+use flexlink::sim::state_columns;
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 use numpy::{PyArray1, PyArray2};

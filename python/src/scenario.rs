@@ -99,7 +99,7 @@ impl PyScenario {
     fn run(&self, py: Python<'_>, compare_nominal: bool) -> PyResult<PyRunResult> {
         let scenario = &self.inner;
         let outcome = py
-            .detach(|| flexlink::report::run::run_scenario(scenario, compare_nominal, &mut |_| {}));
+            .detach(|| flexlink::studies::run::run_scenario(scenario, compare_nominal, &mut |_| {}));
         match outcome {
             Ok(o) => PyRunResult::new(&self.inner, o),
             Err(e) => Err(run_failed(py, &e)),

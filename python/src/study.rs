@@ -2,8 +2,8 @@
 //! shards run anywhere (a Dask worker) concatenate into the local table; the baseline
 //! comparison as the rows of `compare.csv`.
 
-use flexlink::compare::Entry;
-use flexlink::sweep::{RandomAxis, monte_carlo_shard};
+use flexlink::studies::compare::Entry;
+use flexlink::studies::sweep::{RandomAxis, monte_carlo_shard};
 use pyo3::prelude::*;
 
 use crate::errors::invalid;
@@ -28,17 +28,17 @@ pub fn compare_csv(
                 Entry::parse(&name, &text).map_err(invalid)
             })
             .collect::<PyResult<Vec<_>>>()?;
-        Ok(flexlink::compare::axis(builtin, given, only))
+        Ok(flexlink::studies::compare::axis(builtin, given, only))
     };
-    let (builtin_controllers, builtin_conditions) = flexlink::compare::defaults();
+    let (builtin_controllers, builtin_conditions) = flexlink::studies::compare::defaults();
     let controllers = entries(&controllers, builtin_controllers)?;
     let conditions = entries(&conditions, builtin_conditions)?;
     let comparison = py
         .detach(|| {
-            flexlink::compare::run(flexlink::compare::BASE, &controllers, &conditions, &|| {})
+            flexlink::studies::compare::run(flexlink::studies::compare::BASE, &controllers, &conditions, &|| {})
         })
         .map_err(invalid)?;
-    let bytes = flexlink::report::compare::csv(&comparison).map_err(invalid)?;
+    let bytes = flexlink::studies::compare::csv(&comparison).map_err(invalid)?;
     String::from_utf8(bytes).map_err(invalid)
 }
 
@@ -68,6 +68,6 @@ pub fn montecarlo_csv(
     let points = py
         .detach(|| monte_carlo_shard(&scenarios, &axes, samples, seed, start..stop, &|| {}))
         .map_err(invalid)?;
-    let bytes = flexlink::sweep::csv(&points).map_err(invalid)?;
+    let bytes = flexlink::studies::sweep::csv(&points).map_err(invalid)?;
     String::from_utf8(bytes).map_err(invalid)
 }

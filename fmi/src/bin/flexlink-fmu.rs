@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use flexlink::report::OutputDir;
+use flexlink::output::OutputDir;
 use flexlink::scenario::{PAPER_SCENARIOS, Scenario, read_scenario_text};
 use flexlink_fmi::package::{fmu, library_extension};
 use flexlink_fmi::variables::Unit;
@@ -23,7 +23,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {}", flexlink::report::printable(&e));
+            eprintln!("error: {}", flexlink::output::printable(&e));
             ExitCode::from(2)
         }
     }

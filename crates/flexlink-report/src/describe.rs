@@ -1,0 +1,163 @@
+//! The resolved scenario as text: what `flexlink check` prints and the HTML report shows.
+
+use std::fmt::Write;
+
+use flexlink::control::{HorizonMethod, IsmLaw, SuperTwistingForm};
+use flexlink::numerics::Discretization;
+use flexlink::scenario::{ControllerKind, Scenario};
+use flexlink::sim::Disturbance;
+
+fn law(l: &IsmLaw) -> String {
+    match l {
+        IsmLaw::SuperTwisting {
+            form,
+            alpha,
+            lambda,
+        } => format!(
+            "super-twisting {}, alpha = {alpha:?}, lambda = {lambda:?}",
+            match form {
+                SuperTwistingForm::Eq34 => "Eq. (34)",
+                SuperTwistingForm::Eq35 => "Eq. (35)",
+            }
+        ),
+        IsmLaw::Sign { v_m, k } => format!("sign law, v_m = {v_m:?}, k = {k:?}"),
+    }
+}
+
+fn disturbance(d: &Disturbance) -> String {
+    match d {
+        Disturbance::Sine {
+            amplitude_nm,
+            frequency_hz,
+            phase_rad,
+        } => format!("sine {amplitude_nm:?} N m at {frequency_hz:?} Hz, phase {phase_rad:?} rad"),
+        Disturbance::Step { time_s, size_nm } => {
+            format!("step of {size_nm:?} N m at t = {time_s:?} s")
+        }
+        Disturbance::Noise {
+            std_nm,
+            bandwidth_hz,
+            seed,
+        } => format!("noise, std {std_nm:?} N m, bandwidth {bandwidth_hz:?} Hz, seed {seed}"),
+    }
+}
+
+/// The scenario as resolved (every default filled in), one item per line.
+pub fn resolved(scenario: &Scenario) -> String {
+    let mut out = String::new();
+    macro_rules! line {
+        ($($arg:tt)*) => {{
+            let _ = writeln!(out, $($arg)*);
+        }};
+    }
+    let s = &scenario.settings;
+    line!(
+        "  simulation: {} s in steps of {} s ({} steps), divergence bound {}",
+        s.duration_s,
+        s.step_s,
+        s.n_steps(),
+        s.divergence_bound
+    );
+    line!("  plant: {}", scenario.plant.describe());
+    if scenario.model == scenario.plant {
+        line!("  model: identical to the plant");
+    } else {
+        line!("  model: {}", scenario.model.describe());
+    }
+    let a = &scenario.ampc;
+    let choice = &scenario.controller_choice;
+    match &choice.kind {
+        ControllerKind::Ampc => {}
+        ControllerKind::Lqr(c) => line!(
+            "  controller: lqr, Q = {:?}, R = {:?}, {}, reference theta = {} rad",
+            c.q_weights,
+            c.r_weight,
+            match c.integral_weight {
+                Some(w) => format!("integral action (weight {w:?})"),
+                None => "no integral action".to_string(),
+            },
+            a.reference[0]
+        ),
+        ControllerKind::Pd(c) | ControllerKind::ShapedPd(c) => line!(
+            "  controller: {}, kp = {:?} N m/rad, kd = {:?} N m s/rad, k_strain = {:?} N m/m, reference theta = {} rad",
+            choice.name(),
+            c.kp,
+            c.kd,
+            c.k_strain,
+            a.reference[0]
+        ),
+    }
+    for rule in &choice.tuning {
+        line!("    tuned: {rule}");
+    }
+    if choice.shaper.is_some() && choice.tuning.iter().all(|r| !r.starts_with("shaper")) {
+        line!("    shaper on the reference");
+    }
+    if let Some(l) = scenario.torque_limit_nm {
+        line!("  actuator: torque limited to ±{l} N m");
+    }
+    if matches!(choice.kind, ControllerKind::Ampc) {
+        line!(
+            "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
+         reference theta = {} rad, q = {}",
+            a.np,
+            a.nc,
+            a.q_weights,
+            a.r_weights,
+            match a.discretization {
+                Discretization::Zoh => "zero-order-hold",
+                Discretization::Euler => "forward-Euler",
+            },
+            match a.horizon {
+                HorizonMethod::Fast => "fast (doubling)",
+                HorizonMethod::Dense => "dense",
+            },
+            a.reference[0],
+            a.reference[1]
+        );
+        line!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1]);
+        if !a.constraints.is_empty() {
+            line!("  input limits: {}", a.constraints.describe());
+        }
+        for (i, c) in a.output_constraints.iter().enumerate() {
+            let instants = c.resolve_instants(a.np);
+            let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
+            let more = if instants.len() > 4 { ", ..." } else { "" };
+            let kind = if c.soft {
+                format!(
+                    "soft, penalty {:e}",
+                    c.penalty.unwrap_or(a.default_slack_penalty())
+                )
+            } else {
+                "hard".to_string()
+            };
+            line!(
+                "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
+                c.describe(),
+                instants.len(),
+                shown.join(", "),
+                instants.last().copied().unwrap_or(0),
+            );
+        }
+    }
+    match &scenario.ism {
+        Some(ism) => line!("  sliding-mode layer: {}, F = {:?}", law(&ism.law), ism.f),
+        None => line!("  sliding-mode layer: none"),
+    }
+    if let Some(e) = &scenario.estimator {
+        line!(
+            "  estimator: EKF, encoder noise {} rad, tip sensor noise {} m, torque process noise {} N m, seed {}",
+            e.theta_noise_rad,
+            e.tip_noise_m,
+            e.torque_noise_nm,
+            e.seed
+        );
+    }
+    if scenario.disturbances.is_empty() {
+        line!("  disturbances: none");
+    }
+    for d in &scenario.disturbances {
+        line!("  disturbance: {}", disturbance(d));
+    }
+    out
+}

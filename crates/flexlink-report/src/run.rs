@@ -1,0 +1,150 @@
+//! The figures of a single `flexlink run` (its `metrics.json` is the core's `RunReport`).
+
+use flexlink::metrics::constrained_output;
+use flexlink::scenario::Scenario;
+use flexlink::sim::Trajectory;
+
+use crate::plot::{self, Figure, line};
+use crate::{OutputDir, ReportError};
+
+/// Figures of a single run: theta, q, torques and (with a sliding-mode layer) `s`.
+pub fn run_figures(
+    out: &OutputDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+    nominal: Option<&Trajectory>,
+) -> Result<(), ReportError> {
+    let t = &traj.t;
+    let theta = traj.theta();
+    let reference = vec![scenario.ampc.reference[0]; traj.len()];
+    let (theta_nom, q_nom) = nominal.map_or((Vec::new(), Vec::new()), |n| (n.theta(), n.q()));
+    let mut theta_series = vec![line("θ", t, &theta, 0, false)];
+    // Every mode of the plant, then the nominal twin's and the estimate's first mode.
+    let subscripts = ["₁", "₂", "₃", "₄", "₅"];
+    let modes: Vec<Vec<f64>> = (0..scenario.plant.n_modes())
+        .map(|i| traj.component(1 + i).collect())
+        .collect();
+    let mut q_series: Vec<_> = modes
+        .iter()
+        .enumerate()
+        .map(|(i, q)| line(&format!("q{}", subscripts[i % 5]), t, q, i, false))
+        .collect();
+    if nominal.is_some() {
+        theta_series.push(line("θ, nominal run", t, &theta_nom, 1, true));
+        q_series.push(line("q₁, nominal run", t, &q_nom, 1, true));
+    }
+    let q_hat = traj.estimate_component(1);
+    if !q_hat.is_empty() {
+        q_series.push(line("q̂₁, EKF estimate", t, &q_hat, 2, false));
+    }
+    theta_series.push(line("θ_ref", t, &reference, 4, true));
+    plot::save(
+        out,
+        "theta",
+        &Figure {
+            title: format!("{}: angular position", scenario.name),
+            y_label: "θ (rad)".to_string(),
+            y_log10: false,
+            series: theta_series,
+        },
+    )?;
+    plot::save(
+        out,
+        "q",
+        &Figure {
+            title: format!("{}: modal coordinates", scenario.name),
+            y_label: "q (modal coordinates)".to_string(),
+            y_log10: false,
+            series: q_series,
+        },
+    )?;
+    plot::save(
+        out,
+        "tip_deflection",
+        &Figure {
+            title: format!("{}: tip deflection w(L) = Σ φᵢ(L) qᵢ", scenario.name),
+            y_label: "w(L) (m)".to_string(),
+            y_log10: false,
+            series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
+        },
+    )?;
+    let mut torque = vec![line("τ_nom = u_nom", t, &traj.u_nom, 0, false)];
+    if scenario.ism.is_some() {
+        torque.push(line("u_ism", t, &traj.u_ism, 1, false));
+        torque.push(line("u = u_nom + u_ism", t, &traj.u, 2, false));
+    }
+    if !scenario.disturbances.is_empty() {
+        torque.push(line("disturbance v", t, &traj.disturbance, 3, true));
+    }
+    let limits = &scenario.ampc.constraints;
+    let limit_lines: Vec<(String, Vec<f64>)> =
+        [("u_min", limits.u_min_nm), ("u_max", limits.u_max_nm)]
+            .into_iter()
+            .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v} N m"), vec![v; traj.len()])))
+            .collect();
+    for (label, v) in &limit_lines {
+        torque.push(line(label, t, v, 4, true));
+    }
+    plot::save(
+        out,
+        "torque",
+        &Figure {
+            title: format!("{}: torques", scenario.name),
+            y_label: "τ (N m)".to_string(),
+            y_log10: false,
+            series: torque,
+        },
+    )?;
+    constraint_figures(out, scenario, traj)?;
+    if scenario.ism.is_some() {
+        plot::save(
+            out,
+            "sliding_variable",
+            &Figure {
+                title: format!("{}: integral sliding variable", scenario.name),
+                y_label: "s (integral sliding variable)".to_string(),
+                y_log10: false,
+                series: vec![line("s", t, &traj.s, 0, false)],
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// Per `[[ampc.constraint]]` `i`: `constraint_<i>_<output>`, the plant's output with the
+/// bounds drawn.
+fn constraint_figures(
+    out: &OutputDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    for (i, c) in scenario.ampc.output_constraints.iter().enumerate() {
+        let Some(z) = constrained_output(traj, &scenario.plant, c) else {
+            continue;
+        };
+        let bounds: Vec<(String, Vec<f64>)> = [("min", c.min), ("max", c.max)]
+            .into_iter()
+            .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v}"), vec![v; traj.len()])))
+            .collect();
+        let mut series = vec![line(&c.output.to_string(), &traj.t, &z, 0, false)];
+        for (label, v) in &bounds {
+            series.push(line(label, &traj.t, v, 1, true));
+        }
+        let kind = if c.soft { "soft" } else { "hard" };
+        plot::save(
+            out,
+            &format!("constraint_{i}_{}", c.output),
+            &Figure {
+                title: format!(
+                    "{}: ampc.constraint[{i}], {} ({kind})",
+                    scenario.name,
+                    c.describe()
+                ),
+                y_label: format!("{} ({})", c.output, c.output.unit()),
+                y_log10: false,
+                series,
+            },
+        )?;
+    }
+    Ok(())
+}

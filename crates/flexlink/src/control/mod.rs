@@ -1,0 +1,157 @@
+//! Controllers: the adaptive MPC (nominal control) and the sliding-mode layer on top.
+
+/// The controllers' numerical cores are const-generic in the state dimension; each
+/// module keeps them in an `enum Dim { M1(..), .., M5(..) }`, one variant per mode count.
+/// `with_core!(dim, c => body)` runs `body` on whichever core it holds.
+macro_rules! with_core {
+    ($dim:expr, $core:ident => $body:expr) => {
+        match $dim {
+            Dim::M1($core) => $body,
+            Dim::M2($core) => $body,
+            Dim::M3($core) => $body,
+            Dim::M4($core) => $body,
+            Dim::M5($core) => $body,
+        }
+    };
+}
+
+/// `new_core!(n_modes, args..)`: the `Dim` variant for `n_modes`, built by the fallible
+/// `Core::new(args..)` whose dimensions the variant fixes.
+macro_rules! new_core {
+    ($n:expr, $($arg:expr),*) => {
+        match $n {
+            1 => Dim::M1(Core::new($($arg),*)?),
+            2 => Dim::M2(Core::new($($arg),*)?),
+            3 => Dim::M3(Core::new($($arg),*)?),
+            4 => Dim::M4(Core::new($($arg),*)?),
+            5 => Dim::M5(Core::new($($arg),*)?),
+            n => {
+                return Err($crate::control::config_error(
+                    "modes",
+                    format!("unsupported mode count {n}"),
+                ))
+            }
+        }
+    };
+}
+
+mod baselines;
+mod layers;
+pub mod linear;
+mod mpc;
+mod output;
+
+use thiserror::Error;
+
+use crate::model::ModelError;
+use crate::numerics::{DiscretizeError, QpError};
+
+pub use baselines::*;
+pub use layers::*;
+pub use mpc::*;
+pub use output::Output;
+
+/// What a controller applies at one sample, and what it wants logged.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Nominal (AMPC) torque (N m).
+    pub u_nom: f64,
+    /// Sliding-mode correction (N m); 0 without a sliding-mode layer.
+    pub u_ism: f64,
+    /// Integral sliding variable `s`; 0 without a sliding-mode layer.
+    pub s: f64,
+    /// Largest slack of the soft output constraints at this sample (0 without).
+    pub slack: f64,
+    /// Whether a constraint of the MPC move was binding at this sample.
+    pub constraint_active: bool,
+}
+
+impl Command {
+    /// The torque applied to the plant, `u_nom + u_ism` (N m).
+    pub fn torque(&self) -> f64 {
+        self.u_nom + self.u_ism
+    }
+}
+
+/// A sampled state-feedback controller: measured state in, torque out.
+pub trait Controller {
+    /// The command for the state `x` measured at time `t_s`. Called once per sample.
+    fn control(&mut self, t_s: f64, x: &[f64]) -> Result<Command, ControlError>;
+
+    /// The state estimate the controller acted on, if it estimates (for logging).
+    fn estimate(&self) -> Option<&[f64]> {
+        None
+    }
+}
+
+/// A boxed controller stack is a controller, so that layers can wrap trait objects.
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn control(&mut self, t_s: f64, x: &[f64]) -> Result<Command, ControlError> {
+        (**self).control(t_s, x)
+    }
+
+    fn estimate(&self) -> Option<&[f64]> {
+        (**self).estimate()
+    }
+}
+
+/// Errors of controller construction and of a control step.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ControlError {
+    #[error("invalid controller setting `{field}`: {reason}")]
+    InvalidConfig { field: String, reason: String },
+    #[error("controller model: {0}")]
+    Model(#[from] ModelError),
+    #[error(
+        "MPC Hessian is not positive definite (pivot {pivot:e} at row {row}); \
+         the horizon problem is too ill-conditioned: increase `r_weight` or shorten `np`"
+    )]
+    Hessian { row: usize, pivot: f64 },
+    #[error("controller model at the measured state: {0}")]
+    Discretize(#[from] DiscretizeError),
+    #[error(
+        "the MPC problem is not finite ({what}): the measured state or the controller's \
+         model went non-finite"
+    )]
+    NonFinite { what: &'static str },
+    #[error(
+        "hard constraints cannot all be met: {constraint} conflicts with {conflicting} \
+         (make the output constraint `soft = true`, or loosen it)"
+    )]
+    Infeasible {
+        constraint: String,
+        conflicting: String,
+    },
+    #[error("constrained MPC move: the QP solver stopped with status {status}")]
+    Qp {
+        /// What the solver reported.
+        status: QpError,
+    },
+    #[error("state estimator: {reason}")]
+    Estimator { reason: &'static str },
+    #[error(
+        "F g(x) = {value:e} is too close to zero: the sliding surface `ism.f` does not see \
+         the input at this state"
+    )]
+    SingularInputGain { value: f64 },
+}
+
+pub(crate) fn config_error(field: impl Into<String>, reason: impl Into<String>) -> ControlError {
+    ControlError::InvalidConfig {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+impl From<mpc::HorizonError> for ControlError {
+    fn from(e: mpc::HorizonError) -> Self {
+        match e {
+            mpc::HorizonError::NotPositiveDefinite { row, pivot } => {
+                ControlError::Hessian { row, pivot }
+            }
+            mpc::HorizonError::NonFinite => ControlError::NonFinite {
+                what: "Hessian or gradient",
+            },
+        }
+    }
+}

@@ -1,0 +1,506 @@
+//! Adaptive MPC with in-loop linearization (the paper's Sec. 3).
+//!
+//! At every sample: linearize `f(x) + g(x) u` at the measured state and the previous
+//! nominal control, discretize, form the incremental model
+//! `xa = [x(k) - x(k-1); y(k)]`, `Aa = [[A, 0], [C A, I]]`, `Ba = [B; C B]`,
+//! `y = [theta, q_1]`, and apply the first move of
+//! `dU = (Phi' Qbar Phi + Rbar)^-1 Phi' Qbar (Rs - F xa)` (Eq. 26; Eq. 23's missing
+//! `Qbar` in the Hessian is a typo). The horizon sums never build `Phi` or `F`
+//! (see [`super::horizon`]).
+
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use super::constrained::{ConstrainedMove, InputConstraints};
+use crate::numerics::{Balancing, Discretization, discretize_balanced};
+use super::horizon::{FastHorizon, dense_hessian_gradient};
+use super::output_constraint::{OutputConstraint, validate_all};
+use super::prediction::{OutputPrediction, PredictionSink};
+use crate::control::Output;
+use crate::control::linear::at_rest_balancing;
+use crate::control::{Command, ControlError, Controller, config_error};
+use crate::model::{FlexibleLink, MAX_STATES};
+
+/// Largest accepted prediction horizon: far beyond any use (20 000 samples is 20 s), and
+/// small enough that the horizon sums stay finite for a marginally stable model.
+pub const MAX_NP: usize = 1_000_000;
+/// Largest prediction horizon for the dense baseline, whose memory grows with `Np`.
+pub const MAX_NP_DENSE: usize = 100_000;
+/// Largest control horizon (the move is an `Nc x Nc` problem, solved every sample).
+pub const MAX_NC: usize = 200;
+
+/// Number of predicted outputs (the paper: `theta` and the first modal coordinate).
+pub const N_OUTPUTS: usize = 2;
+
+/// How the horizon sums are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum HorizonMethod {
+    /// Doubling and recurrences, O(log Np) work, O(Nc) memory.
+    #[default]
+    Fast,
+    /// Dense `Phi` and `F`, O(Np) work and memory: the textbook baseline.
+    Dense,
+}
+
+/// AMPC tuning (the paper's Table 2 by default, with `Np = 2000`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AmpcConfig {
+    /// Prediction horizon (samples).
+    pub np: usize,
+    /// Control horizon (samples), `1 <= nc <= np`.
+    pub nc: usize,
+    /// Output error weights `Q = diag(q_theta, q_q1)`.
+    pub q_weights: [f64; N_OUTPUTS],
+    /// Input increment weights: one value for every move, or one per move.
+    pub r_weights: Vec<f64>,
+    pub discretization: Discretization,
+    pub horizon: HorizonMethod,
+    /// Sample time (s).
+    pub sample_time_s: f64,
+    /// The predicted outputs, `[theta, q1]` in the paper.
+    pub outputs: [Output; N_OUTPUTS],
+    /// Setpoints of the outputs, `[theta_ref (rad), q_ref]` in the paper.
+    pub reference: [f64; N_OUTPUTS],
+    /// Limits on `u_nom` and its increments; none by default (the paper's MPC).
+    pub constraints: InputConstraints,
+    /// Bounds on predicted outputs over the horizon; none by default.
+    pub output_constraints: Vec<OutputConstraint>,
+}
+
+impl Default for AmpcConfig {
+    fn default() -> Self {
+        AmpcConfig {
+            np: 2000,
+            nc: 2,
+            q_weights: [10.0, 5000.0],
+            r_weights: vec![10.0],
+            discretization: Discretization::Zoh,
+            horizon: HorizonMethod::Fast,
+            sample_time_s: 0.001,
+            outputs: [Output::Theta, Output::Mode(1)],
+            reference: [std::f64::consts::FRAC_PI_2, 0.0],
+            constraints: InputConstraints::default(),
+            output_constraints: Vec::new(),
+        }
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ControlError> {
+    if !v.is_finite() || v <= 0.0 {
+        return Err(config_error(
+            field,
+            format!("must be a positive finite number, got {v:?}"),
+        ));
+    }
+    Ok(())
+}
+
+impl AmpcConfig {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if self.nc == 0 {
+            return Err(config_error("nc", "control horizon must be at least 1"));
+        }
+        if self.nc > MAX_NC {
+            return Err(config_error(
+                "nc",
+                format!("control horizon {} exceeds the limit {MAX_NC}", self.nc),
+            ));
+        }
+        let np_limit = match self.horizon {
+            HorizonMethod::Fast => MAX_NP,
+            HorizonMethod::Dense => MAX_NP_DENSE,
+        };
+        if self.np > np_limit {
+            return Err(config_error(
+                "np",
+                format!(
+                    "prediction horizon {} exceeds the limit {np_limit} for horizon = {:?}",
+                    self.np, self.horizon
+                ),
+            ));
+        }
+        if self.np < self.nc {
+            return Err(config_error(
+                "np",
+                format!(
+                    "prediction horizon {} must be at least the control horizon nc = {}",
+                    self.np, self.nc
+                ),
+            ));
+        }
+        for (i, q) in self.q_weights.iter().enumerate() {
+            positive(&format!("q_weights[{i}]"), *q)?;
+        }
+        if self.r_weights.len() != 1 && self.r_weights.len() != self.nc {
+            return Err(config_error(
+                "r_weight",
+                format!(
+                    "give one weight or nc = {} weights, got {}",
+                    self.nc,
+                    self.r_weights.len()
+                ),
+            ));
+        }
+        for (i, r) in self.r_weights.iter().enumerate() {
+            positive(&format!("r_weight[{i}]"), *r)?;
+        }
+        positive("step_s", self.sample_time_s)?;
+        self.constraints.validate()?;
+        validate_all(&self.output_constraints, self.np)?;
+        for (i, v) in self.reference.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(config_error(
+                    ["reference.theta_rad", "reference.q"][i],
+                    "must be finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The slack weight of a soft output constraint without a `penalty` of its own.
+    pub fn default_slack_penalty(&self) -> f64 {
+        let largest = self
+            .q_weights
+            .iter()
+            .chain(&self.r_weights)
+            .fold(0.0f64, |m, w| m.max(*w));
+        super::output_constraint::PENALTY_FACTOR * largest
+    }
+
+    /// One weight per move.
+    fn per_move_r(&self) -> Vec<f64> {
+        if self.r_weights.len() == 1 {
+            vec![self.r_weights[0]; self.nc]
+        } else {
+            self.r_weights.clone()
+        }
+    }
+}
+
+/// `xa+ = Aa xa + Ba du`, the current `xa` (output part relative to the setpoint), and
+/// the model they come from: `x+ = Ad x + Bd u` at the measured `x`, `dx` its increment.
+struct Augmented<const NX: usize, const NA: usize> {
+    aa: SMatrix<f64, NA, NA>,
+    ba: SVector<f64, NA>,
+    xa: SVector<f64, NA>,
+    ad: SMatrix<f64, NX, NX>,
+    bd: SVector<f64, NX>,
+    x: SVector<f64, NX>,
+    dx: SVector<f64, NX>,
+}
+
+/// The incremental model of `x+ = ad x + bd u` with outputs `y = c x`:
+/// `Aa = [[Ad, 0], [C Ad, I]]`, `Ba = [Bd; C Bd]` (state `[x(k) - x(k-1); y(k)]`).
+pub fn incremental_model<const NX: usize, const NA: usize>(
+    ad: &SMatrix<f64, NX, NX>,
+    bd: &SVector<f64, NX>,
+    c: &SMatrix<f64, N_OUTPUTS, NX>,
+) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
+    let mut aa = SMatrix::<f64, NA, NA>::zeros();
+    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(ad);
+    let mut ba = SVector::<f64, NA>::zeros();
+    ba.fixed_rows_mut::<NX>(0).copy_from(bd);
+    let (c_ad, c_bd) = (c * ad, c * bd);
+    for o in 0..N_OUTPUTS {
+        for j in 0..NX {
+            aa[(NX + o, j)] = c_ad[(o, j)];
+        }
+        aa[(NX + o, NX + o)] = 1.0;
+        ba[NX + o] = c_bd[o];
+    }
+    (aa, ba)
+}
+
+/// The AMPC for `NX` states and `NA = NX + 2` augmented states.
+#[derive(Debug, Clone)]
+struct Core<const NX: usize, const NA: usize> {
+    model: FlexibleLink,
+    cfg: AmpcConfig,
+    r: Vec<f64>,
+    horizon: FastHorizon<NA>,
+    /// The QP for the move when constraints are configured.
+    constrained: Option<ConstrainedMove>,
+    /// The predicted constrained outputs, with output constraints.
+    prediction: Option<OutputPrediction<NX>>,
+    w: SMatrix<f64, NA, NA>,
+    /// Output rows `y = C x`.
+    c: SMatrix<f64, N_OUTPUTS, NX>,
+    x_prev: Option<SVector<f64, NX>>,
+    u_prev: f64,
+    /// The ZOH's scaling, found once on the model at rest.
+    balancing: Balancing<NX>,
+    jac_a: [f64; MAX_STATES * MAX_STATES],
+    jac_b: [f64; MAX_STATES],
+}
+
+impl<const NX: usize, const NA: usize> Core<NX, NA> {
+    fn new(model: FlexibleLink, cfg: AmpcConfig) -> Result<Self, ControlError> {
+        assert_eq!(model.n_states(), NX);
+        assert_eq!(NA, NX + N_OUTPUTS);
+        // Choose the kernel now (it may read the environment), not in the first step.
+        crate::numerics::kernel::Kernel::active();
+        let mut w = SMatrix::<f64, NA, NA>::zeros();
+        for (o, q) in cfg.q_weights.iter().enumerate() {
+            w[(NX + o, NX + o)] = *q;
+        }
+        let mut c = SMatrix::<f64, N_OUTPUTS, NX>::zeros();
+        let mut row = [0.0; MAX_STATES];
+        for (o, output) in cfg.outputs.iter().enumerate() {
+            output.row(&model, &mut row[..NX], "outputs")?;
+            for j in 0..NX {
+                c[(o, j)] = row[j];
+            }
+        }
+        let outputs = &cfg.output_constraints;
+        let constrained = if cfg.constraints.is_empty() && outputs.is_empty() {
+            None
+        } else {
+            Some(ConstrainedMove::with_outputs(
+                cfg.nc,
+                cfg.constraints,
+                outputs,
+                cfg.np,
+                cfg.default_slack_penalty(),
+            )?)
+        };
+        let prediction = match &constrained {
+            Some(qp) if !outputs.is_empty() => {
+                let last = (0..outputs.len())
+                    .filter_map(|c| qp.instants(c).last().copied())
+                    .max()
+                    .unwrap_or(1);
+                Some(OutputPrediction::new(&model, outputs, cfg.nc, last)?)
+            }
+            _ => None,
+        };
+        let balancing = at_rest_balancing(&model);
+        Ok(Core {
+            balancing,
+            model,
+            r: cfg.per_move_r(),
+            horizon: FastHorizon::new(cfg.nc),
+            constrained,
+            prediction,
+            w,
+            c,
+            x_prev: None,
+            u_prev: 0.0,
+            jac_a: [0.0; MAX_STATES * MAX_STATES],
+            jac_b: [0.0; MAX_STATES],
+            cfg,
+        })
+    }
+
+    /// The augmented incremental model at the measured state `x`, and `xa` with the
+    /// setpoint folded in.
+    fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NX, NA>, ControlError> {
+        self.model
+            .jacobian(x, self.u_prev, &mut self.jac_a, &mut self.jac_b)?;
+        let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
+        let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
+        let (ad, bd) = discretize_balanced(
+            &a,
+            &b,
+            self.cfg.sample_time_s,
+            self.cfg.discretization,
+            &self.balancing,
+        )?;
+        let xk = SVector::<f64, NX>::from_column_slice(x);
+        let dx = self.x_prev.map_or(SVector::zeros(), |prev| xk - prev);
+        let (aa, ba) = incremental_model::<NX, NA>(&ad, &bd, &self.c);
+        let mut xa = SVector::<f64, NA>::zeros();
+        xa.fixed_rows_mut::<NX>(0).copy_from(&dx);
+        let y = self.c * xk;
+        for o in 0..N_OUTPUTS {
+            xa[NX + o] = y[o] - self.cfg.reference[o];
+        }
+        self.x_prev = Some(xk);
+        Ok(Augmented {
+            aa,
+            ba,
+            xa,
+            ad,
+            bd,
+            x: xk,
+            dx,
+        })
+    }
+
+    /// See [`Ampc::linear_feedback`].
+    fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
+        let mut probe = self.clone();
+        probe.x_prev = None;
+        probe.u_prev = 0.0;
+        let Augmented { aa, ba, .. } = probe.augmented(x)?;
+        let mut gain = DVector::zeros(NA);
+        for j in 0..NA {
+            let unit = SVector::<f64, NA>::from_fn(|i, _| (i == j) as u8 as f64);
+            match self.cfg.horizon {
+                HorizonMethod::Fast => probe.horizon.assemble_incremental::<NX>(
+                    &aa,
+                    &ba,
+                    &probe.w,
+                    &probe.r,
+                    &unit,
+                    self.cfg.np,
+                ),
+                HorizonMethod::Dense => {
+                    dense_assemble(&aa, &ba, &self.cfg, &probe.r, &unit, &mut probe.horizon)
+                }
+            }
+            gain[j] = -probe.horizon.first_move()?;
+        }
+        Ok(LinearFeedback {
+            a: DMatrix::from_column_slice(NA, NA, aa.as_slice()),
+            b: DVector::from_column_slice(ba.as_slice()),
+            gain,
+        })
+    }
+
+    fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
+        let Augmented {
+            aa,
+            ba,
+            xa,
+            ad,
+            bd,
+            x,
+            dx,
+        } = self.augmented(x)?;
+        match self.cfg.horizon {
+            HorizonMethod::Fast => self.horizon.assemble_incremental::<NX>(
+                &aa,
+                &ba,
+                &self.w,
+                &self.r,
+                &xa,
+                self.cfg.np,
+            ),
+            HorizonMethod::Dense => {
+                dense_assemble(&aa, &ba, &self.cfg, &self.r, &xa, &mut self.horizon)
+            }
+        }
+        let u = match &mut self.constrained {
+            Some(qp) => {
+                if let Some(prediction) = &mut self.prediction {
+                    prediction.predict(&ad, &bd, &x, &dx, qp);
+                }
+                qp.next_torque(&self.horizon.hessian, &self.horizon.gradient, self.u_prev)?
+            }
+            None => self.u_prev + self.horizon.first_move()?,
+        };
+        if !u.is_finite() {
+            return Err(ControlError::NonFinite { what: "move" });
+        }
+        self.u_prev = u;
+        Ok(u)
+    }
+}
+
+/// The unconstrained AMPC's first move as a linear law (see [`Ampc::linear_feedback`]).
+#[derive(Debug, Clone)]
+pub struct LinearFeedback {
+    /// The incremental model `Aa` (`[x(k) - x(k-1); y(k) - r]`).
+    pub a: DMatrix<f64>,
+    /// Its input vector `Ba` (the move `dU`).
+    pub b: DVector<f64>,
+    /// `dU_0 = -gain' xa`.
+    pub gain: DVector<f64>,
+}
+
+/// The textbook dense construction (allocates; baseline only), into the same buffers
+/// as the fast path.
+fn dense_assemble<const NA: usize>(
+    aa: &SMatrix<f64, NA, NA>,
+    ba: &SVector<f64, NA>,
+    cfg: &AmpcConfig,
+    r: &[f64],
+    xa: &SVector<f64, NA>,
+    out: &mut FastHorizon<NA>,
+) {
+    let nx = NA - N_OUTPUTS;
+    let a = DMatrix::from_column_slice(NA, NA, aa.as_slice());
+    let b = DVector::from_column_slice(ba.as_slice());
+    let c = DMatrix::from_fn(N_OUTPUTS, NA, |o, j| if j == nx + o { 1.0 } else { 0.0 });
+    let x = DVector::from_column_slice(xa.as_slice());
+    let (h, g) = dense_hessian_gradient(&a, &b, &c, &cfg.q_weights, r, &x, cfg.np, cfg.nc);
+    let nc = cfg.nc;
+    for i in 0..nc {
+        for j in 0..nc {
+            out.hessian[i * nc + j] = h[(i, j)];
+        }
+        out.gradient[i] = g[i];
+    }
+}
+
+// Built once per controller; the size difference between variants does not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum Dim {
+    M1(Core<4, 6>),
+    M2(Core<6, 8>),
+    M3(Core<8, 10>),
+    M4(Core<10, 12>),
+    M5(Core<12, 14>),
+}
+
+/// The adaptive MPC controller, for a nominal model of 1 to 5 modes.
+#[derive(Debug, Clone)]
+pub struct Ampc {
+    dim: Dim,
+}
+
+impl Ampc {
+    /// `model` is the controller's nominal model (not the simulated plant).
+    pub fn new(model: FlexibleLink, cfg: AmpcConfig) -> Result<Self, ControlError> {
+        cfg.validate()?;
+        let dim = new_core!(model.n_modes(), model, cfg);
+        Ok(Ampc { dim })
+    }
+
+    pub fn config(&self) -> &AmpcConfig {
+        with_core!(&self.dim, c => &c.cfg)
+    }
+
+    pub fn model(&self) -> &FlexibleLink {
+        with_core!(&self.dim, c => &c.model)
+    }
+
+    /// One AMPC step: the nominal torque for the measured state `x`.
+    pub fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
+        with_core!(&mut self.dim, c => c.step(x))
+    }
+
+    /// Move the hub-angle setpoint (the first output's, for a shaped reference).
+    pub fn set_theta_reference(&mut self, theta_ref: f64) {
+        with_core!(&mut self.dim, c => c.cfg.reference[0] = theta_ref)
+    }
+
+    /// The unconstrained AMPC as a linear law at the measured state `x`, starting from
+    /// rest (no previous sample, no previous torque): its first move is
+    /// `dU_0 = -gain' xa` on the incremental model `xa+ = a xa + b dU` it builds there.
+    /// For analysis and tuning rules; allocates, leaves the controller untouched.
+    pub fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
+        with_core!(&self.dim, c => c.linear_feedback(x))
+    }
+
+    /// The constrained move of the last step, if constraints are configured.
+    pub fn constrained_move(&self) -> Option<&ConstrainedMove> {
+        with_core!(&self.dim, c => c.constrained.as_ref())
+    }
+}
+
+impl Controller for Ampc {
+    fn control(&mut self, _t_s: f64, x: &[f64]) -> Result<Command, ControlError> {
+        let u_nom = self.step(x)?;
+        let qp = self.constrained_move();
+        Ok(Command {
+            u_nom,
+            slack: qp.map_or(0.0, ConstrainedMove::largest_slack),
+            constraint_active: qp.is_some_and(ConstrainedMove::any_active),
+            ..Command::default()
+        })
+    }
+}

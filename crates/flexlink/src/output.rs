@@ -1,0 +1,459 @@
+//! A run's output directory as one unit: it appears whole or not at all.
+//!
+//! A run writes into a private staging directory, created exclusively with an
+//! unpredictable name beside the target (`.NAME.flexlink-stage-XXXXXX`), and
+//! [`OutputDir::commit`] swaps it in once every file is complete:
+//!
+//! - a target that holds only what an earlier flexlink run wrote (its manifest,
+//!   `.flexlink-manifest`, lists every entry) is exchanged with the staging directory in
+//!   one atomic `renameat2(RENAME_EXCHANGE)` (two renames where the kernel lacks it), and
+//!   the old contents are deleted: files of the old run that the new one does not write
+//!   disappear with it;
+//! - a target that also holds files flexlink did not write is never touched beyond its
+//!   own files: each new file is renamed in atomically, the old run's files that the new
+//!   one does not write are removed, and the manifest is renamed in last.
+//!
+//! A lock file beside the target (`.NAME.flexlink-lock`, held with `flock`, so that a
+//! killed run releases it) refuses a second concurrent run into the same directory. A
+//! run that is killed leaves at most its staging directory, which the next run into the
+//! same target removes: debris never accumulates. No path is followed through a
+//! symbolic link that flexlink did not make: the lock is opened with `O_NOFOLLOW`, and
+//! every other file is created inside the private staging directory.
+
+use std::collections::BTreeSet;
+use std::fs;
+use std::io::Write;
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use thiserror::Error;
+
+/// The manifest of a committed output directory: one file name per line.
+pub const MANIFEST: &str = ".flexlink-manifest";
+const MANIFEST_HEADER: &str = "# files written by one flexlink run";
+
+fn io_error(path: &Path, source: std::io::Error) -> ReportError {
+    ReportError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn busy(target: &Path) -> ReportError {
+    ReportError::Busy {
+        path: target.display().to_string(),
+    }
+}
+
+/// An exclusive lock on one target directory, released when dropped.
+#[derive(Debug)]
+struct TargetLock {
+    path: PathBuf,
+    _file: fs::File,
+}
+
+impl TargetLock {
+    fn acquire(path: PathBuf, target: &Path) -> Result<TargetLock, ReportError> {
+        // A lock file removed and recreated between our open and our lock would leave
+        // two holders: retry until the locked file is the one at the path.
+        for _ in 0..16 {
+            let file = fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .mode(0o600)
+                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+                .open(&path)
+                .map_err(|e| io_error(&path, e))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) => return Err(busy(target)),
+                Err(fs::TryLockError::Error(e)) => return Err(io_error(&path, e)),
+            }
+            let held = file.metadata().map_err(|e| io_error(&path, e))?;
+            match fs::symlink_metadata(&path) {
+                Ok(now) if now.ino() == held.ino() && now.dev() == held.dev() => {
+                    return Ok(TargetLock { path, _file: file });
+                }
+                _ => continue,
+            }
+        }
+        Err(busy(target))
+    }
+}
+
+impl Drop for TargetLock {
+    fn drop(&mut self) {
+        // Unlink while still holding the lock: a waiting opener then sees another inode.
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// A directory of outputs being written; nothing is visible at the target until
+/// [`OutputDir::commit`]. Dropped without a commit, it leaves the target untouched.
+#[derive(Debug)]
+pub struct OutputDir {
+    target: PathBuf,
+    parent: PathBuf,
+    base: String,
+    staging: tempfile::TempDir,
+    written: Mutex<BTreeSet<String>>,
+    _lock: TargetLock,
+}
+
+/// `name` must be a plain file name: outputs never escape their directory.
+fn check_name(name: &str) -> Result<(), ReportError> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name != MANIFEST
+        && !name.contains('/')
+        && !name.contains('\0');
+    if plain {
+        Ok(())
+    } else {
+        Err(ReportError::Encode {
+            path: name.to_string(),
+            reason: "not a plain output file name".to_string(),
+        })
+    }
+}
+
+/// The names a committed directory's manifest lists (empty without a manifest).
+fn read_manifest(dir: &Path) -> BTreeSet<String> {
+    let path = dir.join(MANIFEST);
+    // Only a regular file of ours counts; a symlink planted there is ignored.
+    match fs::symlink_metadata(&path) {
+        Ok(m) if m.is_file() => {}
+        _ => return BTreeSet::new(),
+    }
+    fs::read_to_string(&path)
+        .map(|text| {
+            text.lines()
+                .filter(|l| !l.starts_with('#') && check_name(l).is_ok())
+                .map(str::to_string)
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+impl OutputDir {
+    /// Take the target directory for one run: create its parent if needed, lock it,
+    /// clear what killed runs left beside it, and create the private staging
+    /// directory. Fails (before any long computation) when the target cannot be
+    /// written or another run holds it.
+    pub fn create(target: &Path) -> Result<OutputDir, ReportError> {
+        let target = if fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink()) {
+            // The user's own link to the directory they want: write where it points.
+            fs::canonicalize(target).map_err(|e| io_error(target, e))?
+        } else {
+            target.to_path_buf()
+        };
+        let base = match target.file_name().and_then(|n| n.to_str()) {
+            Some(b) if !b.is_empty() => b.to_string(),
+            _ => {
+                let absolute = std::path::absolute(&target).map_err(|e| io_error(&target, e))?;
+                return OutputDir::create_normalized(&absolute, &target);
+            }
+        };
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        OutputDir::open(target, parent, base)
+    }
+
+    /// `--out .` or `--out dir/..`: resolve to a directory with a name.
+    fn create_normalized(absolute: &Path, given: &Path) -> Result<OutputDir, ReportError> {
+        let resolved = fs::canonicalize(absolute).map_err(|e| io_error(given, e))?;
+        match (
+            resolved.parent(),
+            resolved.file_name().and_then(|n| n.to_str()),
+        ) {
+            (Some(parent), Some(base)) => {
+                OutputDir::open(resolved.clone(), parent.to_path_buf(), base.to_string())
+            }
+            _ => Err(io_error(
+                given,
+                std::io::Error::other("the output directory cannot be the root directory"),
+            )),
+        }
+    }
+
+    fn open(target: PathBuf, parent: PathBuf, base: String) -> Result<OutputDir, ReportError> {
+        fs::create_dir_all(&parent).map_err(|e| io_error(&target, e))?;
+        match fs::symlink_metadata(&target) {
+            Ok(m) if !m.is_dir() => {
+                return Err(io_error(
+                    &target,
+                    std::io::Error::other("exists and is not a directory"),
+                ));
+            }
+            _ => {}
+        }
+        let lock = TargetLock::acquire(parent.join(format!(".{base}.flexlink-lock")), &target)?;
+        remove_debris(&parent, &base);
+        let staging = tempfile::Builder::new()
+            .prefix(&format!(".{base}.flexlink-stage-"))
+            .tempdir_in(&parent)
+            .map_err(|e| io_error(&target, e))?;
+        Ok(OutputDir {
+            target,
+            parent,
+            base,
+            staging,
+            written: Mutex::new(BTreeSet::new()),
+            _lock: lock,
+        })
+    }
+
+    /// The target directory.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Where an encoder that writes files itself should write output `name` (inside the
+    /// private staging directory); the name is recorded as one of this run's outputs.
+    pub fn file(&self, name: &str) -> Result<PathBuf, ReportError> {
+        check_name(name)?;
+        self.written
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(name.to_string());
+        Ok(self.staging.path().join(name))
+    }
+
+    /// Write output `name`.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), ReportError> {
+        let path = self.file(name)?;
+        let _ = fs::remove_file(&path); // a rewrite within the same run
+        fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+            .and_then(|mut f| f.write_all(bytes))
+            .map_err(|e| io_error(&self.target.join(name), e))
+    }
+
+    /// Serialize `value` as pretty JSON into `name`.
+    pub fn write_json(&self, name: &str, value: &impl serde::Serialize) -> Result<(), ReportError> {
+        let text = serde_json::to_string_pretty(value).map_err(|e| ReportError::Encode {
+            path: name.to_string(),
+            reason: e.to_string(),
+        })?;
+        self.write(name, format!("{text}\n").as_bytes())
+    }
+
+    /// The bytes of output `name`, already written by this run.
+    pub fn read(&self, name: &str) -> Result<Vec<u8>, ReportError> {
+        if !self.written().iter().any(|n| n == name) {
+            return Err(io_error(
+                &self.target.join(name),
+                std::io::Error::new(std::io::ErrorKind::NotFound, "not written by this run"),
+            ));
+        }
+        fs::read(self.staging.path().join(name)).map_err(|e| io_error(&self.target.join(name), e))
+    }
+
+    /// The names written so far.
+    pub fn written(&self) -> Vec<String> {
+        let names = self.written.lock().unwrap_or_else(|e| e.into_inner());
+        names.iter().cloned().collect()
+    }
+
+    /// Make this run's outputs the target's contents, all at once.
+    pub fn commit(self) -> Result<PathBuf, ReportError> {
+        let names = self.written();
+        let staging = self.staging.path().to_path_buf();
+        for name in &names {
+            let path = staging.join(name);
+            fs::File::open(&path)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| io_error(&self.target.join(name), e))?;
+        }
+        let mut manifest = format!("{MANIFEST_HEADER}\n");
+        for name in &names {
+            manifest.push_str(name);
+            manifest.push('\n');
+        }
+        let manifest_path = staging.join(MANIFEST);
+        fs::write(&manifest_path, manifest).map_err(|e| io_error(&manifest_path, e))?;
+        match fs::symlink_metadata(&self.target) {
+            Err(_) => self.swap_into_absent(&staging)?,
+            Ok(_) if self.only_flexlink_files()? => self.swap_whole(&staging)?,
+            Ok(_) => self.merge_beside_foreign_files(&staging, &names)?,
+        }
+        sync_dir(&self.parent);
+        Ok(self.target.clone())
+    }
+
+    /// Every entry of the existing target is listed in its manifest (or it is empty).
+    fn only_flexlink_files(&self) -> Result<bool, ReportError> {
+        let listed = read_manifest(&self.target);
+        let entries = fs::read_dir(&self.target).map_err(|e| io_error(&self.target, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| io_error(&self.target, e))?;
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name != MANIFEST && !listed.contains(name.as_ref()) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    fn swap_into_absent(&self, staging: &Path) -> Result<(), ReportError> {
+        set_public_mode(staging, 0o755)?;
+        fs::rename(staging, &self.target).map_err(|e| io_error(&self.target, e))
+    }
+
+    fn swap_whole(&self, staging: &Path) -> Result<(), ReportError> {
+        let mode = fs::metadata(&self.target)
+            .map(|m| m.permissions().mode() & 0o7777)
+            .unwrap_or(0o755);
+        set_public_mode(staging, mode)?;
+        if exchange(staging, &self.target).is_ok() {
+            // `staging` now holds the old run; the TempDir's drop deletes it.
+            return Ok(());
+        }
+        // No atomic exchange on this filesystem: move the old run aside, then rename.
+        let aside = tempfile::Builder::new()
+            .prefix(&format!(".{}.flexlink-old-", self.base))
+            .tempdir_in(&self.parent)
+            .map_err(|e| io_error(&self.target, e))?
+            .keep();
+        fs::rename(&self.target, &aside).map_err(|e| io_error(&self.target, e))?;
+        let result = fs::rename(staging, &self.target).map_err(|e| io_error(&self.target, e));
+        if result.is_err() {
+            let _ = fs::rename(&aside, &self.target);
+        }
+        let _ = fs::remove_dir_all(&aside);
+        result
+    }
+
+    fn merge_beside_foreign_files(
+        &self,
+        staging: &Path,
+        names: &[String],
+    ) -> Result<(), ReportError> {
+        let previous = read_manifest(&self.target);
+        for name in names {
+            let to = self.target.join(name);
+            if fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir()) {
+                return Err(io_error(
+                    &to,
+                    std::io::Error::other("a directory stands where an output file goes"),
+                ));
+            }
+            fs::rename(staging.join(name), &to).map_err(|e| io_error(&to, e))?;
+        }
+        for stale in previous.iter().filter(|n| !names.contains(n)) {
+            let path = self.target.join(stale);
+            // remove_file never follows a link; a directory is not ours to remove.
+            if fs::symlink_metadata(&path).is_ok_and(|m| !m.is_dir()) {
+                let _ = fs::remove_file(&path);
+            }
+        }
+        let to = self.target.join(MANIFEST);
+        fs::rename(staging.join(MANIFEST), &to).map_err(|e| io_error(&to, e))
+    }
+}
+
+fn set_public_mode(dir: &Path, mode: u32) -> Result<(), ReportError> {
+    fs::set_permissions(dir, fs::Permissions::from_mode(mode)).map_err(|e| io_error(dir, e))
+}
+
+/// Best effort: make the renames durable.
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Swap two directory entries atomically (Linux `renameat2(RENAME_EXCHANGE)`).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let ca = CString::new(a.as_os_str().as_bytes())?;
+    let cb = CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: both are valid NUL-terminated paths; the call only reads them.
+    let rc = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
+}
+
+/// Staging and set-aside directories of killed runs into the same target (we hold the
+/// target's lock, so no live run owns them).
+fn remove_debris(parent: &Path, base: &str) {
+    let prefixes = [
+        format!(".{base}.flexlink-stage-"),
+        format!(".{base}.flexlink-old-"),
+    ];
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        let ours = prefixes
+            .iter()
+            .any(|p| name.strip_prefix(p.as_str()).is_some_and(|r| r.len() == 6));
+        if ours && entry.file_type().is_ok_and(|t| t.is_dir()) {
+            let _ = fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// Why an output could not be written.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("cannot draw figure `{path}`: {reason}")]
+    Plot { path: String, reason: String },
+    #[error("cannot encode `{path}`: {reason}")]
+    Encode { path: String, reason: String },
+    #[error("another flexlink run is writing `{path}`; wait for it or choose another --out")]
+    Busy { path: String },
+}
+
+/// `text` safe to print on a terminal: control characters (escape sequences, bells,
+/// carriage returns) are shown escaped instead of acting, and a very long text is cut.
+pub fn printable(text: &str) -> String {
+    const MAX_CHARS: usize = 2000;
+    let mut out = String::with_capacity(text.len().min(4 * MAX_CHARS));
+    for (i, c) in text.chars().enumerate() {
+        if i == MAX_CHARS {
+            out.push_str(&format!("… ({} bytes in all)", text.len()));
+            break;
+        }
+        if c.is_control() && c != '\n' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}

@@ -1,0 +1,404 @@
+//! The `[controller]` table: which nominal controller runs (the paper's AMPC or a
+//! baseline), its gains, and the tuning rules that fill in the gains not given.
+
+use serde::Deserialize;
+
+use super::{ScenarioError, control_error, invalid};
+use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
+use crate::control::{Ampc, ControlError, Lqr};
+use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
+use crate::model::FlexibleLink;
+use super::tuning_rules as tuning;
+use nalgebra::{DMatrix, DVector};
+
+/// The controller kinds, as `controller.kind` spells them.
+pub const KINDS: [&str; 4] = ["ampc", "lqr", "pd", "shaped-pd"];
+
+/// Length of the AMPC step response the PD bandwidth rule measures (s): the paper's
+/// AMPC settles in about 2 s.
+const BANDWIDTH_PROBE_S: f64 = 20.0;
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ControllerSpec {
+    kind: Option<String>,
+    shaper: Option<String>,
+    q_weights: Option<Vec<f64>>,
+    r_weight: Option<f64>,
+    integral: Option<bool>,
+    q_integral: Option<f64>,
+    kp: Option<f64>,
+    kd: Option<f64>,
+    k_strain: Option<f64>,
+    bandwidth_rad_s: Option<f64>,
+}
+
+/// The nominal controller of a scenario, its gains resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerKind {
+    /// The paper's adaptive MPC (tuned by `[ampc]`).
+    Ampc,
+    /// LQR on the link linearized at rest.
+    Lqr(LqrConfig),
+    /// PD on the hub angle with strain feedback.
+    Pd(PdConfig),
+    /// PD + strain on an input-shaped reference.
+    ShapedPd(PdConfig),
+}
+
+/// The `[controller]` table resolved: the kind, the shaper on its reference, and how
+/// the gains not given were chosen (one line per rule, for reports).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerChoice {
+    /// Which controller and its gains.
+    pub kind: ControllerKind,
+    /// The input shaper on the hub-angle reference, if any.
+    pub shaper: Option<Shaper>,
+    /// The tuning rules that chose gains, with the values they gave.
+    pub tuning: Vec<String>,
+}
+
+impl ControllerChoice {
+    /// The paper's AMPC, unshaped.
+    pub fn ampc() -> Self {
+        ControllerChoice {
+            kind: ControllerKind::Ampc,
+            shaper: None,
+            tuning: Vec::new(),
+        }
+    }
+
+    /// `controller.kind` as written in a scenario.
+    pub fn name(&self) -> &'static str {
+        match self.kind {
+            ControllerKind::Ampc => "ampc",
+            ControllerKind::Lqr(_) => "lqr",
+            ControllerKind::Pd(_) => "pd",
+            ControllerKind::ShapedPd(_) => "shaped-pd",
+        }
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(
+            field,
+            format!("must be positive and finite, got {v:?}"),
+        ))
+    }
+}
+
+impl ControllerSpec {
+    /// `kind` as given (`"ampc"` by default), before validation.
+    pub(super) fn kind_name(&self) -> &str {
+        self.kind.as_deref().unwrap_or("ampc")
+    }
+
+    /// The keys given, by name, for the wrong-kind check.
+    fn given(&self) -> [(&'static str, bool); 9] {
+        [
+            ("shaper", self.shaper.is_some()),
+            ("q_weights", self.q_weights.is_some()),
+            ("r_weight", self.r_weight.is_some()),
+            ("integral", self.integral.is_some()),
+            ("q_integral", self.q_integral.is_some()),
+            ("kp", self.kp.is_some()),
+            ("kd", self.kd.is_some()),
+            ("k_strain", self.k_strain.is_some()),
+            ("bandwidth_rad_s", self.bandwidth_rad_s.is_some()),
+        ]
+    }
+
+    /// Resolve the table for the controller's `model`; `ampc` is the scenario's AMPC
+    /// tuning (the reference and sample time for every kind, and the yardstick of the
+    /// tuning rules).
+    pub(super) fn build(
+        &self,
+        model: &FlexibleLink,
+        ampc: &AmpcConfig,
+    ) -> Result<ControllerChoice, ScenarioError> {
+        let kind = self.kind_name();
+        let applies: &[&str] = match kind {
+            "ampc" => &["shaper"],
+            "lqr" => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
+            "pd" => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
+            "shaped-pd" => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],
+            other => {
+                return Err(invalid(
+                    "controller.kind",
+                    format!(
+                        "unknown controller kind {other:?}: expected one of {}",
+                        KINDS.map(|k| format!("\"{k}\"")).join(", ")
+                    ),
+                ));
+            }
+        };
+        if let Some((key, _)) = self
+            .given()
+            .into_iter()
+            .find(|(key, given)| *given && !applies.contains(key))
+        {
+            let hint = if key == "shaper" && kind == "pd" {
+                " (a shaped PD is kind = \"shaped-pd\")"
+            } else {
+                ""
+            };
+            return Err(invalid(
+                format!("controller.{key}"),
+                format!("does not apply to kind = \"{kind}\"{hint}"),
+            ));
+        }
+        let shaper_kind = match (&self.shaper, kind) {
+            (Some(s), _) => Some(
+                s.parse::<ShaperKind>()
+                    .map_err(|reason| invalid("controller.shaper", reason))?,
+            ),
+            (None, "shaped-pd") => Some(ShaperKind::Zvd),
+            (None, _) => None,
+        };
+        let mut tuning = Vec::new();
+        let kind = match kind {
+            "ampc" => ControllerKind::Ampc,
+            "lqr" => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
+            "pd" => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
+            _ => ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?),
+        };
+        let shaper = match shaper_kind {
+            None => None,
+            Some(s) => {
+                // The shaper's frequency: the first flexible mode of the loop the
+                // controller closes on the model at rest.
+                let link = SampledLink::at_rest(model, ampc.sample_time_s)
+                    .map_err(|e| control_error("controller", e))?;
+                let closed_loop = closed_loop_at_rest(&kind, model, ampc, &link)?;
+                let mode = closed_loop_flexible_mode(&link, &closed_loop)
+                    .map_err(|e| control_error("controller", e))?
+                    .ok_or_else(|| {
+                        invalid(
+                            "controller.shaper",
+                            "the model has no flexible (oscillatory) mode for a shaper \
+                             (every mode overdamped, or the closed loop does not oscillate)",
+                        )
+                    })?;
+                let shaper = Shaper::new(s, &mode).map_err(|e| control_error("controller", e))?;
+                tuning.push(format!(
+                    "shaper {s}: the closed loop's first flexible mode at rest, {:.4} rad/s, \
+                     damping {:.4}; impulses {:?} at {:?} s",
+                    mode.natural_frequency_rad_s,
+                    mode.damping_ratio,
+                    shaper
+                        .amplitudes()
+                        .iter()
+                        .map(|a| round4(*a))
+                        .collect::<Vec<_>>(),
+                    shaper
+                        .times_s()
+                        .iter()
+                        .map(|t| round4(*t))
+                        .collect::<Vec<_>>(),
+                ));
+                Some(shaper)
+            }
+        };
+        Ok(ControllerChoice {
+            kind,
+            shaper,
+            tuning,
+        })
+    }
+
+    fn lqr(
+        &self,
+        model: &FlexibleLink,
+        ampc: &AmpcConfig,
+        tuning: &mut Vec<String>,
+    ) -> Result<LqrConfig, ScenarioError> {
+        let n = model.n_states();
+        let q_weights = match &self.q_weights {
+            Some(q) => q.clone(),
+            None => {
+                // The AMPC's output weights on the states its outputs are.
+                let mut q = vec![0.0; n];
+                let mut row = vec![0.0; n];
+                for (output, w) in ampc.outputs.iter().zip(ampc.q_weights) {
+                    output
+                        .row(model, &mut row, "outputs")
+                        .map_err(|e| control_error("ampc", e))?;
+                    for (qi, ri) in q.iter_mut().zip(&row) {
+                        *qi += w * ri * ri;
+                    }
+                }
+                tuning.push(format!(
+                    "q_weights = {q:?}: the AMPC's output weights on the states they weigh"
+                ));
+                q
+            }
+        };
+        let r_weight = match self.r_weight {
+            Some(r) => r,
+            None => {
+                let r = ampc.r_weights[0];
+                tuning.push(format!("r_weight = {r:?}: the AMPC's move weight"));
+                r
+            }
+        };
+        let integral_weight = match (self.integral.unwrap_or(false), self.q_integral) {
+            (false, Some(_)) => {
+                return Err(invalid(
+                    "controller.q_integral",
+                    "applies with integral = true only",
+                ));
+            }
+            (false, None) => None,
+            (true, Some(w)) => Some(positive("controller.q_integral", w)?),
+            (true, None) => {
+                let w = q_weights[0];
+                tuning.push(format!("q_integral = {w:?}: the hub-angle weight"));
+                Some(w)
+            }
+        };
+        Ok(LqrConfig {
+            q_weights,
+            r_weight,
+            integral_weight,
+            theta_ref: ampc.reference[0],
+            sample_time_s: ampc.sample_time_s,
+        })
+    }
+
+    fn pd(
+        &self,
+        model: &FlexibleLink,
+        ampc: &AmpcConfig,
+        shaped: bool,
+        tuning: &mut Vec<String>,
+    ) -> Result<PdConfig, ScenarioError> {
+        let (kp, kd) = match (self.kp, self.kd, self.bandwidth_rad_s) {
+            (Some(kp), Some(kd), None) => (kp, kd),
+            (Some(_), Some(_), Some(_)) => {
+                return Err(invalid(
+                    "controller.bandwidth_rad_s",
+                    "give kp and kd, or bandwidth_rad_s, not both",
+                ));
+            }
+            (Some(_), None, _) | (None, Some(_), _) => {
+                let missing = if self.kp.is_none() { "kp" } else { "kd" };
+                return Err(invalid(
+                    format!("controller.{missing}"),
+                    "give both kp and kd (or neither, for the pole-placement rule)",
+                ));
+            }
+            (None, None, given) => {
+                let omega = match given {
+                    Some(w) => positive("controller.bandwidth_rad_s", w)?,
+                    None => {
+                        let w = tuning::ampc_bandwidth_rad_s(model, ampc, BANDWIDTH_PROBE_S)
+                            .map_err(|e| control_error("controller", e))?;
+                        tuning.push(format!(
+                            "bandwidth {w:.4} rad/s: the critically damped second-order \
+                             system with the AMPC's 10-90 % rise time (nominal step response)"
+                        ));
+                        w
+                    }
+                };
+                let (kp, kd) = tuning::pd_pole_placement(model, omega);
+                tuning.push(format!(
+                    "kp = {kp:.5} N m/rad, kd = {kd:.5} N m s/rad: rigid-body double pole at \
+                     -{omega:.4} rad/s (J = {:.4} kg m^2 about the hub)",
+                    model.hub_inertia()
+                ));
+                (kp, kd)
+            }
+        };
+        let k_strain = match self.k_strain {
+            Some(k) => k,
+            None if shaped => {
+                tuning.push("k_strain = 0: the shaper, not feedback, suppresses vibration".into());
+                0.0
+            }
+            None => {
+                let k = tuning::max_damping_strain_gain(model, kp, kd, ampc.sample_time_s)
+                    .map_err(|e| control_error("controller", e))?;
+                tuning.push(format!(
+                    "k_strain = {k:.5} N m/m: the largest least damping ratio of the \
+                     closed loop's modes (log grid, 20 per decade)"
+                ));
+                k
+            }
+        };
+        Ok(PdConfig {
+            kp,
+            kd,
+            k_strain,
+            theta_ref: ampc.reference[0],
+        })
+    }
+}
+
+/// The sampled loop `kind` closes on `model` at rest.
+fn closed_loop_at_rest(
+    kind: &ControllerKind,
+    model: &FlexibleLink,
+    ampc: &AmpcConfig,
+    link: &SampledLink,
+) -> Result<DMatrix<f64>, ScenarioError> {
+    let controller = |e| control_error("controller", e);
+    Ok(match kind {
+        ControllerKind::Ampc => {
+            let law = Ampc::new(model.clone(), ampc.clone())
+                .and_then(|a| a.linear_feedback(&vec![0.0; model.n_states()]))
+                .map_err(|e| control_error("ampc", e))?;
+            close_loop(&law.a, &law.b, &law.gain)
+        }
+        ControllerKind::Lqr(cfg) => {
+            let (lqr, design) = Lqr::designed(model, cfg).map_err(controller)?;
+            close_loop(
+                &design.a,
+                &design.b,
+                &DVector::from_column_slice(lqr.gain()),
+            )
+        }
+        ControllerKind::Pd(cfg) | ControllerKind::ShapedPd(cfg) => close_loop(
+            &link.a,
+            &link.b,
+            &cfg.state_gain(model).map_err(controller)?,
+        ),
+    })
+}
+
+fn round4(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+/// Build `choice`'s nominal controller on `model`: with its shaped reference, if any.
+pub fn nominal_controller(
+    choice: &ControllerChoice,
+    model: &FlexibleLink,
+    ampc: &AmpcConfig,
+) -> Result<Box<dyn crate::control::Controller + Send>, ControlError> {
+    use crate::control::{Pd, ShapedReference, Tracking};
+    fn shaped<C: Tracking + Send + 'static>(
+        c: C,
+        shaper: Option<Shaper>,
+        theta_ref: f64,
+    ) -> Box<dyn crate::control::Controller + Send> {
+        match shaper {
+            Some(s) => Box::new(ShapedReference::new(c, s, theta_ref)),
+            None => Box::new(c),
+        }
+    }
+    let theta_ref = ampc.reference[0];
+    Ok(match &choice.kind {
+        ControllerKind::Ampc => shaped(
+            Ampc::new(model.clone(), ampc.clone())?,
+            choice.shaper,
+            theta_ref,
+        ),
+        ControllerKind::Lqr(cfg) => shaped(Lqr::new(model, cfg)?, choice.shaper, theta_ref),
+        ControllerKind::Pd(cfg) | ControllerKind::ShapedPd(cfg) => {
+            shaped(Pd::new(model, cfg)?, choice.shaper, theta_ref)
+        }
+    })
+}

@@ -1,0 +1,272 @@
+//! Simulation: the true plant integrated by RK4 under a sampled controller.
+
+mod disturbance;
+mod signals;
+
+use thiserror::Error;
+
+use crate::control::{Command, ControlError, Controller};
+use crate::model::{FlexibleLink, ModelError};
+pub use disturbance::{Disturbance, DisturbanceSignal};
+pub use signals::state_columns;
+use crate::numerics::Rk4;
+
+/// Default bound on `|x_i|` beyond which a run counts as diverged.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e3;
+
+/// Time grid and the divergence guard.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSettings {
+    /// Integration step = control sample time (s).
+    pub step_s: f64,
+    pub duration_s: f64,
+    /// A run stops with an error once any `|x_i|` exceeds this.
+    pub divergence_bound: f64,
+}
+
+/// Most integration steps in one run: the trajectory is kept in memory (about 100
+/// bytes a step), so the count is checked before anything is allocated.
+pub const MAX_STEPS: f64 = 5e6;
+
+impl SimSettings {
+    /// The number of steps, `duration_s / step_s` rounded.
+    pub fn n_steps(&self) -> usize {
+        (self.duration_s / self.step_s).round() as usize
+    }
+
+    /// A positive finite step, a duration of at least one step, at most
+    /// [`MAX_STEPS`] steps, and a positive divergence bound.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |reason: String| Err(SimError::InvalidSettings { reason });
+        if !(self.step_s.is_finite() && self.step_s > 0.0) {
+            return bad(format!(
+                "step_s must be positive and finite, got {:?}",
+                self.step_s
+            ));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s >= self.step_s) {
+            return bad(format!(
+                "duration_s must be finite and at least one step, got {:?}",
+                self.duration_s
+            ));
+        }
+        let steps = self.duration_s / self.step_s;
+        if steps.is_nan() || steps.round() > MAX_STEPS {
+            return bad(format!(
+                "duration_s / step_s = {steps:.3e} steps exceeds the limit {MAX_STEPS:e}"
+            ));
+        }
+        if !(self.divergence_bound.is_finite() && self.divergence_bound > 0.0) {
+            return bad(format!(
+                "divergence_bound must be positive and finite, got {:?}",
+                self.divergence_bound
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why a simulation stopped early.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SimError {
+    #[error("invalid simulation settings: {reason}")]
+    InvalidSettings { reason: String },
+    #[error("simulation diverged at t = {t_s:.4} s: {reason}")]
+    Diverged { t_s: f64, reason: String },
+    #[error("controller failed at t = {t_s:.4} s: {source}")]
+    Control { t_s: f64, source: ControlError },
+    #[error("plant failed at t = {t_s:.4} s: {source}")]
+    Plant { t_s: f64, source: ModelError },
+}
+
+/// A logged run: one row per sample `k = 0..=N`, the command being the one applied
+/// from `t_k` to `t_{k+1}` (the last row's command is computed but not applied).
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    pub n_states: usize,
+    pub t: Vec<f64>,
+    /// Row-major states, `n_states` per sample.
+    pub states: Vec<f64>,
+    pub u_nom: Vec<f64>,
+    pub u_ism: Vec<f64>,
+    pub u: Vec<f64>,
+    pub disturbance: Vec<f64>,
+    pub s: Vec<f64>,
+    pub tip_deflection: Vec<f64>,
+    pub energy: Vec<f64>,
+    /// Largest slack of the soft output constraints (0 without).
+    pub slack: Vec<f64>,
+    /// Whether a constraint of the MPC move was binding.
+    pub constraint_active: Vec<bool>,
+    /// The controller's state estimate, row-major, `n_estimate` per sample (empty
+    /// without an estimator).
+    pub estimates: Vec<f64>,
+    pub n_estimate: usize,
+}
+
+impl Trajectory {
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    pub fn state(&self, k: usize) -> &[f64] {
+        &self.states[k * self.n_states..(k + 1) * self.n_states]
+    }
+
+    /// State component `i` over time.
+    pub fn component(&self, i: usize) -> impl Iterator<Item = f64> + '_ {
+        self.states.iter().skip(i).step_by(self.n_states).copied()
+    }
+
+    pub fn theta(&self) -> Vec<f64> {
+        self.component(0).collect()
+    }
+
+    /// The first modal coordinate.
+    pub fn q(&self) -> Vec<f64> {
+        self.component(1).collect()
+    }
+
+    /// Component `i` of the controller's estimate over time (empty without one).
+    pub fn estimate_component(&self, i: usize) -> Vec<f64> {
+        if self.n_estimate == 0 {
+            return Vec::new();
+        }
+        self.estimates
+            .iter()
+            .skip(i)
+            .step_by(self.n_estimate)
+            .copied()
+            .collect()
+    }
+
+    fn push(&mut self, t: f64, x: &[f64], cmd: &Command, d: f64, plant: &FlexibleLink) {
+        self.t.push(t);
+        self.states.extend_from_slice(x);
+        self.u_nom.push(cmd.u_nom);
+        self.u_ism.push(cmd.u_ism);
+        self.u.push(cmd.torque());
+        self.disturbance.push(d);
+        self.s.push(cmd.s);
+        self.slack.push(cmd.slack);
+        self.constraint_active.push(cmd.constraint_active);
+        self.tip_deflection.push(plant.tip_deflection(x));
+        self.energy.push(plant.energy(x));
+    }
+}
+
+/// A constant or time-varying open-loop torque, as a controller.
+pub struct OpenLoop<F>(pub F);
+
+impl<F: FnMut(f64) -> f64> Controller for OpenLoop<F> {
+    fn control(&mut self, t_s: f64, _x: &[f64]) -> Result<Command, ControlError> {
+        Ok(Command {
+            u_nom: (self.0)(t_s),
+            ..Command::default()
+        })
+    }
+}
+
+fn check_bounded(plant: &FlexibleLink, x: &[f64], bound: f64, t_s: f64) -> Result<(), SimError> {
+    match x.iter().position(|v| !v.is_finite() || v.abs() > bound) {
+        None => Ok(()),
+        Some(i) => {
+            let name = &plant.state_names()[i];
+            let reason = if x[i].is_finite() {
+                format!(
+                    "|{name}| = {:.3e} exceeds the divergence bound {bound:e} (scenario key `divergence_bound`)",
+                    x[i].abs()
+                )
+            } else {
+                format!("{name} is not finite")
+            };
+            Err(SimError::Diverged { t_s, reason })
+        }
+    }
+}
+
+/// Simulate `plant` from `x0` under `controller` with `disturbance` added to the
+/// torque. `progress` is called with the number of steps done, every 1000 steps.
+pub fn simulate(
+    plant: &FlexibleLink,
+    controller: &mut dyn Controller,
+    disturbance: &mut DisturbanceSignal,
+    x0: &[f64],
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Trajectory, SimError> {
+    settings.validate()?;
+    if x0.len() != plant.n_states() {
+        return Err(SimError::InvalidSettings {
+            reason: format!(
+                "the initial state has {} entries, the plant {} states",
+                x0.len(),
+                plant.n_states()
+            ),
+        });
+    }
+    let n = plant.n_states();
+    let steps = settings.n_steps();
+    let mut log = Trajectory {
+        n_states: n,
+        ..Trajectory::default()
+    };
+    for v in [
+        &mut log.t,
+        &mut log.u_nom,
+        &mut log.u_ism,
+        &mut log.u,
+        &mut log.disturbance,
+        &mut log.s,
+        &mut log.tip_deflection,
+        &mut log.energy,
+        &mut log.slack,
+    ] {
+        v.reserve(steps + 1);
+    }
+    log.constraint_active.reserve(steps + 1);
+    log.states.reserve((steps + 1) * n);
+
+    let mut x = x0.to_vec();
+    let mut rk = Rk4::new(n);
+    let dt = settings.step_s;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        check_bounded(plant, &x, settings.divergence_bound, t)?;
+        let cmd = controller
+            .control(t, &x)
+            .map_err(|source| SimError::Control { t_s: t, source })?;
+        let d = disturbance.sample(k);
+        if !cmd.torque().is_finite() {
+            return Err(SimError::Diverged {
+                t_s: t,
+                reason: format!(
+                    "the controller returned a non-finite torque {}",
+                    cmd.torque()
+                ),
+            });
+        }
+        log.push(t, &x, &cmd, d, plant);
+        if let Some(e) = controller.estimate() {
+            if log.n_estimate == 0 {
+                log.n_estimate = e.len();
+                log.estimates.reserve((steps + 1) * e.len());
+            }
+            log.estimates.extend_from_slice(e);
+        }
+        if k == steps {
+            break;
+        }
+        let tau = cmd.torque() + d;
+        rk.step(&mut x, dt, |state, dot| plant.dynamics(state, tau, dot))
+            .map_err(|source| SimError::Plant { t_s: t, source })?;
+        if (k + 1) % 1000 == 0 {
+            progress(k + 1);
+        }
+    }
+    Ok(log)
+}

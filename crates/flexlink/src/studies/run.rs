@@ -1,0 +1,92 @@
+//! A single run of a scenario with what `metrics.json` reports of it.
+
+use serde::Serialize;
+
+use crate::control::GainCheck;
+use crate::metrics::{Metrics, active_fraction, constraint_violation, max_abs_deviation};
+use crate::scenario::{RunError, Scenario};
+use crate::sim::Trajectory;
+
+/// `metrics.json` of `flexlink run`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    pub scenario: String,
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    /// `max |theta - theta_nominal|` against the nominal twin (rad), with `--compare-nominal`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_theta_deviation: Option<f64>,
+    /// `max |q - q_nominal|` against the nominal twin, with `--compare-nominal`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_abs_q_deviation: Option<f64>,
+    /// Per `[[ampc.constraint]]`, in declaration order: the largest violation of its
+    /// bounds by the plant's output over the run (0 if it held).
+    pub max_constraint_violation: Vec<f64>,
+    /// Share of samples at which a constraint of the MPC move (torque, rate or output)
+    /// was binding.
+    pub active_fraction: f64,
+    /// Gain guidance for the sliding-mode layer, if there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gain_check: Option<GainCheck>,
+}
+
+impl RunReport {
+    /// `nominal` is the nominal twin's run, if it was made; the gain check uses `F g`
+    /// along it (or along the run itself).
+    pub fn new(scenario: &Scenario, traj: &Trajectory, nominal: Option<&Trajectory>) -> Self {
+        let metrics = Metrics::of(traj, scenario.ampc.reference[0]);
+        let deviation =
+            |f: fn(&Trajectory) -> Vec<f64>| nominal.map(|n| max_abs_deviation(&f(traj), &f(n)));
+        RunReport {
+            scenario: scenario.name.clone(),
+            metrics,
+            max_abs_theta_deviation: deviation(Trajectory::theta),
+            max_abs_q_deviation: deviation(Trajectory::q),
+            max_constraint_violation: scenario
+                .ampc
+                .output_constraints
+                .iter()
+                .map(|c| constraint_violation(traj, &scenario.plant, c))
+                .collect(),
+            active_fraction: active_fraction(traj),
+            gain_check: scenario.ism.as_ref().map(|ism| {
+                GainCheck::assess(
+                    &ism.law,
+                    scenario.perturbation_bounds(nominal.unwrap_or(traj)),
+                )
+            }),
+        }
+    }
+}
+
+/// A finished `run`: the trajectory, the nominal twin's if asked for, and the report.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The closed loop.
+    pub trajectory: Trajectory,
+    /// The nominal twin's closed loop (`--compare-nominal`).
+    pub nominal: Option<Trajectory>,
+    /// `metrics.json`.
+    pub report: RunReport,
+}
+
+/// Run `scenario` (and its nominal twin with `compare_nominal`); `progress` gets the
+/// steps done in each run. The one way the CLI and the bindings run a scenario.
+pub fn run_scenario(
+    scenario: &Scenario,
+    compare_nominal: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<RunOutcome, RunError> {
+    let trajectory = scenario.run(progress)?;
+    let nominal = match compare_nominal {
+        true => Some(scenario.nominal().run(progress)?),
+        false => None,
+    };
+    let report = RunReport::new(scenario, &trajectory, nominal.as_ref());
+    Ok(RunOutcome {
+        trajectory,
+        nominal,
+        report,
+    })
+}
+
