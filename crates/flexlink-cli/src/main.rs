@@ -14,7 +14,8 @@ use flexlink::model::{BeamParameters, FlexibleLink, ModeNormalization, PAPER_DAM
 use flexlink_report::plot::{self, Figure, PALETTE, Series};
 use flexlink_report::{OutputDir, fmt_opt, fmt_opt_unit};
 use flexlink::scenario::Scenario;
-use flexlink::sim::{DisturbanceSignal, OpenLoop, SimSettings, simulate};
+use flexlink::control::OpenLoop;
+use flexlink::sim::{DisturbanceSignal, SimSettings, simulate};
 
 #[derive(Parser)]
 #[command(

@@ -39,7 +39,10 @@ mod baselines;
 mod layers;
 pub mod linear;
 mod mpc;
+mod open_loop;
 mod output;
+#[cfg(test)]
+mod zoh_on_the_link;
 
 use thiserror::Error;
 
@@ -49,6 +52,7 @@ use crate::numerics::{DiscretizeError, QpError};
 pub use baselines::*;
 pub use layers::*;
 pub use mpc::*;
+pub use open_loop::OpenLoop;
 pub use output::Output;
 
 /// What a controller applies at one sample, and what it wants logged.

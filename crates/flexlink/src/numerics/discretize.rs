@@ -105,7 +105,7 @@ fn phi1_series<const N: usize, const FMA: bool>(
 }
 
 /// `||M||_inf`.
-fn inf_norm<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
+pub(crate) fn inf_norm<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
     (0..N)
         .map(|r| m.row(r).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max)
@@ -119,7 +119,7 @@ const MAX_BALANCING_SWEEPS: usize = 10;
 /// comparable. The link's `[[0, I], [-M^-1 K, -M^-1 D]]` has `||A||` near `omega_max^2`
 /// but a spectral radius near `omega_max`; balancing brings the norm down to the
 /// latter, and scaling and squaring needs that many fewer squarings.
-fn balance<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, [f64; N]) {
+pub(crate) fn balance<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, [f64; N]) {
     let mut m = *a;
     let mut d = [1.0; N];
     for _ in 0..MAX_BALANCING_SWEEPS {
@@ -162,7 +162,7 @@ fn balance<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, [f64;
 }
 
 /// Squarings that bring `norm` to at most 1/2.
-fn squarings_for(norm: f64) -> u32 {
+pub(crate) fn squarings_for(norm: f64) -> u32 {
     if norm > 0.5 {
         (norm / 0.5).log2().ceil() as u32
     } else {
@@ -369,7 +369,7 @@ impl ZohPlan {
 
 /// The ZOH pair by scaling and squaring, `norm = ||A t||_inf`.
 #[inline(always)]
-fn zoh<const N: usize, const FMA: bool>(
+pub(crate) fn zoh<const N: usize, const FMA: bool>(
     a: &SMatrix<f64, N, N>,
     b: &SVector<f64, N>,
     t: f64,
@@ -481,85 +481,6 @@ mod tests {
             assert!(rel((ad - ad0).norm(), ad0.norm()) < 1e-12, "scale {scale}");
             assert!(rel((bd - bd0).norm(), bd0.norm()) < 1e-12, "scale {scale}");
         }
-    }
-
-    #[test]
-    fn balancing_saves_squarings_on_a_five_mode_beam_and_changes_nothing() {
-        use crate::model::{BeamParameters, FlexibleLink};
-        let coeffs = BeamParameters {
-            modes: 5,
-            ..BeamParameters::default()
-        }
-        .coefficients()
-        .unwrap();
-        let model = FlexibleLink::new(coeffs).unwrap();
-        let t = 1e-3;
-        // At rest and moving (the Jacobian then has the gyroscopic terms).
-        let mut x = [0.0; 12];
-        for state in [[0.0; 12], {
-            x[1] = 0.01;
-            x[6] = 2.0;
-            x[7] = -0.3;
-            x
-        }] {
-            let (mut ja, mut jb) = ([0.0; 144], [0.0; 12]);
-            model.jacobian(&state, 0.1, &mut ja, &mut jb).unwrap();
-            let a = SMatrix::<f64, 12, 12>::from_row_slice(&ja);
-            let b = SVector::<f64, 12>::from_column_slice(&jb);
-            let norm = inf_norm(&a) * t;
-            let (balanced, d) = balance(&a);
-            assert!(d.iter().all(|v| v.log2().fract() == 0.0), "powers of two");
-            let (before, after) = (squarings_for(norm), squarings_for(inf_norm(&balanced) * t));
-            assert!(after + 5 <= before, "squarings {before} -> {after}");
-            let (ad, bd) = discretize(&a, &b, t, Discretization::Zoh).unwrap();
-            let (ad0, bd0) = zoh::<12, false>(&a, &b, t, norm);
-            // Both are accurate to rounding amplified by their squarings (10 before):
-            // relative 1e-12.
-            assert!(
-                (ad - ad0).norm() < 1e-12 * ad0.norm(),
-                "{}",
-                (ad - ad0).norm()
-            );
-            assert!(
-                (bd - bd0).norm() < 1e-12 * bd0.norm(),
-                "{}",
-                (bd - bd0).norm()
-            );
-            // The two kernel copies differ only in rounding (one per fused multiply-add
-            // instead of two), amplified by the same squarings: the same 1e-12.
-            let (ad1, bd1) =
-                discretize_with::<12, true>(&a, &b, t, Discretization::Zoh, None).unwrap();
-            let (ad2, bd2) =
-                discretize_with::<12, false>(&a, &b, t, Discretization::Zoh, None).unwrap();
-            assert!((ad1 - ad2).norm() < 1e-12 * ad2.norm());
-            assert!((bd1 - bd2).norm() < 1e-12 * bd2.norm());
-        }
-    }
-
-    #[test]
-    fn the_plan_is_what_discretize_does() {
-        // The paper's model at 1 ms: order 9, no squaring, no balancing.
-        let model = crate::model::FlexibleLink::paper(0.045).unwrap();
-        let (mut ja, mut jb) = ([0.0; 144], [0.0; 12]);
-        model.jacobian(&[0.0; 4], 0.0, &mut ja, &mut jb).unwrap();
-        let a = SMatrix::<f64, 4, 4>::from_row_slice(&ja[..16]);
-        let plan = ZohPlan::of(&a, 1e-3).unwrap();
-        assert_eq!(
-            plan,
-            ZohPlan {
-                squarings: 0,
-                order: 9,
-                balanced: false
-            }
-        );
-        // The fast oscillator: balancing cuts 10 squarings to 5 (norm 320 -> 10).
-        let w: f64 = 40.0;
-        let osc = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, 0.0);
-        let plan = ZohPlan::of(&osc, 0.2).unwrap();
-        assert!(plan.balanced && plan.squarings == 5, "{plan:?}");
-        // A product of two n x n matrices alone is 2 n^3 flops: the count is above that
-        // for every product the plan makes (p - 1 + blocks + squarings).
-        assert!(plan.flops(2) >= 2 * 8 * (plan.squarings as u64 + 1));
     }
 
     #[test]

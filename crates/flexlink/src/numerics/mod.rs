@@ -5,7 +5,7 @@
 //! `tests/layering.rs`, checks it).
 
 pub(crate) mod cholesky;
-mod discretize;
+pub(crate) mod discretize;
 pub mod kernel;
 mod qp;
 mod riccati;

@@ -159,18 +159,6 @@ impl Trajectory {
     }
 }
 
-/// A constant or time-varying open-loop torque, as a controller.
-pub struct OpenLoop<F>(pub F);
-
-impl<F: FnMut(f64) -> f64> Controller for OpenLoop<F> {
-    fn control(&mut self, t_s: f64, _x: &[f64]) -> Result<Command, ControlError> {
-        Ok(Command {
-            u_nom: (self.0)(t_s),
-            ..Command::default()
-        })
-    }
-}
-
 fn check_bounded(plant: &FlexibleLink, x: &[f64], bound: f64, t_s: f64) -> Result<(), SimError> {
     match x.iter().position(|v| !v.is_finite() || v.abs() > bound) {
         None => Ok(()),

@@ -38,7 +38,7 @@ impl<C: Controller> Controller for Saturated<C> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::OpenLoop;
+    use crate::control::OpenLoop;
 
     #[test]
     fn the_applied_torque_never_exceeds_the_limit() {

@@ -2,12 +2,14 @@
 //! (or random) values, in parallel, and tabulate the metrics.
 
 mod axis;
+mod point;
 mod study;
 mod tables;
 
 pub use axis::{MAX_AXIS_VALUES, RandomAxis, SweepAxis};
+pub use point::SweepPoint;
 pub use study::{
-    MAX_STUDY_RUNS, StudyError, SweepPoint, monte_carlo, monte_carlo_shard, run, sweep_runs,
+    MAX_STUDY_RUNS, StudyError, monte_carlo, monte_carlo_shard, run, sweep_runs,
 };
 pub use tables::{csv, markdown, summary_markdown};
 

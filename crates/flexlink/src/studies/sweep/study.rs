@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
-use super::{RandomAxis, SweepAxis};
+use super::{RandomAxis, SweepAxis, SweepPoint};
 use crate::metrics::Metrics;
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -53,17 +53,6 @@ pub enum StudyError {
         /// Which flag to reduce.
         hint: &'static str,
     },
-}
-
-/// One point of a study and its outcome.
-#[derive(Debug, Clone, Serialize)]
-pub struct SweepPoint {
-    /// The scenario's name (its file name).
-    pub scenario: String,
-    /// `(key, value)` for every axis.
-    pub settings: Vec<(String, String)>,
-    /// The metrics, or why the run has none (it diverged), on one line.
-    pub metrics: Result<Metrics, String>,
 }
 
 /// One combination of values: `(key, value)` per axis.

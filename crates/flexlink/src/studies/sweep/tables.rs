@@ -1,7 +1,7 @@
 //! The tables of a study: Markdown and CSV, one row per point, and the distribution of
 //! each metric for Monte Carlo studies.
 
-use super::SweepPoint;
+use super::point::SweepPoint;
 use crate::metrics::Metrics;
 
 /// One metric of a run (`None`: not defined, e.g. never settled).
