@@ -3,8 +3,8 @@
 
 use flexlink::control::{Command, Controller};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
-use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
 use flexlink::numerics::Rk4;
+use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
 
 use crate::ffi::Log;
 use crate::variables::{Causality, Coefficient, CommandPart, Role, Unit, Variable, variables};

@@ -5,6 +5,8 @@
 //! panic, returning `fmi2Error` with a logged message. The packager
 //! (`flexlink-fmu`) writes the two `.fmu` files ([`package`]).
 
+#![warn(missing_docs)]
+
 pub mod api;
 pub mod description;
 pub mod ffi;

@@ -2,8 +2,8 @@
 //! model description and the runtime read, so that value references cannot drift apart.
 
 use flexlink::control::IsmLaw;
-use flexlink::sim::state_columns;
 use flexlink::scenario::{ControllerKind, Scenario};
+use flexlink::sim::state_columns;
 
 /// Which unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,7 +72,9 @@ pub enum Role {
     /// Controller: a tuning value, the scenario key it sets (`ampc.np`), and for a
     /// two-entry key (`ampc.q_weights`) which entry.
     Tuning {
+        /// The scenario key.
         key: &'static str,
+        /// Which entry of an array key.
         entry: Option<usize>,
     },
     /// Controller output: a part of the command.

@@ -2,6 +2,8 @@
 //! its arguments, delegates to the core library and converts the answer back; the
 //! physics, the control and the studies live in the `flexlink` crate only.
 
+#![warn(missing_docs)]
+
 mod arrays;
 mod bench;
 mod controller;

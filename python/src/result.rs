@@ -1,9 +1,9 @@
 //! `flexlink.RunResult`: a finished run as numpy arrays and the `metrics.json` dict.
 
-use flexlink::studies::run::RunOutcome;
-use flexlink::sim::state_columns;
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
+use flexlink::sim::state_columns;
+use flexlink::studies::run::RunOutcome;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;

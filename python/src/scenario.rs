@@ -98,8 +98,9 @@ impl PyScenario {
     #[pyo3(signature = (compare_nominal = false))]
     fn run(&self, py: Python<'_>, compare_nominal: bool) -> PyResult<PyRunResult> {
         let scenario = &self.inner;
-        let outcome = py
-            .detach(|| flexlink::studies::run::run_scenario(scenario, compare_nominal, &mut |_| {}));
+        let outcome = py.detach(|| {
+            flexlink::studies::run::run_scenario(scenario, compare_nominal, &mut |_| {})
+        });
         match outcome {
             Ok(o) => PyRunResult::new(&self.inner, o),
             Err(e) => Err(run_failed(py, &e)),

@@ -35,7 +35,12 @@ pub fn compare_csv(
     let conditions = entries(&conditions, builtin_conditions)?;
     let comparison = py
         .detach(|| {
-            flexlink::studies::compare::run(flexlink::studies::compare::BASE, &controllers, &conditions, &|| {})
+            flexlink::studies::compare::run(
+                flexlink::studies::compare::BASE,
+                &controllers,
+                &conditions,
+                &|| {},
+            )
         })
         .map_err(invalid)?;
     let bytes = flexlink::studies::compare::csv(&comparison).map_err(invalid)?;

@@ -7,11 +7,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use flexlink::numerics::kernel::{Kernel, peak_gflops};
 use flexlink::control::{
     Ampc, AmpcConfig, Command, ControlError, Controller, HorizonMethod, InputConstraints, Output,
     OutputConstraint,
 };
+use flexlink::numerics::kernel::{Kernel, peak_gflops};
 use flexlink::scenario::{PAPER_SCENARIOS, Scenario};
 use flexlink::sim::{DisturbanceSignal, SimSettings, Trajectory, simulate};
 
@@ -235,10 +235,8 @@ fn phase_ns(states: usize, mut f: impl FnMut(usize)) -> f64 {
 /// [`StepPhases`] of the `NX`-state beam model (`NA = NX + 2`).
 fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize) -> StepPhases {
     use flexlink::control::incremental_model;
+    use flexlink::control::{FastHorizon, incremental_flops, solve_flops, solve_spd_in_place};
     use flexlink::numerics::{Discretization, ZohPlan, discretize_balanced};
-    use flexlink::control::{
-        FastHorizon, incremental_flops, solve_flops, solve_spd_in_place,
-    };
     use nalgebra::{SMatrix, SVector};
 
     let scenario = beam_scenario(modes);
@@ -398,8 +396,13 @@ fn time_compare(repeats: usize) -> f64 {
         .map(|_| {
             let t0 = Instant::now();
             black_box(
-                flexlink::studies::compare::run(flexlink::studies::compare::BASE, &controllers, &conditions, &|| {})
-                    .expect("the default matrix runs"),
+                flexlink::studies::compare::run(
+                    flexlink::studies::compare::BASE,
+                    &controllers,
+                    &conditions,
+                    &|| {},
+                )
+                .expect("the default matrix runs"),
             );
             t0.elapsed().as_secs_f64() * 1e3
         })
@@ -421,8 +424,8 @@ pub fn run(quick: bool) -> BenchReport {
     }
     let repeats = if quick { 1 } else { 7 };
     let plain = Scenario::from_toml_str(PAPER_SCENARIOS[2].1).expect("shipped scenario");
-    let robust =
-        Scenario::from_toml_str(flexlink::studies::paper::ROBUST_STISMC_SCENARIO).expect("shipped scenario");
+    let robust = Scenario::from_toml_str(flexlink::studies::paper::ROBUST_STISMC_SCENARIO)
+        .expect("shipped scenario");
     let limits = InputConstraints {
         u_min_nm: Some(-1.0),
         u_max_nm: Some(1.0),

@@ -1,5 +1,7 @@
 //! The `flexlink` command line.
 
+#![warn(missing_docs)]
+
 mod bench;
 
 use std::io::Write;
@@ -9,13 +11,13 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use flexlink::control::OpenLoop;
 use flexlink::metrics::{Metrics, max_abs_deviation};
 use flexlink::model::{BeamParameters, FlexibleLink, ModeNormalization, PAPER_DAMPING_RATIO};
+use flexlink::scenario::Scenario;
+use flexlink::sim::{DisturbanceSignal, SimSettings, simulate};
 use flexlink_report::plot::{self, Figure, PALETTE, Series};
 use flexlink_report::{OutputDir, fmt_opt, fmt_opt_unit};
-use flexlink::scenario::Scenario;
-use flexlink::control::OpenLoop;
-use flexlink::sim::{DisturbanceSignal, SimSettings, simulate};
 
 #[derive(Parser)]
 #[command(
@@ -512,8 +514,8 @@ fn cmd_run(path: &Path, out: &Path, plots: bool, compare_nominal: bool) -> Resul
             .map_err(invalid)?;
     }
     let toml = flexlink::scenario::read_scenario_text(path).map_err(invalid)?;
-    let html = flexlink_report::html::run_page(&dir, &scenario, &toml, &report, &traj)
-        .map_err(invalid)?;
+    let html =
+        flexlink_report::html::run_page(&dir, &scenario, &toml, &report, &traj).map_err(invalid)?;
     dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     say!(
@@ -544,8 +546,8 @@ fn cmd_paper(out: &Path, plots: bool, damping_ratio: Option<f64>) -> Result<(), 
     let dir = OutputDir::create(out).map_err(invalid)?;
     let total = flexlink::studies::paper::total_study_steps().map_err(failed)?;
     let bar = progress_bar(total, "paper");
-    let summary =
-        flexlink_report::paper::reproduce(&dir, plots, damping_ratio, &|n| bar.inc(n)).map_err(failed)?;
+    let summary = flexlink_report::paper::reproduce(&dir, plots, damping_ratio, &|n| bar.inc(n))
+        .map_err(failed)?;
     bar.finish_and_clear();
     let scenarios: Vec<Scenario> = flexlink::scenario::PAPER_SCENARIOS
         .iter()
@@ -708,14 +710,17 @@ fn cmd_sweep(
     let total = flexlink::studies::sweep::sweep_runs(scenarios.len(), axes).map_err(invalid)?;
     let dir = OutputDir::create(out).map_err(invalid)?;
     let bar = progress_bar(total as u64, "sweep");
-    let points = flexlink::studies::sweep::run(&scenarios, axes, &|| bar.inc(1)).map_err(invalid)?;
+    let points =
+        flexlink::studies::sweep::run(&scenarios, axes, &|| bar.inc(1)).map_err(invalid)?;
     bar.finish_and_clear();
     let md = flexlink::studies::sweep::markdown(&points);
     dir.write("sweep.md", md.as_bytes()).map_err(invalid)?;
-    dir.write("sweep.csv", &flexlink::studies::sweep::csv(&points).map_err(failed)?)
-        .map_err(invalid)?;
-    let html =
-        flexlink_report::html::study_page("flexlink sweep", &md, &points, false, &scenarios);
+    dir.write(
+        "sweep.csv",
+        &flexlink::studies::sweep::csv(&points).map_err(failed)?,
+    )
+    .map_err(invalid)?;
+    let html = flexlink_report::html::study_page("flexlink sweep", &md, &points, false, &scenarios);
     dir.write("report.html", html.as_bytes()).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
@@ -739,8 +744,9 @@ fn cmd_montecarlo(
     let scenarios = read_scenarios(files, &flexlink::scenario::PAPER_SCENARIOS[2..])?;
     let dir = OutputDir::create(out).map_err(invalid)?;
     let bar = progress_bar((scenarios.len() * samples) as u64, "monte carlo");
-    let points = flexlink::studies::sweep::monte_carlo(&scenarios, axes, samples, seed, &|| bar.inc(1))
-        .map_err(invalid)?;
+    let points =
+        flexlink::studies::sweep::monte_carlo(&scenarios, axes, samples, seed, &|| bar.inc(1))
+            .map_err(invalid)?;
     bar.finish_and_clear();
     let md = flexlink::studies::sweep::summary_markdown(&points);
     dir.write("montecarlo.md", md.as_bytes()).map_err(invalid)?;
@@ -768,7 +774,8 @@ fn compare_entries(
         .iter()
         .map(|f| {
             let text = flexlink::scenario::read_scenario_text(f).map_err(invalid)?;
-            flexlink::studies::compare::Entry::parse(&f.display().to_string(), &text).map_err(invalid)
+            flexlink::studies::compare::Entry::parse(&f.display().to_string(), &text)
+                .map_err(invalid)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(flexlink::studies::compare::axis(defaults, given, only))
@@ -786,11 +793,13 @@ fn cmd_compare(
     let conditions = compare_entries(condition_files, builtin_conditions, only)?;
     let dir = OutputDir::create(out).map_err(invalid)?;
     let bar = progress_bar((controllers.len() * conditions.len()) as u64, "compare");
-    let comparison =
-        flexlink::studies::compare::run(flexlink::studies::compare::BASE, &controllers, &conditions, &|| {
-            bar.inc(1)
-        })
-        .map_err(invalid)?;
+    let comparison = flexlink::studies::compare::run(
+        flexlink::studies::compare::BASE,
+        &controllers,
+        &conditions,
+        &|| bar.inc(1),
+    )
+    .map_err(invalid)?;
     bar.finish_and_clear();
     let md = flexlink_report::compare::write(&dir, &comparison, plots).map_err(invalid)?;
     dir.commit().map_err(invalid)?;

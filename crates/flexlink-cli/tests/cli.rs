@@ -360,7 +360,13 @@ fn bench_json_has_the_documented_shape() {
 fn a_malformed_kernel_variable_is_refused_and_portable_gives_the_same_run() {
     let o = common::bin()
         .env("FLEXLINK_KERNEL", "fastest")
-        .args(["check", concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper_case3.toml")])
+        .args([
+            "check",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../scenarios/paper_case3.toml"
+            ),
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -478,7 +484,10 @@ fn sweep_and_montecarlo_write_their_tables() {
 #[test]
 fn animate_writes_a_looping_gif_and_refuses_bad_flags() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper_case3.toml");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper_case3.toml"
+    );
     let gif = tmp.path().join("link.gif");
     let o = flexlink(&[
         "animate",

@@ -5,8 +5,8 @@
 use std::sync::mpsc;
 use std::time::Duration;
 
-use flexlink::studies::paper::ROBUST_STISMC_SCENARIO;
 use flexlink::scenario::{PAPER_SCENARIOS, Scenario, ScenarioError};
+use flexlink::studies::paper::ROBUST_STISMC_SCENARIO;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 

@@ -6,8 +6,8 @@ use std::fmt::Write;
 
 use crate::plot::{self, Figure, line};
 use crate::{OutputDir, ReportError, html};
-use flexlink::studies::compare::{Cell, Comparison, csv_of, json_rows};
 use flexlink::metrics::Metrics;
+use flexlink::studies::compare::{Cell, Comparison, csv_of, json_rows};
 
 /// A column of the table: its heading, how to read it, digits shown.
 struct Column {

@@ -3,6 +3,8 @@
 //! A run's files are written through one [`OutputDir`] (of the core crate), which makes
 //! them appear together or not at all.
 
+#![warn(missing_docs)]
+
 pub mod compare;
 pub mod describe;
 pub mod gif;
@@ -122,4 +124,3 @@ pub fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 pub fn fmt_opt_unit(v: Option<f64>, digits: usize, unit: &str) -> String {
     v.map_or_else(|| "never".to_string(), |x| format!("{x:.digits$} {unit}"))
 }
-

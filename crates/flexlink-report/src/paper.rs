@@ -6,11 +6,11 @@ use flexlink::control::{GainCheck, IsmLaw, SuperTwistingForm};
 use flexlink::metrics::Metrics;
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
-use flexlink::studies::run::RunReport;
 use flexlink::studies::paper::{
-    CaseResult, PaperError as StudyError, PaperRow, ROBUST_SCENARIOS, TABLE3, load, paper_scenarios,
-    run_all,
+    CaseResult, PaperError as StudyError, PaperRow, ROBUST_SCENARIOS, TABLE3, load,
+    paper_scenarios, run_all,
 };
+use flexlink::studies::run::RunReport;
 
 use crate::plot::{self, Figure, PALETTE, Series, line};
 
@@ -37,13 +37,17 @@ fn pct_error(ours: f64, paper: f64) -> String {
 /// One row of `table3.json`: the paper's printed values and flexlink's metrics.
 #[derive(Debug, Clone, Serialize)]
 pub struct Table3Row {
+    /// Prediction horizon.
     pub np: usize,
+    /// The paper's overshoot (its convention, %).
     pub paper_overshoot_pct: f64,
     /// `null` where the paper prints `>> 10 s`.
     pub paper_settling_time_s: Option<f64>,
+    /// The paper's `max |q|`.
     pub paper_max_abs_q: f64,
     /// As printed (case 1's 0.0580 is a slip for 0.0058).
     pub paper_rmse_q: f64,
+    /// What flexlink measures for the same case.
     pub flexlink: Metrics,
 }
 
@@ -213,11 +217,16 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
 /// One row of the robustness table.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobustRow {
+    /// The case's name.
     pub case: String,
+    /// Its metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
+    /// `max |theta - theta_nominal|` (rad).
     pub max_abs_theta_deviation: f64,
+    /// `max |q - q_nominal|`.
     pub max_abs_q_deviation: f64,
+    /// Gain guidance for the sliding-mode layer, if there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gain_check: Option<GainCheck>,
 }
@@ -235,15 +244,13 @@ pub fn reproduce(
     let with_xi = |s: Scenario| -> Result<Scenario, PaperError> {
         match damping_ratio {
             None => Ok(s),
-            Some(xi) => s
-                .with_damping_ratio(xi)
-                .map_err(|source| {
-                    StudyError::Scenario {
-                        file: "--damping-ratio".to_string(),
-                        source,
-                    }
-                    .into()
-                }),
+            Some(xi) => s.with_damping_ratio(xi).map_err(|source| {
+                StudyError::Scenario {
+                    file: "--damping-ratio".to_string(),
+                    source,
+                }
+                .into()
+            }),
         }
     };
     let table_cases = paper_scenarios()?

@@ -12,20 +12,28 @@ use crate::{OutputDir, ReportError};
 /// One line of a figure.
 #[derive(Debug, Clone)]
 pub struct Series<'a> {
+    /// Legend text.
     pub label: String,
+    /// Times (s).
     pub t: &'a [f64],
+    /// Values, one per time.
     pub y: &'a [f64],
+    /// Line colour.
     pub color: RGBColor,
+    /// Dashed instead of solid.
     pub dashed: bool,
 }
 
 /// A single-panel time-series figure.
 #[derive(Debug, Clone)]
 pub struct Figure<'a> {
+    /// Title above the panel.
     pub title: String,
+    /// Label of the vertical axis, with its unit.
     pub y_label: String,
     /// The series hold log10 of the values: ticks are labelled with the values.
     pub y_log10: bool,
+    /// The lines.
     pub series: Vec<Series<'a>>,
 }
 

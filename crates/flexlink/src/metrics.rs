@@ -20,6 +20,7 @@ pub struct Metrics {
     /// Last entry into the 5 % band around `theta_ref` (linear interpolation between
     /// samples); `None` if the run ends outside the band.
     pub settling_time_s: Option<f64>,
+    /// `max |q_1|` over the run (the first modal coordinate; Table 3).
     pub max_abs_q: f64,
     /// `max |theta - theta_ref|` over the second half of the run (rad): what is left of
     /// the tracking error once the manoeuvre is over (a disturbance not rejected).
@@ -43,6 +44,7 @@ pub struct Metrics {
     /// With a state estimator: RMS of `theta_hat - theta` (rad) and `q_hat - q` (first
     /// mode) over all samples.
     pub rmse_theta_estimation_error: Option<f64>,
+    /// RMSE of the estimate of `q_1` (with an estimator).
     pub rmse_q_estimation_error: Option<f64>,
 }
 
@@ -82,6 +84,7 @@ pub fn settling_time(t: &[f64], y: &[f64], reference: f64, tolerance: f64) -> Op
 }
 
 impl Metrics {
+    /// The metrics of `traj` for the hub setpoint `theta_ref` (rad).
     pub fn of(traj: &Trajectory, theta_ref: f64) -> Metrics {
         let theta = traj.theta();
         let q = traj.q();

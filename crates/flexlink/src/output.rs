@@ -427,16 +427,35 @@ fn remove_debris(parent: &Path, base: &str) {
 #[derive(Debug, Error)]
 pub enum ReportError {
     #[error("cannot write `{path}`: {source}")]
+    /// A file or directory could not be written.
     Io {
+        /// Which.
         path: String,
+        /// Why.
         source: std::io::Error,
     },
     #[error("cannot draw figure `{path}`: {reason}")]
-    Plot { path: String, reason: String },
+    /// A figure could not be drawn.
+    Plot {
+        /// Which file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
     #[error("cannot encode `{path}`: {reason}")]
-    Encode { path: String, reason: String },
+    /// A table or image could not be encoded.
+    Encode {
+        /// Which file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
     #[error("another flexlink run is writing `{path}`; wait for it or choose another --out")]
-    Busy { path: String },
+    /// Another run holds the target's lock.
+    Busy {
+        /// The target directory.
+        path: String,
+    },
 }
 
 /// `text` safe to print on a terminal: control characters (escape sequences, bells,

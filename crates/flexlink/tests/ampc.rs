@@ -2,13 +2,13 @@
 //! `F`, and the paper's Table 3.
 
 use flexlink::control::incremental_model;
-use flexlink::control::{FastHorizon, dense_hessian_gradient};
 use flexlink::control::{Ampc, AmpcConfig, HorizonMethod};
-use flexlink::numerics::Discretization;
+use flexlink::control::{FastHorizon, dense_hessian_gradient};
 use flexlink::metrics::Metrics;
 use flexlink::model::FlexibleLink;
-use flexlink::studies::paper::TABLE3;
+use flexlink::numerics::Discretization;
 use flexlink::scenario::{PAPER_SCENARIOS, Scenario};
+use flexlink::studies::paper::TABLE3;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use proptest::prelude::*;
 
@@ -399,8 +399,8 @@ fn eq23_taken_literally_diverges() {
     // that move with the dense oracle (Q = I for the Hessian) and close the loop on the
     // paper plant: the state explodes within milliseconds, so Eq. (26), with Q in both,
     // is the intended controller.
-    use flexlink::numerics::discretize;
     use flexlink::numerics::Rk4;
+    use flexlink::numerics::discretize;
     let model = FlexibleLink::paper(0.045).unwrap();
     let (np, nc, ts) = (2000, 2, 1e-3);
     let (mut x, mut x_prev, mut u) = (vec![0.0; 4], vec![0.0; 4], 0.0);

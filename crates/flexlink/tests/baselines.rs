@@ -4,11 +4,11 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use flexlink::numerics::spectral_radius;
-use flexlink::control::linear::{SampledLink, close_loop, sampled_modes, };
-use flexlink::numerics::{lqr_gain, relative_residual, solve_dare};
+use flexlink::control::linear::{SampledLink, close_loop, sampled_modes};
 use flexlink::control::{Ampc, AmpcConfig, LqrConfig, LqrDesign, ShaperKind};
 use flexlink::model::{FlexibleLink, PAPER_DAMPING_RATIO};
+use flexlink::numerics::spectral_radius;
+use flexlink::numerics::{lqr_gain, relative_residual, solve_dare};
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::Trajectory;
 

@@ -4,9 +4,9 @@
 use flexlink::control::GainCheck;
 use flexlink::control::{IsmLaw, SuperTwistingForm};
 use flexlink::metrics::{Metrics, max_abs_deviation};
-use flexlink::studies::paper::ROBUST_SCENARIOS;
 use flexlink::scenario::{PAPER_SCENARIOS, Scenario};
 use flexlink::sim::Trajectory;
+use flexlink::studies::paper::ROBUST_SCENARIOS;
 
 fn shipped(file: &str) -> Scenario {
     let (_, text) = ROBUST_SCENARIOS

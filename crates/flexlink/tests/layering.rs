@@ -164,7 +164,9 @@ fn named_paths(code: &str) -> Vec<Vec<String>> {
 }
 
 fn code_at(c: &[char], i: usize, pat: &str) -> bool {
-    pat.chars().enumerate().all(|(k, p)| c.get(i + k) == Some(&p))
+    pat.chars()
+        .enumerate()
+        .all(|(k, p)| c.get(i + k) == Some(&p))
 }
 
 /// Parse a path (maybe ending in a `{..}` group) at `i`; returns the expanded paths and
@@ -220,7 +222,14 @@ fn parse_tree(c: &[char], mut i: usize) -> (Vec<Vec<String>>, usize) {
             }
             continue;
         }
-        return (if prefix.is_empty() { vec![] } else { vec![prefix] }, i);
+        return (
+            if prefix.is_empty() {
+                vec![]
+            } else {
+                vec![prefix]
+            },
+            i,
+        );
     }
 }
 
@@ -399,7 +408,11 @@ fn an_upward_use_is_found_in_any_of_its_spellings() {
         ("model/mod.rs", "pub struct FlexibleLink;"),
         ("sim/mod.rs", "use crate::model::FlexibleLink;"),
     ]);
-    assert!(violations(ok.path()).is_empty(), "{:?}", violations(ok.path()));
+    assert!(
+        violations(ok.path()).is_empty(),
+        "{:?}",
+        violations(ok.path())
+    );
     for spelling in [
         "use crate::sim::Trajectory;",
         "use crate::{sim::Trajectory};",
@@ -416,7 +429,9 @@ fn an_upward_use_is_found_in_any_of_its_spellings() {
         ]);
         let found = violations(bad.path());
         assert!(
-            found.iter().any(|p| p.contains("model::beam uses") && p.contains("sim")),
+            found
+                .iter()
+                .any(|p| p.contains("model::beam uses") && p.contains("sim")),
             "{spelling}: {found:?}"
         );
     }
@@ -429,7 +444,11 @@ fn an_upward_use_is_found_in_any_of_its_spellings() {
         ),
         ("sim/mod.rs", "pub struct X;"),
     ]);
-    assert!(violations(quiet.path()).is_empty(), "{:?}", violations(quiet.path()));
+    assert!(
+        violations(quiet.path()).is_empty(),
+        "{:?}",
+        violations(quiet.path())
+    );
 }
 
 #[test]
@@ -437,9 +456,18 @@ fn a_circle_inside_a_layer_is_found_through_re_exports() {
     // a -> b directly, b -> a through the parent's `pub use`.
     let bad = tree(&[
         ("lib.rs", "pub mod control;"),
-        ("control/mod.rs", "mod a; mod b; pub use a::Output; pub use b::Constraint;"),
-        ("control/a.rs", "use super::b::Constraint; pub struct Output;"),
-        ("control/b.rs", "use crate::control::Output; pub struct Constraint;"),
+        (
+            "control/mod.rs",
+            "mod a; mod b; pub use a::Output; pub use b::Constraint;",
+        ),
+        (
+            "control/a.rs",
+            "use super::b::Constraint; pub struct Output;",
+        ),
+        (
+            "control/b.rs",
+            "use crate::control::Output; pub struct Constraint;",
+        ),
     ]);
     let found = violations(bad.path());
     assert!(
@@ -449,10 +477,17 @@ fn a_circle_inside_a_layer_is_found_through_re_exports() {
     // A child using its parent's own items, and the parent declaring it, is no circle.
     let ok = tree(&[
         ("lib.rs", "pub mod control;"),
-        ("control/mod.rs", "mod a; pub use a::Ampc; pub struct Command;"),
+        (
+            "control/mod.rs",
+            "mod a; pub use a::Ampc; pub struct Command;",
+        ),
         ("control/a.rs", "use super::Command; pub struct Ampc;"),
     ]);
-    assert!(violations(ok.path()).is_empty(), "{:?}", violations(ok.path()));
+    assert!(
+        violations(ok.path()).is_empty(),
+        "{:?}",
+        violations(ok.path())
+    );
 }
 
 #[test]

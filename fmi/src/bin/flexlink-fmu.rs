@@ -3,6 +3,8 @@
 //! one unit (both or neither). The shared library is the one this binary was built
 //! with: `libflexlink_fmi.so` beside it (`cargo build --release -p flexlink-fmi`).
 
+#![warn(missing_docs)]
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -5,8 +5,8 @@
 use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
 use super::ControlError;
-use crate::numerics::Balancing;
 use crate::model::{FlexibleLink, MAX_STATES};
+use crate::numerics::Balancing;
 
 /// `x+ = a x + b u`: the link at rest at any hub angle (its dynamics do not depend on
 /// `theta`), zero torque, sampled with a zero-order hold.
@@ -144,6 +144,15 @@ pub fn close_loop(a: &DMatrix<f64>, b: &DVector<f64>, k: &DVector<f64>) -> DMatr
     a - b * k.transpose()
 }
 
+/// The ZOH scaling for `model`: balancing its Jacobian at rest (none if that fails).
+pub fn at_rest_balancing<const NX: usize>(model: &FlexibleLink) -> Balancing<NX> {
+    let (mut a, mut b) = ([0.0; MAX_STATES * MAX_STATES], [0.0; MAX_STATES]);
+    match model.jacobian(&[0.0; NX], 0.0, &mut a, &mut b) {
+        Ok(()) => Balancing::of(&SMatrix::<f64, NX, NX>::from_row_slice(&a[..NX * NX])),
+        Err(_) => Balancing::none(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,14 +193,5 @@ mod tests {
         let pinned = clamped * (jr / (jr - m1.coupling * m1.coupling / m1.modal_mass)).sqrt();
         let rel = (mode.natural_frequency_rad_s - pinned).abs() / pinned;
         assert!(rel < 1e-9, "{} vs {pinned}", mode.natural_frequency_rad_s);
-    }
-}
-
-/// The ZOH scaling for `model`: balancing its Jacobian at rest (none if that fails).
-pub fn at_rest_balancing<const NX: usize>(model: &FlexibleLink) -> Balancing<NX> {
-    let (mut a, mut b) = ([0.0; MAX_STATES * MAX_STATES], [0.0; MAX_STATES]);
-    match model.jacobian(&[0.0; NX], 0.0, &mut a, &mut b) {
-        Ok(()) => Balancing::of(&SMatrix::<f64, NX, NX>::from_row_slice(&a[..NX * NX])),
-        Err(_) => Balancing::none(),
     }
 }

@@ -103,41 +103,71 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ControlError {
     #[error("invalid controller setting `{field}`: {reason}")]
-    InvalidConfig { field: String, reason: String },
+    /// A setting is out of range or inconsistent.
+    InvalidConfig {
+        /// The setting (a TOML key of the scenario where it has one).
+        field: String,
+        /// Why.
+        reason: String,
+    },
     #[error("controller model: {0}")]
+    /// The controller's model rejected its parameters or a state.
     Model(#[from] ModelError),
     #[error(
         "MPC Hessian is not positive definite (pivot {pivot:e} at row {row}); \
          the horizon problem is too ill-conditioned: increase `r_weight` or shorten `np`"
     )]
-    Hessian { row: usize, pivot: f64 },
+    /// The horizon problem's Hessian is numerically singular.
+    Hessian {
+        /// Row of the failing Cholesky pivot.
+        row: usize,
+        /// The pivot.
+        pivot: f64,
+    },
     #[error("controller model at the measured state: {0}")]
+    /// The linearized model could not be discretized.
     Discretize(#[from] DiscretizeError),
     #[error(
         "the MPC problem is not finite ({what}): the measured state or the controller's \
          model went non-finite"
     )]
-    NonFinite { what: &'static str },
+    /// A quantity of the step went NaN or infinite.
+    NonFinite {
+        /// Which.
+        what: &'static str,
+    },
     #[error(
         "hard constraints cannot all be met: {constraint} conflicts with {conflicting} \
          (make the output constraint `soft = true`, or loosen it)"
     )]
+    /// Hard constraints of the move contradict each other.
     Infeasible {
+        /// The constraint that could not be added, in the user's words.
         constraint: String,
+        /// The active constraints it conflicts with.
         conflicting: String,
     },
     #[error("constrained MPC move: the QP solver stopped with status {status}")]
+    /// The QP solver of the constrained move stopped without an answer.
     Qp {
         /// What the solver reported.
         status: QpError,
     },
     #[error("state estimator: {reason}")]
-    Estimator { reason: &'static str },
+    /// The state estimator failed.
+    Estimator {
+        /// Why.
+        reason: &'static str,
+    },
     #[error(
         "F g(x) = {value:e} is too close to zero: the sliding surface `ism.f` does not see \
          the input at this state"
     )]
-    SingularInputGain { value: f64 },
+    /// The sliding surface does not see the input at this state.
+    SingularInputGain {
+        /// `F g(x)`.
+        value: f64,
+    },
 }
 
 pub(crate) fn config_error(field: impl Into<String>, reason: impl Into<String>) -> ControlError {

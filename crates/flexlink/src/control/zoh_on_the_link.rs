@@ -52,8 +52,7 @@ fn balancing_saves_squarings_on_a_five_mode_beam_and_changes_nothing() {
         );
         // The two kernel copies differ only in rounding (one per fused multiply-add
         // instead of two), amplified by the same squarings: the same 1e-12.
-        let (ad1, bd1) =
-            discretize_with::<12, true>(&a, &b, t, Discretization::Zoh, None).unwrap();
+        let (ad1, bd1) = discretize_with::<12, true>(&a, &b, t, Discretization::Zoh, None).unwrap();
         let (ad2, bd2) =
             discretize_with::<12, false>(&a, &b, t, Discretization::Zoh, None).unwrap();
         assert!((ad1 - ad2).norm() < 1e-12 * ad2.norm());
@@ -86,4 +85,3 @@ fn the_plan_is_what_discretize_does() {
     // for every product the plan makes (p - 1 + blocks + squarings).
     assert!(plan.flops(2) >= 2 * 8 * (plan.squarings as u64 + 1));
 }
-

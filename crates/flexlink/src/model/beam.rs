@@ -50,6 +50,7 @@ pub struct BeamParameters {
     pub damping_ratio: f64,
     /// Number of assumed modes.
     pub modes: usize,
+    /// How the mode shapes are scaled.
     pub normalization: ModeNormalization,
     /// Tip payload mass (kg); 0 = none.
     pub tip_mass_kg: f64,
@@ -106,6 +107,7 @@ pub struct ModeShape {
 }
 
 impl ModeShape {
+    /// The clamped-free mode of eigenvalue `bl = beta L` for a link of length `len`.
     pub fn new(bl: f64, len: f64) -> Self {
         let sigma = (bl.cosh() + bl.cos()) / (bl.sinh() + bl.sin());
         ModeShape {
@@ -162,6 +164,7 @@ pub fn integrate(len: f64, f: impl Fn(f64) -> f64) -> f64 {
 }
 
 impl BeamParameters {
+    /// Check every parameter is physical (positive, finite).
     pub fn validate(&self) -> Result<(), ModelError> {
         require_positive("rho_a", self.rho_a)?;
         require_positive("length_m", self.length_m)?;

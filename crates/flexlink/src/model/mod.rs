@@ -31,15 +31,35 @@ pub const MAX_STATES: usize = 2 * MAX_COORDS;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
     #[error("invalid parameter `{name}`: {reason}")]
-    InvalidParameter { name: String, reason: String },
+    /// A physical parameter is out of range.
+    InvalidParameter {
+        /// The parameter.
+        name: String,
+        /// Why.
+        reason: String,
+    },
     #[error(
         "mass matrix is singular or not positive definite at this state (Schur complement {schur:e}); check `rigid_inertia` against `coupling`^2/`modal_mass`"
     )]
-    SingularMassMatrix { schur: f64 },
+    /// The mass matrix is not positive definite at this state.
+    SingularMassMatrix {
+        /// The Schur complement that should be positive.
+        schur: f64,
+    },
     #[error("state has a non-finite entry at index {index}")]
-    NonFiniteState { index: usize },
+    /// A state component is NaN or infinite.
+    NonFiniteState {
+        /// Which component.
+        index: usize,
+    },
     #[error("state has length {got}, expected {expected}")]
-    StateLength { got: usize, expected: usize },
+    /// A state vector of the wrong length.
+    StateLength {
+        /// Its length.
+        got: usize,
+        /// The model's state count.
+        expected: usize,
+    },
 }
 
 pub(crate) fn invalid(name: impl Into<String>, reason: impl Into<String>) -> ModelError {
@@ -115,6 +135,7 @@ pub struct TipPayload {
 }
 
 impl TipPayload {
+    /// Whether there is no tip body.
     pub fn is_none(&self) -> bool {
         self.mass_kg == 0.0 && self.inertia_kg_m2 == 0.0
     }
@@ -319,10 +340,12 @@ impl FlexibleLink {
         Self::new(LinkCoefficients::paper(damping_ratio))
     }
 
+    /// The coefficients the model was built from.
     pub fn coefficients(&self) -> &LinkCoefficients {
         &self.coeffs
     }
 
+    /// Number of assumed modes.
     pub fn n_modes(&self) -> usize {
         self.coeffs.modes.len()
     }

@@ -11,6 +11,7 @@ pub struct Rk4 {
 }
 
 impl Rk4 {
+    /// Workspace for an `n`-dimensional state.
     pub fn new(n: usize) -> Self {
         Rk4 {
             k1: vec![0.0; n],
@@ -21,6 +22,7 @@ impl Rk4 {
         }
     }
 
+    /// The state dimension.
     pub fn dim(&self) -> usize {
         self.k1.len()
     }

@@ -3,12 +3,12 @@
 
 use serde::Deserialize;
 
+use super::tuning_rules as tuning;
 use super::{ScenarioError, control_error, invalid};
 use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
 use crate::control::{Ampc, ControlError, Lqr};
 use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
 use crate::model::FlexibleLink;
-use super::tuning_rules as tuning;
 use nalgebra::{DMatrix, DVector};
 
 /// The controller kinds, as `controller.kind` spells them.

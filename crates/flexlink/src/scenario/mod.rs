@@ -16,11 +16,11 @@ use crate::control::{
     InputConstraints, Instants, IsmConfig, IsmLaw, Observed, Output, OutputConstraint,
     PerturbationBounds, Saturated, SlidingModeLayer, SuperTwistingForm, input_gain,
 };
-use crate::numerics::Discretization;
 use crate::model::{
     BeamParameters, FlexibleLink, LinkCoefficients, MAX_STATES, ModeNormalization, ModelError,
     PAPER_DAMPING_RATIO,
 };
+use crate::numerics::Discretization;
 use crate::sim::{
     DEFAULT_DIVERGENCE_BOUND, Disturbance, DisturbanceSignal, SimError, SimSettings, Trajectory,
     simulate,
@@ -37,15 +37,25 @@ pub use crate::sim::MAX_STEPS;
 /// Why a scenario could not be loaded.
 #[derive(Debug, Error)]
 pub enum ScenarioError {
+    /// The file could not be read.
     #[error("cannot read scenario `{path}`: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// Why.
         source: std::io::Error,
     },
+    /// The text is not TOML of the scenario's shape.
     #[error("malformed scenario: {0}")]
     Parse(String),
+    /// A field's value is not acceptable.
     #[error("invalid scenario field `{field}`: {reason}")]
-    Invalid { field: String, reason: String },
+    Invalid {
+        /// The dotted TOML key.
+        field: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
@@ -517,12 +527,15 @@ struct ActuatorSpec {
 /// A validated scenario: everything a closed-loop run needs.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The scenario's `name`.
     pub name: String,
+    /// Step, duration and the divergence guard.
     pub settings: SimSettings,
     /// The simulated (true) plant.
     pub plant: FlexibleLink,
     /// The controller's nominal model (may have fewer modes than the plant).
     pub model: FlexibleLink,
+    /// The plant's state at `t = 0`.
     pub initial_state: Vec<f64>,
     /// The AMPC's tuning; its reference and sample time serve every controller kind.
     pub ampc: AmpcConfig,
@@ -530,10 +543,12 @@ pub struct Scenario {
     pub controller_choice: ControllerChoice,
     /// The actuator's torque limit (N m): every command is clipped to it.
     pub torque_limit_nm: Option<f64>,
+    /// The sliding-mode layer, if any.
     pub ism: Option<IsmConfig>,
     /// A state estimator between the plant's sensors and the controller; `None`: the
     /// controller measures the full state (the paper's assumption).
     pub estimator: Option<EstimatorConfig>,
+    /// The disturbance torques, summed.
     pub disturbances: Vec<Disturbance>,
 }
 
@@ -1135,8 +1150,10 @@ pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Res
 /// Why a scenario run failed.
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// The controller stack could not be built.
     #[error("cannot build the controller: {0}")]
     Controller(#[from] ControlError),
+    /// The simulation stopped early.
     #[error(transparent)]
     Sim(#[from] SimError),
 }

@@ -10,17 +10,28 @@ use serde::Serialize;
 pub enum Disturbance {
     /// `amplitude sin(2 pi f t + phase)`.
     Sine {
+        /// Amplitude (N m).
         amplitude_nm: f64,
+        /// Frequency (Hz).
         frequency_hz: f64,
+        /// Phase at `t = 0` (rad).
         phase_rad: f64,
     },
     /// `size` from `time_s` on.
-    Step { time_s: f64, size_nm: f64 },
+    Step {
+        /// When it starts (s).
+        time_s: f64,
+        /// Its size (N m).
+        size_nm: f64,
+    },
     /// Gaussian noise of standard deviation `std_nm` through a first-order low-pass of
     /// corner `bandwidth_hz` (stationary standard deviation `std_nm`), reproducible by `seed`.
     Noise {
+        /// Stationary standard deviation (N m).
         std_nm: f64,
+        /// Corner of the low-pass (Hz).
         bandwidth_hz: f64,
+        /// Seed of the generator.
         seed: u64,
     },
 }
@@ -70,6 +81,7 @@ struct NoiseState {
 }
 
 impl DisturbanceSignal {
+    /// The sum of `parts`, sampled every `step_s` (the noise is held over a step).
     pub fn new(parts: &[Disturbance], step_s: f64) -> Self {
         let noise = parts
             .iter()
@@ -98,10 +110,12 @@ impl DisturbanceSignal {
         }
     }
 
+    /// No disturbance.
     pub fn none() -> Self {
         Self::new(&[], 1.0)
     }
 
+    /// Whether no component is configured.
     pub fn is_empty(&self) -> bool {
         self.parts.is_empty()
     }

@@ -7,9 +7,9 @@ use thiserror::Error;
 
 use crate::control::{Command, ControlError, Controller};
 use crate::model::{FlexibleLink, ModelError};
+use crate::numerics::Rk4;
 pub use disturbance::{Disturbance, DisturbanceSignal};
 pub use signals::state_columns;
-use crate::numerics::Rk4;
 
 /// Default bound on `|x_i|` beyond which a run counts as diverged.
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e3;
@@ -19,6 +19,7 @@ pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e3;
 pub struct SimSettings {
     /// Integration step = control sample time (s).
     pub step_s: f64,
+    /// Simulated time (s).
     pub duration_s: f64,
     /// A run stops with an error once any `|x_i|` exceeds this.
     pub divergence_bound: f64,
@@ -69,30 +70,61 @@ impl SimSettings {
 /// Why a simulation stopped early.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {
+    /// The time grid or the guard is unusable.
     #[error("invalid simulation settings: {reason}")]
-    InvalidSettings { reason: String },
+    InvalidSettings {
+        /// Which setting, and why.
+        reason: String,
+    },
+    /// A state left the divergence bound or went non-finite.
     #[error("simulation diverged at t = {t_s:.4} s: {reason}")]
-    Diverged { t_s: f64, reason: String },
+    Diverged {
+        /// When (s).
+        t_s: f64,
+        /// Which state, and by how much.
+        reason: String,
+    },
+    /// The controller's step failed.
     #[error("controller failed at t = {t_s:.4} s: {source}")]
-    Control { t_s: f64, source: ControlError },
+    Control {
+        /// When (s).
+        t_s: f64,
+        /// Why.
+        source: ControlError,
+    },
+    /// The plant's dynamics could not be evaluated.
     #[error("plant failed at t = {t_s:.4} s: {source}")]
-    Plant { t_s: f64, source: ModelError },
+    Plant {
+        /// When (s).
+        t_s: f64,
+        /// Why.
+        source: ModelError,
+    },
 }
 
 /// A logged run: one row per sample `k = 0..=N`, the command being the one applied
 /// from `t_k` to `t_{k+1}` (the last row's command is computed but not applied).
 #[derive(Debug, Clone, Default)]
 pub struct Trajectory {
+    /// States per sample: `2 (1 + modes)`, `[theta, q_1..q_N, theta_dot, q_dot_1..]`.
     pub n_states: usize,
+    /// Sample times (s).
     pub t: Vec<f64>,
     /// Row-major states, `n_states` per sample.
     pub states: Vec<f64>,
+    /// Nominal (MPC or baseline) command (N m).
     pub u_nom: Vec<f64>,
+    /// Sliding-mode correction (N m; 0 without the layer).
     pub u_ism: Vec<f64>,
+    /// Command applied to the plant, `u_nom + u_ism` after saturation (N m).
     pub u: Vec<f64>,
+    /// Matched disturbance torque added at the hub (N m).
     pub disturbance: Vec<f64>,
+    /// Integral sliding variable `s` (rad/s; 0 without the layer).
     pub s: Vec<f64>,
+    /// Tip deflection `w(L) = sum phi_i(L) q_i` (m).
     pub tip_deflection: Vec<f64>,
+    /// Mechanical energy `T + V` of the plant (J).
     pub energy: Vec<f64>,
     /// Largest slack of the soft output constraints (0 without).
     pub slack: Vec<f64>,
@@ -101,18 +133,22 @@ pub struct Trajectory {
     /// The controller's state estimate, row-major, `n_estimate` per sample (empty
     /// without an estimator).
     pub estimates: Vec<f64>,
+    /// Estimated states per sample (0 without an estimator).
     pub n_estimate: usize,
 }
 
 impl Trajectory {
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
     }
 
+    /// Whether the run has no sample.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
 
+    /// The state at sample `k`.
     pub fn state(&self, k: usize) -> &[f64] {
         &self.states[k * self.n_states..(k + 1) * self.n_states]
     }
@@ -122,6 +158,7 @@ impl Trajectory {
         self.states.iter().skip(i).step_by(self.n_states).copied()
     }
 
+    /// The hub angle over time (rad).
     pub fn theta(&self) -> Vec<f64> {
         self.component(0).collect()
     }

@@ -15,4 +15,3 @@ pub fn state_columns(plant: &FlexibleLink) -> Vec<(String, usize)> {
     columns.extend((2..p).chain(p + 2..2 * p).map(|i| (names[i].clone(), i)));
     columns
 }
-

@@ -11,11 +11,13 @@ use crate::sim::Trajectory;
 /// One row of the paper's Table 3, as printed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperRow {
+    /// Prediction horizon.
     pub np: usize,
     /// Overshoot in the paper's convention, `(max theta - theta_ref) / (2 pi)` (%).
     pub overshoot_pct: f64,
     /// `None` where the paper prints `>> 10 s`.
     pub settling_time_s: Option<f64>,
+    /// `max |q|`.
     pub max_abs_q: f64,
     /// As printed. Case 1's 0.0580 exceeds its own maximum 0.0086, so it cannot be an
     /// RMSE; 0.0058 was probably meant (see [`PaperRow::rmse_q_corrected`]).
@@ -82,8 +84,11 @@ pub enum PaperError {
 /// One simulated case of the study.
 #[derive(Debug, Clone)]
 pub struct CaseResult {
+    /// The scenario run.
     pub scenario: Scenario,
+    /// Its closed loop.
     pub trajectory: Trajectory,
+    /// Its metrics.
     pub metrics: Metrics,
 }
 
@@ -134,7 +139,8 @@ pub fn total_steps(scenarios: &[Scenario]) -> u64 {
 }
 
 /// The shipped STISMC scenario whose gains meet the rate condition (Eq. 34 form).
-pub const ROBUST_STISMC_SCENARIO: &str = include_str!("../../../../scenarios/robust_stismc_eq34.toml");
+pub const ROBUST_STISMC_SCENARIO: &str =
+    include_str!("../../../../scenarios/robust_stismc_eq34.toml");
 
 /// The robustness study's shipped scenarios, in table order (after the nominal case).
 pub const ROBUST_SCENARIOS: [(&str, &str); 6] = [
@@ -176,4 +182,3 @@ pub fn load(file: &str, text: &str) -> Result<Scenario, PaperError> {
         source,
     })
 }
-

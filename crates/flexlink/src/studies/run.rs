@@ -10,7 +10,9 @@ use crate::sim::Trajectory;
 /// `metrics.json` of `flexlink run`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
+    /// The scenario's name.
     pub scenario: String,
+    /// The run's metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
     /// `max |theta - theta_nominal|` against the nominal twin (rad), with `--compare-nominal`.
@@ -89,4 +91,3 @@ pub fn run_scenario(
         report,
     })
 }
-

@@ -5,9 +5,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::control::linear::SampledLink;
-use crate::numerics::{lqr_gain, solve_dare};
 use crate::control::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
+use crate::numerics::{lqr_gain, solve_dare};
 
 /// LQR weights, per sample.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,9 +3,9 @@
 
 use serde::Serialize;
 
+use super::{lqr::Lqr, pd::Pd};
 use crate::control::linear::Mode;
 use crate::control::{Ampc, Command, ControlError, Controller, config_error};
-use super::{lqr::Lqr, pd::Pd};
 
 /// Which shaper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -12,10 +12,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::numerics::{Balancing, Discretization, discretize_balanced};
 use crate::control::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 use crate::numerics::Rk4;
+use crate::numerics::{Balancing, Discretization, discretize_balanced};
 
 /// Number of measurements: hub angle and tip deflection.
 pub const N_MEASUREMENTS: usize = 2;
@@ -31,10 +31,12 @@ pub struct EstimatorConfig {
     pub torque_noise_nm: f64,
     /// Seed of the simulated sensor noise.
     pub seed: u64,
+    /// Sample time of the filter (s).
     pub sample_time_s: f64,
 }
 
 impl EstimatorConfig {
+    /// Check that every noise level and the sample time are usable.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (field, v) in [
             ("estimator.theta_noise_rad", self.theta_noise_rad),
@@ -61,6 +63,7 @@ pub struct Sensors {
 }
 
 impl Sensors {
+    /// The sensors of `plant` with the noise of `cfg`.
     pub fn new(plant: &FlexibleLink, cfg: &EstimatorConfig) -> Self {
         Sensors {
             tip_shape: plant
@@ -216,6 +219,7 @@ pub struct Ekf {
 }
 
 impl Ekf {
+    /// A filter on `model`, started at rest.
     pub fn new(model: FlexibleLink, cfg: &EstimatorConfig) -> Result<Self, ControlError> {
         cfg.validate()?;
         let dim = new_core!(model.n_modes(), model, cfg);

@@ -32,6 +32,7 @@ pub struct PerturbationBounds {
     pub disturbance_rate_nm_per_s: f64,
     /// Range of `F g(x)` along the nominal run.
     pub fg_min: f64,
+    /// Largest `F g(x)` along the nominal run.
     pub fg_max: f64,
     /// `max |d(F g)/dt|` along the nominal run (1/s per unit of `F g`).
     pub fg_rate_max: f64,
@@ -40,19 +41,24 @@ pub struct PerturbationBounds {
 /// Super-twisting gains `alpha` (integral) and `lambda` (proportional).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SuperTwistingGains {
+    /// Integral gain.
     pub alpha: f64,
+    /// Proportional gain.
     pub lambda: f64,
 }
 
 /// The verdict on a configured sliding-mode law.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GainCheck {
+    /// What the run shows of the perturbation.
     pub bounds: PerturbationBounds,
     /// The law as configured, in words.
     pub law: String,
     /// Effective gains and perturbation rate in the units of `s` (super-twisting only).
     pub k1: Option<f64>,
+    /// Effective integral gain in the units of `s`.
     pub k2: Option<f64>,
+    /// Bound `C` on the perturbation rate seen by `s`.
     pub perturbation_rate_c: Option<f64>,
     /// `k2 > C` (super-twisting) or `v_m >= max|v|` (sign law).
     pub necessary_condition_holds: bool,
@@ -68,6 +74,7 @@ pub fn levant_k1_squared(k2: f64, c: f64) -> f64 {
 }
 
 impl GainCheck {
+    /// Judge `law` against the perturbation bounds `b`, and propose gains if it falls short.
     pub fn assess(law: &IsmLaw, b: PerturbationBounds) -> GainCheck {
         match *law {
             IsmLaw::Sign { v_m, k } => GainCheck {

@@ -27,18 +27,27 @@ pub enum SuperTwistingForm {
 pub enum IsmLaw {
     /// Super-twisting with `z_dot = -alpha sign s`.
     SuperTwisting {
+        /// Eq. (34) (torque units) or Eq. (35) (divided by `F g(x)`).
         form: SuperTwistingForm,
+        /// Integral gain.
         alpha: f64,
+        /// Proportional gain.
         lambda: f64,
     },
     /// Conventional ISM, Eq. (32) with the sign the Lyapunov argument needs:
     /// `u_ism = -(v_m + k / (F g(x))) sign s`.
-    Sign { v_m: f64, k: f64 },
+    Sign {
+        /// Bound on the matched disturbance (N m).
+        v_m: f64,
+        /// Reaching gain.
+        k: f64,
+    },
 }
 
 /// Settings of the sliding-mode layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IsmConfig {
+    /// The switching law.
     pub law: IsmLaw,
     /// Sliding-surface vector `F`, one entry per state.
     pub f: Vec<f64>,
@@ -60,6 +69,7 @@ fn non_negative(field: &str, v: f64) -> Result<(), ControlError> {
 }
 
 impl IsmConfig {
+    /// Check the gains and the surface for a model of `n_states` states.
     pub fn validate(&self, n_states: usize) -> Result<(), ControlError> {
         if self.f.len() != n_states {
             return Err(config_error(
@@ -151,6 +161,7 @@ impl<C: Controller> SlidingModeLayer<C> {
         })
     }
 
+    /// The nominal controller inside the layer.
     pub fn inner(&self) -> &C {
         &self.inner
     }

@@ -8,7 +8,5 @@ mod saturation;
 
 pub use estimator::{Ekf, EstimatorConfig, N_MEASUREMENTS, Observed, Sensors};
 pub use gains::{GainCheck, PerturbationBounds, SuperTwistingGains, levant_k1_squared};
-pub use ism::{
-    IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain,
-};
+pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain};
 pub use saturation::Saturated;

@@ -12,7 +12,6 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::constrained::{ConstrainedMove, InputConstraints};
-use crate::numerics::{Balancing, Discretization, discretize_balanced};
 use super::horizon::{FastHorizon, dense_hessian_gradient};
 use super::output_constraint::{OutputConstraint, validate_all};
 use super::prediction::{OutputPrediction, PredictionSink};
@@ -20,6 +19,7 @@ use crate::control::Output;
 use crate::control::linear::at_rest_balancing;
 use crate::control::{Command, ControlError, Controller, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
+use crate::numerics::{Balancing, Discretization, discretize_balanced};
 
 /// Largest accepted prediction horizon: far beyond any use (20 000 samples is 20 s), and
 /// small enough that the horizon sums stay finite for a marginally stable model.
@@ -54,7 +54,9 @@ pub struct AmpcConfig {
     pub q_weights: [f64; N_OUTPUTS],
     /// Input increment weights: one value for every move, or one per move.
     pub r_weights: Vec<f64>,
+    /// How the linearized model is discretized.
     pub discretization: Discretization,
+    /// How the horizon sums are computed.
     pub horizon: HorizonMethod,
     /// Sample time (s).
     pub sample_time_s: f64,
@@ -97,6 +99,7 @@ fn positive(field: &str, v: f64) -> Result<(), ControlError> {
 }
 
 impl AmpcConfig {
+    /// Check every setting; the error names the TOML key.
     pub fn validate(&self) -> Result<(), ControlError> {
         if self.nc == 0 {
             return Err(config_error("nc", "control horizon must be at least 1"));
@@ -460,10 +463,12 @@ impl Ampc {
         Ok(Ampc { dim })
     }
 
+    /// The configuration the controller was built with.
     pub fn config(&self) -> &AmpcConfig {
         with_core!(&self.dim, c => &c.cfg)
     }
 
+    /// The controller's model.
     pub fn model(&self) -> &FlexibleLink {
         with_core!(&self.dim, c => &c.model)
     }

@@ -13,8 +13,8 @@
 
 use super::output_constraint::OutputConstraint;
 use super::prediction::PredictionSink;
-use crate::numerics::{ActiveSetQp, QpError};
 use crate::control::{ControlError, config_error};
+use crate::numerics::{ActiveSetQp, QpError};
 
 /// Limits on the nominal torque `u_nom` and its increments. `None`: no limit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -162,7 +162,12 @@ const MAX_BITS: usize = 21;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HorizonError {
     /// The Hessian is not numerically positive definite (pivot `pivot` at row `row`).
-    NotPositiveDefinite { row: usize, pivot: f64 },
+    NotPositiveDefinite {
+        /// Row of the failing pivot.
+        row: usize,
+        /// The pivot.
+        pivot: f64,
+    },
     /// An entry of the Hessian or the gradient is NaN or infinite.
     NonFinite,
 }
@@ -215,6 +220,7 @@ pub struct FastHorizon<const M: usize> {
 }
 
 impl<const M: usize> FastHorizon<M> {
+    /// Workspace for a control horizon of `nc` moves.
     pub fn new(nc: usize) -> Self {
         FastHorizon {
             nc,
@@ -229,6 +235,7 @@ impl<const M: usize> FastHorizon<M> {
         }
     }
 
+    /// The control horizon.
     pub fn nc(&self) -> usize {
         self.nc
     }

@@ -15,8 +15,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::control::ControlError;
 use super::output_constraint::OutputConstraint;
+use crate::control::ControlError;
 use crate::model::{FlexibleLink, MAX_STATES};
 
 /// Where predicted outputs go: the QP's rows (or a test's record).

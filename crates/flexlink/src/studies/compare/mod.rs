@@ -188,10 +188,13 @@ pub struct Cell {
     #[serde(skip)]
     pub t: Vec<f64>,
     #[serde(skip)]
+    /// Hub angle (rad).
     pub theta: Vec<f64>,
     #[serde(skip)]
+    /// Tip deflection (m).
     pub tip: Vec<f64>,
     #[serde(skip)]
+    /// Applied torque (N m).
     pub u: Vec<f64>,
 }
 

@@ -76,4 +76,3 @@ pub fn csv_of(rows: &serde_json::Value) -> Result<Vec<u8>, ReportError> {
         reason: e.to_string(),
     })
 }
-

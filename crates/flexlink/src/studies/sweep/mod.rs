@@ -8,9 +8,7 @@ mod tables;
 
 pub use axis::{MAX_AXIS_VALUES, RandomAxis, SweepAxis};
 pub use point::SweepPoint;
-pub use study::{
-    MAX_STUDY_RUNS, StudyError, monte_carlo, monte_carlo_shard, run, sweep_runs,
-};
+pub use study::{MAX_STUDY_RUNS, StudyError, monte_carlo, monte_carlo_shard, run, sweep_runs};
 pub use tables::{csv, markdown, summary_markdown};
 
 /// Keep echoed input short: a 2 MB line in an error message helps nobody.

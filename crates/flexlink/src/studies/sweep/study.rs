@@ -4,7 +4,6 @@
 
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use serde::Serialize;
 use thiserror::Error;
 
 use super::{RandomAxis, SweepAxis, SweepPoint};
@@ -327,7 +326,8 @@ mod tests {
         for range in [0..3, 3..3, 3..7] {
             parts.extend(monte_carlo_shard(&scenario, &axes, 7, 3, range, &|| {}).unwrap());
         }
-        let text = |p: &[SweepPoint]| String::from_utf8(crate::studies::sweep::csv(p).unwrap()).unwrap();
+        let text =
+            |p: &[SweepPoint]| String::from_utf8(crate::studies::sweep::csv(p).unwrap()).unwrap();
         assert_eq!(text(&whole), text(&parts));
         assert!(matches!(
             monte_carlo_shard(&scenario, &axes, 7, 3, 5..8, &|| {}),
