@@ -3,9 +3,12 @@
 use std::fmt::Write;
 
 use flexlink::control::{HorizonMethod, IsmLaw, SuperTwistingForm};
+use flexlink::metrics::Metrics;
 use flexlink::numerics::Discretization;
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::Disturbance;
+
+use crate::{fmt_opt, fmt_opt_unit};
 
 fn law(l: &IsmLaw) -> String {
     match l {
@@ -160,4 +163,33 @@ pub fn resolved(scenario: &Scenario) -> String {
         line!("  disturbance: {}", disturbance(d));
     }
     out
+}
+
+/// The metrics of a run as `flexlink run` prints them.
+pub fn metrics_lines(m: &Metrics, has_ism: bool) -> String {
+    format!(
+        "  overshoot            {} % (standard, / theta_ref); {:.2} % (paper's convention, / 2 pi)\n\
+         \x20 settling time (5 %)  {}\n\
+         \x20 max |q|              {:.5}\n\
+         \x20 max |tip|            {:.2} mm\n\
+         \x20 RMSE(q)              {:.5}\n\
+         \x20 max |u|              {:.4} N m (total variation {:.3} N m, ∫u² dt {:.4} N² m² s)\n\
+         \x20 max |s|              {}\n\
+         \x20 u_ism variation      {:.4} N m/s (total variation per second)\n",
+        fmt_opt(m.overshoot_pct, 2),
+        m.paper_overshoot_pct,
+        fmt_opt_unit(m.settling_time_s, 4, "s"),
+        m.max_abs_q,
+        1e3 * m.max_abs_tip_m,
+        m.rmse_q,
+        m.max_abs_u,
+        m.u_total_variation_nm,
+        m.input_energy_n2m2s,
+        if has_ism {
+            format!("{:.3e}", m.max_abs_s)
+        } else {
+            "– (no sliding-mode layer)".to_string()
+        },
+        m.ism_total_variation_per_s,
+    )
 }

@@ -10,9 +10,11 @@ pub mod describe;
 pub mod gif;
 pub mod html;
 pub mod motion;
+pub mod open_loop;
 pub mod paper;
 pub mod plot;
 pub mod run;
+pub mod study;
 
 pub use flexlink::output::{OutputDir, ReportError, printable};
 

@@ -620,3 +620,17 @@ fn robustness_figures(
     deviation_figures(out, nominal, runs)?;
     Ok(())
 }
+
+/// Every file of `flexlink paper` into `out` (tables, figures with `plots`, and
+/// `report.html`). Returns the text it prints.
+pub fn write(
+    out: &OutputDir,
+    plots: bool,
+    damping_ratio: Option<f64>,
+    tick: &(dyn Fn(u64) + Sync),
+) -> Result<String, PaperError> {
+    let summary = reproduce(out, plots, damping_ratio, tick)?;
+    let html = crate::html::paper_page(out, &paper_scenarios()?)?;
+    out.write("report.html", html.as_bytes())?;
+    Ok(summary)
+}

@@ -148,3 +148,25 @@ fn constraint_figures(
     }
     Ok(())
 }
+
+/// Every file of `flexlink run` into `out`: `trajectory.csv`, `metrics.json`, the
+/// figures (with `plots`) and `report.html`; `toml` is the scenario's text as given.
+pub fn write(
+    out: &OutputDir,
+    scenario: &Scenario,
+    toml: &str,
+    outcome: &flexlink::studies::run::RunOutcome,
+    plots: bool,
+) -> Result<(), ReportError> {
+    let traj = &outcome.trajectory;
+    out.write(
+        "trajectory.csv",
+        &crate::closed_loop_csv(traj, &scenario.plant)?,
+    )?;
+    out.write_json("metrics.json", &outcome.report)?;
+    if plots {
+        run_figures(out, scenario, traj, outcome.nominal.as_ref())?;
+    }
+    let html = crate::html::run_page(out, scenario, toml, &outcome.report, traj)?;
+    out.write("report.html", html.as_bytes())
+}

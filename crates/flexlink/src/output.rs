@@ -476,3 +476,26 @@ pub fn printable(text: &str) -> String {
     }
     out
 }
+
+/// Write one file (`flexlink animate --out flexlink.gif`) so that it appears whole or not
+/// at all: the bytes go to a private file beside the target, renamed over it once
+/// complete, with the permissions of an ordinary file.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| io_error(&p, source)
+    };
+    let staged = tempfile::NamedTempFile::new_in(&parent).map_err(io(&parent))?;
+    fs::write(staged.path(), bytes).map_err(io(path))?;
+    #[cfg(unix)]
+    staged
+        .as_file()
+        .set_permissions(fs::Permissions::from_mode(0o644))
+        .map_err(io(path))?;
+    staged.persist(path).map_err(|e| io_error(path, e.error))?;
+    Ok(())
+}

@@ -4,6 +4,7 @@
 //! errors, and every validation error names the field it is about.
 
 mod controller_spec;
+mod setting;
 mod tuning_rules;
 
 use std::path::Path;
@@ -27,6 +28,7 @@ use crate::sim::{
 };
 
 pub use controller_spec::{ControllerChoice, ControllerKind, KINDS, nominal_controller};
+pub use setting::{Setting, apply_settings};
 
 /// Largest accepted integration step (s).
 pub const MAX_STEP_S: f64 = 0.1;
@@ -723,11 +725,23 @@ impl Scenario {
 
     /// Read, parse and validate a scenario file.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = read_scenario_text(path)?;
-        Scenario::from_toml_str(&text).map_err(|e| match e {
+        Scenario::from_path_with(path, &[]).map(|(scenario, _)| scenario)
+    }
+
+    /// The scenario file `path` with `settings` applied before validation (as
+    /// `flexlink run --set`), and the text it was built from (the file's own text when
+    /// there are no settings).
+    pub fn from_path_with(
+        path: &Path,
+        settings: &[Setting],
+    ) -> Result<(Scenario, String), ScenarioError> {
+        let in_file = |e| match e {
             ScenarioError::Parse(msg) => ScenarioError::Parse(format!("{}: {msg}", path.display())),
             other => other,
-        })
+        };
+        let text = apply_settings(&read_scenario_text(path)?, settings).map_err(in_file)?;
+        let scenario = Scenario::from_toml_str(&text).map_err(in_file)?;
+        Ok((scenario, text))
     }
 
     fn from_file_spec(file: ScenarioFile) -> Result<Scenario, ScenarioError> {
@@ -1108,24 +1122,35 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// The text of a scenario file, refused before reading if it is not a regular file of
 /// at most [`MAX_SCENARIO_BYTES`].
 pub fn read_scenario_text(path: &Path) -> Result<String, ScenarioError> {
-    use std::io::Read;
-    let io = |source: std::io::Error| ScenarioError::Io {
+    read_text_file(path, MAX_SCENARIO_BYTES).map_err(|source| ScenarioError::Io {
         path: path.display().to_string(),
         source,
-    };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
-    if !meta.is_file() {
-        return Err(io(std::io::Error::other("not a regular file")));
+    })
+}
+
+/// The text of the regular file `path`, refused if it is larger than `max_bytes`.
+///
+/// The file is opened without blocking (a FIFO or a device would otherwise block the
+/// open forever), and anything but a regular file is refused before a byte is read.
+pub fn read_text_file(path: &Path, max_bytes: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    if !file.metadata()?.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
     }
     let mut text = String::new();
-    file.take(MAX_SCENARIO_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(io)?;
-    if text.len() as u64 > MAX_SCENARIO_BYTES {
-        return Err(io(std::io::Error::other(format!(
-            "larger than the limit of {MAX_SCENARIO_BYTES} bytes"
-        ))));
+    file.take(max_bytes + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > max_bytes {
+        return Err(std::io::Error::other(format!(
+            "larger than the limit of {max_bytes} bytes"
+        )));
     }
     Ok(text)
 }

@@ -1,6 +1,7 @@
 //! Simulation: the true plant integrated by RK4 under a sampled controller.
 
 mod disturbance;
+mod input_profile;
 mod signals;
 
 use thiserror::Error;
@@ -9,6 +10,7 @@ use crate::control::{Command, ControlError, Controller};
 use crate::model::{FlexibleLink, ModelError};
 use crate::numerics::Rk4;
 pub use disturbance::{Disturbance, DisturbanceSignal};
+pub use input_profile::{InputProfile, MAX_PROFILE_ROWS, ProfileError};
 pub use signals::state_columns;
 
 /// Default bound on `|x_i|` beyond which a run counts as diverged.

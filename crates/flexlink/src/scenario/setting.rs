@@ -1,0 +1,110 @@
+//! One edit of a scenario from the command line or a binding: `KEY=VALUE`, a dotted key
+//! and a TOML value (`ampc.np=500`, `ampc.q_weights=[10, 1e4]`, `estimator.kind=ekf`).
+
+use super::{ScenarioError, parse_error, set_dotted};
+
+/// A dotted scenario key and the value it is set to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// Dotted path into the scenario's TOML tables.
+    pub key: String,
+    /// The value.
+    pub value: toml::Value,
+}
+
+impl std::str::FromStr for Setting {
+    type Err = String;
+
+    /// `KEY=VALUE`; VALUE is a TOML value, or a bare word (`ekf`, `eq-34`) taken as a
+    /// string.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (key, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}`: expected KEY=VALUE"))?;
+        let (key, value) = (key.trim(), value.trim());
+        if key.is_empty() || key.split('.').any(str::is_empty) {
+            return Err(format!(
+                "`{s}`: the key must be a dotted path like plant.damping_ratio"
+            ));
+        }
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"));
+        let bare_word = !value.is_empty()
+            && value
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        let value = match parsed {
+            Some(v) => v,
+            None if bare_word => toml::Value::String(value.to_string()),
+            None => return Err(format!("`{key}`: `{value}` is not a TOML value")),
+        };
+        Ok(Setting {
+            key: key.to_string(),
+            value,
+        })
+    }
+}
+
+/// The scenario text with `settings` applied in order (the text itself when there are
+/// none, so that an unedited scenario is reported exactly as written).
+pub fn apply_settings(text: &str, settings: &[Setting]) -> Result<String, ScenarioError> {
+    if settings.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+    for s in settings {
+        set_dotted(&mut table, &s.key, s.value.clone()).map_err(|reason| {
+            ScenarioError::Invalid {
+                field: s.key.clone(),
+                reason,
+            }
+        })?;
+    }
+    toml::to_string(&table).map_err(parse_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_are_toml_or_bare_words() {
+        let s: Setting = "ampc.np=500".parse().unwrap();
+        assert_eq!(
+            (s.key.as_str(), s.value.as_integer()),
+            ("ampc.np", Some(500))
+        );
+        let s: Setting = "ampc.q_weights=[10, 1e4]".parse().unwrap();
+        assert_eq!(s.value.as_array().map(Vec::len), Some(2));
+        let s: Setting = "estimator.kind=ekf".parse().unwrap();
+        assert_eq!(s.value.as_str(), Some("ekf"));
+        assert!("ampc.np".parse::<Setting>().is_err());
+        assert!("=3".parse::<Setting>().is_err());
+        assert!("a..b=3".parse::<Setting>().is_err());
+        assert!(
+            "a=[1,"
+                .parse::<Setting>()
+                .unwrap_err()
+                .contains("not a TOML value")
+        );
+    }
+
+    #[test]
+    fn settings_edit_the_text_in_order() {
+        let text = "name = \"x\"\n[ampc]\nnp = 100\n";
+        assert_eq!(apply_settings(text, &[]).unwrap(), text);
+        let edited = apply_settings(
+            text,
+            &[
+                "ampc.np=200".parse().unwrap(),
+                "ampc.np=300".parse().unwrap(),
+            ],
+        )
+        .unwrap();
+        let t: toml::Table = toml::from_str(&edited).unwrap();
+        assert_eq!(t["ampc"]["np"].as_integer(), Some(300));
+        let e = apply_settings(text, &["name.x=1".parse().unwrap()]).unwrap_err();
+        assert!(e.to_string().contains("name.x"), "{e}");
+    }
+}
