@@ -3,8 +3,8 @@
 
 use flexlink::control::{Command, Controller};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
-use flexlink::numerics::Rk4;
 use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
+use flexlink::sim::PlantStepper;
 
 use crate::ffi::Log;
 use crate::variables::{Causality, Coefficient, CommandPart, Role, Unit, Variable, variables};
@@ -28,9 +28,8 @@ pub enum Phase {
 pub type Refusal = String;
 
 struct PlantRun {
-    link: FlexibleLink,
-    x: Vec<f64>,
-    rk: Rk4,
+    /// The plant and its state: the stepper and guards of `flexlink run`.
+    plant: PlantStepper,
     step_s: f64,
 }
 
@@ -146,7 +145,12 @@ impl Instance {
             Unit::Controller => Run::Controller(self.build_controller()?),
         };
         if let Run::Plant(p) = &self.run {
-            write_plant_outputs(&self.vars, &mut self.values, &p.link, &p.x);
+            write_plant_outputs(
+                &self.vars,
+                &mut self.values,
+                p.plant.plant(),
+                p.plant.state(),
+            );
         }
         self.time = 0.0;
         Ok(())
@@ -181,12 +185,9 @@ impl Instance {
             ));
         }
         let link = FlexibleLink::new(c).map_err(|e| format!("plant parameters: {e}"))?;
-        Ok(PlantRun {
-            rk: Rk4::new(n),
-            link,
-            x,
-            step_s,
-        })
+        let plant = PlantStepper::new(link, &x, self.scenario.settings.divergence_bound)
+            .map_err(|e| format!("initial state: {e}"))?;
+        Ok(PlantRun { plant, step_s })
     }
 
     fn build_controller(&self) -> Result<ControllerRun, Refusal> {
@@ -253,17 +254,11 @@ impl Instance {
                     ));
                 }
                 let dt = h / n;
-                let link = &p.link;
-                for _ in 0..n as usize {
-                    p.rk.step(&mut p.x, dt, |state, dot| link.dynamics(state, tau, dot))
-                        .map_err(|e| format!("plant at t = {t}: {e}"))?;
+                for i in 0..n as usize {
+                    let (from, to) = (t + i as f64 * dt, t + (i + 1) as f64 * dt);
+                    p.plant.step(tau, dt, from, to).map_err(|e| e.to_string())?;
                 }
-                if let Some(i) = p.x.iter().position(|v| !v.is_finite()) {
-                    return Err(format!(
-                        "the plant's state entry {i} went non-finite at t = {t}"
-                    ));
-                }
-                write_plant_outputs(vars, values, &p.link, &p.x);
+                write_plant_outputs(vars, values, p.plant.plant(), p.plant.state());
             }
             Run::Controller(c) => {
                 if (h - c.step_s).abs() > 1e-9 * c.step_s {

@@ -11,9 +11,12 @@ and errors as the ``flexlink`` command line.
     >>> res.metrics["settling_time_s"]
 """
 
+import os
+
 from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__, kernel
 from ._core import compare_csv as _compare_csv
 from ._core import montecarlo_csv as _montecarlo_csv
+from ._core import sweep_csv as _sweep_csv
 
 __all__ = [
     "Controller",
@@ -24,22 +27,31 @@ __all__ = [
     "compare",
     "kernel",
     "montecarlo",
+    "sweep",
     "__version__",
 ]
 
 
 def _axes(vary):
+    """`vary` as the CLI's ``KEY=RANGE`` strings: a range is a pair ``(lo, hi)`` or the
+    CLI's text, ``"lo..hi"`` or ``"center+-pct%"``."""
     if not isinstance(vary, dict) or not vary:
-        raise ValueError("`vary` must be a non-empty dict {key: (lo, hi)}")
+        raise ValueError("`vary` must be a non-empty dict {key: (lo, hi) or 'lo..hi' or 'c+-p%'}")
     axes = []
     for key, bounds in vary.items():
         if not isinstance(key, str):
             raise ValueError(f"`vary` keys are dotted scenario keys (str), got {key!r}")
+        if isinstance(bounds, str):
+            axes.append(f"{key}={bounds}")
+            continue
         try:
             lo, hi = (float(b) for b in bounds)
         except (TypeError, ValueError):
-            raise ValueError(f"`vary[{key!r}]` must be a pair (lo, hi) of numbers") from None
-        axes.append((key, lo, hi))
+            raise ValueError(
+                f"`vary[{key!r}]` must be a pair (lo, hi) of numbers, or a range as the CLI "
+                "writes it ('0.12..0.14', '0.13+-20%')"
+            ) from None
+        axes.append(f"{key}={lo!r}..{hi!r}")
     return axes
 
 
@@ -68,7 +80,7 @@ def montecarlo(scn, vary, samples=200, seed=1, client=None, shards=None):
     ``flexlink montecarlo``'s ``montecarlo.csv``, as a pandas DataFrame.
 
     `vary` maps dotted scenario keys to ranges, e.g. ``{"plant.rigid_inertia": (0.12,
-    0.14)}``; each draw sets every key uniformly in its range (integer keys as
+    0.14)}``, or to the CLI's range text, ``"0.12..0.14"`` or ``"0.13+-20%"``; each draw sets every key uniformly in its range (integer keys as
     integers) on the true plant while the controller's model stays nominal. Draw ``i``
     comes from its own random stream of `seed`, so the table does not depend on where
     or in which order draws run.
@@ -116,3 +128,40 @@ def compare(controllers=(), conditions=(), only=False):
     if not isinstance(only, bool):
         raise ValueError(f"`only` must be a bool, got {only!r}")
     return _frame(_compare_csv(list(controllers), list(conditions), only))
+
+
+def sweep(scenarios, set):
+    """``flexlink sweep`` as a pandas DataFrame: every scenario at every point of the grid
+    of `set`, one row per run, the columns of ``sweep.csv``.
+
+    `scenarios` is a ``Scenario``, a path, TOML text, or a list of them; `set` maps dotted
+    scenario keys to the values they take, e.g. ``{"plant.damping_ratio": [0, 0.02,
+    0.045]}`` (or the CLI's text ``"0,0.02,0.045"``); several keys make a grid.
+    """
+    if isinstance(scenarios, (Scenario, str)) or not hasattr(scenarios, "__iter__"):
+        scenarios = [scenarios]
+    named = []
+    for s in scenarios:
+        if isinstance(s, Scenario):
+            named.append((s.name, s.to_toml()))
+        else:
+            one = Scenario.from_toml(s)
+            # Rows name a file by its path (as the CLI does), text by the scenario's name.
+            is_file = isinstance(s, (str, os.PathLike)) and os.path.isfile(s)
+            named.append((os.fspath(s) if is_file else one.name, one.to_toml()))
+    if not named:
+        raise ValueError("`scenarios` must name at least one scenario")
+    if not isinstance(set, dict) or not set:
+        raise ValueError("`set` must be a non-empty dict {key: [values]}")
+    axes = []
+    for key, values in set.items():
+        if not isinstance(key, str):
+            raise ValueError(f"`set` keys are dotted scenario keys (str), got {key!r}")
+        if not isinstance(values, str):
+            try:
+                values = list(values)
+            except TypeError:
+                raise ValueError(f"`set[{key!r}]` must be a list of values, got {values!r}") from None
+        axes.append((key, values))
+    return _frame(_sweep_csv(named, axes))
+

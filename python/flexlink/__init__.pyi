@@ -30,6 +30,9 @@ class Scenario:
         """From a TOML file or TOML text; ValueError naming the field if invalid."""
     def set(self, key: str, value: Any) -> "Scenario":
         """A new scenario with the dotted key (as ``--set``) set to value, validated."""
+    def get(self, key: str) -> Any:
+        """The value of the dotted key as written (``"ampc.q_weights[1]"`` for an entry);
+        KeyError if the scenario does not set it (its default applies)."""
     def run(self, compare_nominal: bool = False) -> "RunResult":
         """Run the closed loop (GIL released); RunError if it fails."""
     def to_toml(self) -> str: ...
@@ -45,7 +48,15 @@ class Scenario:
     def initial_state(self) -> list[float]: ...
 
 class RunResult:
-    """A finished run: float64 arrays, one entry per sample."""
+    """A finished run: float64 arrays, one entry per sample. Every column of
+    ``trajectory.csv`` is an attribute (``theta_dot``, ``q_dot``, ``q2``, ``theta_hat``...)."""
+
+    @property
+    def columns(self) -> list[str]:
+        """The names of trajectory.csv's columns, in order."""
+    @property
+    def units(self) -> dict[str, Tuple[str, str]]:
+        """{name: (unit, meaning)} of every column."""
 
     @property
     def t(self) -> npt.NDArray[np.float64]: ...
@@ -119,7 +130,7 @@ class Controller:
 
 def montecarlo(
     scn: Scenario,
-    vary: Mapping[str, Tuple[float, float]],
+    vary: Mapping[str, Union[Tuple[float, float], str]],
     samples: int = 200,
     seed: int = 1,
     client: Any = None,
@@ -133,3 +144,10 @@ def compare(
     only: bool = False,
 ) -> Any:
     """A pandas DataFrame, one row per controller × condition, the columns of compare.csv."""
+
+def sweep(
+    scenarios: Union[Scenario, str, "os.PathLike[str]", Iterable[Union[Scenario, str, "os.PathLike[str]"]]],
+    set: Mapping[str, Union[Sequence[Any], str]],
+) -> Any:
+    """A pandas DataFrame, one row per scenario × grid point, the columns of sweep.csv."""
+

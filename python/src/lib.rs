@@ -34,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RunError", m.py().get_type::<errors::RunError>())?;
     m.add_function(wrap_pyfunction!(study::montecarlo_csv, m)?)?;
     m.add_function(wrap_pyfunction!(study::compare_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(study::sweep_csv, m)?)?;
     m.add_function(wrap_pyfunction!(bench::time_steps_ns, m)?)?;
     m.add_function(wrap_pyfunction!(kernel, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -2,10 +2,10 @@
 
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
-use flexlink::sim::state_columns;
+use flexlink::sim::{Column, closed_loop_columns, state_columns};
 use flexlink::studies::run::RunOutcome;
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::PyImportError;
+use pyo3::exceptions::{PyAttributeError, PyImportError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -20,12 +20,21 @@ pub struct PyRunResult {
     metrics_json: String,
     /// `(name, state index)` in the order of `trajectory.csv`.
     columns: Vec<(String, usize)>,
+    /// Every column of `trajectory.csv`, with its unit and meaning.
+    table: Vec<Column>,
+    /// The same of the nominal twin's run, if it was made.
+    nominal_table: Option<Vec<Column>>,
 }
 
 impl PyRunResult {
     pub fn new(scenario: &Scenario, outcome: RunOutcome) -> PyResult<Self> {
         Ok(PyRunResult {
             metrics_json: serde_json::to_string(&outcome.report).map_err(invalid)?,
+            table: closed_loop_columns(&outcome.trajectory, &scenario.plant),
+            nominal_table: outcome
+                .nominal
+                .as_ref()
+                .map(|n| closed_loop_columns(n, &scenario.nominal().plant)),
             trajectory: outcome.trajectory,
             nominal: outcome.nominal,
             columns: state_columns(&scenario.plant),
@@ -143,35 +152,52 @@ impl PyRunResult {
             nominal: None,
             metrics_json: "{}".to_string(),
             columns: self.columns.clone(),
+            table: self.nominal_table.clone().unwrap_or_default(),
+            nominal_table: None,
         })
     }
 
-    /// A pandas DataFrame with the columns of `trajectory.csv`'s closed loop: `t`, the
-    /// states, `u_nom`, `u_ism`, `u`, `disturbance`, `s`, `tip_deflection`, `energy`,
-    /// `slack`. Needs pandas.
+    /// A pandas DataFrame with the columns of `trajectory.csv` (`columns`), in its
+    /// order. Needs pandas.
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pandas = py.import("pandas").map_err(|_| {
             PyImportError::new_err("RunResult.to_pandas needs pandas: pip install pandas")
         })?;
         let columns = PyDict::new(py);
-        columns.set_item("t", self.t(py))?;
-        for &(ref name, i) in &self.columns {
-            columns.set_item(name, PyArray1::from_vec(py, self.state_column(i)))?;
-        }
-        let tr = &self.trajectory;
-        for (name, v) in [
-            ("u_nom", &tr.u_nom),
-            ("u_ism", &tr.u_ism),
-            ("u", &tr.u),
-            ("disturbance", &tr.disturbance),
-            ("s", &tr.s),
-            ("tip_deflection", &tr.tip_deflection),
-            ("energy", &tr.energy),
-            ("slack", &tr.slack),
-        ] {
-            columns.set_item(name, array(py, v))?;
+        for c in &self.table {
+            columns.set_item(&c.name, array(py, &c.values))?;
         }
         pandas.call_method1("DataFrame", (columns,))
+    }
+
+    /// The names of `trajectory.csv`'s columns, in order: every one is also an attribute
+    /// (`res.theta_dot`, `res.q2`, `res.theta_hat`, ...).
+    #[getter]
+    fn columns(&self) -> Vec<String> {
+        self.table.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// `{name: (unit, meaning)}` of every column.
+    #[getter]
+    fn units(&self) -> std::collections::BTreeMap<String, (String, String)> {
+        self.table
+            .iter()
+            .map(|c| (c.name.clone(), (c.unit.to_string(), c.meaning.clone())))
+            .collect()
+    }
+
+    /// Any column of `trajectory.csv` by name, as a float64 array.
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.table
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| array(py, &c.values))
+            .ok_or_else(|| {
+                PyAttributeError::new_err(format!(
+                    "RunResult has no column `{name}`; its columns: {}",
+                    self.columns().join(", ")
+                ))
+            })
     }
 
     fn __len__(&self) -> usize {

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use flexlink::scenario::{Scenario, read_scenario_text, set_dotted};
-use pyo3::exceptions::PyValueError;
+use flexlink::scenario::{Scenario, ScenarioError, read_scenario_text, set_dotted};
+use pyo3::exceptions::{PyFileNotFoundError, PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -30,7 +30,7 @@ impl PyScenario {
 }
 
 /// A Python value as a TOML value (bool, int, float, str, and lists or dicts of them).
-fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     let bad = || {
         PyValueError::new_err(format!(
             "`{key}`: {} is not a TOML value (use bool, int, float, str, list or dict)",
@@ -93,6 +93,44 @@ impl PyScenario {
         Self::from_table(table)
     }
 
+    /// The value of the dotted `key` as written in the scenario (`"ampc.np"`, an entry
+    /// of an array as `"ampc.q_weights[1]"`). Raises `KeyError` when the scenario does
+    /// not set it (its default then applies: `flexlink check` prints every resolved
+    /// value).
+    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let missing = || {
+            PyKeyError::new_err(format!(
+                "`{key}` is not set in this scenario (its default applies; \
+                 `flexlink check` prints the resolved values)"
+            ))
+        };
+        let (path, index) = match key.strip_suffix(']').and_then(|k| k.rsplit_once('[')) {
+            Some((path, i)) => {
+                let i: usize = i.trim().parse().map_err(|_| {
+                    PyValueError::new_err(format!("`{key}`: the index must be a whole number"))
+                })?;
+                (path, Some(i))
+            }
+            None => (key, None),
+        };
+        let mut here: Option<&toml::Value> = None;
+        let mut table = Some(&self.table);
+        for part in path.split('.') {
+            let value = table.and_then(|t| t.get(part)).ok_or_else(missing)?;
+            table = value.as_table();
+            here = Some(value);
+        }
+        let mut value = here.ok_or_else(missing)?;
+        if let Some(i) = index {
+            value = value
+                .as_array()
+                .ok_or_else(|| PyValueError::new_err(format!("`{path}` is not an array")))?
+                .get(i)
+                .ok_or_else(missing)?;
+        }
+        to_python(py, value)
+    }
+
     /// Run the closed loop (and the nominal twin with `compare_nominal`); releases the
     /// GIL while it runs. Raises `flexlink.RunError` if the run fails.
     #[pyo3(signature = (compare_nominal = false))]
@@ -150,6 +188,31 @@ impl PyScenario {
     }
 }
 
+/// A TOML value as the Python value it reads as (tables as dicts, arrays as lists).
+fn to_python<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        toml::Value::Float(x) => x.into_pyobject(py)?.into_any(),
+        toml::Value::Boolean(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
+        toml::Value::Array(items) => {
+            let list = PyList::empty(py);
+            for item in items {
+                list.append(to_python(py, item)?)?;
+            }
+            list.into_any()
+        }
+        toml::Value::Table(t) => {
+            let dict = PyDict::new(py);
+            for (k, item) in t {
+                dict.set_item(k, to_python(py, item)?)?;
+            }
+            dict.into_any()
+        }
+    })
+}
+
 /// A `str` argument is a path when it names an existing file or has no TOML in it.
 /// `(name, text)` of a path (read, size-checked) or of TOML text given as a `str`; the
 /// name is the file's, or `"<text>"`. `what` names the caller for the error.
@@ -157,7 +220,12 @@ pub fn toml_source(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(String, St
     if let Ok(path) = value.extract::<PathBuf>()
         && (!value.is_instance_of::<PyString>() || looks_like_path(&path))
     {
-        let text = read_scenario_text(&path).map_err(invalid)?;
+        let text = read_scenario_text(&path).map_err(|e| match &e {
+            ScenarioError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+                PyFileNotFoundError::new_err(e.to_string())
+            }
+            _ => invalid(e),
+        })?;
         return Ok((path.display().to_string(), text));
     }
     let text = value

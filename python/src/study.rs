@@ -3,11 +3,11 @@
 //! comparison as the rows of `compare.csv`.
 
 use flexlink::studies::compare::Entry;
-use flexlink::studies::sweep::{RandomAxis, monte_carlo_shard};
+use flexlink::studies::sweep::{MAX_AXIS_VALUES, RandomAxis, SweepAxis, monte_carlo_shard};
 use pyo3::prelude::*;
 
 use crate::errors::invalid;
-use crate::scenario::toml_source;
+use crate::scenario::{toml_source, toml_value};
 
 /// `compare.csv` of `flexlink compare`: the built-in controllers and conditions (unless
 /// `only` and some are given) followed by the given ones (paths or TOML text); releases
@@ -48,30 +48,73 @@ pub fn compare_csv(
 }
 
 /// `montecarlo.csv` of draws `start..stop` of a study of `samples` draws with `seed`,
-/// each axis `(key, lo, hi)` drawn uniformly; releases the GIL while it runs.
+/// each axis `KEY=RANGE` drawn uniformly; releases the GIL while it runs.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)] // one argument per piece of the study
 pub fn montecarlo_csv(
     py: Python<'_>,
     name: String,
     toml_text: String,
-    vary: Vec<(String, f64, f64)>,
+    vary: Vec<String>,
     samples: usize,
     seed: u64,
     start: usize,
     stop: usize,
 ) -> PyResult<String> {
+    // `KEY=LO..HI` or `KEY=CENTER+-PCT%`: the same parser and checks as `--vary`.
     let axes: Vec<RandomAxis> = vary
-        .into_iter()
-        .map(|(key, lo, hi)| {
-            // The same checks as `--vary KEY=LO..HI`.
-            format!("{key}={lo:?}..{hi:?}").parse::<RandomAxis>()
-        })
+        .iter()
+        .map(|a| a.parse::<RandomAxis>())
         .collect::<Result<_, _>>()
         .map_err(invalid)?;
     let scenarios = [(name, toml_text)];
     let points = py
         .detach(|| monte_carlo_shard(&scenarios, &axes, samples, seed, start..stop, &|| {}))
+        .map_err(invalid)?;
+    let bytes = flexlink::studies::sweep::csv(&points).map_err(invalid)?;
+    String::from_utf8(bytes).map_err(invalid)
+}
+
+/// `sweep.csv` of `flexlink sweep`: every scenario `(name, text)` at every point of the
+/// grid of `axes`, each `(key, values)` with values as Python scalars, or `(key, text)`
+/// with the CLI's `V1,V2,...`; releases the GIL while the runs go.
+#[pyfunction]
+pub fn sweep_csv(
+    py: Python<'_>,
+    scenarios: Vec<(String, String)>,
+    axes: Vec<(String, Bound<'_, PyAny>)>,
+) -> PyResult<String> {
+    let axes = axes
+        .iter()
+        .map(|(key, values)| {
+            if let Ok(text) = values.extract::<String>() {
+                return format!("{key}={text}")
+                    .parse::<SweepAxis>()
+                    .map_err(invalid);
+            }
+            let items: Vec<Bound<'_, PyAny>> = values.extract().map_err(|_| {
+                invalid(format!(
+                    "`set[{key:?}]` must be a list of values or a string `V1,V2,...`"
+                ))
+            })?;
+            if items.len() > MAX_AXIS_VALUES {
+                return Err(invalid(format!(
+                    "`set[{key:?}]`: {} values, more than the limit {MAX_AXIS_VALUES}",
+                    items.len()
+                )));
+            }
+            let values = items
+                .iter()
+                .map(|v| toml_value(key, v))
+                .collect::<PyResult<Vec<_>>>()?;
+            Ok(SweepAxis {
+                key: key.clone(),
+                values,
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let points = py
+        .detach(|| flexlink::studies::sweep::run(&scenarios, &axes, &|| {}))
         .map_err(invalid)?;
     let bytes = flexlink::studies::sweep::csv(&points).map_err(invalid)?;
     String::from_utf8(bytes).map_err(invalid)

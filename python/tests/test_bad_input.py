@@ -27,8 +27,12 @@ def test_invalid_scenarios_name_the_field():
     for text, field in cases:
         with pytest.raises(ValueError, match=field.replace("[", r"\[").replace("]", r"\]")):
             flexlink.Scenario.from_toml(text)
-    with pytest.raises(ValueError, match="cannot read|No such file|not a regular file"):
+    # A missing file is Python's own FileNotFoundError (with the path); a directory is
+    # no scenario (ValueError).
+    with pytest.raises(FileNotFoundError, match="no-such-file.toml"):
         flexlink.Scenario.from_toml(REPO / "no-such-file.toml")
+    with pytest.raises(ValueError, match="not a regular file"):
+        flexlink.Scenario.from_toml(REPO / "scenarios")
 
 
 def test_set_refuses_unknown_keys_and_wrong_types(scn):

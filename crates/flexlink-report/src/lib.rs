@@ -19,7 +19,7 @@ pub mod study;
 pub use flexlink::output::{OutputDir, ReportError, printable};
 
 use flexlink::model::FlexibleLink;
-use flexlink::sim::{Trajectory, state_columns};
+use flexlink::sim::{Column, Trajectory, closed_loop_columns, open_loop_columns};
 
 fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec<u8>, ReportError> {
     let encode = |e: csv::Error| ReportError::Encode {
@@ -46,74 +46,27 @@ fn to_csv(header: &[String], rows: impl Iterator<Item = Vec<f64>>) -> Result<Vec
     })
 }
 
-/// The closed-loop CSV: `t,theta,q,theta_dot,q_dot,u_nom,u_ism,u,disturbance,s`, then
-/// `tip_deflection,energy,slack` and, for more than one mode, the other modes' columns.
+/// The closed-loop CSV: the columns of [`closed_loop_columns`] (`t,theta,q,theta_dot,
+/// q_dot,u_nom,u_ism,u,disturbance,s,tip_deflection,energy,slack`, the other modes, the
+/// estimates).
 pub fn closed_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8>, ReportError> {
-    let states = state_columns(plant);
-    let (first, extra) = states.split_at(4);
-    let mut header = vec!["t".to_string()];
-    header.extend(first.iter().map(|(n, _)| n.clone()));
-    header.extend(
-        [
-            "u_nom",
-            "u_ism",
-            "u",
-            "disturbance",
-            "s",
-            "tip_deflection",
-            "energy",
-            "slack",
-        ]
-        .map(String::from),
-    );
-    header.extend(extra.iter().map(|(n, _)| n.clone()));
-    // The estimate of theta, q_1 and their rates, in the model's layout.
-    let pm = traj.n_estimate / 2;
-    let estimated: Vec<usize> = if traj.n_estimate > 0 {
-        vec![0, 1, pm, pm + 1]
-    } else {
-        Vec::new()
-    };
-    if !estimated.is_empty() {
-        header.extend(["theta_hat", "q_hat", "theta_dot_hat", "q_dot_hat"].map(String::from));
-    }
-    let rows = (0..traj.len()).map(|k| {
-        let x = traj.state(k);
-        let mut row = vec![traj.t[k]];
-        row.extend(first.iter().map(|&(_, i)| x[i]));
-        row.extend([
-            traj.u_nom[k],
-            traj.u_ism[k],
-            traj.u[k],
-            traj.disturbance[k],
-            traj.s[k],
-            traj.tip_deflection[k],
-            traj.energy[k],
-            traj.slack[k],
-        ]);
-        row.extend(extra.iter().map(|&(_, i)| x[i]));
-        let e = &traj.estimates[k * traj.n_estimate..(k + 1) * traj.n_estimate];
-        row.extend(estimated.iter().map(|&i| e[i]));
-        row
-    });
-    to_csv(&header, rows)
+    columns_csv(&closed_loop_columns(traj, plant))
 }
 
-/// The open-loop CSV: `t`, the state columns (in `trajectory.csv`'s order), `tau`,
-/// `tip_deflection`, `energy`.
+/// The open-loop CSV: the columns of [`open_loop_columns`] (`t`, the states, `tau`,
+/// `tip_deflection`, `energy`).
 pub fn open_loop_csv(traj: &Trajectory, plant: &FlexibleLink) -> Result<Vec<u8>, ReportError> {
-    let states = state_columns(plant);
-    let mut header = vec!["t".to_string()];
-    header.extend(states.iter().map(|(n, _)| n.clone()));
-    header.extend(["tau", "tip_deflection", "energy"].map(String::from));
-    let rows = (0..traj.len()).map(|k| {
-        let x = traj.state(k);
-        let mut row = vec![traj.t[k]];
-        row.extend(states.iter().map(|&(_, i)| x[i]));
-        row.extend([traj.u[k], traj.tip_deflection[k], traj.energy[k]]);
-        row
-    });
-    to_csv(&header, rows)
+    columns_csv(&open_loop_columns(traj, plant))
+}
+
+/// Named columns of equal length as CSV, one row per sample.
+pub fn columns_csv(columns: &[Column]) -> Result<Vec<u8>, ReportError> {
+    let header: Vec<String> = columns.iter().map(|c| c.name.clone()).collect();
+    let rows = columns.first().map_or(0, |c| c.values.len());
+    to_csv(
+        &header,
+        (0..rows).map(|k| columns.iter().map(|c| c.values[k]).collect()),
+    )
 }
 
 /// Format an optional number for a Markdown table ("never" for a settling time that

@@ -3,15 +3,16 @@
 mod disturbance;
 mod input_profile;
 mod signals;
+mod stepper;
 
 use thiserror::Error;
 
 use crate::control::{Command, ControlError, Controller};
 use crate::model::{FlexibleLink, ModelError};
-use crate::numerics::Rk4;
 pub use disturbance::{Disturbance, DisturbanceSignal};
 pub use input_profile::{InputProfile, MAX_PROFILE_ROWS, ProfileError};
-pub use signals::state_columns;
+pub use signals::{COMMAND_SIGNALS, Column, closed_loop_columns, open_loop_columns, state_columns};
+pub use stepper::PlantStepper;
 
 /// Default bound on `|x_i|` beyond which a run counts as diverged.
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e3;
@@ -198,24 +199,6 @@ impl Trajectory {
     }
 }
 
-fn check_bounded(plant: &FlexibleLink, x: &[f64], bound: f64, t_s: f64) -> Result<(), SimError> {
-    match x.iter().position(|v| !v.is_finite() || v.abs() > bound) {
-        None => Ok(()),
-        Some(i) => {
-            let name = &plant.state_names()[i];
-            let reason = if x[i].is_finite() {
-                format!(
-                    "|{name}| = {:.3e} exceeds the divergence bound {bound:e} (scenario key `divergence_bound`)",
-                    x[i].abs()
-                )
-            } else {
-                format!("{name} is not finite")
-            };
-            Err(SimError::Diverged { t_s, reason })
-        }
-    }
-}
-
 /// Simulate `plant` from `x0` under `controller` with `disturbance` added to the
 /// torque. `progress` is called with the number of steps done, every 1000 steps.
 pub fn simulate(
@@ -258,14 +241,13 @@ pub fn simulate(
     log.constraint_active.reserve(steps + 1);
     log.states.reserve((steps + 1) * n);
 
-    let mut x = x0.to_vec();
-    let mut rk = Rk4::new(n);
+    let mut plant_state = PlantStepper::new(plant.clone(), x0, settings.divergence_bound)?;
     let dt = settings.step_s;
     for k in 0..=steps {
         let t = k as f64 * dt;
-        check_bounded(plant, &x, settings.divergence_bound, t)?;
+        let x = plant_state.state();
         let cmd = controller
-            .control(t, &x)
+            .control(t, x)
             .map_err(|source| SimError::Control { t_s: t, source })?;
         let d = disturbance.sample(k);
         if !cmd.torque().is_finite() {
@@ -277,7 +259,7 @@ pub fn simulate(
                 ),
             });
         }
-        log.push(t, &x, &cmd, d, plant);
+        log.push(t, x, &cmd, d, plant);
         if let Some(e) = controller.estimate() {
             if log.n_estimate == 0 {
                 log.n_estimate = e.len();
@@ -288,9 +270,7 @@ pub fn simulate(
         if k == steps {
             break;
         }
-        let tau = cmd.torque() + d;
-        rk.step(&mut x, dt, |state, dot| plant.dynamics(state, tau, dot))
-            .map_err(|source| SimError::Plant { t_s: t, source })?;
+        plant_state.step(cmd.torque() + d, dt, t, (k + 1) as f64 * dt)?;
         if (k + 1) % 1000 == 0 {
             progress(k + 1);
         }

@@ -1,6 +1,55 @@
-//! The signals of a trajectory as its files name them.
+//! The signals of a trajectory as every door names them: one table (name, unit,
+//! meaning) that `trajectory.csv`, the Python `RunResult`, the figures and the docs read,
+//! so that a quantity has one name everywhere.
 
+use super::Trajectory;
 use crate::model::FlexibleLink;
+
+/// One named signal of a run, with its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Its name in `trajectory.csv`, Python and the docs.
+    pub name: String,
+    /// Its unit.
+    pub unit: &'static str,
+    /// What it is, in a few words.
+    pub meaning: String,
+    /// One value per sample.
+    pub values: Vec<f64>,
+}
+
+/// The logged command and plant signals: `(name, unit, meaning)`, in `trajectory.csv`'s
+/// order after the first mode's states.
+pub const COMMAND_SIGNALS: [(&str, &str, &str); 8] = [
+    ("u_nom", "N m", "nominal command (MPC or baseline)"),
+    (
+        "u_ism",
+        "N m",
+        "sliding-mode correction (0 without the layer)",
+    ),
+    ("u", "N m", "command applied to the plant, after saturation"),
+    (
+        "disturbance",
+        "N m",
+        "matched disturbance torque added at the hub",
+    ),
+    (
+        "s",
+        "rad/s",
+        "integral sliding variable (0 without the layer)",
+    ),
+    (
+        "tip_deflection",
+        "m",
+        "tip deflection w(L) = sum phi_i(L) q_i",
+    ),
+    ("energy", "J", "mechanical energy T + V of the plant"),
+    (
+        "slack",
+        "-",
+        "largest slack of the soft output constraints (0 without)",
+    ),
+];
 
 /// The state columns of `trajectory.csv`, in its order, as `(name, state index)`:
 /// `theta, q, theta_dot, q_dot` (the first mode), then the other modes and their rates.
@@ -14,4 +63,118 @@ pub fn state_columns(plant: &FlexibleLink) -> Vec<(String, usize)> {
         .collect();
     columns.extend((2..p).chain(p + 2..2 * p).map(|i| (names[i].clone(), i)));
     columns
+}
+
+/// Unit and meaning of the state at `index` of a plant with `n_modes` modes.
+fn state_unit_and_meaning(index: usize, n_modes: usize) -> (&'static str, String) {
+    let p = n_modes + 1;
+    match index {
+        0 => ("rad", "hub angle".to_string()),
+        i if i < p => ("m", format!("modal coordinate of mode {i}")),
+        i if i == p => ("rad/s", "hub rate".to_string()),
+        i => ("m/s", format!("rate of mode {}", i - p)),
+    }
+}
+
+/// Every column of a closed-loop `trajectory.csv`, in its order: `t`, the first mode's
+/// states, [`COMMAND_SIGNALS`], the other modes' states, and (with an estimator) the
+/// estimates `theta_hat, q_hat, theta_dot_hat, q_dot_hat` of the first mode.
+pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
+    let states = state_columns(plant);
+    let (first, extra) = states.split_at(4);
+    let state = |(name, i): &(String, usize)| {
+        let (unit, meaning) = state_unit_and_meaning(*i, plant.n_modes());
+        Column {
+            name: name.clone(),
+            unit,
+            meaning,
+            values: traj.component(*i).collect(),
+        }
+    };
+    let mut out = vec![Column {
+        name: "t".into(),
+        unit: "s",
+        meaning: "time".into(),
+        values: traj.t.clone(),
+    }];
+    out.extend(first.iter().map(state));
+    let logged = [
+        &traj.u_nom,
+        &traj.u_ism,
+        &traj.u,
+        &traj.disturbance,
+        &traj.s,
+        &traj.tip_deflection,
+        &traj.energy,
+        &traj.slack,
+    ];
+    out.extend(
+        COMMAND_SIGNALS
+            .iter()
+            .zip(logged)
+            .map(|(&(name, unit, meaning), v)| Column {
+                name: name.into(),
+                unit,
+                meaning: meaning.into(),
+                values: v.clone(),
+            }),
+    );
+    out.extend(extra.iter().map(state));
+    if traj.n_estimate > 0 {
+        // The estimate of theta, q_1 and their rates, in the model's layout.
+        let pm = traj.n_estimate / 2;
+        for (name, i) in [
+            ("theta_hat", 0),
+            ("q_hat", 1),
+            ("theta_dot_hat", pm),
+            ("q_dot_hat", pm + 1),
+        ] {
+            let (unit, meaning) = state_unit_and_meaning(i, pm - 1);
+            out.push(Column {
+                name: name.into(),
+                unit,
+                meaning: format!("estimate of the {meaning}"),
+                values: traj.estimate_component(i),
+            });
+        }
+    }
+    out
+}
+
+/// Every column of an open-loop `trajectory.csv`: `t`, the states (in
+/// [`state_columns`]' order), `tau`, `tip_deflection`, `energy`.
+pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
+    let mut out = vec![Column {
+        name: "t".into(),
+        unit: "s",
+        meaning: "time".into(),
+        values: traj.t.clone(),
+    }];
+    for (name, i) in state_columns(plant) {
+        let (unit, meaning) = state_unit_and_meaning(i, plant.n_modes());
+        out.push(Column {
+            name,
+            unit,
+            meaning,
+            values: traj.component(i).collect(),
+        });
+    }
+    for (name, unit, meaning, v) in [
+        ("tau", "N m", "applied torque", &traj.u),
+        (
+            "tip_deflection",
+            "m",
+            COMMAND_SIGNALS[5].2,
+            &traj.tip_deflection,
+        ),
+        ("energy", "J", COMMAND_SIGNALS[6].2, &traj.energy),
+    ] {
+        out.push(Column {
+            name: name.into(),
+            unit,
+            meaning: meaning.into(),
+            values: v.clone(),
+        });
+    }
+    out
 }
