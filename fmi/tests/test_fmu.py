@@ -234,6 +234,28 @@ def test_bad_calls_are_errors_with_a_logged_reason(units, tmp_path, capfd):
     ctrl.freeInstance()
 
 
+def test_the_plant_unit_has_the_divergence_guard_of_run(units, tmp_path, capfd):
+    # One stepper and one guard for `flexlink run` and the plant unit: an initial state
+    # beyond the scenario's divergence_bound (1e3 by default) is refused at
+    # initialization, and a state that leaves it during a step fails that step.
+    plant, p = open_unit(units[0], "p", tmp_path)
+    plant.instantiate()
+    plant.setupExperiment(startTime=0.0)
+    plant.enterInitializationMode()
+    plant.setReal([p["theta0"]], [1e300])
+    with pytest.raises(FMICallException):
+        plant.exitInitializationMode()
+    assert "divergence bound" in capfd.readouterr().out
+    plant.reset()
+    # 1e6 N m on J = 0.13 kg m^2: theta passes 1e3 rad after about 16 ms.
+    start(plant, reals={"tau": 1e6}, refs=p)
+    with pytest.raises(FMICallException):
+        for k in range(1000):
+            plant.doStep(k * 1e-3, 1e-3)
+    assert "divergence bound" in capfd.readouterr().out
+    plant.freeInstance()
+
+
 def test_fmu_files_are_reproducible(packager, tmp_path):
     for d in ("one", "two"):
         subprocess.run([packager, "--out", str(tmp_path / d), str(CASE3)], check=True,
