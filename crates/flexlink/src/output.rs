@@ -23,6 +23,7 @@
 use std::collections::BTreeSet;
 use std::fs;
 use std::io::Write;
+#[cfg(unix)]
 use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -58,29 +59,39 @@ impl TargetLock {
         // A lock file removed and recreated between our open and our lock would leave
         // two holders: retry until the locked file is the one at the path.
         for _ in 0..16 {
-            let file = fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
+            let mut options = fs::OpenOptions::new();
+            options.read(true).write(true).create(true).truncate(false);
+            #[cfg(unix)]
+            options
                 .mode(0o600)
-                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-                .open(&path)
-                .map_err(|e| io_error(&path, e))?;
+                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC);
+            let file = options.open(&path).map_err(|e| io_error(&path, e))?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => return Err(busy(target)),
                 Err(fs::TryLockError::Error(e)) => return Err(io_error(&path, e)),
             }
-            let held = file.metadata().map_err(|e| io_error(&path, e))?;
-            match fs::symlink_metadata(&path) {
-                Ok(now) if now.ino() == held.ino() && now.dev() == held.dev() => {
-                    return Ok(TargetLock { path, _file: file });
-                }
-                _ => continue,
+            if Self::still_at_path(&file, &path)? {
+                return Ok(TargetLock { path, _file: file });
             }
         }
         Err(busy(target))
+    }
+}
+
+impl TargetLock {
+    /// Whether the locked `file` is still the one at `path` (not replaced meanwhile).
+    #[cfg(unix)]
+    fn still_at_path(file: &fs::File, path: &Path) -> Result<bool, ReportError> {
+        let held = file.metadata().map_err(|e| io_error(path, e))?;
+        Ok(matches!(fs::symlink_metadata(path),
+            Ok(now) if now.ino() == held.ino() && now.dev() == held.dev()))
+    }
+
+    /// Elsewhere (Windows) an open file cannot be removed or replaced: it is.
+    #[cfg(not(unix))]
+    fn still_at_path(_file: &fs::File, _path: &Path) -> Result<bool, ReportError> {
+        Ok(true)
     }
 }
 
@@ -310,9 +321,7 @@ impl OutputDir {
     }
 
     fn swap_whole(&self, staging: &Path) -> Result<(), ReportError> {
-        let mode = fs::metadata(&self.target)
-            .map(|m| m.permissions().mode() & 0o7777)
-            .unwrap_or(0o755);
+        let mode = target_mode(&self.target);
         set_public_mode(staging, mode)?;
         if exchange(staging, &self.target).is_ok() {
             // `staging` now holds the old run; the TempDir's drop deletes it.
@@ -361,8 +370,28 @@ impl OutputDir {
     }
 }
 
+/// The permission bits of an existing target (0o755 if unknown).
+#[cfg(unix)]
+fn target_mode(target: &Path) -> u32 {
+    fs::metadata(target)
+        .map(|m| m.permissions().mode() & 0o7777)
+        .unwrap_or(0o755)
+}
+
+#[cfg(not(unix))]
+fn target_mode(_target: &Path) -> u32 {
+    0o755
+}
+
+/// A private staging directory made readable like an ordinary one (Unix modes only).
+#[cfg(unix)]
 fn set_public_mode(dir: &Path, mode: u32) -> Result<(), ReportError> {
     fs::set_permissions(dir, fs::Permissions::from_mode(mode)).map_err(|e| io_error(dir, e))
+}
+
+#[cfg(not(unix))]
+fn set_public_mode(_dir: &Path, _mode: u32) -> Result<(), ReportError> {
+    Ok(())
 }
 
 /// Best effort: make the renames durable.
