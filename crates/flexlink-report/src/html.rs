@@ -216,7 +216,7 @@ pub fn animation(scenario: &Scenario, traj: &Trajectory) -> String {
         "{{\"length_m\":{length:.6e},\"exaggeration\":{exaggeration},\"theta_ref\":{:.6e},\
          \"x\":{},\"t\":{},\"theta\":{},\"w\":[{}],\
          \"trace\":{{\"t\":{},\"theta\":{},\"u\":{}}}}}",
-        scenario.ampc.reference[0],
+        scenario.reference.theta_rad,
         json_array(xs.iter().copied()),
         json_array(frames.iter().map(|&k| traj.t[k])),
         json_array(frames.iter().map(|&k| traj.state(k)[0])),

@@ -91,7 +91,7 @@ impl LinkMotion {
             w,
             x,
             exaggeration,
-            theta_ref: scenario.ampc.reference[0],
+            theta_ref: scenario.reference.theta_rad,
             samples,
         }
     }

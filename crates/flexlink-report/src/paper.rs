@@ -165,7 +165,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
     }
     let reference: Vec<f64> = results
         .first()
-        .map(|r| vec![r.scenario.ampc.reference[0]; r.trajectory.len()])
+        .map(|r| vec![r.scenario.reference.theta_rad; r.trajectory.len()])
         .unwrap_or_default();
     let mut theta_series = series(results, &thetas);
     if let Some(r) = results.first() {

@@ -245,7 +245,7 @@ fn paper_results() -> Vec<Metrics> {
         .iter()
         .map(|(_, text)| {
             let s = Scenario::from_toml_str(text).unwrap();
-            Metrics::of(&s.run(&mut |_| {}).unwrap(), s.ampc.reference[0])
+            Metrics::of(&s.run(&mut |_| {}).unwrap(), s.reference.theta_rad)
         })
         .collect()
 }
@@ -314,9 +314,9 @@ fn euler_discretization_is_close_to_zoh_at_one_millisecond() {
     // Forward Euler differs from ZOH by O(T^2 |A|^2) ~ 1e-2 relative per step at
     // T = 1 ms; over the closed loop that changes the settling time by well under 1 %.
     let mut s = Scenario::from_toml_str(PAPER_SCENARIOS[2].1).unwrap();
-    let zoh = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.ampc.reference[0]);
+    let zoh = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.reference.theta_rad);
     s.ampc.discretization = Discretization::Euler;
-    let euler = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.ampc.reference[0]);
+    let euler = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.reference.theta_rad);
     let (a, b) = (zoh.settling_time_s.unwrap(), euler.settling_time_s.unwrap());
     assert!((a - b).abs() < 0.01 * a, "{a} vs {b}");
 }
@@ -324,7 +324,7 @@ fn euler_discretization_is_close_to_zoh_at_one_millisecond() {
 /// Run a scenario given as text; the scenario and its metrics.
 fn run_text(text: &str) -> (Scenario, Metrics) {
     let s = Scenario::from_toml_str(text).unwrap();
-    let m = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.ampc.reference[0]);
+    let m = Metrics::of(&s.run(&mut |_| {}).unwrap(), s.reference.theta_rad);
     (s, m)
 }
 
@@ -787,7 +787,7 @@ fn hard_tip_bound_holds_on_the_plant() {
     // The first instant of the 20 is the next sample, so only the linearization error
     // of one 1 ms step separates plant and prediction (about 1e-9 m here).
     assert!(bounded_tip <= 0.05 + 1e-6, "tip {bounded_tip}");
-    let m = Metrics::of(&t, free.ampc.reference[0]);
+    let m = Metrics::of(&t, free.reference.theta_rad);
     assert!(m.settling_time_s.unwrap() < 4.0, "{m:?}");
 }
 
@@ -830,7 +830,7 @@ fn constrained_loop_respects_limits_and_matches_unconstrained_when_inactive() {
     // Exact: never beyond the limits (the rate to the rounding of a difference).
     assert!(peak <= 1.0 && peak > 0.99, "peak {peak}");
     assert!(rate <= 0.05 + 1e-15, "rate {rate}");
-    let m = Metrics::of(&t, s.ampc.reference[0]);
+    let m = Metrics::of(&t, s.reference.theta_rad);
     assert!(m.settling_time_s.unwrap() < 4.0, "{m:?}");
 }
 

@@ -199,7 +199,7 @@ fn the_ampcs_optional_shaper_is_tuned_to_its_own_closed_loop() {
     // And it runs: the shaped AMPC reaches the setpoint.
     let run = s.run(&mut |_| {}).unwrap();
     let last = *run.theta().last().unwrap();
-    assert!((last - s.ampc.reference[0]).abs() < 0.01, "{last}");
+    assert!((last - s.reference.theta_rad).abs() < 0.01, "{last}");
 }
 
 /// The amplitude of the closed loop's flexible mode in the tip deflection from `t0` on:

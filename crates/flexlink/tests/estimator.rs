@@ -6,7 +6,7 @@ use flexlink::scenario::Scenario;
 fn run(text: &str) -> (Scenario, flexlink::sim::Trajectory, Metrics) {
     let s = Scenario::from_toml_str(text).unwrap();
     let t = s.run(&mut |_| {}).unwrap();
-    let m = Metrics::of(&t, s.ampc.reference[0]);
+    let m = Metrics::of(&t, s.reference.theta_rad);
     (s, t, m)
 }
 

@@ -34,7 +34,7 @@ fn without_disturbance_s_stays_at_rounding_level() {
     let mut s = shipped("robust_stismc_eq35.toml");
     s.disturbances.clear();
     let traj = s.run(&mut |_| {}).unwrap();
-    let m = Metrics::of(&traj, s.ampc.reference[0]);
+    let m = Metrics::of(&traj, s.reference.theta_rad);
     // s accumulates one-step prediction errors of the same RK4 on the same model:
     // only rounding, ~1e-16 per step over 1e4 steps.
     assert!(m.max_abs_s < 1e-11, "max |s| = {:e}", m.max_abs_s);
@@ -116,7 +116,7 @@ fn stismc_rejects_the_sine_disturbance() {
     let weak = eq35.run(&mut |_| {}).unwrap();
     let d_weak = deviation(&weak, &nominal);
     assert!(d_weak.0 > 0.5 * open.0, "{:e} vs {:e}", d_weak.0, open.0);
-    assert!(Metrics::of(&weak, eq35.ampc.reference[0]).max_abs_s > 0.1);
+    assert!(Metrics::of(&weak, eq35.reference.theta_rad).max_abs_s > 0.1);
 }
 
 #[test]
@@ -134,7 +134,7 @@ fn sign_law_chatters_an_order_of_magnitude_more() {
         let d = deviation(run, &nominal);
         assert!(open.0 > 10.0 * d.0 && open.1 > 10.0 * d.1);
     }
-    let tv = |r: &Trajectory| Metrics::of(r, st.ampc.reference[0]).ism_total_variation_per_s;
+    let tv = |r: &Trajectory| Metrics::of(r, st.reference.theta_rad).ism_total_variation_per_s;
     // Measured: about 570 vs 8.8 N m/s.
     assert!(
         tv(&sign_run) > 10.0 * tv(&st_run),

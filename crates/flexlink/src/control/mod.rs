@@ -105,8 +105,8 @@ pub enum ControlError {
     #[error("invalid controller setting `{field}`: {reason}")]
     /// A setting is out of range or inconsistent.
     InvalidConfig {
-        /// The setting (a TOML key of the scenario where it has one).
-        field: String,
+        /// The setting, placed in the scenario's tables.
+        field: ConfigKey,
         /// Why.
         reason: String,
     },
@@ -170,9 +170,51 @@ pub enum ControlError {
     },
 }
 
+/// Where a controller's setting lives in a scenario, so that an error names the key the
+/// user wrote without guessing from its spelling.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConfigKey {
+    /// A key of the controller's own table (`np` of `[ampc]`, `alpha` of `[ism]`); the
+    /// scenario puts the table in front.
+    Own(String),
+    /// A key outside it (`step_s`, `reference.theta_rad`), as the scenario spells it.
+    Scenario(String),
+}
+
+impl ConfigKey {
+    /// The dotted scenario key, for a controller configured from table `table`.
+    pub fn in_table(&self, table: &str) -> String {
+        match self {
+            ConfigKey::Own(key) => format!("{table}.{key}"),
+            ConfigKey::Scenario(key) => key.clone(),
+        }
+    }
+}
+
+impl std::fmt::Display for ConfigKey {
+    /// The key as the controller knows it (relative to its table for [`ConfigKey::Own`]).
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            ConfigKey::Own(key) | ConfigKey::Scenario(key) => f.write_str(key),
+        }
+    }
+}
+
+/// A setting of the controller's own table is invalid.
 pub(crate) fn config_error(field: impl Into<String>, reason: impl Into<String>) -> ControlError {
     ControlError::InvalidConfig {
-        field: field.into(),
+        field: ConfigKey::Own(field.into()),
+        reason: reason.into(),
+    }
+}
+
+/// A scenario setting outside the controller's table (`step_s`, `[reference]`) is invalid.
+pub(crate) fn scenario_config_error(
+    field: impl Into<String>,
+    reason: impl Into<String>,
+) -> ControlError {
+    ControlError::InvalidConfig {
+        field: ConfigKey::Scenario(field.into()),
         reason: reason.into(),
     }
 }

@@ -1,7 +1,7 @@
 //! One edit of a scenario from the command line or a binding: `KEY=VALUE`, a dotted key
 //! and a TOML value (`ampc.np=500`, `ampc.q_weights=[10, 1e4]`, `estimator.kind=ekf`).
 
-use super::{ScenarioError, parse_error, set_dotted};
+use super::{ScenarioError, parse_error};
 
 /// A dotted scenario key and the value it is set to.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +44,23 @@ impl std::str::FromStr for Setting {
             value,
         })
     }
+}
+
+/// Set the dotted `key` (`ampc.np`, `plant.beam.length_m`) of a scenario's TOML to
+/// `value`, creating tables on the way (as `--set` does); validation comes after.
+pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().unwrap_or(key);
+    let mut here = table;
+    for part in parts {
+        here = here
+            .entry(part)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{part}` is not a table"))?;
+    }
+    here.insert(last.to_string(), value);
+    Ok(())
 }
 
 /// The scenario text with `settings` applied in order (the text itself when there are

@@ -123,7 +123,7 @@ pub fn run_all(
                     name: scenario.name.clone(),
                     source,
                 })?;
-            let metrics = Metrics::of(&trajectory, scenario.ampc.reference[0]);
+            let metrics = Metrics::of(&trajectory, scenario.reference.theta_rad);
             Ok(CaseResult {
                 scenario,
                 trajectory,

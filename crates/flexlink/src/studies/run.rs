@@ -36,7 +36,7 @@ impl RunReport {
     /// `nominal` is the nominal twin's run, if it was made; the gain check uses `F g`
     /// along it (or along the run itself).
     pub fn new(scenario: &Scenario, traj: &Trajectory, nominal: Option<&Trajectory>) -> Self {
-        let metrics = Metrics::of(traj, scenario.ampc.reference[0]);
+        let metrics = Metrics::of(traj, scenario.reference.theta_rad);
         let deviation =
             |f: fn(&Trajectory) -> Vec<f64>| nominal.map(|n| max_abs_deviation(&f(traj), &f(n)));
         RunReport {

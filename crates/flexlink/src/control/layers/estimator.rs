@@ -39,9 +39,9 @@ impl EstimatorConfig {
     /// Check that every noise level and the sample time are usable.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (field, v) in [
-            ("estimator.theta_noise_rad", self.theta_noise_rad),
-            ("estimator.tip_noise_m", self.tip_noise_m),
-            ("estimator.torque_noise_nm", self.torque_noise_nm),
+            ("theta_noise_rad", self.theta_noise_rad),
+            ("tip_noise_m", self.tip_noise_m),
+            ("torque_noise_nm", self.torque_noise_nm),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(config_error(

@@ -9,7 +9,7 @@
 
 use serde::Serialize;
 
-use crate::control::{Command, ControlError, Controller, config_error};
+use crate::control::{Command, ControlError, Controller, config_error, scenario_config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 use crate::numerics::Rk4;
 
@@ -73,7 +73,7 @@ impl IsmConfig {
     pub fn validate(&self, n_states: usize) -> Result<(), ControlError> {
         if self.f.len() != n_states {
             return Err(config_error(
-                "ism.f",
+                "f",
                 format!(
                     "must have one entry per state ({n_states}), got {}",
                     self.f.len()
@@ -81,20 +81,23 @@ impl IsmConfig {
             ));
         }
         if self.f.iter().any(|v| !v.is_finite()) {
-            return Err(config_error("ism.f", "entries must be finite"));
+            return Err(config_error("f", "entries must be finite"));
         }
         match self.law {
             IsmLaw::SuperTwisting { alpha, lambda, .. } => {
-                non_negative("ism.alpha", alpha)?;
-                non_negative("ism.lambda", lambda)?;
+                non_negative("alpha", alpha)?;
+                non_negative("lambda", lambda)?;
             }
             IsmLaw::Sign { v_m, k } => {
-                non_negative("ism.v_m", v_m)?;
-                non_negative("ism.k", k)?;
+                non_negative("v_m", v_m)?;
+                non_negative("k", k)?;
             }
         }
         if !self.sample_time_s.is_finite() || self.sample_time_s <= 0.0 {
-            return Err(config_error("step_s", "must be positive and finite"));
+            return Err(scenario_config_error(
+                "step_s",
+                "must be positive and finite",
+            ));
         }
         Ok(())
     }

@@ -17,7 +17,7 @@ use super::output_constraint::{OutputConstraint, validate_all};
 use super::prediction::{OutputPrediction, PredictionSink};
 use crate::control::Output;
 use crate::control::linear::at_rest_balancing;
-use crate::control::{Command, ControlError, Controller, config_error};
+use crate::control::{Command, ControlError, Controller, config_error, scenario_config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
 use crate::numerics::{Balancing, Discretization, discretize_balanced};
 
@@ -148,12 +148,20 @@ impl AmpcConfig {
         for (i, r) in self.r_weights.iter().enumerate() {
             positive(&format!("r_weight[{i}]"), *r)?;
         }
-        positive("step_s", self.sample_time_s)?;
+        if !(self.sample_time_s.is_finite() && self.sample_time_s > 0.0) {
+            return Err(scenario_config_error(
+                "step_s",
+                format!(
+                    "must be a positive finite number, got {:?}",
+                    self.sample_time_s
+                ),
+            ));
+        }
         self.constraints.validate()?;
         validate_all(&self.output_constraints, self.np)?;
         for (i, v) in self.reference.iter().enumerate() {
             if !v.is_finite() {
-                return Err(config_error(
+                return Err(scenario_config_error(
                     ["reference.theta_rad", "reference.q"][i],
                     "must be finite",
                 ));

@@ -208,7 +208,7 @@ mod tests {
     fn bad_constraints_name_their_key() {
         let ok = OutputConstraint::soft(Output::Theta, Some(-1.0), Some(1.0));
         let field_of = |c: OutputConstraint| match c.validate(3, 100) {
-            Err(ControlError::InvalidConfig { field, .. }) => field,
+            Err(ControlError::InvalidConfig { field, .. }) => field.to_string(),
             other => panic!("{other:?}"),
         };
         let cases = [

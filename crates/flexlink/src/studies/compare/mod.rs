@@ -267,7 +267,7 @@ pub fn run(
         controllers: controllers.iter().map(|c| c.label.clone()).collect(),
         conditions: conditions.iter().map(|c| c.label.clone()).collect(),
         tuning,
-        theta_ref: scenarios[0].ampc.reference[0],
+        theta_ref: scenarios[0].reference.theta_rad,
     })
 }
 
@@ -275,7 +275,7 @@ fn run_cell(scenario: &Scenario, controller: &Entry, condition: &Entry) -> Cell 
     let outcome = scenario.run(&mut |_| {});
     let (metrics, t, theta, tip, u) = match outcome {
         Ok(traj) => {
-            let metrics = Metrics::of(&traj, scenario.ampc.reference[0]);
+            let metrics = Metrics::of(&traj, scenario.reference.theta_rad);
             let theta = traj.theta();
             (Ok(metrics), traj.t, theta, traj.tip_deflection, traj.u)
         }

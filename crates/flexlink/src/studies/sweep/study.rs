@@ -97,7 +97,7 @@ fn run_point(name: &str, table: &toml::Table, point: GridPoint) -> SweepPoint {
         .collect();
     let metrics = scenario_at(table, &point).and_then(|s| {
         s.run(&mut |_| {})
-            .map(|t| Metrics::of(&t, s.ampc.reference[0]))
+            .map(|t| Metrics::of(&t, s.reference.theta_rad))
             .map_err(|e| e.to_string())
     });
     SweepPoint {

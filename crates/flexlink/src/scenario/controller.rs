@@ -3,8 +3,8 @@
 
 use serde::Deserialize;
 
+use super::error::{ScenarioError, control_error, invalid};
 use super::tuning_rules as tuning;
-use super::{ScenarioError, control_error, invalid};
 use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
 use crate::control::{Ampc, ControlError, Lqr};
 use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
@@ -13,6 +13,45 @@ use nalgebra::{DMatrix, DVector};
 
 /// The controller kinds, as `controller.kind` spells them.
 pub const KINDS: [&str; 4] = ["ampc", "lqr", "pd", "shaped-pd"];
+
+/// Which controller `controller.kind` names (its gains come with [`ControllerKind`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// The paper's adaptive MPC.
+    Ampc,
+    /// LQR on the link linearized at rest.
+    Lqr,
+    /// PD on the hub angle with strain feedback.
+    Pd,
+    /// PD + strain on an input-shaped reference.
+    ShapedPd,
+}
+
+impl Kind {
+    /// Every kind, in the order of [`KINDS`].
+    pub const ALL: [Kind; 4] = [Kind::Ampc, Kind::Lqr, Kind::Pd, Kind::ShapedPd];
+
+    /// As `controller.kind` spells it.
+    pub fn name(self) -> &'static str {
+        KINDS[Kind::ALL.iter().position(|k| *k == self).unwrap_or(0)]
+    }
+}
+
+impl std::str::FromStr for Kind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Kind, String> {
+        Kind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown controller kind {s:?}: expected one of {}",
+                    KINDS.map(|k| format!("\"{k}\"")).join(", ")
+                )
+            })
+    }
+}
 
 /// Length of the AMPC step response the PD bandwidth rule measures (s): the paper's
 /// AMPC settles in about 2 s.
@@ -46,6 +85,18 @@ pub enum ControllerKind {
     ShapedPd(PdConfig),
 }
 
+impl ControllerKind {
+    /// Which kind it is, without its gains.
+    pub fn kind(&self) -> Kind {
+        match self {
+            ControllerKind::Ampc => Kind::Ampc,
+            ControllerKind::Lqr(_) => Kind::Lqr,
+            ControllerKind::Pd(_) => Kind::Pd,
+            ControllerKind::ShapedPd(_) => Kind::ShapedPd,
+        }
+    }
+}
+
 /// The `[controller]` table resolved: the kind, the shaper on its reference, and how
 /// the gains not given were chosen (one line per rule, for reports).
 #[derive(Debug, Clone, PartialEq)]
@@ -70,12 +121,7 @@ impl ControllerChoice {
 
     /// `controller.kind` as written in a scenario.
     pub fn name(&self) -> &'static str {
-        match self.kind {
-            ControllerKind::Ampc => "ampc",
-            ControllerKind::Lqr(_) => "lqr",
-            ControllerKind::Pd(_) => "pd",
-            ControllerKind::ShapedPd(_) => "shaped-pd",
-        }
+        self.kind.kind().name()
     }
 }
 
@@ -91,9 +137,14 @@ fn positive(field: &str, v: f64) -> Result<f64, ScenarioError> {
 }
 
 impl ControllerSpec {
-    /// `kind` as given (`"ampc"` by default), before validation.
-    pub(super) fn kind_name(&self) -> &str {
-        self.kind.as_deref().unwrap_or("ampc")
+    /// `controller.kind` (the AMPC when absent).
+    pub(super) fn kind(&self) -> Result<Kind, ScenarioError> {
+        match &self.kind {
+            None => Ok(Kind::Ampc),
+            Some(name) => name
+                .parse()
+                .map_err(|reason| invalid("controller.kind", reason)),
+        }
     }
 
     /// The keys given, by name, for the wrong-kind check.
@@ -119,35 +170,26 @@ impl ControllerSpec {
         model: &FlexibleLink,
         ampc: &AmpcConfig,
     ) -> Result<ControllerChoice, ScenarioError> {
-        let kind = self.kind_name();
+        let kind = self.kind()?;
         let applies: &[&str] = match kind {
-            "ampc" => &["shaper"],
-            "lqr" => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
-            "pd" => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
-            "shaped-pd" => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],
-            other => {
-                return Err(invalid(
-                    "controller.kind",
-                    format!(
-                        "unknown controller kind {other:?}: expected one of {}",
-                        KINDS.map(|k| format!("\"{k}\"")).join(", ")
-                    ),
-                ));
-            }
+            Kind::Ampc => &["shaper"],
+            Kind::Lqr => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
+            Kind::Pd => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
+            Kind::ShapedPd => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],
         };
         if let Some((key, _)) = self
             .given()
             .into_iter()
             .find(|(key, given)| *given && !applies.contains(key))
         {
-            let hint = if key == "shaper" && kind == "pd" {
+            let hint = if key == "shaper" && kind == Kind::Pd {
                 " (a shaped PD is kind = \"shaped-pd\")"
             } else {
                 ""
             };
             return Err(invalid(
                 format!("controller.{key}"),
-                format!("does not apply to kind = \"{kind}\"{hint}"),
+                format!("does not apply to kind = \"{}\"{hint}", kind.name()),
             ));
         }
         let shaper_kind = match (&self.shaper, kind) {
@@ -155,15 +197,15 @@ impl ControllerSpec {
                 s.parse::<ShaperKind>()
                     .map_err(|reason| invalid("controller.shaper", reason))?,
             ),
-            (None, "shaped-pd") => Some(ShaperKind::Zvd),
+            (None, Kind::ShapedPd) => Some(ShaperKind::Zvd),
             (None, _) => None,
         };
         let mut tuning = Vec::new();
         let kind = match kind {
-            "ampc" => ControllerKind::Ampc,
-            "lqr" => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
-            "pd" => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
-            _ => ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?),
+            Kind::Ampc => ControllerKind::Ampc,
+            Kind::Lqr => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
+            Kind::Pd => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
+            Kind::ShapedPd => ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?),
         };
         let shaper = match shaper_kind {
             None => None,

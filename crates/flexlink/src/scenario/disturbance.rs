@@ -1,0 +1,79 @@
+//! The `[[disturbance]]` tables: sines, steps and band-limited noise on the torque.
+
+use serde::Deserialize;
+
+use super::error::{ScenarioError, finite, invalid, non_negative};
+use crate::sim::Disturbance;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub(super) enum DisturbanceSpec {
+    Sine {
+        amplitude_nm: f64,
+        frequency_hz: f64,
+        #[serde(default)]
+        phase_rad: f64,
+    },
+    Step {
+        time_s: f64,
+        size_nm: f64,
+    },
+    Noise {
+        std_nm: f64,
+        bandwidth_hz: f64,
+        #[serde(default)]
+        seed: u64,
+    },
+}
+
+impl DisturbanceSpec {
+    pub(super) fn build(&self, i: usize, step_s: f64) -> Result<Disturbance, ScenarioError> {
+        let field = |k: &str| format!("disturbance[{i}].{k}");
+        // Above the Nyquist frequency of the sample step a sine or a noise band is only
+        // aliasing (and at absurd frequencies its phase overflows).
+        let nyquist_hz = 0.5 / step_s;
+        let below_nyquist = |key: &str, f: f64| {
+            if f > nyquist_hz {
+                Err(invalid(
+                    field(key),
+                    format!("{f:?} Hz is above the Nyquist frequency {nyquist_hz:?} Hz of step_s"),
+                ))
+            } else {
+                Ok(f)
+            }
+        };
+        Ok(match *self {
+            DisturbanceSpec::Sine {
+                amplitude_nm,
+                frequency_hz,
+                phase_rad,
+            } => Disturbance::Sine {
+                amplitude_nm: finite(&field("amplitude_nm"), amplitude_nm)?,
+                frequency_hz: below_nyquist(
+                    "frequency_hz",
+                    non_negative(&field("frequency_hz"), frequency_hz)?,
+                )?,
+                phase_rad: finite(&field("phase_rad"), phase_rad)?,
+            },
+            DisturbanceSpec::Step { time_s, size_nm } => Disturbance::Step {
+                time_s: non_negative(&field("time_s"), time_s)?,
+                size_nm: finite(&field("size_nm"), size_nm)?,
+            },
+            DisturbanceSpec::Noise {
+                std_nm,
+                bandwidth_hz,
+                seed,
+            } => {
+                if non_negative(&field("bandwidth_hz"), bandwidth_hz)? == 0.0 {
+                    return Err(invalid(field("bandwidth_hz"), "must be positive"));
+                }
+                below_nyquist("bandwidth_hz", bandwidth_hz)?;
+                Disturbance::Noise {
+                    std_nm: non_negative(&field("std_nm"), std_nm)?,
+                    bandwidth_hz,
+                    seed,
+                }
+            }
+        })
+    }
+}
