@@ -7,7 +7,7 @@ use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
 use flexlink::sim::PlantStepper;
 
 use crate::ffi::Log;
-use crate::variables::{Causality, Coefficient, CommandPart, Role, Unit, Variable, variables};
+use crate::variables::{Causality, CommandPart, Role, Unit, Variable, variables};
 
 /// Where an instance is in the FMI 2.0 co-simulation state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -163,16 +163,11 @@ impl Instance {
         let mut step_s = self.scenario.settings.step_s;
         for (v, &value) in self.vars.iter().zip(&self.values) {
             match v.role {
-                Role::Coefficient(k) => match k {
-                    Coefficient::RigidInertia => c.rigid_inertia = value,
-                    Coefficient::ViscousFriction => c.viscous_friction = value,
-                    Coefficient::Coupling(i) => c.modes[i].coupling = value,
-                    Coefficient::ModalMass(i) => c.modes[i].modal_mass = value,
-                    Coefficient::Stiffness(i) => c.modes[i].stiffness = value,
-                    Coefficient::DampingRatio(i) => c.modes[i].damping_ratio = value,
-                    Coefficient::TipMass => c.payload.mass_kg = value,
-                    Coefficient::TipInertia => c.payload.inertia_kg_m2 = value,
-                },
+                Role::Coefficient(k, mode) => {
+                    if let Some(slot) = c.slot(k, mode) {
+                        *slot = value;
+                    }
+                }
                 Role::InitialState(i) => x[i] = value,
                 Role::StepSize => step_s = value,
                 _ => {}

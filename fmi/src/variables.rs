@@ -2,6 +2,7 @@
 //! model description and the runtime read, so that value references cannot drift apart.
 
 use flexlink::control::IsmLaw;
+use flexlink::model::{COEFFICIENTS, Coefficient, CoefficientInfo};
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::state_columns;
 
@@ -55,8 +56,9 @@ pub enum Causality {
 /// What a variable stands for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Role {
-    /// Plant: a coefficient, written into the model at initialization.
-    Coefficient(Coefficient),
+    /// Plant: a coefficient (of mode `.1` for the per-mode ones), written into the
+    /// model at initialization.
+    Coefficient(Coefficient, usize),
     /// Plant: the initial value of state entry `i`.
     InitialState(usize),
     /// Plant: the internal integration step (s).
@@ -79,27 +81,6 @@ pub enum Role {
     },
     /// Controller output: a part of the command.
     Command(CommandPart),
-}
-
-/// Plant coefficients exposed as parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Coefficient {
-    /// `J` (kg m^2).
-    RigidInertia,
-    /// `alpha_m` (N m s/rad).
-    ViscousFriction,
-    /// Mode `i`'s coupling (kg m).
-    Coupling(usize),
-    /// Mode `i`'s modal mass (kg).
-    ModalMass(usize),
-    /// Mode `i`'s stiffness (N/m).
-    Stiffness(usize),
-    /// Mode `i`'s damping ratio.
-    DampingRatio(usize),
-    /// Tip payload mass (kg).
-    TipMass,
-    /// Tip payload rotary inertia (kg m^2).
-    TipInertia,
 }
 
 /// Parts of the controller's command.
@@ -219,73 +200,46 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                 "mechanical energy",
                 Role::Energy,
             ));
-            v.push(Variable::real(
-                "rigid_inertia",
-                Parameter,
-                c.rigid_inertia,
-                Some("kg.m2"),
-                "rigid-body inertia J",
-                Role::Coefficient(Coefficient::RigidInertia),
-            ));
-            v.push(Variable::real(
-                "viscous_friction",
-                Parameter,
-                c.viscous_friction,
-                Some("N.m.s/rad"),
-                "motor viscous friction alpha_m",
-                Role::Coefficient(Coefficient::ViscousFriction),
-            ));
-            for (i, m) in c.modes.iter().enumerate() {
-                let s = mode_suffix(i);
+            // The coefficients' table: the link-wide ones, then each mode's, then the
+            // payload's (the value-reference order of earlier releases).
+            let first_per_mode = COEFFICIENTS.iter().position(|k| k.per_mode).unwrap_or(0);
+            let (before, rest) = COEFFICIENTS.split_at(first_per_mode);
+            let (per_mode, after): (Vec<&CoefficientInfo>, Vec<&CoefficientInfo>) =
+                rest.iter().partition(|k| k.per_mode);
+            let unit = |k: &CoefficientInfo| (!k.unit.is_empty()).then_some(k.unit);
+            let value = |k: &CoefficientInfo, i: usize| c.value(k.coefficient, i).unwrap_or(0.0);
+            for k in before {
                 v.push(Variable::real(
-                    format!("coupling{s}"),
+                    k.key,
                     Parameter,
-                    m.coupling,
-                    Some("kg.m"),
-                    format!("rigid/flexible coupling of mode {}", i + 1),
-                    Role::Coefficient(Coefficient::Coupling(i)),
-                ));
-                v.push(Variable::real(
-                    format!("modal_mass{s}"),
-                    Parameter,
-                    m.modal_mass,
-                    Some("kg"),
-                    format!("modal mass of mode {}", i + 1),
-                    Role::Coefficient(Coefficient::ModalMass(i)),
-                ));
-                v.push(Variable::real(
-                    format!("stiffness{s}"),
-                    Parameter,
-                    m.stiffness,
-                    Some("N/m"),
-                    format!("modal stiffness of mode {}", i + 1),
-                    Role::Coefficient(Coefficient::Stiffness(i)),
-                ));
-                v.push(Variable::real(
-                    format!("damping_ratio{s}"),
-                    Parameter,
-                    m.damping_ratio,
-                    None,
-                    format!("modal damping ratio of mode {}", i + 1),
-                    Role::Coefficient(Coefficient::DampingRatio(i)),
+                    value(k, 0),
+                    unit(k),
+                    k.meaning,
+                    Role::Coefficient(k.coefficient, 0),
                 ));
             }
-            v.push(Variable::real(
-                "tip_mass_kg",
-                Parameter,
-                c.payload.mass_kg,
-                Some("kg"),
-                "tip payload mass",
-                Role::Coefficient(Coefficient::TipMass),
-            ));
-            v.push(Variable::real(
-                "tip_inertia_kg_m2",
-                Parameter,
-                c.payload.inertia_kg_m2,
-                Some("kg.m2"),
-                "tip payload rotary inertia",
-                Role::Coefficient(Coefficient::TipInertia),
-            ));
+            for i in 0..c.modes.len() {
+                for k in &per_mode {
+                    v.push(Variable::real(
+                        format!("{}{}", k.key, mode_suffix(i)),
+                        Parameter,
+                        value(k, i),
+                        unit(k),
+                        format!("{} of mode {}", k.meaning, i + 1),
+                        Role::Coefficient(k.coefficient, i),
+                    ));
+                }
+            }
+            for k in &after {
+                v.push(Variable::real(
+                    k.key,
+                    Parameter,
+                    value(k, 0),
+                    unit(k),
+                    k.meaning,
+                    Role::Coefficient(k.coefficient, 0),
+                ));
+            }
             for (name, i) in &states {
                 v.push(Variable::real(
                     format!("{name}0"),

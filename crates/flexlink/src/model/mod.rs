@@ -14,11 +14,13 @@
 //! solve is a closed-form Schur complement in O(N): nothing here allocates.
 
 pub mod beam;
+mod coefficient;
 
 use serde::Serialize;
 use thiserror::Error;
 
 pub use beam::{BeamParameters, ModeNormalization};
+pub use coefficient::{COEFFICIENTS, Coefficient, CoefficientInfo};
 
 /// Largest number of assumed modes supported.
 pub const MAX_MODES: usize = 5;

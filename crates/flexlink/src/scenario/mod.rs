@@ -26,7 +26,7 @@ mod tuning_rules;
 use std::path::Path;
 
 use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, input_gain};
-use crate::model::{FlexibleLink, MAX_STATES};
+use crate::model::{COEFFICIENTS, FlexibleLink, MAX_STATES};
 use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate};
 
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
@@ -236,17 +236,15 @@ impl Scenario {
             }
         }
         let c = self.model.coefficients();
-        let per_mode = |f: fn(&crate::model::ModeCoefficients) -> f64| {
-            toml::Value::Array(c.modes.iter().map(|m| toml::Value::Float(f(m))).collect())
-        };
-        t.insert("rigid_inertia".into(), c.rigid_inertia.into());
-        t.insert("viscous_friction".into(), c.viscous_friction.into());
-        t.insert("coupling".into(), per_mode(|m| m.coupling));
-        t.insert("modal_mass".into(), per_mode(|m| m.modal_mass));
-        t.insert("stiffness".into(), per_mode(|m| m.stiffness));
-        t.insert("damping_ratio".into(), per_mode(|m| m.damping_ratio));
-        t.insert("tip_mass_kg".into(), c.payload.mass_kg.into());
-        t.insert("tip_inertia_kg_m2".into(), c.payload.inertia_kg_m2.into());
+        for info in COEFFICIENTS {
+            let value = |mode| toml::Value::Float(c.value(info.coefficient, mode).unwrap_or(0.0));
+            let v = if info.per_mode {
+                toml::Value::Array((0..c.modes.len()).map(value).collect())
+            } else {
+                value(0)
+            };
+            t.insert(info.key.into(), v);
+        }
         t
     }
 

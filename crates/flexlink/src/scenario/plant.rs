@@ -6,7 +6,8 @@ use serde::Deserialize;
 use super::error::{ScenarioError, invalid, model_error};
 use super::one_or_many::OneOrMany;
 use crate::model::{
-    BeamParameters, FlexibleLink, LinkCoefficients, ModeNormalization, PAPER_DAMPING_RATIO,
+    BeamParameters, COEFFICIENTS, Coefficient, FlexibleLink, LinkCoefficients, ModeNormalization,
+    PAPER_DAMPING_RATIO,
 };
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -78,6 +79,21 @@ impl PlantSpec {
         }
     }
 
+    /// The value the table gives coefficient `c`, if any.
+    fn given(&self, c: Coefficient) -> Option<OneOrMany> {
+        let one = |v: Option<f64>| v.map(OneOrMany::One);
+        match c {
+            Coefficient::RigidInertia => one(self.rigid_inertia),
+            Coefficient::ViscousFriction => one(self.viscous_friction),
+            Coefficient::TipMass => one(self.tip_mass_kg),
+            Coefficient::TipInertia => one(self.tip_inertia_kg_m2),
+            Coefficient::Coupling => self.coupling.clone(),
+            Coefficient::ModalMass => self.modal_mass.clone(),
+            Coefficient::Stiffness => self.stiffness.clone(),
+            Coefficient::DampingRatio => self.damping_ratio.clone(),
+        }
+    }
+
     pub(super) fn build(&self, table: &str) -> Result<FlexibleLink, ScenarioError> {
         let preset = self.preset.unwrap_or(Preset::Paper);
         let mut coeffs = match preset {
@@ -108,50 +124,36 @@ impl PlantSpec {
             }
         };
         let n = coeffs.modes.len();
-        if let Some(v) = self.viscous_friction {
-            coeffs.viscous_friction = v;
-        }
-        if let Some(v) = self.rigid_inertia {
-            coeffs.rigid_inertia = v;
-        }
-        if let Some(v) = self.tip_mass_kg {
-            coeffs.payload.mass_kg = v;
-        }
-        if let Some(v) = self.tip_inertia_kg_m2 {
-            coeffs.payload.inertia_kg_m2 = v;
-        }
-        let per_mode = |key: &str, value: &Option<OneOrMany>, broadcast: bool| {
-            let field = format!("{table}.{key}");
-            match value {
-                None => Ok(None),
-                Some(OneOrMany::One(v)) if broadcast || n == 1 => Ok(Some(vec![*v; n])),
-                Some(OneOrMany::One(_)) => Err(invalid(
-                    field,
-                    format!("the model has {n} modes: give an array of {n} values"),
-                )),
-                Some(OneOrMany::Many(vs)) if vs.len() == n => Ok(Some(vs.clone())),
-                Some(OneOrMany::Many(vs)) => Err(invalid(
-                    field,
-                    format!("expected {n} values (one per mode), got {}", vs.len()),
-                )),
-            }
-        };
-        let overrides = [
-            per_mode("damping_ratio", &self.damping_ratio, true)?,
-            per_mode("coupling", &self.coupling, false)?,
-            per_mode("modal_mass", &self.modal_mass, false)?,
-            per_mode("stiffness", &self.stiffness, false)?,
-        ];
-        for (i, mode) in coeffs.modes.iter_mut().enumerate() {
-            let slots = [
-                &mut mode.damping_ratio,
-                &mut mode.coupling,
-                &mut mode.modal_mass,
-                &mut mode.stiffness,
-            ];
-            for (slot, value) in slots.into_iter().zip(&overrides) {
-                if let Some(vs) = value {
-                    *slot = vs[i];
+        for info in COEFFICIENTS {
+            let field = || format!("{table}.{}", info.key);
+            // A per-mode key takes one value per mode; one value is broadcast for the
+            // damping ratio (the same for every mode is the usual assumption) or a
+            // one-mode link only.
+            let values = match self.given(info.coefficient) {
+                None => continue,
+                Some(OneOrMany::One(v)) if !info.per_mode => vec![v],
+                Some(OneOrMany::One(v))
+                    if info.coefficient == Coefficient::DampingRatio || n == 1 =>
+                {
+                    vec![v; n]
+                }
+                Some(OneOrMany::One(_)) => {
+                    return Err(invalid(
+                        field(),
+                        format!("the model has {n} modes: give an array of {n} values"),
+                    ));
+                }
+                Some(OneOrMany::Many(vs)) if info.per_mode && vs.len() == n => vs,
+                Some(OneOrMany::Many(vs)) => {
+                    return Err(invalid(
+                        field(),
+                        format!("expected {n} values (one per mode), got {}", vs.len()),
+                    ));
+                }
+            };
+            for (mode, v) in values.into_iter().enumerate() {
+                if let Some(slot) = coeffs.slot(info.coefficient, mode) {
+                    *slot = v;
                 }
             }
         }
