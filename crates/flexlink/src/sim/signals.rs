@@ -78,7 +78,8 @@ fn state_unit_and_meaning(index: usize, n_modes: usize) -> (&'static str, String
 
 /// Every column of a closed-loop `trajectory.csv`, in its order: `t`, the first mode's
 /// states, [`COMMAND_SIGNALS`], the other modes' states, and (with an estimator) the
-/// estimates `theta_hat, q_hat, theta_dot_hat, q_dot_hat` of the first mode.
+/// estimates `theta_hat, q_hat, theta_dot_hat, q_dot_hat`, then `q2_hat`.. and
+/// `q2_dot_hat`.. for a model of more modes.
 pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
     let states = state_columns(plant);
     let (first, extra) = states.split_at(4);
@@ -121,17 +122,21 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
     );
     out.extend(extra.iter().map(state));
     if traj.n_estimate > 0 {
-        // The estimate of theta, q_1 and their rates, in the model's layout.
+        // The estimate in the model's layout: the first mode's four columns first (as
+        // the state columns), then the other modes' coordinates and rates.
         let pm = traj.n_estimate / 2;
-        for (name, i) in [
-            ("theta_hat", 0),
-            ("q_hat", 1),
-            ("theta_dot_hat", pm),
-            ("q_dot_hat", pm + 1),
-        ] {
+        let mut estimated = vec![
+            ("theta_hat".to_string(), 0),
+            ("q_hat".to_string(), 1),
+            ("theta_dot_hat".to_string(), pm),
+            ("q_dot_hat".to_string(), pm + 1),
+        ];
+        estimated.extend((2..pm).map(|i| (format!("q{i}_hat"), i)));
+        estimated.extend((2..pm).map(|i| (format!("q{i}_dot_hat"), pm + i)));
+        for (name, i) in estimated {
             let (unit, meaning) = state_unit_and_meaning(i, pm - 1);
             out.push(Column {
-                name: name.into(),
+                name,
                 unit,
                 meaning: format!("estimate of the {meaning}"),
                 values: traj.estimate_component(i),
@@ -142,7 +147,7 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
 }
 
 /// Every column of an open-loop `trajectory.csv`: `t`, the states (in
-/// [`state_columns`]' order), `tau`, `tip_deflection`, `energy`.
+/// [`state_columns`]' order), `tau` (the applied torque), `tip_deflection`, `energy`.
 pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
     let mut out = vec![Column {
         name: "t".into(),
@@ -160,7 +165,7 @@ pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column>
         });
     }
     for (name, unit, meaning, v) in [
-        ("tau", "N m", "applied torque", &traj.u),
+        ("tau", "N m", "torque applied at the hub", &traj.u),
         (
             "tip_deflection",
             "m",
