@@ -62,3 +62,28 @@ pub fn fmu(
     }
     Ok(zip.finish().map_err(|e| e.to_string())?.into_inner())
 }
+
+/// Write `flexlink_plant.fmu` and `flexlink_controller.fmu` of the scenario file
+/// `scenario_path` (default: the paper's case 3) into `out` as one unit (both or
+/// neither), with the shared library `library` inside. The one packaging path of the
+/// `flexlink-fmu` packager and of `flexlink fmu` with the library embedded.
+pub fn write_units(
+    out: &std::path::Path,
+    scenario_path: Option<&std::path::Path>,
+    library: &[u8],
+) -> Result<(), String> {
+    use flexlink::output::OutputDir;
+    use flexlink::scenario::{PAPER_SCENARIOS, read_scenario_text};
+    let text = match scenario_path {
+        Some(p) => read_scenario_text(p).map_err(|e| e.to_string())?,
+        None => PAPER_SCENARIOS[2].1.to_string(),
+    };
+    let scenario = Scenario::from_toml_str(&text).map_err(|e| e.to_string())?;
+    let dir = OutputDir::create(out).map_err(|e| e.to_string())?;
+    for unit in [Unit::Plant, Unit::Controller] {
+        let bytes = fmu(unit, &scenario, &text, library)?;
+        dir.write(&format!("{}.fmu", unit.model_identifier()), &bytes)
+            .map_err(|e| e.to_string())?;
+    }
+    dir.commit().map(|_| ()).map_err(|e| e.to_string())
+}

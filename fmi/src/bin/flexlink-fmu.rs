@@ -8,10 +8,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use flexlink::output::OutputDir;
-use flexlink::scenario::{PAPER_SCENARIOS, Scenario, read_scenario_text};
-use flexlink_fmi::package::{fmu, library_extension};
-use flexlink_fmi::variables::Unit;
+use flexlink_fmi::package::{library_extension, write_units};
 
 const USAGE: &str = "usage: flexlink-fmu --out DIR [SCENARIO.toml]";
 
@@ -48,11 +45,6 @@ fn run() -> Result<PathBuf, String> {
         }
     }
     let out = out.ok_or(USAGE)?;
-    let text = match &scenario_path {
-        Some(p) => read_scenario_text(p).map_err(|e| e.to_string())?,
-        None => PAPER_SCENARIOS[2].1.to_string(),
-    };
-    let scenario = Scenario::from_toml_str(&text).map_err(|e| e.to_string())?;
     // The library of this build: beside the binary (`cargo build -p flexlink-fmi`), or
     // in deps/ (`cargo run --bin flexlink-fmu` builds it there without copying it up).
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
@@ -67,12 +59,6 @@ fn run() -> Result<PathBuf, String> {
                 beside.display()
             )
         })?;
-    let dir = OutputDir::create(&out).map_err(|e| e.to_string())?;
-    for unit in [Unit::Plant, Unit::Controller] {
-        let bytes = fmu(unit, &scenario, &text, &library)?;
-        dir.write(&format!("{}.fmu", unit.model_identifier()), &bytes)
-            .map_err(|e| e.to_string())?;
-    }
-    dir.commit().map_err(|e| e.to_string())?;
+    write_units(&out, scenario_path.as_deref(), &library)?;
     Ok(out)
 }

@@ -1,9 +1,13 @@
 //! `flexlink fmu`: FMI 2.0 co-simulation units of a scenario, packed by `flexlink-fmu`.
 
-use std::path::{Path, PathBuf};
+#[cfg(not(feature = "fmu"))]
+use std::path::Path;
+use std::path::PathBuf;
 
 use crate::say;
-use crate::terminal::{Failure, failed, invalid};
+#[cfg(not(feature = "fmu"))]
+use crate::terminal::failed;
+use crate::terminal::{Failure, invalid};
 
 /// Flags of `flexlink fmu`.
 #[derive(clap::Args)]
@@ -15,9 +19,29 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// Run the command.
+/// The FMI units' shared library, embedded at build time (`--features fmu`).
+#[cfg(feature = "fmu")]
+static LIBRARY: &[u8] = include_bytes!(env!("FLEXLINK_FMI_LIBRARY"));
+
+/// Run the command: pack the units with the embedded library (an installed
+/// `flexlink`), else delegate to the packager built beside this binary (a checkout).
 pub fn run(args: Args) -> Result<(), Failure> {
-    let (scenario, out) = (args.scenario.as_deref(), args.out.as_path());
+    #[cfg(feature = "fmu")]
+    {
+        flexlink_fmi::package::write_units(&args.out, args.scenario.as_deref(), LIBRARY)
+            .map_err(invalid)?;
+        say!(
+            "wrote {}/flexlink_plant.fmu and flexlink_controller.fmu",
+            args.out.display()
+        )
+    }
+    #[cfg(not(feature = "fmu"))]
+    delegate(args.scenario.as_deref(), args.out.as_path())
+}
+
+/// `flexlink-fmu --out OUT [SCENARIO]`, built first from a checkout if need be.
+#[cfg(not(feature = "fmu"))]
+fn delegate(scenario: Option<&Path>, out: &Path) -> Result<(), Failure> {
     let exe = std::env::current_exe().map_err(|e| failed(e.to_string()))?;
     let packager = exe.with_file_name("flexlink-fmu");
     if !packager.exists() {
