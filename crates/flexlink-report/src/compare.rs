@@ -96,7 +96,8 @@ pub fn markdown(c: &Comparison) -> String {
                 Ok(m) => {
                     for (col, best) in COLUMNS.iter().zip(&best) {
                         let cell = match (col.value)(m) {
-                            None => "never".to_string(),
+                            None if col.heading.starts_with("t_s") => "never".to_string(),
+                            None => "–".to_string(),
                             Some(v) => {
                                 let shown = format!("{:.*}", col.digits, v);
                                 if Some(round_to(v, col.digits)) == *best {

@@ -8,7 +8,7 @@ use flexlink::numerics::Discretization;
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::Disturbance;
 
-use crate::{fmt_opt, fmt_opt_unit};
+use crate::fmt_opt_unit;
 
 fn law(l: &IsmLaw) -> String {
     match l {
@@ -168,7 +168,7 @@ pub fn resolved(scenario: &Scenario) -> String {
 /// The metrics of a run as `flexlink run` prints them.
 pub fn metrics_lines(m: &Metrics, has_ism: bool) -> String {
     format!(
-        "  overshoot            {} % (standard, / theta_ref); {:.2} % (paper's convention, / 2 pi)\n\
+        "  overshoot            {} (standard, / the move theta_ref - theta(0)); {:.2} % (paper's convention, / 2 pi)\n\
          \x20 settling time (5 %)  {}\n\
          \x20 max |q|              {:.5}\n\
          \x20 max |tip|            {:.2} mm\n\
@@ -176,7 +176,10 @@ pub fn metrics_lines(m: &Metrics, has_ism: bool) -> String {
          \x20 max |u|              {:.4} N m (total variation {:.3} N m, ∫u² dt {:.4} N² m² s)\n\
          \x20 max |s|              {}\n\
          \x20 u_ism variation      {:.4} N m/s (total variation per second)\n",
-        fmt_opt(m.overshoot_pct, 2),
+        m.overshoot_pct.map_or_else(
+            || "– (no move: theta(0) = theta_ref)".to_string(),
+            |v| format!("{v:.2} %")
+        ),
         m.paper_overshoot_pct,
         fmt_opt_unit(m.settling_time_s, 4, "s"),
         m.max_abs_q,

@@ -6,13 +6,15 @@ use crate::control::OutputConstraint;
 use crate::model::FlexibleLink;
 use crate::sim::Trajectory;
 
-/// Width of the settling band, relative to `|theta_ref|`.
+/// Width of the settling band, relative to the size of the move `|theta_ref - theta(0)|`.
 pub const SETTLING_BAND: f64 = 0.05;
 
 /// Metrics of one closed-loop run. Angles in rad, torques in N m, times in s.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Metrics {
-    /// Standard overshoot `(max theta - theta_ref) / |theta_ref|`, in %, 0 if none.
+    /// Standard overshoot: the excursion past `theta_ref` in the direction of the move,
+    /// relative to the move `|theta_ref - theta(0)|`, in % (0 if none; `None` for a
+    /// regulation, where there is no move).
     /// `None` if `theta_ref = 0`.
     pub overshoot_pct: Option<f64>,
     /// The paper's Table 3 convention, `(max theta - theta_ref) / (2 pi)`, in %.
@@ -89,22 +91,20 @@ impl Metrics {
         let theta = traj.theta();
         let q = traj.q();
         let duration = traj.t.last().copied().unwrap_or(0.0) - traj.t[0];
-        // Overshoot is the excursion past the reference, away from the start.
-        let excess = if theta_ref >= 0.0 {
+        // The move is from theta(0) to theta_ref; overshoot is the excursion past the
+        // reference in the direction of the move, relative to the move's size.
+        let theta0 = theta.first().copied().unwrap_or(0.0);
+        let step = theta_ref - theta0;
+        let excess = if step >= 0.0 {
             theta.iter().copied().fold(f64::NEG_INFINITY, f64::max) - theta_ref
         } else {
             theta_ref - theta.iter().copied().fold(f64::INFINITY, f64::min)
         }
         .max(0.0);
         Metrics {
-            overshoot_pct: (theta_ref != 0.0).then(|| 100.0 * excess / theta_ref.abs()),
+            overshoot_pct: (step != 0.0).then(|| 100.0 * excess / step.abs()),
             paper_overshoot_pct: 100.0 * excess / (2.0 * std::f64::consts::PI),
-            settling_time_s: settling_time(
-                &traj.t,
-                &theta,
-                theta_ref,
-                SETTLING_BAND * theta_ref.abs(),
-            ),
+            settling_time_s: settling_time(&traj.t, &theta, theta_ref, SETTLING_BAND * step.abs()),
             max_abs_q: max_abs(q.iter().copied()),
             max_abs_tip_m: max_abs(traj.tip_deflection.iter().copied()),
             late_max_abs_theta_error_rad: max_abs(

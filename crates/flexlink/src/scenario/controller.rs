@@ -338,9 +338,17 @@ impl ControllerSpec {
                     None => {
                         let w = tuning::ampc_bandwidth_rad_s(model, ampc, BANDWIDTH_PROBE_S)
                             .map_err(|e| control_error("controller", e))?;
+                        let step = if ampc.reference[0] == 0.0 {
+                            format!(
+                                "nominal response to a {} rad step: the setpoint is 0",
+                                tuning::UNIT_STEP_RAD
+                            )
+                        } else {
+                            "nominal step response".to_string()
+                        };
                         tuning.push(format!(
                             "bandwidth {w:.4} rad/s: the critically damped second-order \
-                             system with the AMPC's 10-90 % rise time (nominal step response)"
+                             system with the AMPC's 10-90 % rise time ({step})"
                         ));
                         w
                     }

@@ -46,22 +46,34 @@ pub fn rise_time(t: &[f64], y: &[f64], target: f64) -> Option<f64> {
     Some(crossing(0.9)? - crossing(0.1)?)
 }
 
+/// The step the bandwidth rule times when the scenario's own setpoint is 0 (rad).
+pub const UNIT_STEP_RAD: f64 = 1.0;
+
 /// The AMPC's closed-loop bandwidth: the `omega` of the critically damped second-order
 /// system with the same 10–90 % rise time as the step response of the AMPC `cfg`
 /// without its constraints (so that an actuator limit of the scenario does not change
 /// the baselines' tuning) on its own model (nominal, undisturbed, from rest,
-/// `duration_s` long).
+/// `duration_s` long), to the scenario's setpoint or, for a regulation, to
+/// [`UNIT_STEP_RAD`].
 pub fn ampc_bandwidth_rad_s(
     model: &FlexibleLink,
     cfg: &AmpcConfig,
     duration_s: f64,
 ) -> Result<f64, ControlError> {
+    // A regulation (theta_ref = 0) has no step to time: the rule then times a unit step
+    // (1 rad), the move a user would tune for when none is given.
+    let theta_ref = if cfg.reference[0] == 0.0 {
+        UNIT_STEP_RAD
+    } else {
+        cfg.reference[0]
+    };
     let cfg = AmpcConfig {
         constraints: Default::default(),
         output_constraints: Vec::new(),
+        reference: [theta_ref, cfg.reference[1]],
         ..cfg.clone()
     };
-    let (step_s, theta_ref) = (cfg.sample_time_s, cfg.reference[0]);
+    let step_s = cfg.sample_time_s;
     let mut ampc = Ampc::new(model.clone(), cfg)?;
     let settings = SimSettings {
         step_s,
