@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 
 /// A vector of `n` finite floats from a numpy array or any sequence of numbers.
 pub fn vector(arg: &str, value: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>> {
+    reject_complex(arg, value)?;
     let v: Vec<f64> = match value.extract::<PyReadonlyArray1<'_, f64>>() {
         Ok(array) => match array.as_slice() {
             Ok(s) => s.to_vec(),
@@ -52,4 +53,33 @@ pub fn finite(arg: &str, v: f64) -> PyResult<f64> {
             "`{arg}` must be finite, got {v:?}"
         )))
     }
+}
+
+/// Whether `value` is complex: a Python `complex`, or a numpy array or scalar of a
+/// complex dtype (numpy would silently drop the imaginary part when asked for floats).
+fn is_complex(value: &Bound<'_, PyAny>) -> bool {
+    if value.is_instance_of::<pyo3::types::PyComplex>() {
+        return true;
+    }
+    value
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        .is_ok_and(|k| k == "c")
+}
+
+/// A complex argument, or a sequence holding a complex entry, is refused by name.
+pub fn reject_complex(arg: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    let complex_entry = || -> bool {
+        value
+            .try_iter()
+            .map(|items| items.flatten().any(|item| is_complex(&item)))
+            .unwrap_or(false)
+    };
+    if is_complex(value) || (!value.is_instance_of::<pyo3::types::PyString>() && complex_entry()) {
+        return Err(PyValueError::new_err(format!(
+            "`{arg}` must be real: a complex value would lose its imaginary part"
+        )));
+    }
+    Ok(())
 }

@@ -16,6 +16,9 @@ use crate::scenario::PyScenario;
 struct Stack {
     controller: Box<dyn Controller + Send>,
     last: Command,
+    /// Why the last step failed: the stack's state is then undefined (half a step
+    /// taken), so every step is refused until `reset()`.
+    failed: Option<String>,
 }
 
 /// The controller stack of a scenario: AMPC [+ sliding mode] [+ EKF], as `run` uses it.
@@ -30,6 +33,7 @@ fn build(scenario: &Scenario) -> PyResult<Stack> {
     Ok(Stack {
         controller: scenario.controller().map_err(invalid)?,
         last: Command::default(),
+        failed: None,
     })
 }
 
@@ -56,17 +60,32 @@ impl PyController {
 
     /// The torque (N m) to apply over the sample that starts at `t` (s), for the
     /// plant's state `x` measured at `t` (with an EKF: the true state, which the
-    /// scenario's sensors measure). Call once per sample, `t = k step_s`.
+    /// scenario's sensors measure). Call once per sample, `t = k step_s`. A step that
+    /// fails raises `flexlink.RunError`, and every later step raises it too until
+    /// `reset()` (a failed step leaves the stack's state undefined).
     fn step(&self, t: f64, x: &Bound<'_, PyAny>) -> PyResult<f64> {
         let t = finite("t", t)?;
         let x = vector("x", x, self.n_states, "the plant's state")?;
         let mut stack = self.lock()?;
-        let command = stack
-            .controller
-            .control(t, &x)
-            .map_err(|e| crate::errors::RunError::new_err(format!("at t = {t} s: {e}")))?;
-        stack.last = command;
-        Ok(command.torque())
+        if let Some(why) = &stack.failed {
+            return Err(crate::errors::RunError::new_err(format!(
+                "the controller failed earlier ({why}) and refuses to step until reset()"
+            )));
+        }
+        match stack.controller.control(t, &x) {
+            Ok(command) if command.torque().is_finite() => {
+                stack.last = command;
+                Ok(command.torque())
+            }
+            outcome => {
+                let why = match outcome {
+                    Err(e) => format!("at t = {t} s: {e}"),
+                    Ok(c) => format!("at t = {t} s: the command is not finite ({})", c.torque()),
+                };
+                stack.failed = Some(why.clone());
+                Err(crate::errors::RunError::new_err(why))
+            }
+        }
     }
 
     /// The parts of the last command: `u_nom`, `u_ism`, `s`, `slack`,

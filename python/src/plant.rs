@@ -79,6 +79,7 @@ impl PyPlant {
         let u = finite("u", u)?;
         let mut xdot = vec![0.0; x.len()];
         self.link.dynamics(&x, u, &mut xdot).map_err(invalid)?;
+        all_finite("dynamics", &xdot)?;
         Ok(PyArray1::from_vec(py, xdot))
     }
 
@@ -95,6 +96,8 @@ impl PyPlant {
         let n = x.len();
         let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n]);
         self.link.jacobian(&x, u, &mut a, &mut b).map_err(invalid)?;
+        all_finite("linearize", &a)?;
+        all_finite("linearize", &b)?;
         let rows: Vec<Vec<f64>> = a.chunks(n).map(<[f64]>::to_vec).collect();
         let column: Vec<Vec<f64>> = b.iter().map(|v| vec![*v]).collect();
         Ok((
@@ -105,12 +108,16 @@ impl PyPlant {
 
     /// Mechanical energy (kinetic + elastic) at `x` (J).
     fn energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.link.energy(&self.state(x)?))
+        let e = self.link.energy(&self.state(x)?);
+        all_finite("energy", &[e])?;
+        Ok(e)
     }
 
     /// Tip deflection `w(L) = sum phi_i(L) q_i` at `x` (m).
     fn tip_deflection(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.link.tip_deflection(&self.state(x)?))
+        let w = self.link.tip_deflection(&self.state(x)?);
+        all_finite("tip_deflection", &[w])?;
+        Ok(w)
     }
 
     fn __repr__(&self) -> String {
@@ -119,5 +126,18 @@ impl PyPlant {
             self.link.n_modes(),
             self.link.n_states()
         )
+    }
+}
+
+/// A result that overflowed (finite inputs far outside the model's range, `1e300`) is a
+/// `ValueError`, never an array of inf or NaN handed back as if it were an answer.
+fn all_finite(what: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "{what}: entry {i} of the result is {} (the inputs are beyond the range the \
+             model computes in floating point)",
+            values[i]
+        ))),
     }
 }

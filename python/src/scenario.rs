@@ -29,22 +29,50 @@ impl PyScenario {
     }
 }
 
-/// A Python value as a TOML value (bool, int, float, str, and lists or dicts of them).
+/// Deepest nesting of lists and dicts a value may have (a scenario's deepest key is three
+/// tables down; a self-containing list would otherwise recurse without end).
+const MAX_VALUE_DEPTH: usize = 32;
+
+/// A Python value as a TOML value (bool, int, float, str, and lists or dicts of them;
+/// numpy integers, floats and booleans as their Python counterparts).
 pub fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    toml_value_at(key, v, 0)
+}
+
+fn toml_value_at(key: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_VALUE_DEPTH {
+        return Err(PyValueError::new_err(format!(
+            "`{key}`: nested deeper than {MAX_VALUE_DEPTH} levels (a list that contains itself?)"
+        )));
+    }
+    let type_name = v
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
     let bad = || {
         PyValueError::new_err(format!(
-            "`{key}`: {} is not a TOML value (use bool, int, float, str, list or dict)",
-            v.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default()
+            "`{key}`: a {type_name} is not a scenario value (use a bool, a whole number, a \
+             number, a string, or a list or dict of them)"
         ))
     };
-    if v.is_instance_of::<PyBool>() {
-        Ok(toml::Value::Boolean(v.extract()?))
-    } else if v.is_instance_of::<PyInt>() {
-        Ok(toml::Value::Integer(v.extract().map_err(|_| {
-            PyValueError::new_err(format!("`{key}`: integer out of range"))
+    let is_numpy = v
+        .get_type()
+        .module()
+        .is_ok_and(|m| m.to_string().starts_with("numpy"));
+    if v.is_instance_of::<pyo3::types::PyComplex>()
+        || (is_numpy && crate::arrays::reject_complex(key, v).is_err())
+    {
+        return Err(PyValueError::new_err(format!(
+            "`{key}`: a complex number is not a scenario value"
+        )));
+    }
+    if v.is_instance_of::<PyBool>() || (is_numpy && type_name.starts_with("bool")) {
+        Ok(toml::Value::Boolean(v.is_truthy()?))
+    } else if v.is_instance_of::<PyInt>() || (is_numpy && type_name.contains("int")) {
+        let i = v.call_method0("__index__").unwrap_or_else(|_| v.clone());
+        Ok(toml::Value::Integer(i.extract().map_err(|_| {
+            PyValueError::new_err(format!("`{key}`: the whole number is out of range"))
         })?))
     } else if v.is_instance_of::<PyFloat>() {
         Ok(toml::Value::Float(v.extract()?))
@@ -55,18 +83,18 @@ pub fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         Ok(toml::Value::Array(
             items
                 .iter()
-                .map(|item| toml_value(key, item))
+                .map(|item| toml_value_at(key, item, depth + 1))
                 .collect::<PyResult<_>>()?,
         ))
     } else if let Ok(d) = v.cast::<PyDict>() {
         let mut t = toml::Table::new();
         for (k, item) in d.iter() {
             let k: String = k.extract().map_err(|_| bad())?;
-            t.insert(k, toml_value(key, &item)?);
+            t.insert(k, toml_value_at(key, &item, depth + 1)?);
         }
         Ok(toml::Value::Table(t))
     } else if let Ok(x) = v.extract::<f64>() {
-        // numpy scalars and other numbers.
+        // numpy floats and other real numbers.
         Ok(toml::Value::Float(x))
     } else {
         Err(bad())
@@ -87,9 +115,11 @@ impl PyScenario {
     /// A new scenario with the dotted `key` (as in `--set`, e.g. `"ampc.np"`) set to
     /// `value`, validated.
     fn set(&self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let shown = clipped(key);
+        let value = toml_value(&shown, value)?;
         let mut table = self.table.clone();
-        set_dotted(&mut table, key, toml_value(key, value)?)
-            .map_err(|reason| PyValueError::new_err(format!("`{key}`: {reason}")))?;
+        set_dotted(&mut table, key, value)
+            .map_err(|reason| PyValueError::new_err(format!("`{shown}`: {reason}")))?;
         Self::from_table(table)
     }
 
@@ -185,6 +215,15 @@ impl PyScenario {
             "Scenario(name={:?}, {} s in steps of {} s)",
             self.inner.name, self.inner.settings.duration_s, self.inner.settings.step_s
         )
+    }
+}
+
+/// A key as messages show it: a 100 kB key is no help in an error.
+fn clipped(key: &str) -> String {
+    const MAX: usize = 80;
+    match key.char_indices().nth(MAX) {
+        None => key.to_string(),
+        Some((cut, _)) => format!("{}… ({} characters)", &key[..cut], key.chars().count()),
     }
 }
 

@@ -285,6 +285,15 @@ impl FlexibleLink {
             require_positive(&field("stiffness"), mode.stiffness)?;
             require_non_negative(&field("damping_ratio"), mode.damping_ratio)?;
             damping[i] = mode.damping_coefficient();
+            if !damping[i].is_finite() {
+                return Err(invalid(
+                    field("damping_ratio"),
+                    format!(
+                        "{:e} is too large: the modal damping 2 xi sqrt(k m) overflows",
+                        mode.damping_ratio
+                    ),
+                ));
+            }
         }
         let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
         let modes = &coeffs.modes;
@@ -300,12 +309,40 @@ impl FlexibleLink {
                 modal_mass[i][j] = transverse[i][j] + jt * modes[i].tip_slope * modes[j].tip_slope;
             }
         }
-        let modal_inverse = invert_spd(&modal_mass, n).ok_or_else(|| {
-            invalid(
-                "modal_mass",
-                "the modal mass matrix is not positive definite",
-            )
-        })?;
+        // A payload so heavy that the matrices are singular to rounding is the payload's
+        // fault, not the link's coefficients'.
+        let payload_blame = || {
+            let by_mass = mt * lever * lever;
+            let key = if by_mass >= jt {
+                "tip_mass_kg"
+            } else {
+                "tip_inertia_kg_m2"
+            };
+            (!payload.is_none()
+                && (!(by_mass + jt).is_finite() || by_mass + jt > 1e6 * coeffs.rigid_inertia))
+                .then(|| {
+                    invalid(
+                        key,
+                        format!(
+                            "the tip payload ({mt:e} kg, {jt:e} kg m^2) outweighs the link's \
+                             own inertia ({} kg m^2) so much that its mass matrix is singular \
+                             in floating point",
+                            coeffs.rigid_inertia
+                        ),
+                    )
+                })
+        };
+        let modal_inverse = match invert_spd(&modal_mass, n) {
+            Some(m) => m,
+            None => {
+                return Err(payload_blame().unwrap_or_else(|| {
+                    invalid(
+                        "modal_mass",
+                        "the modal mass matrix is not positive definite",
+                    )
+                }));
+            }
+        };
         let mut modal_inverse_c = [0.0; MAX_MODES];
         let mut coupling_share = 0.0;
         for i in 0..n {
@@ -314,7 +351,10 @@ impl FlexibleLink {
         }
         let hub_inertia = coeffs.rigid_inertia + mt * lever * lever + jt;
         let schur_at_rest = hub_inertia - coupling_share;
-        if schur_at_rest <= 1e-12 * hub_inertia {
+        if !(schur_at_rest > 1e-12 * hub_inertia) {
+            if let Some(e) = payload_blame() {
+                return Err(e);
+            }
             return Err(invalid(
                 "rigid_inertia",
                 format!(

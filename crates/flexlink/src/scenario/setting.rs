@@ -46,9 +46,27 @@ impl std::str::FromStr for Setting {
     }
 }
 
+/// Longest dotted key (characters) and most parts it may have: the deepest scenario key
+/// is three parts (`plant.beam.length_m`), so anything far beyond is a mistake, refused
+/// before any table is built for it.
+pub const MAX_KEY_CHARS: usize = 256;
+/// See [`MAX_KEY_CHARS`].
+pub const MAX_KEY_PARTS: usize = 8;
+
 /// Set the dotted `key` (`ampc.np`, `plant.beam.length_m`) of a scenario's TOML to
 /// `value`, creating tables on the way (as `--set` does); validation comes after.
 pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    if key.chars().count() > MAX_KEY_CHARS {
+        return Err(format!("the key is longer than {MAX_KEY_CHARS} characters"));
+    }
+    if key.split('.').count() > MAX_KEY_PARTS {
+        return Err(format!(
+            "the key has more than {MAX_KEY_PARTS} dotted parts"
+        ));
+    }
+    if key.split('.').any(str::is_empty) {
+        return Err("the key has an empty part (two dots, or a dot at an end)".to_string());
+    }
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().unwrap_or(key);
     let mut here = table;
