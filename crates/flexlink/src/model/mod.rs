@@ -351,7 +351,7 @@ impl FlexibleLink {
         }
         let hub_inertia = coeffs.rigid_inertia + mt * lever * lever + jt;
         let schur_at_rest = hub_inertia - coupling_share;
-        if !(schur_at_rest > 1e-12 * hub_inertia) {
+        if schur_at_rest.is_nan() || schur_at_rest <= 1e-12 * hub_inertia {
             if let Some(e) = payload_blame() {
                 return Err(e);
             }
