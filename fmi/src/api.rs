@@ -7,8 +7,10 @@
 // sizes given); the functions are called from C only.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
+use std::collections::BTreeSet;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
 
 use crate::ffi::{self, Boolean, CallbackFunctions, Log, Status, ValueReference};
 use crate::instance::{Instance, Phase};
@@ -16,22 +18,39 @@ use crate::variables::Unit;
 
 type Component = *mut c_void;
 
-/// Run `f` on the instance behind `c`, logging and mapping failures.
+/// The instances `fmi2Instantiate` made and `fmi2FreeInstance` has not freed, by
+/// address: a call with any other pointer (freed twice, never made) is refused instead
+/// of being followed (the standard leaves it undefined; a host must not crash for it).
+static LIVE: Mutex<BTreeSet<usize>> = Mutex::new(BTreeSet::new());
+
+fn live() -> std::sync::MutexGuard<'static, BTreeSet<usize>> {
+    // A panic while holding the lock cannot leave the set inconsistent (one insert or
+    // remove): go on with it.
+    LIVE.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Run `f` on the instance behind `c`, logging and mapping failures. An error moves
+/// the instance to `Failed`, where only reset, terminate and free are accepted (FMI 2.0,
+/// 2.1.3: after fmi2Error the simulation cannot go on with this instance).
 fn with_instance(
     c: Component,
     what: &str,
     f: impl FnOnce(&mut Instance) -> Result<(), String>,
 ) -> Status {
-    if c.is_null() {
+    if c.is_null() || !live().contains(&(c as usize)) {
         return ffi::ERROR;
     }
-    // SAFETY: `c` came from `fmi2Instantiate` and is not freed (the importer's duty).
+    // SAFETY: `c` came from `fmi2Instantiate` and is live (checked just above; calls on
+    // one instance are not concurrent, as the standard requires).
     let instance = unsafe { &mut *(c as *mut Instance) };
     let outcome = catch_unwind(AssertUnwindSafe(|| f(instance)));
     match outcome {
         Ok(Ok(())) => ffi::OK,
         Ok(Err(reason)) => {
             instance.log.log(ffi::ERROR, &format!("{what}: {reason}"));
+            if !matches!(instance.phase, Phase::Terminated) {
+                instance.phase = Phase::Failed;
+            }
             ffi::ERROR
         }
         Err(panic) => {
@@ -97,6 +116,7 @@ pub fn resource_path(uri: &str) -> Option<std::path::PathBuf> {
 fn instantiate(
     name: *const c_char,
     fmu_type: c_int,
+    guid: *const c_char,
     resources: *const c_char,
     functions: *const CallbackFunctions,
     logging_on: Boolean,
@@ -105,6 +125,14 @@ fn instantiate(
     // SAFETY: the importer passes a valid pointer or null.
     let callbacks = unsafe { functions.as_ref() }.copied();
     let mut log = Log::new(callbacks, name);
+    // Without a logger every later error would vanish: refuse the instance (FMI 2.0
+    // requires the callbacks and their logger).
+    if callbacks.is_none_or(|c| c.logger.is_none()) {
+        return Err((
+            log,
+            "fmi2CallbackFunctions and its logger are required".to_string(),
+        ));
+    }
     log.debug = logging_on != 0;
     if fmu_type != ffi::CO_SIMULATION {
         return Err((
@@ -132,9 +160,23 @@ fn instantiate(
         Ok(s) => s,
         Err(e) => return Err((log, e)),
     };
-    Instance::new(unit, &scenario, log)
+    let instance = Instance::new(unit, &scenario, log)
         .map(Box::new)
-        .map_err(|reason| (Log::new(callbacks, name), reason))
+        .map_err(|reason| (Log::new(callbacks, name), reason))?;
+    // The GUID ties the call to this unit's model description (another unit's, or a
+    // stale one's, would describe other variables).
+    let expected = instance.guid();
+    match text(guid) {
+        Some(given) if given == expected => Ok(instance),
+        given => Err((
+            Log::new(callbacks, name),
+            format!(
+                "fmuGUID {:?} is not this unit's ({expected}): the modelDescription.xml read \
+                 is not the one packed with this library",
+                given.unwrap_or("<null>")
+            ),
+        )),
+    }
 }
 
 /// `fmi2GetTypesPlatform`.
@@ -154,7 +196,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 pub extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
     fmu_type: c_int,
-    _guid: *const c_char,
+    guid: *const c_char,
     resource_location: *const c_char,
     functions: *const CallbackFunctions,
     _visible: Boolean,
@@ -164,13 +206,18 @@ pub extern "C" fn fmi2Instantiate(
         instantiate(
             instance_name,
             fmu_type,
+            guid,
             resource_location,
             functions,
             logging_on,
         )
     });
     match made {
-        Ok(Ok(instance)) => Box::into_raw(instance) as Component,
+        Ok(Ok(instance)) => {
+            let c = Box::into_raw(instance) as Component;
+            live().insert(c as usize);
+            c
+        }
         Ok(Err((log, reason))) => {
             log.log(ffi::ERROR, &format!("fmi2Instantiate: {reason}"));
             std::ptr::null_mut()
@@ -182,8 +229,10 @@ pub extern "C" fn fmi2Instantiate(
 /// `fmi2FreeInstance`.
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2FreeInstance(c: Component) {
-    if !c.is_null() {
-        // SAFETY: made by `Box::into_raw` in `fmi2Instantiate`, freed once.
+    // Only a live instance is freed, once: a second free or an unknown pointer is a no-op.
+    if !c.is_null() && live().remove(&(c as usize)) {
+        // SAFETY: made by `Box::into_raw` in `fmi2Instantiate`, and just taken out of the
+        // live set, so freed exactly once.
         let _ = catch_unwind(|| drop(unsafe { Box::from_raw(c as *mut Instance) }));
     }
 }

@@ -145,3 +145,14 @@ pub fn model_description(unit: Unit, scenario: &Scenario) -> String {
     let unsigned = format!("{}{body}", head(""));
     format!("{}{body}", head(&guid(&unsigned)))
 }
+
+/// The GUID of `unit`'s model description for `scenario`: what `fmi2Instantiate` must be
+/// given (it changes with the scenario and the build's version).
+pub fn unit_guid(unit: Unit, scenario: &Scenario) -> String {
+    let xml = model_description(unit, scenario);
+    xml.split("guid=\"")
+        .nth(1)
+        .and_then(|rest| rest.split('"').next())
+        .unwrap_or_default()
+        .to_string()
+}

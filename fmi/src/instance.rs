@@ -84,6 +84,11 @@ impl Instance {
         })
     }
 
+    /// The GUID of this unit's model description.
+    pub fn guid(&self) -> String {
+        crate::description::unit_guid(self.unit, &self.scenario)
+    }
+
     /// Back to the state after instantiation (`fmi2Reset`).
     pub fn reset(&mut self) {
         self.values = self.vars.iter().map(|v| v.start).collect();
@@ -227,6 +232,16 @@ impl Instance {
         if !(t.is_finite() && h.is_finite() && h > 0.0) {
             return Err(format!(
                 "doStep needs a finite time and a positive step, got t = {t:?}, h = {h:?}"
+            ));
+        }
+        // The communication point is where the last step ended (the units keep no
+        // history to jump back to, nor skip ahead without stepping), to rounding of the
+        // sum of the steps.
+        let tolerance = 1e-9 * (1.0 + self.time.abs());
+        if (t - self.time).abs() > tolerance {
+            return Err(format!(
+                "currentCommunicationPoint = {t:?} s, but the unit is at t = {:?} s",
+                self.time
             ));
         }
         let Instance {

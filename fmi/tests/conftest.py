@@ -13,7 +13,7 @@ RELEASE = REPO / "target" / "release"
 def _built(name):
     path = RELEASE / name
     if not path.exists():
-        subprocess.run(["cargo", "build", "--release", "-p", "flexlink-fmi", "-p", "flexlink"],
+        subprocess.run(["cargo", "build", "--release", "-p", "flexlink-fmi", "-p", "flexlink-cli"],
                        cwd=REPO, check=True)
     return str(path)
 
