@@ -99,13 +99,39 @@ def montecarlo(scn, vary, samples=200, seed=1, client=None, shards=None):
         raise ValueError(f"`seed` must be an int in [0, 2**64), got {seed!r}")
     args = (scn.name, scn.to_toml(), axes, samples, seed)
     if client is None:
-        return _frame(_montecarlo_csv(*args, 0, samples))
+        return _frame(_montecarlo_csv(*args, 0, samples)[2])
+    for method in ("submit", "gather"):
+        if not callable(getattr(client, method, None)):
+            raise TypeError(
+                f"`client` must be a dask.distributed.Client (it has no {method}()), "
+                f"got {type(client).__name__}"
+            )
     if shards is None:
-        workers = len(client.scheduler_info().get("workers", {})) or 1
+        try:
+            workers = len(client.scheduler_info().get("workers", {})) or 1
+        except Exception as e:  # a client whose scheduler cannot be asked
+            raise TypeError(f"`client`: cannot ask its scheduler for workers ({e})") from None
         shards = 4 * workers
-    parts = _shards(samples, int(shards))
+    if isinstance(shards, bool) or not isinstance(shards, int) or shards < 1:
+        raise ValueError(f"`shards` must be a positive int, got {shards!r}")
+    parts = _shards(samples, shards)
     futures = [client.submit(_montecarlo_csv, *args, lo, hi, pure=False) for lo, hi in parts]
-    texts = client.gather(futures)
+    results = client.gather(futures)
+    # Trust nothing a cluster hands back: every shard, in order, with all its rows.
+    try:
+        results = list(results)
+    except TypeError:
+        raise ValueError("`client.gather` returned no list of shards") from None
+    if len(results) != len(parts):
+        raise ValueError(f"the cluster returned {len(results)} of {len(parts)} shards")
+    texts = []
+    for (lo, hi), result in zip(parts, results):
+        if not (isinstance(result, tuple) and len(result) == 3 and tuple(result[:2]) == (lo, hi)):
+            raise ValueError(f"the cluster returned a shard out of order where draws {lo}..{hi} belong")
+        rows = result[2].count("\n") - 1
+        if rows != hi - lo:
+            raise ValueError(f"shard {lo}..{hi} came back with {rows} rows, not {hi - lo}")
+        texts.append(result[2])
     header, _, _ = texts[0].partition("\n")
     body = "".join(t.partition("\n")[2] for t in texts)
     return _frame(header + "\n" + body)

@@ -8,6 +8,7 @@ mod arrays;
 mod bench;
 mod controller;
 mod errors;
+mod interruptible;
 mod plant;
 mod result;
 mod scenario;

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::errors::{invalid, run_failed};
+use crate::interruptible::interruptible;
 use crate::result::PyRunResult;
 
 /// A scenario: the same TOML schema, validation and errors as the command line.
@@ -52,7 +53,7 @@ fn toml_value_at(key: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml
         .unwrap_or_default();
     let bad = || {
         PyValueError::new_err(format!(
-            "`{key}`: a {type_name} is not a scenario value (use a bool, a whole number, a \
+            "`{key}`: a value of type {type_name} is not a scenario value (use a bool, a whole number, a \
              number, a string, or a list or dict of them)"
         ))
     };
@@ -162,13 +163,14 @@ impl PyScenario {
     }
 
     /// Run the closed loop (and the nominal twin with `compare_nominal`); releases the
-    /// GIL while it runs. Raises `flexlink.RunError` if the run fails.
+    /// GIL while it runs, and Ctrl-C stops it within 0.1 s (`KeyboardInterrupt`).
+    /// Raises `flexlink.RunError` if the run fails.
     #[pyo3(signature = (compare_nominal = false))]
     fn run(&self, py: Python<'_>, compare_nominal: bool) -> PyResult<PyRunResult> {
         let scenario = &self.inner;
-        let outcome = py.detach(|| {
+        let outcome = interruptible(py, false, || {
             flexlink::studies::run::run_scenario(scenario, compare_nominal, &mut |_| {})
-        });
+        })?;
         match outcome {
             Ok(o) => PyRunResult::new(&self.inner, o),
             Err(e) => Err(run_failed(py, &e)),

@@ -7,6 +7,7 @@ use flexlink::studies::sweep::{MAX_AXIS_VALUES, RandomAxis, SweepAxis, monte_car
 use pyo3::prelude::*;
 
 use crate::errors::invalid;
+use crate::interruptible::interruptible;
 use crate::scenario::{toml_source, toml_value};
 
 /// `compare.csv` of `flexlink compare`: the built-in controllers and conditions (unless
@@ -33,22 +34,23 @@ pub fn compare_csv(
     let (builtin_controllers, builtin_conditions) = flexlink::studies::compare::defaults();
     let controllers = entries(&controllers, builtin_controllers)?;
     let conditions = entries(&conditions, builtin_conditions)?;
-    let comparison = py
-        .detach(|| {
-            flexlink::studies::compare::run(
-                flexlink::studies::compare::BASE,
-                &controllers,
-                &conditions,
-                &|| {},
-            )
-        })
-        .map_err(invalid)?;
+    let comparison = interruptible(py, true, || {
+        flexlink::studies::compare::run(
+            flexlink::studies::compare::BASE,
+            &controllers,
+            &conditions,
+            &|| {},
+        )
+    })?
+    .map_err(invalid)?;
     let bytes = flexlink::studies::compare::csv(&comparison).map_err(invalid)?;
     String::from_utf8(bytes).map_err(invalid)
 }
 
-/// `montecarlo.csv` of draws `start..stop` of a study of `samples` draws with `seed`,
-/// each axis `KEY=RANGE` drawn uniformly; releases the GIL while it runs.
+/// `(start, stop, montecarlo.csv)` of draws `start..stop` of a study of `samples` draws
+/// with `seed`, each axis `KEY=RANGE` drawn uniformly; releases the GIL while it runs.
+/// The range comes back with the rows so that a caller gathering shards from a cluster
+/// can check that none was lost or reordered.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)] // one argument per piece of the study
 pub fn montecarlo_csv(
@@ -60,7 +62,7 @@ pub fn montecarlo_csv(
     seed: u64,
     start: usize,
     stop: usize,
-) -> PyResult<String> {
+) -> PyResult<(usize, usize, String)> {
     // `KEY=LO..HI` or `KEY=CENTER+-PCT%`: the same parser and checks as `--vary`.
     let axes: Vec<RandomAxis> = vary
         .iter()
@@ -68,11 +70,13 @@ pub fn montecarlo_csv(
         .collect::<Result<_, _>>()
         .map_err(invalid)?;
     let scenarios = [(name, toml_text)];
-    let points = py
-        .detach(|| monte_carlo_shard(&scenarios, &axes, samples, seed, start..stop, &|| {}))
-        .map_err(invalid)?;
+    let points = interruptible(py, true, || {
+        monte_carlo_shard(&scenarios, &axes, samples, seed, start..stop, &|| {})
+    })?
+    .map_err(invalid)?;
     let bytes = flexlink::studies::sweep::csv(&points).map_err(invalid)?;
-    String::from_utf8(bytes).map_err(invalid)
+    let text = String::from_utf8(bytes).map_err(invalid)?;
+    Ok((start, stop, text))
 }
 
 /// `sweep.csv` of `flexlink sweep`: every scenario `(name, text)` at every point of the
@@ -113,9 +117,10 @@ pub fn sweep_csv(
             })
         })
         .collect::<PyResult<Vec<_>>>()?;
-    let points = py
-        .detach(|| flexlink::studies::sweep::run(&scenarios, &axes, &|| {}))
-        .map_err(invalid)?;
+    let points = interruptible(py, true, || {
+        flexlink::studies::sweep::run(&scenarios, &axes, &|| {})
+    })?
+    .map_err(invalid)?;
     let bytes = flexlink::studies::sweep::csv(&points).map_err(invalid)?;
     String::from_utf8(bytes).map_err(invalid)
 }

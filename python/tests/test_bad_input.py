@@ -42,7 +42,7 @@ def test_set_refuses_unknown_keys_and_wrong_types(scn):
         scn.set("ampc.np", 100.5)
     with pytest.raises(ValueError, match="np"):
         scn.set("ampc.np", "many")
-    with pytest.raises(ValueError, match="TOML value"):
+    with pytest.raises(ValueError, match="type object is not a scenario value"):
         scn.set("ampc.np", object())
     with pytest.raises(ValueError, match="out of range"):
         scn.set("ampc.np", 2**80)

@@ -138,3 +138,98 @@ def test_numpy_scalars_are_the_python_values_they_stand_for():
     assert scn.set("duration_s", np.float64(2.0)).get("duration_s") == 2.0
     with_bool = scn.set("ampc.constraint", [{"output": "tip", "max": 0.1, "soft": np.bool_(True)}])
     assert with_bool.get("ampc.constraint")[0]["soft"] is True
+
+
+INTERRUPT_CHILD = """
+import os, signal, sys, threading, time
+import flexlink
+scn = flexlink.Scenario.from_toml({case!r}).set("duration_s", 3600.0)
+sent = []
+def interrupt():
+    time.sleep(1.0)
+    sent.append(time.monotonic())
+    os.kill(os.getpid(), signal.SIGINT)
+threading.Thread(target=interrupt, daemon=True).start()
+try:
+    {call}
+    print("finished without interruption")
+except KeyboardInterrupt:
+    print(f"interrupted after {{time.monotonic() - sent[0]:.3f}} s")
+"""
+
+
+@pytest.mark.parametrize("call", [
+    "scn.run()",
+    'flexlink.montecarlo(scn, {"plant.rigid_inertia": "0.13+-10%"}, samples=8)',
+])
+def test_ctrl_c_stops_a_long_call(call):
+    # A poll every 50 ms plus one step make 0.1 s; 2 s leaves room for a loaded machine
+    # and is still far from the hour the call would take.
+    code, out = in_child(INTERRUPT_CHILD.format(case=str(CASE3), call=call), timeout=60)
+    assert code == 0 and "interrupted after" in out, (code, out)
+    assert float(out.split("interrupted after ")[1].split()[0]) < 2.0, out
+
+
+def test_a_forked_child_runs_studies_after_the_parent_did():
+    code, out = in_child(f"""
+        import multiprocessing as mp
+        import flexlink
+        scn = flexlink.Scenario.from_toml({str(CASE3)!r}).set("duration_s", 0.2)
+        vary = {{"plant.rigid_inertia": (0.12, 0.14)}}
+        parent = flexlink.montecarlo(scn, vary, samples=4)
+        def child(q):
+            q.put(flexlink.montecarlo(scn, vary, samples=4).equals(parent))
+        ctx = mp.get_context("fork")
+        q = ctx.Queue()
+        p = ctx.Process(target=child, args=(q,))
+        p.start()
+        p.join(30)
+        assert p.exitcode == 0 and q.get(timeout=1), p.exitcode
+        print("forked ok")
+    """, timeout=90)
+    assert code == 0 and "forked ok" in out, (code, out)
+
+
+class _Future:
+    def __init__(self, value):
+        self.value = value
+
+
+class _Client:
+    """A stand-in cluster that runs shards locally, then damages what it returns."""
+
+    def __init__(self, damage):
+        self.damage = damage
+
+    def scheduler_info(self):
+        return {"workers": {"a": {}, "b": {}}}
+
+    def submit(self, fn, *args, pure=True):
+        return _Future(fn(*args))
+
+    def gather(self, futures):
+        return self.damage([f.value for f in futures])
+
+
+@pytest.mark.parametrize("damage, match", [
+    (lambda parts: parts[:-1], "of"),
+    (lambda parts: parts[::-1], "out of order"),
+    (lambda parts: [(lo, hi, t.rsplit("\n", 2)[0] + "\n") for lo, hi, t in parts], "rows"),
+])
+def test_a_cluster_that_loses_or_reorders_shards_is_caught(damage, match):
+    scn = flexlink.Scenario.from_toml(CASE3).set("duration_s", 0.1)
+    vary = {"plant.rigid_inertia": (0.12, 0.14)}
+    good = flexlink.montecarlo(scn, vary, samples=8, client=_Client(lambda p: p))
+    assert good.equals(flexlink.montecarlo(scn, vary, samples=8))
+    with pytest.raises(ValueError, match=match):
+        flexlink.montecarlo(scn, vary, samples=8, client=_Client(damage))
+
+
+def test_a_bad_client_or_shards_is_named():
+    scn = flexlink.Scenario.from_toml(CASE3).set("duration_s", 0.1)
+    vary = {"plant.rigid_inertia": (0.12, 0.14)}
+    with pytest.raises(TypeError, match="client"):
+        flexlink.montecarlo(scn, vary, samples=2, client=object())
+    for shards in [0, -1, 1.5, "4", True]:
+        with pytest.raises(ValueError, match="shards"):
+            flexlink.montecarlo(scn, vary, samples=2, client=_Client(lambda p: p), shards=shards)

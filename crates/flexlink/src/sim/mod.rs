@@ -2,6 +2,7 @@
 
 mod disturbance;
 mod input_profile;
+pub mod interrupt;
 mod signals;
 mod stepper;
 
@@ -94,6 +95,12 @@ pub enum SimError {
         t_s: f64,
         /// Why.
         source: ControlError,
+    },
+    /// The run was asked to stop ([`interrupt::request`], Ctrl-C at a door).
+    #[error("interrupted at t = {t_s:.4} s")]
+    Interrupted {
+        /// When (s).
+        t_s: f64,
     },
     /// The plant's dynamics could not be evaluated.
     #[error("plant failed at t = {t_s:.4} s: {source}")]
@@ -245,6 +252,9 @@ pub fn simulate(
     let dt = settings.step_s;
     for k in 0..=steps {
         let t = k as f64 * dt;
+        if interrupt::requested() {
+            return Err(SimError::Interrupted { t_s: t });
+        }
         let x = plant_state.state();
         let cmd = controller
             .control(t, x)
