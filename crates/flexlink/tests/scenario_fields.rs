@@ -75,3 +75,25 @@ fn a_kind_is_one_of_the_listed_kinds() {
     }
     assert!("mpc".parse::<Kind>().unwrap_err().contains("\"shaped-pd\""));
 }
+
+#[test]
+fn parse_errors_speak_of_tables_and_numbers_not_rust_types() {
+    let message = |text: &str| match Scenario::from_toml_str(text) {
+        Err(ScenarioError::Parse(m)) => m,
+        other => panic!("{text}: expected a parse error, got {other:?}"),
+    };
+    for (text, says) in [
+        ("[disturbance]\nkind = \"sine\"\namplitude_nm = 1.0\nfrequency_hz = 1.0\n", "[[table]]"),
+        ("[ampc]\nnp = \"x\"\n", "a whole number"),
+        ("[ampc]\nnp = 1.5\n", "a whole number"),
+        ("plant = 3\n", "expected a table"),
+        ("duration_s = \"a\"\n", "expected a number"),
+        ("[ampc]\nq_weights = 3\n", "expected an array"),
+    ] {
+        let m = message(text);
+        assert!(m.contains(says), "{text}: {m}");
+        for rust in ["usize", "f64", "struct", "Spec", "sequence", "map,"] {
+            assert!(!m.contains(rust), "{text}: `{rust}` in {m}");
+        }
+    }
+}

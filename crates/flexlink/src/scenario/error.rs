@@ -59,11 +59,42 @@ pub(crate) fn parse_error(e: impl std::fmt::Display) -> ScenarioError {
         .to_string()
         .lines()
         .map(|l| match l.char_indices().nth(MAX_LINE) {
-            None => l.to_string(),
-            Some((cut, _)) => format!("{}…", &l[..cut]),
+            None => in_user_terms(l),
+            Some((cut, _)) => format!("{}…", in_user_terms(&l[..cut])),
         })
         .collect();
     ScenarioError::Parse(lines.join("\n"))
+}
+
+/// The parser's Rust vocabulary (`expected usize`, `expected struct PlantSpec`) in the
+/// words of a scenario file.
+fn in_user_terms(line: &str) -> String {
+    let mut out = line.to_string();
+    for (rust, user) in [
+        (
+            "invalid type: map, expected a sequence",
+            "expected an array of tables (written [[table]]), got one table ([table])",
+        ),
+        ("expected usize", "expected a whole number"),
+        ("expected u64", "expected a whole number"),
+        ("expected u32", "expected a whole number"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected a sequence", "expected an array"),
+        ("invalid type: map", "invalid type: a table"),
+        ("invalid type: sequence", "invalid type: an array"),
+        ("floating point `", "number `"),
+    ] {
+        out = out.replace(rust, user);
+    }
+    // `expected struct PlantSpec` and its kin: a table.
+    while let Some(at) = out.find("expected struct ") {
+        let name_end = out[at + 16..]
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .map_or(out.len(), |k| at + 16 + k);
+        out.replace_range(at..name_end, "expected a table");
+    }
+    out
 }
 
 pub(super) fn finite(field: &str, v: f64) -> Result<f64, ScenarioError> {
