@@ -162,3 +162,53 @@ fn simulate_refuses_a_bad_log_by_row_and_column() {
     let o = flexlink(&["simulate", "--input", "log.csv"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn a_failed_run_writes_what_it_did_and_says_why() {
+    // A setpoint typed in degrees: the AMPC's problem breaks down within a second.
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("deg.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"deg\"\nduration_s = 2.0\n[reference]\ntheta_rad = 90.0\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = flexlink(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("in degrees?") && err.contains("1.5708 rad"),
+        "{err}"
+    );
+    assert!(err.contains("small deflections"), "{err}");
+    // The directory is whole: the trajectory up to the failure, and failure.json.
+    let failure: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("failure.json")).unwrap()).unwrap();
+    let samples = failure["samples"].as_u64().unwrap() as usize;
+    let rows = std::fs::read_to_string(out.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert!(
+        samples > 0 && rows == samples,
+        "{samples} samples, {rows} rows"
+    );
+    assert!(
+        failure["error"]
+            .as_str()
+            .unwrap()
+            .contains("controller failed")
+    );
+    assert_eq!(failure["warnings"].as_array().unwrap().len(), 2);
+    assert!(!out.join("metrics.json").exists());
+    // `check` warns too, and still accepts the file (90 rad is a valid setpoint).
+    let o = flexlink(&["check", scenario.to_str().unwrap()]);
+    assert!(o.status.success() && stderr(&o).contains("in degrees?"));
+}

@@ -170,3 +170,31 @@ pub fn write(
     let html = crate::html::run_page(out, scenario, toml, &outcome.report, traj)?;
     out.write("report.html", html.as_bytes())
 }
+
+/// The files of a run that failed, so that it can be diagnosed: `trajectory.csv` up to
+/// the failure and `failure.json` (`error`, `t_s`: the time it stopped, or null,
+/// `samples`, `warnings`). No `metrics.json`: a cut-short run has none worth the name.
+pub fn write_failure(
+    out: &OutputDir,
+    scenario: &Scenario,
+    failure: &flexlink::studies::run::RunFailure,
+    warnings: &[String],
+) -> Result<(), ReportError> {
+    let partial = &failure.partial;
+    if !partial.is_empty() {
+        out.write(
+            "trajectory.csv",
+            &crate::closed_loop_csv(partial, &scenario.plant)?,
+        )?;
+    }
+    out.write_json(
+        "failure.json",
+        &serde_json::json!({
+            "scenario": scenario.name,
+            "error": failure.error.to_string(),
+            "t_s": partial.t.last(),
+            "samples": partial.len(),
+            "warnings": warnings,
+        }),
+    )
+}

@@ -83,7 +83,10 @@ fn parse_errors_speak_of_tables_and_numbers_not_rust_types() {
         other => panic!("{text}: expected a parse error, got {other:?}"),
     };
     for (text, says) in [
-        ("[disturbance]\nkind = \"sine\"\namplitude_nm = 1.0\nfrequency_hz = 1.0\n", "[[table]]"),
+        (
+            "[disturbance]\nkind = \"sine\"\namplitude_nm = 1.0\nfrequency_hz = 1.0\n",
+            "[[table]]",
+        ),
         ("[ampc]\nnp = \"x\"\n", "a whole number"),
         ("[ampc]\nnp = 1.5\n", "a whole number"),
         ("plant = 3\n", "expected a table"),

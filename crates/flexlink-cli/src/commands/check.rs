@@ -19,5 +19,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
     say!("scenario `{}` is valid", printable(&scenario.name))?;
+    for w in scenario.warnings() {
+        eprintln!("warning: {}", printable(&w));
+    }
     emit(&flexlink_report::describe::resolved(&scenario))
 }

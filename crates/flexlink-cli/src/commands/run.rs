@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use flexlink::output::OutputDir;
 use flexlink::scenario::{Scenario, Setting};
-use flexlink::studies::run::run_scenario;
+use flexlink::studies::run::{run_scenario_keeping_failures, warnings};
 use flexlink_report::printable;
 
 use crate::say;
@@ -41,11 +41,30 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let runs = if args.compare_nominal { 2 } else { 1 };
     let bar = progress_bar(steps * runs, "simulating");
     let outcome =
-        run_scenario(&scenario, args.compare_nominal, &mut step_ticker(&bar)).map_err(failed)?;
+        run_scenario_keeping_failures(&scenario, args.compare_nominal, &mut step_ticker(&bar));
     bar.finish_and_clear();
+    let outcome = match outcome {
+        Ok(outcome) => outcome,
+        Err(failure) => {
+            // What it did up to the failure, and what may explain it, marked as failed.
+            let warnings = warnings(&scenario, &failure.partial);
+            flexlink_report::run::write_failure(&dir, &scenario, &failure, &warnings)
+                .map_err(invalid)?;
+            dir.commit().map_err(invalid)?;
+            let hints: String = warnings.iter().map(|w| format!("\n  hint: {w}")).collect();
+            return Err(failed(format!(
+                "{}{hints}\n(wrote {} with the trajectory up to the failure and failure.json)",
+                failure.error,
+                args.out.display()
+            )));
+        }
+    };
     flexlink_report::run::write(&dir, &scenario, &text, &outcome, !args.no_plots)
         .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
+    for w in warnings(&scenario, &outcome.trajectory) {
+        eprintln!("warning: {}", printable(&w));
+    }
     let report = &outcome.report;
     say!(
         "{}: {} s simulated, {steps} steps",

@@ -27,7 +27,7 @@ use std::path::Path;
 
 use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, input_gain};
 use crate::model::{COEFFICIENTS, FlexibleLink, MAX_STATES};
-use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate};
+use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate_into};
 
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
 pub use error::{RunError, ScenarioError};
@@ -284,15 +284,45 @@ impl Scenario {
 
     /// Simulate this scenario.
     pub fn run(&self, progress: &mut dyn FnMut(usize)) -> Result<Trajectory, RunError> {
+        let mut log = Trajectory::default();
+        self.run_into(progress, &mut log)?;
+        Ok(log)
+    }
+
+    /// [`Scenario::run`], logging into `log`: after a failure it holds every sample up
+    /// to it.
+    pub fn run_into(
+        &self,
+        progress: &mut dyn FnMut(usize),
+        log: &mut Trajectory,
+    ) -> Result<(), RunError> {
         let mut controller = self.controller()?;
         let mut disturbance = DisturbanceSignal::new(&self.disturbances, self.settings.step_s);
-        Ok(simulate(
+        simulate_into(
             &self.plant,
             controller.as_mut(),
             &mut disturbance,
             &self.initial_state,
             &self.settings,
             progress,
-        )?)
+            log,
+        )?;
+        Ok(())
+    }
+
+    /// What looks wrong in the scenario without being invalid, in words: a setpoint
+    /// that reads like degrees.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let theta = self.reference.theta_rad;
+        if theta.abs() > std::f64::consts::TAU {
+            out.push(format!(
+                "reference.theta_rad = {theta} rad is {:.1} turns of the hub: a setpoint in \
+                 degrees? ({theta}° = {:.4} rad)",
+                theta.abs() / std::f64::consts::TAU,
+                theta.to_radians()
+            ));
+        }
+        out
     }
 }

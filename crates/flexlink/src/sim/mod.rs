@@ -216,6 +216,30 @@ pub fn simulate(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Trajectory, SimError> {
+    let mut log = Trajectory::default();
+    simulate_into(
+        plant,
+        controller,
+        disturbance,
+        x0,
+        settings,
+        progress,
+        &mut log,
+    )?;
+    Ok(log)
+}
+
+/// [`simulate`], logging into `log`: when the run fails, `log` holds every sample up to
+/// the failure (for a failed run's report).
+pub fn simulate_into(
+    plant: &FlexibleLink,
+    controller: &mut dyn Controller,
+    disturbance: &mut DisturbanceSignal,
+    x0: &[f64],
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize),
+    log: &mut Trajectory,
+) -> Result<(), SimError> {
     settings.validate()?;
     if x0.len() != plant.n_states() {
         return Err(SimError::InvalidSettings {
@@ -228,7 +252,7 @@ pub fn simulate(
     }
     let n = plant.n_states();
     let steps = settings.n_steps();
-    let mut log = Trajectory {
+    *log = Trajectory {
         n_states: n,
         ..Trajectory::default()
     };
@@ -285,5 +309,5 @@ pub fn simulate(
             progress(k + 1);
         }
     }
-    Ok(log)
+    Ok(())
 }

@@ -91,3 +91,80 @@ pub fn run_scenario(
         report,
     })
 }
+
+/// Largest tip deflection, relative to the link's length, inside which the model's
+/// small-deflection assumption holds: the assumed modes are linear beam theory (small
+/// slopes, no foreshortening); at `|w(L)| / L = 0.1` the tip's chord angle and its
+/// tangent already differ by 0.3 %, and the neglected geometric terms grow with its
+/// square.
+pub const SMALL_DEFLECTION_RATIO: f64 = 0.1;
+
+/// A run that failed: why, and the closed loop up to the failure.
+#[derive(Debug)]
+pub struct RunFailure {
+    /// Why it stopped.
+    pub error: RunError,
+    /// Every sample up to the failure (empty if it failed before the first).
+    pub partial: Trajectory,
+}
+
+/// [`run_scenario`], keeping the samples of a run that fails (for a failed run's
+/// report: `flexlink run` writes them).
+pub fn run_scenario_keeping_failures(
+    scenario: &Scenario,
+    compare_nominal: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<RunOutcome, RunFailure> {
+    let mut trajectory = Trajectory::default();
+    if let Err(error) = scenario.run_into(progress, &mut trajectory) {
+        return Err(RunFailure {
+            error,
+            partial: trajectory,
+        });
+    }
+    let nominal = match compare_nominal {
+        true => Some(
+            scenario
+                .nominal()
+                .run(progress)
+                .map_err(|error| RunFailure {
+                    error,
+                    partial: Trajectory::default(),
+                })?,
+        ),
+        false => None,
+    };
+    let report = RunReport::new(scenario, &trajectory, nominal.as_ref());
+    Ok(RunOutcome {
+        trajectory,
+        nominal,
+        report,
+    })
+}
+
+/// What a run shows that the scenario's model does not cover, in words: the scenario's
+/// own warnings, and a tip deflection beyond [`SMALL_DEFLECTION_RATIO`] of the length.
+pub fn warnings(scenario: &Scenario, traj: &Trajectory) -> Vec<String> {
+    let mut out = scenario.warnings();
+    let length = scenario.plant.coefficients().payload.lever_m;
+    let peak = traj
+        .tip_deflection
+        .iter()
+        .fold(0.0f64, |m, w| m.max(w.abs()));
+    if peak > SMALL_DEFLECTION_RATIO * length {
+        let k = traj
+            .tip_deflection
+            .iter()
+            .position(|w| w.abs() > SMALL_DEFLECTION_RATIO * length)
+            .unwrap_or(0);
+        out.push(format!(
+            "the tip deflection reaches {peak:.3} m, {:.0} % of the link's {length} m length \
+             (first past {:.0} % at t = {:.3} s): beyond the small deflections the \
+             assumed-modes model is valid for, its results are not the arm's",
+            100.0 * peak / length,
+            100.0 * SMALL_DEFLECTION_RATIO,
+            traj.t.get(k).copied().unwrap_or(0.0)
+        ));
+    }
+    out
+}
