@@ -180,7 +180,7 @@ fn unreadable_file_and_unwritable_output_exit_2() {
 }
 
 #[test]
-fn a_diverging_run_says_when_and_why_and_leaves_no_results() {
+fn a_diverging_run_says_when_and_why_and_leaves_only_its_failure() {
     // A divergence bound of 1 rad is crossed on the way to theta_ref = pi/2.
     let (_tmp, out, o) = run_text("divergence_bound = 1.0\n", &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
@@ -190,13 +190,21 @@ fn a_diverging_run_says_when_and_why_and_leaves_no_results() {
         "{msg}"
     );
     assert!(msg.contains("divergence_bound"), "{msg}");
-    assert!(listing(&out).is_empty(), "{:?}", listing(&out));
+    // What it did up to the divergence, marked as failed; no results to mistake for a
+    // run's (no metrics, no figures).
+    assert_eq!(
+        listing(&out),
+        [".flexlink-manifest", "failure.json", "trajectory.csv"],
+        "{:?}",
+        listing(&out)
+    );
 
     // A genuinely unstable loop: the controller's model has the coupling's sign wrong.
     let (_tmp, out, o) = run_text("[model]\ncoupling = -0.1162\n", &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("diverged at t = 0.0"), "{}", stderr(&o));
-    assert!(listing(&out).is_empty());
+    assert!(!listing(&out).contains(&"metrics.json".to_string()));
+    assert!(listing(&out).contains(&"failure.json".to_string()));
 }
 
 #[test]

@@ -156,7 +156,11 @@ fn a_hard_bound_the_plant_cannot_meet_names_the_constraint_and_the_time() {
         err.contains("ampc.constraint[0]") && err.contains("t = 0."),
         "{err}"
     );
-    assert!(listing(&out).is_empty());
+    // The run up to the infeasible sample is kept, marked as failed.
+    assert_eq!(
+        listing(&out),
+        [".flexlink-manifest", "failure.json", "trajectory.csv"]
+    );
 }
 
 #[test]

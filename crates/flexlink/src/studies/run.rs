@@ -105,7 +105,7 @@ pub struct RunFailure {
     /// Why it stopped.
     pub error: RunError,
     /// Every sample up to the failure (empty if it failed before the first).
-    pub partial: Trajectory,
+    pub partial: Box<Trajectory>,
 }
 
 /// [`run_scenario`], keeping the samples of a run that fails (for a failed run's
@@ -119,7 +119,7 @@ pub fn run_scenario_keeping_failures(
     if let Err(error) = scenario.run_into(progress, &mut trajectory) {
         return Err(RunFailure {
             error,
-            partial: trajectory,
+            partial: Box::new(trajectory),
         });
     }
     let nominal = match compare_nominal {
@@ -129,7 +129,7 @@ pub fn run_scenario_keeping_failures(
                 .run(progress)
                 .map_err(|error| RunFailure {
                     error,
-                    partial: Trajectory::default(),
+                    partial: Box::default(),
                 })?,
         ),
         false => None,
