@@ -73,8 +73,11 @@ def test_a_fifo_is_refused_at_once(tmp_path):
 def test_the_cli_refuses_a_fifo_at_once(cli, tmp_path):
     fifo = tmp_path / "scenario.toml"
     os.mkfifo(fifo)
-    p = subprocess.run([cli, "check", str(fifo)], capture_output=True, text=True, timeout=20)
-    assert p.returncode == 2 and "not a regular file" in p.stderr, p.stderr
+    for args in (["check", str(fifo)], ["run", str(fifo)], ["fmu", str(fifo), "--out",
+                                                               str(tmp_path / "fmus")]):
+        p = subprocess.run([cli, *args], capture_output=True, text=True, timeout=20,
+                           cwd=tmp_path)
+        assert p.returncode == 2 and "not a regular file" in p.stderr, (args, p.stderr)
 
 
 def test_a_failed_step_refuses_every_step_until_reset():

@@ -456,3 +456,26 @@ fn payload_lowers_the_frequency_and_adds_inertia() {
         "tip_inertia_kg_m2"
     );
 }
+
+#[test]
+fn an_absurd_payload_or_damping_is_blamed_on_its_own_key() {
+    use flexlink::model::{FlexibleLink, LinkCoefficients, ModelError};
+    let name_of = |c: LinkCoefficients| match FlexibleLink::new(c) {
+        Err(ModelError::InvalidParameter { name, .. }) => name,
+        other => panic!("expected an invalid parameter, got {other:?}"),
+    };
+    // A 1e300 kg payload makes the mass matrix singular to rounding: its key is named,
+    // not rigid_inertia or modal_mass (as it once was).
+    let mut c = LinkCoefficients::paper(0.045);
+    c.payload.mass_kg = 1e300;
+    assert_eq!(name_of(c), "tip_mass_kg");
+    let mut c = LinkCoefficients::paper(0.045);
+    c.payload.inertia_kg_m2 = 1e300;
+    assert_eq!(name_of(c), "tip_inertia_kg_m2");
+    // A damping ratio whose damping 2 xi sqrt(k m) overflows.
+    assert_eq!(name_of(LinkCoefficients::paper(1e308)), "damping_ratio");
+    // A heavy but sane payload is still a valid link.
+    let mut c = LinkCoefficients::paper(0.045);
+    c.payload.mass_kg = 0.5;
+    assert!(FlexibleLink::new(c).is_ok());
+}
