@@ -241,15 +241,8 @@ pub fn simulate_into(
     log: &mut Trajectory,
 ) -> Result<(), SimError> {
     settings.validate()?;
-    if x0.len() != plant.n_states() {
-        return Err(SimError::InvalidSettings {
-            reason: format!(
-                "the initial state has {} entries, the plant {} states",
-                x0.len(),
-                plant.n_states()
-            ),
-        });
-    }
+    // Checks the initial state (length, bound) before anything is allocated for it.
+    let mut plant_state = PlantStepper::new(plant.clone(), x0, settings.divergence_bound)?;
     let n = plant.n_states();
     let steps = settings.n_steps();
     *log = Trajectory {
@@ -272,7 +265,6 @@ pub fn simulate_into(
     log.constraint_active.reserve(steps + 1);
     log.states.reserve((steps + 1) * n);
 
-    let mut plant_state = PlantStepper::new(plant.clone(), x0, settings.divergence_bound)?;
     let dt = settings.step_s;
     for k in 0..=steps {
         let t = k as f64 * dt;

@@ -79,17 +79,7 @@ pub fn run_scenario(
     compare_nominal: bool,
     progress: &mut dyn FnMut(usize),
 ) -> Result<RunOutcome, RunError> {
-    let trajectory = scenario.run(progress)?;
-    let nominal = match compare_nominal {
-        true => Some(scenario.nominal().run(progress)?),
-        false => None,
-    };
-    let report = RunReport::new(scenario, &trajectory, nominal.as_ref());
-    Ok(RunOutcome {
-        trajectory,
-        nominal,
-        report,
-    })
+    run_scenario_keeping_failures(scenario, compare_nominal, progress).map_err(|f| f.error)
 }
 
 /// Largest tip deflection, relative to the link's length, inside which the model's
