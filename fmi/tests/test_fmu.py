@@ -240,13 +240,14 @@ def test_the_plant_unit_has_the_divergence_guard_of_run(units, tmp_path, capfd):
     # initialization, and a state that leaves it during a step fails that step.
     plant, p = open_unit(units[0], "p", tmp_path)
     plant.instantiate()
-    plant.setupExperiment(startTime=0.0)
-    plant.enterInitializationMode()
-    plant.setReal([p["theta0"]], [1e300])
-    with pytest.raises(FMICallException):
-        plant.exitInitializationMode()
-    assert "divergence bound" in capfd.readouterr().out
-    plant.reset()
+    for state in ["theta0", "q0", "theta_dot0", "q_dot0"]:
+        plant.setupExperiment(startTime=0.0)
+        plant.enterInitializationMode()
+        plant.setReal([p[state]], [1e300])
+        with pytest.raises(FMICallException):
+            plant.exitInitializationMode()
+        assert "divergence bound" in capfd.readouterr().out, state
+        plant.reset()
     # 1e6 N m on J = 0.13 kg m^2: theta passes 1e3 rad after about 16 ms.
     start(plant, reals={"tau": 1e6}, refs=p)
     with pytest.raises(FMICallException):

@@ -212,3 +212,31 @@ fn a_failed_run_writes_what_it_did_and_says_why() {
     let o = flexlink(&["check", scenario.to_str().unwrap()]);
     assert!(o.status.success() && stderr(&o).contains("in degrees?"));
 }
+
+#[test]
+fn a_regulation_prints_no_overshoot_percentage() {
+    // theta(0) = theta_ref: no move, so no overshoot to speak of (it printed "never %").
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("hold.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"hold\"\nduration_s = 0.5\ninitial_state = [0.3, 0.0, 0.0, 0.0]\n\
+         [reference]\ntheta_rad = 0.3\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = flexlink(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(!text.contains("never %"), "{text}");
+    assert!(text.contains("no move"), "{text}");
+    let metrics: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    assert!(metrics["overshoot_pct"].is_null());
+}
