@@ -479,3 +479,73 @@ fn an_absurd_payload_or_damping_is_blamed_on_its_own_key() {
     c.payload.mass_kg = 0.5;
     assert!(FlexibleLink::new(c).is_ok());
 }
+
+/// The paper's link with Coulomb friction at the hub.
+fn with_coulomb(tau_c: f64) -> FlexibleLink {
+    let mut c = flexlink::model::LinkCoefficients::paper(0.045);
+    c.coulomb_friction_nm = tau_c;
+    FlexibleLink::new(c).unwrap()
+}
+
+#[test]
+fn coulomb_friction_dissipates_what_the_energy_balance_says() {
+    // dE/dt = tau theta_dot - (viscous + Coulomb + modal) power, by the trapezoidal rule
+    // over 2 s (quadrature error ~ dt^2 |d^2/dt^2|, ~1e-7 J; the tanh's curvature near
+    // theta_dot = 0 is crossed once, with |d2P/dt2| bounded by tau_c (a/eps)^2 ~ 1e-1).
+    let link = with_coulomb(0.05);
+    let (tau, dt) = (0.3, 1e-3);
+    let traj = integrate(&link, &[0.0; 4], tau, dt, 2000);
+    let rate = |x: &Vec<f64>| tau * x[2] - link.dissipated_power(x);
+    let work: f64 = traj
+        .windows(2)
+        .map(|w| 0.5 * dt * (rate(&w[0]) + rate(&w[1])))
+        .sum();
+    let de = link.energy(traj.last().unwrap()) - link.energy(&traj[0]);
+    assert!((de - work).abs() < 1e-5, "dE {de} vs work {work}");
+    // It is a dissipation: never negative, and the hub turns less than without it.
+    assert!(traj.iter().all(|x| link.dissipated_power(x) >= 0.0));
+    let free = integrate(
+        &FlexibleLink::paper(0.045).unwrap(),
+        &[0.0; 4],
+        tau,
+        dt,
+        2000,
+    );
+    assert!(traj.last().unwrap()[0] < free.last().unwrap()[0]);
+}
+
+#[test]
+fn coulomb_friction_holds_the_hub_against_a_smaller_torque() {
+    // A torque below tau_c cannot keep the hub turning: from rest it creeps at the rate
+    // where the smoothed law balances it (tanh(w / eps) = tau / tau_c), far below the
+    // speed the same torque reaches without friction.
+    let (tau_c, tau, dt) = (0.2, 0.1, 1e-3);
+    let traj = integrate(&with_coulomb(tau_c), &[0.0; 4], tau, dt, 3000);
+    let creep = flexlink::model::COULOMB_SMOOTHING_RAD_S * (tau / tau_c).atanh();
+    let rate = traj.last().unwrap()[2];
+    // The viscous term takes part of the torque as well: the creep is at most that rate.
+    assert!(rate > 0.0 && rate <= creep * 1.001, "{rate} vs {creep}");
+    let unheld = integrate(
+        &FlexibleLink::paper(0.045).unwrap(),
+        &[0.0; 4],
+        tau,
+        dt,
+        3000,
+    );
+    assert!(unheld.last().unwrap()[2] > 10.0 * rate);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn jacobian_with_coulomb_friction_matches_finite_differences(
+        x in prop::collection::vec(-1.0f64..1.0, 4),
+        tau in -3.0f64..3.0,
+    ) {
+        // Hub rates across the smoothing band (|theta_dot| up to 5 eps) and beyond.
+        let link = with_coulomb(0.05);
+        let x = [x[0] * 3.0, x[1] * 0.1, x[2] * 0.05, x[3]];
+        check_jacobian(&link, &x, tau)?;
+    }
+}

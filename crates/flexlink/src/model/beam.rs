@@ -247,6 +247,7 @@ impl BeamParameters {
         Ok(LinkCoefficients {
             rigid_inertia: self.hub_inertia + self.rho_a * len.powi(3) / 3.0 + self.rho_i * len,
             viscous_friction: self.viscous_friction,
+            coulomb_friction_nm: 0.0,
             modes,
             payload: TipPayload {
                 mass_kg: self.tip_mass_kg,

@@ -11,6 +11,8 @@ pub enum Coefficient {
     RigidInertia,
     /// `alpha_m` (N m s/rad).
     ViscousFriction,
+    /// Coulomb friction at the hub `tau_c` (N m).
+    CoulombFriction,
     /// A mode's coupling `c_i` (kg m).
     Coupling,
     /// A mode's modal mass `m_i` (kg).
@@ -41,7 +43,7 @@ pub struct CoefficientInfo {
 }
 
 /// Every coefficient, in the order the FMI unit and `flexlink check` list them.
-pub const COEFFICIENTS: [CoefficientInfo; 8] = [
+pub const COEFFICIENTS: [CoefficientInfo; 9] = [
     CoefficientInfo {
         coefficient: Coefficient::RigidInertia,
         key: "rigid_inertia",
@@ -98,6 +100,13 @@ pub const COEFFICIENTS: [CoefficientInfo; 8] = [
         meaning: "tip payload rotary inertia",
         per_mode: false,
     },
+    CoefficientInfo {
+        coefficient: Coefficient::CoulombFriction,
+        key: "coulomb_friction_nm",
+        unit: "N.m",
+        meaning: "Coulomb friction at the hub",
+        per_mode: false,
+    },
 ];
 
 impl Coefficient {
@@ -117,6 +126,7 @@ impl LinkCoefficients {
         Some(match c {
             Coefficient::RigidInertia => &mut self.rigid_inertia,
             Coefficient::ViscousFriction => &mut self.viscous_friction,
+            Coefficient::CoulombFriction => &mut self.coulomb_friction_nm,
             Coefficient::TipMass => &mut self.payload.mass_kg,
             Coefficient::TipInertia => &mut self.payload.inertia_kg_m2,
             Coefficient::Coupling => &mut self.modes.get_mut(mode)?.coupling,
@@ -131,6 +141,7 @@ impl LinkCoefficients {
         Some(match c {
             Coefficient::RigidInertia => self.rigid_inertia,
             Coefficient::ViscousFriction => self.viscous_friction,
+            Coefficient::CoulombFriction => self.coulomb_friction_nm,
             Coefficient::TipMass => self.payload.mass_kg,
             Coefficient::TipInertia => self.payload.inertia_kg_m2,
             Coefficient::Coupling => self.modes.get(mode)?.coupling,

@@ -151,12 +151,24 @@ pub struct LinkCoefficients {
     pub rigid_inertia: f64,
     /// Motor viscous friction `alpha_m` (N m s/rad).
     pub viscous_friction: f64,
+    /// Coulomb friction at the hub (N m): a torque of this size opposes the hub's
+    /// motion, `tau_c tanh(theta_dot / COULOMB_SMOOTHING_RAD_S)`; 0 by default.
+    pub coulomb_friction_nm: f64,
     /// One entry per assumed mode (of the bare beam).
     pub modes: Vec<ModeCoefficients>,
     /// Tip payload; none by default. Its mass and inertia enter `J`, `c` and a full
     /// (no longer diagonal) modal mass matrix.
     pub payload: TipPayload,
 }
+
+/// Hub rate over which the Coulomb friction turns from `-tau_c` to `+tau_c` (rad/s): the
+/// `tanh` smoothing that gives it a Jacobian for the in-loop linearization. It reaches
+/// 76 % of `tau_c` at 0.01 rad/s and 99.9 % at 0.04 rad/s, far below what a 4096-count
+/// encoder resolves over a 1 ms sample (1.5 rad/s), so a rig cannot tell it from the
+/// discontinuous law. Near rest it acts as a damping `tau_c / 0.01` (N m s/rad); RK4 at a
+/// step `h` stays stable while `tau_c < 2.78 * 0.01 * J / h` (its real-axis limit), e.g.
+/// 0.056 N m for `J = 2e-3 kg m^2` at 1 ms.
+pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;
 
 /// Default modal damping ratio of the paper preset. The paper does not give it;
 /// 0.045 is the value that best fits its Table 3 (see README, "Damping ratio").
@@ -173,6 +185,7 @@ impl LinkCoefficients {
         LinkCoefficients {
             rigid_inertia: 0.13,
             viscous_friction: 0.95,
+            coulomb_friction_nm: 0.0,
             modes: vec![ModeCoefficients {
                 coupling: 0.1162,
                 modal_mass: 0.2783,
@@ -260,6 +273,7 @@ impl FlexibleLink {
         }
         require_positive("rigid_inertia", coeffs.rigid_inertia)?;
         require_non_negative("viscous_friction", coeffs.viscous_friction)?;
+        require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
         let payload = coeffs.payload;
         require_non_negative("tip_mass_kg", payload.mass_kg)?;
         require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
@@ -412,6 +426,7 @@ impl FlexibleLink {
     pub fn undamped(&self) -> Self {
         let mut c = self.coeffs.clone();
         c.viscous_friction = 0.0;
+        c.coulomb_friction_nm = 0.0;
         for m in &mut c.modes {
             m.damping_ratio = 0.0;
         }
@@ -496,7 +511,9 @@ impl FlexibleLink {
             gyro += gq * qd[i];
             out[i + 1] = -self.damping[i] * qd[i] + gq * theta_d * theta_d - mode.stiffness * q[i];
         }
-        out[0] = -self.coeffs.viscous_friction * theta_d - 2.0 * theta_d * gyro;
+        out[0] = -self.coeffs.viscous_friction * theta_d
+            - self.coeffs.coulomb_friction_nm * (theta_d / COULOMB_SMOOTHING_RAD_S).tanh()
+            - 2.0 * theta_d * gyro;
     }
 
     /// `x_dot = f(x) + g(x) tau`, written into `xdot`.
@@ -577,7 +594,11 @@ impl FlexibleLink {
                 }
                 col[j] -= modes[m].stiffness;
             } else if j == p {
-                col[0] = -self.coeffs.viscous_friction - 2.0 * gyro;
+                let smooth = (theta_d / COULOMB_SMOOTHING_RAD_S).tanh();
+                col[0] = -self.coeffs.viscous_friction
+                    - self.coeffs.coulomb_friction_nm * (1.0 - smooth * smooth)
+                        / COULOMB_SMOOTHING_RAD_S
+                    - 2.0 * gyro;
                 for i in 0..nm {
                     col[i + 1] = 2.0 * gq[i] * theta_d;
                 }
@@ -630,6 +651,12 @@ impl FlexibleLink {
             list(|m| m.stiffness),
             list(|m| m.damping_ratio),
         );
+        if c.coulomb_friction_nm != 0.0 {
+            s.push_str(&format!(
+                "\n    Coulomb friction at the hub: {} N m (smoothed over {} rad/s)",
+                c.coulomb_friction_nm, COULOMB_SMOOTHING_RAD_S
+            ));
+        }
         if !c.payload.is_none() {
             s.push_str(&format!(
                 "\n    tip payload: {} kg, {} kg m^2 at {} m",
@@ -689,7 +716,8 @@ impl FlexibleLink {
     pub fn dissipated_power(&self, x: &[f64]) -> f64 {
         let p = self.n_coords();
         let vel = &x[p..];
-        let mut power = self.coeffs.viscous_friction * vel[0] * vel[0];
+        let mut power = self.coeffs.viscous_friction * vel[0] * vel[0]
+            + self.coeffs.coulomb_friction_nm * vel[0] * (vel[0] / COULOMB_SMOOTHING_RAD_S).tanh();
         for i in 0..self.n_modes() {
             power += self.damping[i] * vel[i + 1] * vel[i + 1];
         }

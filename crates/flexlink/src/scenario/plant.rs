@@ -49,6 +49,7 @@ pub(super) struct PlantSpec {
     pub(super) preset: Option<Preset>,
     pub(super) damping_ratio: Option<OneOrMany>,
     pub(super) viscous_friction: Option<f64>,
+    pub(super) coulomb_friction_nm: Option<f64>,
     pub(super) rigid_inertia: Option<f64>,
     pub(super) coupling: Option<OneOrMany>,
     pub(super) modal_mass: Option<OneOrMany>,
@@ -66,6 +67,7 @@ impl PlantSpec {
             preset: self.preset.or(base.preset),
             damping_ratio: self.damping_ratio.or(base.damping_ratio),
             viscous_friction: self.viscous_friction.or(base.viscous_friction),
+            coulomb_friction_nm: self.coulomb_friction_nm.or(base.coulomb_friction_nm),
             rigid_inertia: self.rigid_inertia.or(base.rigid_inertia),
             coupling: self.coupling.or(base.coupling),
             modal_mass: self.modal_mass.or(base.modal_mass),
@@ -85,6 +87,7 @@ impl PlantSpec {
         match c {
             Coefficient::RigidInertia => one(self.rigid_inertia),
             Coefficient::ViscousFriction => one(self.viscous_friction),
+            Coefficient::CoulombFriction => one(self.coulomb_friction_nm),
             Coefficient::TipMass => one(self.tip_mass_kg),
             Coefficient::TipInertia => one(self.tip_inertia_kg_m2),
             Coefficient::Coupling => self.coupling.clone(),
