@@ -32,6 +32,7 @@ pub mod metrics;
 pub mod model;
 pub mod numerics;
 pub mod output;
+pub mod rig;
 pub mod scenario;
 pub mod sim;
 pub mod studies;

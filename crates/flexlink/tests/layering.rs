@@ -19,6 +19,7 @@ const LAYERS: &[&[&str]] = &[
     &["metrics"],
     &["scenario"],
     &["studies"],
+    &["rig"],
 ];
 
 /// A module path inside the crate, e.g. `["control", "mpc", "ampc"]`; `[]` is `lib.rs`.

@@ -224,3 +224,21 @@ fn estimator_step_allocates_nothing() {
     });
     assert_eq!(n, 0);
 }
+
+#[test]
+fn the_rig_protocol_allocates_nothing_per_sample() {
+    use flexlink::control::Command;
+    use flexlink::rig::protocol::{MeasurementDecoder, Status, encode_command, encode_measurement};
+    let mut decoder = MeasurementDecoder::new(2).unwrap();
+    let (mut buf, mut y) = ([0u8; 32], [0.0; 2]);
+    let (allocs, _) = counted(|| {
+        for k in 0..1000u64 {
+            let n = encode_measurement(k as f64, k as f64 * 1e-3, &[0.1, 0.2], &mut buf).unwrap();
+            let _ = decoder.decode(&buf[..n], &mut y).unwrap();
+            let _ = decoder.decode(&buf[..n], &mut y); // a replay, rejected and counted
+            std::hint::black_box(encode_command(k, &Command::default(), Status::Running));
+        }
+    });
+    assert_eq!(allocs, 0);
+    assert_eq!(decoder.rejected.stale, 1000);
+}
