@@ -76,6 +76,36 @@ impl Default for BeamParameters {
     }
 }
 
+impl BeamParameters {
+    /// Quanser's Rotary Flexible Link (FLEXGAGE) on the SRV02 servo in high gear, from
+    /// Quanser's published lab material: a steel link of 0.419 m, 0.065 kg, 20.83 x 0.8128
+    /// mm (E = 200 GPa, I = 9.32e-13 m^4, so EI = 0.1864 N m^2), on a hub of
+    /// J_eq = 2.08e-3 kg m^2 with B_eq = 0.015 N m s/rad viscous friction, with the
+    /// torque at the hub as the input. Its first clamped frequency is 3.49 Hz (the
+    /// material reports "about 3 Hz" measured with the hub held); the modal damping ratio
+    /// is not published (0.02 here, a light steel strip's order of magnitude: identify it
+    /// from the rig's logs). Unit-tip mode shapes: `q_i` is mode i's tip deflection (m).
+    pub fn quanser_rfl() -> BeamParameters {
+        let (length_m, mass_kg) = (0.419, 0.065);
+        let (width_m, thickness_m) = (20.83e-3, 0.8128e-3);
+        let second_moment_m4 = 9.32e-13;
+        let density = mass_kg / (length_m * width_m * thickness_m);
+        BeamParameters {
+            rho_a: mass_kg / length_m,
+            length_m,
+            ei: 200e9 * second_moment_m4,
+            rho_i: density * second_moment_m4,
+            hub_inertia: 2.08e-3,
+            viscous_friction: 0.015,
+            damping_ratio: 0.02,
+            modes: 1,
+            normalization: ModeNormalization::UnitTip,
+            tip_mass_kg: 0.0,
+            tip_inertia_kg_m2: 0.0,
+        }
+    }
+}
+
 /// The `i`-th root (0-based) of `1 + cos(x) cosh(x) = 0`.
 ///
 /// Written as `cos x + 1/cosh x = 0`, which has exactly one root in `[i pi, (i+1) pi]`;

@@ -13,8 +13,12 @@ use crate::model::{
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub(super) enum Preset {
+    /// The paper's appendix (one mode).
     Paper,
+    /// Table 1's beam, any number of modes.
     Beam,
+    /// Quanser's Rotary Flexible Link on the SRV02 (`BeamParameters::quanser_rfl`).
+    QuanserRfl,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -104,14 +108,17 @@ impl PlantSpec {
                 if self.beam.is_some() {
                     return Err(invalid(
                         format!("{table}.beam"),
-                        "a beam table needs preset = \"beam\"",
+                        "a beam table needs preset = \"beam\" or \"quanser-rfl\"",
                     ));
                 }
                 LinkCoefficients::paper(PAPER_DAMPING_RATIO)
             }
-            Preset::Beam => {
+            Preset::Beam | Preset::QuanserRfl => {
                 let spec = self.beam.clone().unwrap_or_default();
-                let d = BeamParameters::default();
+                let d = match preset {
+                    Preset::QuanserRfl => BeamParameters::quanser_rfl(),
+                    _ => BeamParameters::default(),
+                };
                 let beam = BeamParameters {
                     rho_a: spec.rho_a.unwrap_or(d.rho_a),
                     length_m: spec.length_m.unwrap_or(d.length_m),
