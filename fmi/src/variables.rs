@@ -208,16 +208,17 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                 rest.iter().partition(|k| k.per_mode);
             let unit = |k: &CoefficientInfo| (!k.unit.is_empty()).then_some(k.unit);
             let value = |k: &CoefficientInfo, i: usize| c.value(k.coefficient, i).unwrap_or(0.0);
-            for k in before {
-                v.push(Variable::real(
+            let scalar = |k: &CoefficientInfo| {
+                Variable::real(
                     k.key,
                     Parameter,
                     value(k, 0),
                     unit(k),
                     k.meaning,
                     Role::Coefficient(k.coefficient, 0),
-                ));
-            }
+                )
+            };
+            v.extend(before.iter().map(scalar));
             for i in 0..c.modes.len() {
                 for k in &per_mode {
                     v.push(Variable::real(
@@ -230,16 +231,7 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                     ));
                 }
             }
-            for k in &after {
-                v.push(Variable::real(
-                    k.key,
-                    Parameter,
-                    value(k, 0),
-                    unit(k),
-                    k.meaning,
-                    Role::Coefficient(k.coefficient, 0),
-                ));
-            }
+            v.extend(after.iter().map(|k| scalar(k)));
             for (name, i) in &states {
                 v.push(Variable::real(
                     format!("{name}0"),

@@ -30,6 +30,10 @@ PRELUDE = """
     def unit(guid):
         return FMU2Slave(guid=guid, unzipDirectory={dir!r}, modelIdentifier={ident!r},
                          instanceName="u")
+    def start(u):                            # through initialization: ready to step
+        u.setupExperiment(startTime=0.0)
+        u.enterInitializationMode()
+        u.exitInitializationMode()
     def refused(call):
         try:
             call()
@@ -69,9 +73,7 @@ def test_freeing_twice_and_calls_after_free_do_not_crash(units, tmp_path):
     code, out = run(units[0], tmp_path, """
         u = unit(GUID)
         u.instantiate()
-        u.setupExperiment(startTime=0.0)
-        u.enterInitializationMode()
-        u.exitInitializationMode()
+        start(u)
         component = u.component
         u.fmi2FreeInstance(component)
         u.fmi2FreeInstance(component)              # a double free: ignored
@@ -87,17 +89,13 @@ def test_an_error_leaves_only_reset_terminate_or_free(units, tmp_path):
     code, out = run(units[1], tmp_path, """
         u = unit(GUID)
         u.instantiate()
-        u.setupExperiment(startTime=0.0)
-        u.enterInitializationMode()
-        u.exitInitializationMode()
+        start(u)
         assert refused(lambda: u.doStep(0.0, 0.002))      # not the controller's step
         # Failed: the next (legal-looking) step is refused too, not computed from a
         # half-done one.
         assert refused(lambda: u.doStep(0.0, 0.001))
         u.reset()
-        u.setupExperiment(startTime=0.0)
-        u.enterInitializationMode()
-        u.exitInitializationMode()
+        start(u)
         u.doStep(0.0, 0.001)
         u.terminate()
         u.freeInstance()
@@ -110,16 +108,12 @@ def test_the_communication_point_must_follow_the_last_step(units, tmp_path):
     code, out = run(units[0], tmp_path, """
         u = unit(GUID)
         u.instantiate()
-        u.setupExperiment(startTime=0.0)
-        u.enterInitializationMode()
-        u.exitInitializationMode()
+        start(u)
         u.doStep(0.0, 0.001)
         u.doStep(0.001, 0.001)
         assert refused(lambda: u.doStep(5.0, 0.001))       # a jump ahead
         u.reset()
-        u.setupExperiment(startTime=0.0)
-        u.enterInitializationMode()
-        u.exitInitializationMode()
+        start(u)
         assert refused(lambda: u.doStep(-3.0, 0.001))      # back in time
         u.freeInstance()
         print("ok")

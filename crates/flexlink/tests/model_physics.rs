@@ -96,16 +96,26 @@ fn energy_balance_with_input_matches_work_done() {
     // dE/dt = tau theta_dot - dissipated power, checked by the trapezoidal rule over a
     // 2 s torque step (quadrature error ~ dt^2 * |d^2/dt^2| ~ 1e-7 J).
     let link = FlexibleLink::paper(0.045).unwrap();
-    let tau = 0.3;
-    let dt = 1e-3;
-    let traj = integrate(&link, &[0.0; 4], tau, dt, 2000);
+    let (_, de, work) = energy_balance(&link, 0.3, 1e-3, 2000);
+    assert!((de - work).abs() < 1e-6, "dE {de} vs work {work}");
+}
+
+/// A torque step `tau` from rest over `steps` of `dt`: the run, its energy change, and
+/// the net work `∫ (tau theta_dot - dissipated power) dt` by the trapezoidal rule.
+fn energy_balance(
+    link: &FlexibleLink,
+    tau: f64,
+    dt: f64,
+    steps: usize,
+) -> (Vec<Vec<f64>>, f64, f64) {
+    let traj = integrate(link, &[0.0; 4], tau, dt, steps);
     let rate = |x: &Vec<f64>| tau * x[2] - link.dissipated_power(x);
     let work: f64 = traj
         .windows(2)
         .map(|w| 0.5 * dt * (rate(&w[0]) + rate(&w[1])))
         .sum();
     let de = link.energy(traj.last().unwrap()) - link.energy(&traj[0]);
-    assert!((de - work).abs() < 1e-6, "dE {de} vs work {work}");
+    (traj, de, work)
 }
 
 fn jacobian_dense(link: &FlexibleLink, x: &[f64], tau: f64) -> (DMatrix<f64>, Vec<f64>) {
@@ -494,13 +504,7 @@ fn coulomb_friction_dissipates_what_the_energy_balance_says() {
     // theta_dot = 0 is crossed once, with |d2P/dt2| bounded by tau_c (a/eps)^2 ~ 1e-1).
     let link = with_coulomb(0.05);
     let (tau, dt) = (0.3, 1e-3);
-    let traj = integrate(&link, &[0.0; 4], tau, dt, 2000);
-    let rate = |x: &Vec<f64>| tau * x[2] - link.dissipated_power(x);
-    let work: f64 = traj
-        .windows(2)
-        .map(|w| 0.5 * dt * (rate(&w[0]) + rate(&w[1])))
-        .sum();
-    let de = link.energy(traj.last().unwrap()) - link.energy(&traj[0]);
+    let (traj, de, work) = energy_balance(&link, tau, dt, 2000);
     assert!((de - work).abs() < 1e-5, "dE {de} vs work {work}");
     // It is a dissipation: never negative, and the hub turns less than without it.
     assert!(traj.iter().all(|x| link.dissipated_power(x) >= 0.0));

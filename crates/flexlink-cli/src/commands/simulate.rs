@@ -7,7 +7,7 @@ use clap::ValueEnum;
 use flexlink::control::OpenLoop;
 use flexlink::model::{BeamParameters, FlexibleLink, ModeNormalization, PAPER_DAMPING_RATIO};
 use flexlink::output::OutputDir;
-use flexlink::scenario::{MAX_DURATION_S, MAX_SCENARIO_BYTES, MAX_STEP_S, Scenario};
+use flexlink::scenario::{MAX_DURATION_S, MAX_STEP_S, Scenario};
 use flexlink::sim::{
     DEFAULT_DIVERGENCE_BOUND, DisturbanceSignal, InputProfile, SimSettings, simulate,
 };
@@ -15,8 +15,8 @@ use flexlink::sim::{
 use crate::say;
 use crate::terminal::{Failure, failed, invalid};
 
-/// Largest input-profile file read (a 1 kHz log of an hour is about 100 MB).
-const MAX_PROFILE_BYTES: u64 = 64 * MAX_SCENARIO_BYTES * 16;
+/// Largest input-profile file read (1 GiB; a 1 kHz log of an hour is about 100 MB).
+const MAX_PROFILE_BYTES: u64 = 1 << 30;
 
 /// Flags of `flexlink simulate`.
 #[derive(clap::Args)]

@@ -130,26 +130,16 @@ impl MeasurementDecoder {
         if datagram.len() != self.packet_bytes() || y.len() != self.channels {
             return Err(Rejection::WrongLength);
         }
-        let double = |i: usize| {
-            let mut b = [0u8; 8];
-            b.copy_from_slice(&datagram[8 * i..8 * i + 8]);
-            f64::from_le_bytes(b)
-        };
+        let double = |i| double_at(datagram, i);
         let seq = double(0);
-        if !seq.is_finite() {
-            return Err(Rejection::NonFinite);
-        }
-        if seq < 0.0 {
+        if seq.is_finite() && seq < 0.0 {
             return Ok(Measurement::End);
         }
-        if seq.fract() != 0.0 || seq >= MAX_SEQ {
-            return Err(Rejection::NonFinite);
-        }
+        let seq = whole_seq(seq).ok_or(Rejection::NonFinite)?;
         let t_s = double(1);
         if !t_s.is_finite() || (0..self.channels).any(|i| !double(2 + i).is_finite()) {
             return Err(Rejection::NonFinite);
         }
-        let seq = seq as u64;
         if self.last_seq.is_some_and(|last| seq <= last) {
             return Err(Rejection::Stale);
         }
@@ -193,16 +183,9 @@ pub fn decode_command(datagram: &[u8]) -> Option<(u64, [f64; 4], Status)> {
     if datagram.len() != COMMAND_BYTES {
         return None;
     }
-    let d = |i: usize| {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(&datagram[8 * i..8 * i + 8]);
-        f64::from_le_bytes(b)
-    };
-    let (seq, status) = (d(0), d(5));
-    if !(seq.is_finite() && seq >= 0.0 && seq.fract() == 0.0 && seq < MAX_SEQ) {
-        return None;
-    }
-    let status = match status {
+    let d = |i| double_at(datagram, i);
+    let seq = whole_seq(d(0))?;
+    let status = match d(5) {
         0.0 => Status::Running,
         1.0 => Status::Stopping,
         2.0 => Status::Stopped,
@@ -212,5 +195,17 @@ pub fn decode_command(datagram: &[u8]) -> Option<(u64, [f64; 4], Status)> {
     values
         .iter()
         .all(|v| v.is_finite())
-        .then_some((seq as u64, values, status))
+        .then_some((seq, values, status))
+}
+
+/// Double `i` of a datagram (little-endian); the caller checked the length.
+fn double_at(datagram: &[u8], i: usize) -> f64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&datagram[8 * i..8 * i + 8]);
+    f64::from_le_bytes(b)
+}
+
+/// A sequence number: a whole number in `[0, 2^53)`.
+fn whole_seq(v: f64) -> Option<u64> {
+    (v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < MAX_SEQ).then_some(v as u64)
 }

@@ -96,12 +96,7 @@ pub struct CaseResult {
 pub fn paper_scenarios() -> Result<Vec<Scenario>, PaperError> {
     PAPER_SCENARIOS
         .iter()
-        .map(|(file, text)| {
-            Scenario::from_toml_str(text).map_err(|source| PaperError::Scenario {
-                file: file.to_string(),
-                source,
-            })
-        })
+        .map(|(file, text)| load(file, text))
         .collect()
 }
 

@@ -137,23 +137,19 @@ pub fn run_scenario_keeping_failures(
 pub fn warnings(scenario: &Scenario, traj: &Trajectory) -> Vec<String> {
     let mut out = scenario.warnings();
     let length = scenario.plant.coefficients().payload.lever_m;
-    let peak = traj
-        .tip_deflection
-        .iter()
-        .fold(0.0f64, |m, w| m.max(w.abs()));
-    if peak > SMALL_DEFLECTION_RATIO * length {
-        let k = traj
-            .tip_deflection
+    let limit = SMALL_DEFLECTION_RATIO * length;
+    let first_past = traj.tip_deflection.iter().position(|w| w.abs() > limit);
+    if let Some(k) = first_past {
+        let peak = traj.tip_deflection[k..]
             .iter()
-            .position(|w| w.abs() > SMALL_DEFLECTION_RATIO * length)
-            .unwrap_or(0);
+            .fold(0.0f64, |m, w| m.max(w.abs()));
         out.push(format!(
             "the tip deflection reaches {peak:.3} m, {:.0} % of the link's {length} m length \
              (first past {:.0} % at t = {:.3} s): beyond the small deflections the \
              assumed-modes model is valid for, its results are not the arm's",
             100.0 * peak / length,
             100.0 * SMALL_DEFLECTION_RATIO,
-            traj.t.get(k).copied().unwrap_or(0.0)
+            traj.t[k]
         ));
     }
     out
