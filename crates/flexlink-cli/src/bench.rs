@@ -194,24 +194,22 @@ fn beam_scenario(modes: usize) -> Scenario {
 
 /// Median AMPC and EKF steps (µs) of a `modes`-mode beam along its closed loop.
 fn mode_steps(modes: usize, max_steps: usize) -> (f64, f64) {
-    use flexlink::control::{Ekf, EstimatorConfig, Sensors};
+    use flexlink::control::Ekf;
+    use flexlink::sensors::{MeasurementModel, SensorConfig, SensorSet};
     let scenario = beam_scenario(modes);
     let (ampc_us, traj) = timed_loop(&scenario, scenario.ampc.clone(), max_steps);
-    let cfg = EstimatorConfig {
-        theta_noise_rad: 1e-4,
-        tip_noise_m: 1e-3,
-        torque_noise_nm: 0.1,
-        seed: 0,
-        sample_time_s: scenario.settings.step_s,
-    };
-    let mut ekf = Ekf::new(scenario.model.clone(), &cfg).expect("valid filter");
-    let mut sensors = Sensors::new(&scenario.plant, &cfg);
+    let sensors_cfg = SensorConfig::encoder_and_tip(1e-4, 1e-3, 0);
+    let channels = MeasurementModel::new(&sensors_cfg, &scenario.model);
+    let mut ekf = Ekf::new(scenario.model.clone(), &channels, 0.1, scenario.settings.step_s)
+        .expect("valid filter");
+    let mut sensors = SensorSet::new(&sensors_cfg, &scenario.plant);
+    let mut y = [0.0; 4];
     let mut ekf_us = Vec::with_capacity(traj.len());
     for k in 0..traj.len() {
-        let y = sensors.measure(traj.state(k));
+        sensors.measure(traj.state(k), &mut y);
         let applied = (k > 0).then(|| traj.u[k - 1]);
         let t0 = Instant::now();
-        black_box(ekf.step(black_box(y), applied)).expect("filter step");
+        black_box(ekf.step(black_box(&y[..2]), applied)).expect("filter step");
         ekf_us.push(t0.elapsed().as_secs_f64() * 1e6);
     }
     (median(ampc_us), median(ekf_us))

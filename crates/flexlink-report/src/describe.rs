@@ -99,6 +99,14 @@ pub fn resolved(scenario: &Scenario) -> String {
     if let Some(l) = scenario.torque_limit_nm {
         line!("  actuator: torque limited to ±{l} N m");
     }
+    if let Some(m) = &scenario.motor {
+        line!(
+            "  actuator: DC motor in volts, ±{} V; {:.4} N m/V at stall, back-EMF damping {:.4} N m s/rad at the hub",
+            m.voltage_limit_v,
+            m.torque_per_volt(),
+            m.actuator_model().back_emf_damping
+        );
+    }
     if matches!(choice.kind, ControllerKind::Ampc) {
         line!(
             "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
@@ -148,12 +156,13 @@ pub fn resolved(scenario: &Scenario) -> String {
         None => line!("  sliding-mode layer: none"),
     }
     if let Some(e) = &scenario.estimator {
+        line!("  estimator: {}", e.describe());
+        line!("  sensors: {}", e.sensors.describe());
+    }
+    if scenario.delay_samples > 0 {
         line!(
-            "  estimator: EKF, encoder noise {} rad, tip sensor noise {} m, torque process noise {} N m, seed {}",
-            e.theta_noise_rad,
-            e.tip_noise_m,
-            e.torque_noise_nm,
-            e.seed
+            "  command delay: {} sample(s) between a measurement and its command",
+            scenario.delay_samples
         );
     }
     if scenario.disturbances.is_empty() {

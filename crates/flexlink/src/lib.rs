@@ -34,5 +34,6 @@ pub mod numerics;
 pub mod output;
 pub mod rig;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod studies;

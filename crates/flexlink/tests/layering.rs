@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 const LAYERS: &[&[&str]] = &[
     &["numerics", "output"],
     &["model"],
+    &["sensors"],
     &["control"],
     &["sim"],
     &["metrics"],

@@ -26,6 +26,7 @@ fn hub_path(theta: &[f64]) -> Trajectory {
         constraint_active: vec![false; n],
         estimates: Vec::new(),
         n_estimate: 0,
+        ..Default::default()
     }
 }
 

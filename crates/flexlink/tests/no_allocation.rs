@@ -205,21 +205,37 @@ fn output_constrained_step_allocates_nothing() {
 
 #[test]
 fn estimator_step_allocates_nothing() {
-    use flexlink::control::{EstimatorConfig, Observed};
-    let model = FlexibleLink::paper(0.045).unwrap();
-    let ampc = Ampc::new(model.clone(), AmpcConfig::default()).unwrap();
-    let cfg = EstimatorConfig {
-        theta_noise_rad: 1e-4,
-        tip_noise_m: 1e-3,
-        torque_noise_nm: 0.1,
-        seed: 0,
-        sample_time_s: 1e-3,
-    };
-    let mut observed = Observed::new(ampc, model.clone(), &model, &cfg).unwrap();
+    // The legacy [estimator] (encoder + tip), the EKF on a quantized encoder + strain
+    // gauge with a motor in volts, and the differentiator: simulated sensors in front.
+    let sensors = "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n";
+    for text in [
+        "[estimator]\nkind = \"ekf\"\n".to_string(),
+        format!("{sensors}[estimator]\nkind = \"ekf\"\n[actuator]\nkind = \"dc-motor\"\n"),
+        format!("{sensors}[estimator]\nkind = \"differentiator\"\n"),
+    ] {
+        let scenario = flexlink::scenario::Scenario::from_toml_str(&text).unwrap();
+        let mut observed = scenario.controller().unwrap();
+        let xs = states();
+        let (n, _) = counted(|| {
+            for (k, x) in xs.iter().enumerate() {
+                std::hint::black_box(observed.control(k as f64 * 1e-3, x).unwrap());
+            }
+        });
+        assert_eq!(n, 0, "{text}");
+    }
+}
+
+#[test]
+fn the_measured_step_allocates_nothing() {
+    let text = "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
+                [estimator]\nkind = \"ekf\"\n[controller]\ndelay_samples = 1\n";
+    let scenario = flexlink::scenario::Scenario::from_toml_str(text).unwrap();
+    let mut measured = scenario.measured_controller().unwrap();
     let xs = states();
     let (n, _) = counted(|| {
         for (k, x) in xs.iter().enumerate() {
-            std::hint::black_box(observed.control(k as f64 * 1e-3, x).unwrap());
+            let y = [x[0], 0.1 * x[1]];
+            std::hint::black_box(measured.step_measured(k as f64 * 1e-3, &y).unwrap());
         }
     });
     assert_eq!(n, 0);

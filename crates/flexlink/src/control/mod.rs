@@ -77,13 +77,21 @@ impl Command {
     }
 }
 
-/// A sampled state-feedback controller: measured state in, torque out.
+/// A sampled state-feedback controller: measured state in, the plant's input out (a
+/// torque, or a voltage for a motor). A rig's channels reach one through
+/// [`Measured`].
 pub trait Controller {
     /// The command for the state `x` measured at time `t_s`. Called once per sample.
     fn control(&mut self, t_s: f64, x: &[f64]) -> Result<Command, ControlError>;
 
     /// The state estimate the controller acted on, if it estimates (for logging).
     fn estimate(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// The channels the controller read at this sample and their names, when it reads
+    /// a rig's sensors rather than the state (for logging).
+    fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
         None
     }
 }
@@ -96,6 +104,10 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
 
     fn estimate(&self) -> Option<&[f64]> {
         (**self).estimate()
+    }
+
+    fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
+        (**self).measurement()
     }
 }
 
@@ -152,6 +164,12 @@ pub enum ControlError {
     Qp {
         /// What the solver reported.
         status: QpError,
+    },
+    #[error("measurement: {reason}")]
+    /// The measurement handed to the controller is unusable (wrong length, not finite).
+    Measurement {
+        /// Why.
+        reason: String,
     },
     #[error("state estimator: {reason}")]
     /// The state estimator failed.

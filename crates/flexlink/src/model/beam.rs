@@ -271,6 +271,7 @@ impl BeamParameters {
                     damping_ratio: self.damping_ratio,
                     tip_shape: scale * tip,
                     tip_slope: scale * shape.slope(len),
+                    base_curvature: scale * shape.curvature(0.0),
                 }
             })
             .collect();
@@ -284,6 +285,7 @@ impl BeamParameters {
                 inertia_kg_m2: self.tip_inertia_kg_m2,
                 lever_m: len,
             },
+            actuator: super::ActuatorModel::TORQUE,
         })
     }
 }

@@ -13,13 +13,17 @@
 //! model is written `x_dot = f(x) + g(x) tau`. `M(q)` is an arrow matrix, so every
 //! solve is a closed-form Schur complement in O(N): nothing here allocates.
 
+mod actuator;
 pub mod beam;
 mod coefficient;
+mod motor;
 
 use serde::Serialize;
 use thiserror::Error;
 
+pub use actuator::ActuatorModel;
 pub use beam::{BeamParameters, ModeNormalization};
+pub use motor::{DcMotor, PowerBalance};
 pub use coefficient::{COEFFICIENTS, Coefficient, CoefficientInfo};
 
 /// Largest number of assumed modes supported.
@@ -111,6 +115,9 @@ pub struct ModeCoefficients {
     pub tip_shape: f64,
     /// Slope of the mode shape at the tip, `phi_i'(L)` (1/m), for a payload's rotation.
     pub tip_slope: f64,
+    /// Curvature of the mode shape at the hub, `phi_i''(0)` (1/m^2): a strain gauge at
+    /// the link's base reads `(thickness / 2) sum phi_i''(0) q_i`.
+    pub base_curvature: f64,
 }
 
 impl ModeCoefficients {
@@ -159,6 +166,8 @@ pub struct LinkCoefficients {
     /// Tip payload; none by default. Its mass and inertia enter `J`, `c` and a full
     /// (no longer diagonal) modal mass matrix.
     pub payload: TipPayload,
+    /// What the input is: a torque (default) or a motor's voltage.
+    pub actuator: ActuatorModel,
 }
 
 /// Hub rate over which the Coulomb friction turns from `-tau_c` to `+tau_c` (rad/s): the
@@ -193,11 +202,13 @@ impl LinkCoefficients {
                 damping_ratio,
                 tip_shape: scale * shape.value(1.0),
                 tip_slope: scale * shape.slope(1.0),
+                base_curvature: scale * shape.curvature(0.0),
             }],
             payload: TipPayload {
                 lever_m: 1.0,
                 ..TipPayload::default()
             },
+            actuator: ActuatorModel::TORQUE,
         }
     }
 }
@@ -227,6 +238,8 @@ pub struct FlexibleLink {
     damping: [f64; MAX_MODES],
     /// `J' - c' Mq^-1 c'`, the Schur complement of `M` at `q = 0`.
     schur_at_rest: f64,
+    /// Viscous damping at the hub, friction plus the motor's back-EMF (N m s/rad).
+    hub_damping: f64,
 }
 
 /// Invert a small symmetric positive definite matrix (Gauss–Jordan without pivoting,
@@ -274,6 +287,7 @@ impl FlexibleLink {
         require_positive("rigid_inertia", coeffs.rigid_inertia)?;
         require_non_negative("viscous_friction", coeffs.viscous_friction)?;
         require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
+        coeffs.actuator.validate()?;
         let payload = coeffs.payload;
         require_non_negative("tip_mass_kg", payload.mass_kg)?;
         require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
@@ -378,6 +392,8 @@ impl FlexibleLink {
                 ),
             ));
         }
+        // With a torque input the back-EMF term is 0.0 and the sum is the friction exactly.
+        let coeffs_hub_damping = coeffs.viscous_friction + coeffs.actuator.back_emf_damping;
         Ok(FlexibleLink {
             coeffs,
             hub_inertia,
@@ -388,6 +404,7 @@ impl FlexibleLink {
             modal_mass,
             damping,
             schur_at_rest,
+            hub_damping: coeffs_hub_damping,
         })
     }
 
@@ -427,6 +444,7 @@ impl FlexibleLink {
         let mut c = self.coeffs.clone();
         c.viscous_friction = 0.0;
         c.coulomb_friction_nm = 0.0;
+        c.actuator.back_emf_damping = 0.0;
         for m in &mut c.modes {
             m.damping_ratio = 0.0;
         }
@@ -511,26 +529,27 @@ impl FlexibleLink {
             gyro += gq * qd[i];
             out[i + 1] = -self.damping[i] * qd[i] + gq * theta_d * theta_d - mode.stiffness * q[i];
         }
-        out[0] = -self.coeffs.viscous_friction * theta_d
+        out[0] = -self.hub_damping * theta_d
             - self.coeffs.coulomb_friction_nm * (theta_d / COULOMB_SMOOTHING_RAD_S).tanh()
             - 2.0 * theta_d * gyro;
     }
 
-    /// `x_dot = f(x) + g(x) tau`, written into `xdot`.
-    pub fn dynamics(&self, x: &[f64], tau: f64, xdot: &mut [f64]) -> Result<(), ModelError> {
+    /// `x_dot = f(x) + g(x) u`, written into `xdot`; `u` is the plant's input (a torque
+    /// in N m, or a voltage in V for a motor: see [`ActuatorModel`]).
+    pub fn dynamics(&self, x: &[f64], u: f64, xdot: &mut [f64]) -> Result<(), ModelError> {
         self.check_state(x)?;
         let p = self.n_coords();
         let schur = self.schur(&x[1..p])?;
         let mut acc = [0.0; MAX_COORDS];
         self.passive_forces(x, &mut acc);
-        acc[0] += tau;
+        acc[0] += self.coeffs.actuator.torque_per_input * u;
         self.solve_mass(schur, &mut acc[..p]);
         xdot[..p].copy_from_slice(&x[p..]);
         xdot[p..2 * p].copy_from_slice(&acc[..p]);
         Ok(())
     }
 
-    /// The input vector `g(x) = [0; M(q)^-1 e_1]`.
+    /// The input vector `g(x) = [0; M(q)^-1 e_1] k_u`, `k_u` the torque per unit input.
     pub fn input_vector(&self, x: &[f64], g: &mut [f64]) -> Result<(), ModelError> {
         self.check_state(x)?;
         let p = self.n_coords();
@@ -538,16 +557,16 @@ impl FlexibleLink {
         g[..p].fill(0.0);
         let lower = &mut g[p..2 * p];
         lower.fill(0.0);
-        lower[0] = 1.0;
+        lower[0] = self.coeffs.actuator.torque_per_input;
         self.solve_mass(schur, lower);
         Ok(())
     }
 
-    /// Jacobians of `f(x) + g(x) tau`: `a = d/dx` (row-major, `n x n`) and `b = g(x)`.
+    /// Jacobians of `f(x) + g(x) u`: `a = d/dx` (row-major, `n x n`) and `b = g(x)`.
     pub fn jacobian(
         &self,
         x: &[f64],
-        tau: f64,
+        u: f64,
         a: &mut [f64],
         b: &mut [f64],
     ) -> Result<(), ModelError> {
@@ -564,7 +583,7 @@ impl FlexibleLink {
         // Accelerations, needed for the derivative of M(q).
         let mut acc = [0.0; MAX_COORDS];
         self.passive_forces(x, &mut acc);
-        acc[0] += tau;
+        acc[0] += self.coeffs.actuator.torque_per_input * u;
         self.solve_mass(schur, &mut acc[..p]);
 
         let mut gq = [0.0; MAX_MODES]; // G q
@@ -595,7 +614,7 @@ impl FlexibleLink {
                 col[j] -= modes[m].stiffness;
             } else if j == p {
                 let smooth = (theta_d / COULOMB_SMOOTHING_RAD_S).tanh();
-                col[0] = -self.coeffs.viscous_friction
+                col[0] = -self.hub_damping
                     - self.coeffs.coulomb_friction_nm * (1.0 - smooth * smooth)
                         / COULOMB_SMOOTHING_RAD_S
                     - 2.0 * gyro;
@@ -615,7 +634,7 @@ impl FlexibleLink {
         b[..p].fill(0.0);
         let lower = &mut b[p..n];
         lower.fill(0.0);
-        lower[0] = 1.0;
+        lower[0] = self.coeffs.actuator.torque_per_input;
         self.solve_mass(schur, lower);
         Ok(())
     }
@@ -700,6 +719,24 @@ impl FlexibleLink {
             potential += self.coeffs.modes[i].stiffness * q[i] * q[i];
         }
         0.5 * (m11 * theta_d * theta_d + kinetic_modes + potential) + theta_d * cross
+    }
+
+    /// The link's length (m): the lever of the tip, where a tip sensor reads.
+    pub fn length_m(&self) -> f64 {
+        self.coeffs.payload.lever_m
+    }
+
+    /// Viscous damping at the hub: friction plus the motor's back-EMF (N m s/rad), what a
+    /// rigid-body rule sees.
+    pub fn hub_damping(&self) -> f64 {
+        self.hub_damping
+    }
+
+    /// The torque the actuator puts on the hub at state `x` under the input `u`
+    /// (N m): `k_u u - b_emf theta_dot`; `u` itself for a torque input.
+    pub fn actuator_torque(&self, x: &[f64], u: f64) -> f64 {
+        let a = &self.coeffs.actuator;
+        a.torque_per_input * u - a.back_emf_damping * x[self.n_coords()]
     }
 
     /// Tip deflection `w(L) = sum phi_i(L) q_i` (m).

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use super::error::{ScenarioError, control_error, invalid};
 use super::tuning_rules as tuning;
 use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
-use crate::control::{Ampc, ControlError, Lqr};
+use crate::control::{Ampc, ControlError, Lqr, MAX_DELAY_SAMPLES};
 use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
 use crate::model::FlexibleLink;
 use nalgebra::{DMatrix, DVector};
@@ -70,6 +70,21 @@ pub(super) struct ControllerSpec {
     kd: Option<f64>,
     k_strain: Option<f64>,
     bandwidth_rad_s: Option<f64>,
+    delay_samples: Option<usize>,
+}
+
+impl ControllerSpec {
+    /// `controller.delay_samples`: 0 by default, at most [`MAX_DELAY_SAMPLES`].
+    pub(super) fn delay_samples(&self) -> Result<usize, ScenarioError> {
+        let d = self.delay_samples.unwrap_or(0);
+        if d > MAX_DELAY_SAMPLES {
+            return Err(invalid(
+                "controller.delay_samples",
+                format!("at most {MAX_DELAY_SAMPLES} samples, got {d}"),
+            ));
+        }
+        Ok(d)
+    }
 }
 
 /// The nominal controller of a scenario, its gains resolved.

@@ -1,55 +1,114 @@
-//! The `[estimator]` table: the EKF on simulated sensors.
+//! The `[estimator]` table: how the controller turns the rig's channels into a state.
+//! Without `[sensors]`, it reads the encoder + tip pair its own `theta_noise_rad`,
+//! `tip_noise_m` and `seed` describe (the table's meaning before `[sensors]` existed).
 
 use serde::Deserialize;
 
-use super::error::{ScenarioError, control_error};
-use crate::control::EstimatorConfig;
+use super::error::{ScenarioError, control_error, invalid};
+use crate::control::{EstimatorConfig, EstimatorKind};
+use crate::model::FlexibleLink;
+use crate::sensors::SensorConfig;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub(super) enum EstimatorKind {
+pub(super) enum KindSpec {
     /// The extended Kalman filter.
     Ekf,
-}
-
-fn default_theta_noise() -> f64 {
-    1e-4
-}
-
-fn default_tip_noise() -> f64 {
-    1e-3
-}
-
-fn default_torque_noise() -> f64 {
-    0.1
+    /// Filtered differentiation of the measured angle and deflection.
+    Differentiator,
+    /// The measurement is the full state.
+    FullState,
 }
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct EstimatorSpec {
-    #[allow(dead_code)] // one kind for now; the key is required so files stay explicit
-    pub(super) kind: EstimatorKind,
-    #[serde(default = "default_theta_noise")]
-    pub(super) theta_noise_rad: f64,
-    #[serde(default = "default_tip_noise")]
-    pub(super) tip_noise_m: f64,
-    #[serde(default = "default_torque_noise")]
-    pub(super) torque_noise_nm: f64,
-    #[serde(default)]
-    pub(super) seed: u64,
+    pub(super) kind: KindSpec,
+    theta_noise_rad: Option<f64>,
+    tip_noise_m: Option<f64>,
+    torque_noise_nm: Option<f64>,
+    seed: Option<u64>,
+    cutoff_hz: Option<f64>,
+    damping: Option<f64>,
 }
 
 impl EstimatorSpec {
-    /// The filter's configuration at the sample time `step_s`, validated.
-    pub(super) fn build(&self, step_s: f64) -> Result<EstimatorConfig, ScenarioError> {
+    /// The estimator on the controller's `model`, reading `sensors` (or, without them,
+    /// the encoder + tip pair of this table), at the sample time `step_s`, validated.
+    /// `None`: the full state is measured.
+    pub(super) fn build(
+        &self,
+        sensors: Option<&SensorConfig>,
+        model: &FlexibleLink,
+        step_s: f64,
+    ) -> Result<Option<EstimatorConfig>, ScenarioError> {
+        let refuse = |key: &str, why: &str| Err(invalid(format!("estimator.{key}"), why.to_string()));
+        let kind = match self.kind {
+            KindSpec::Ekf => {
+                for (key, v) in [("cutoff_hz", self.cutoff_hz), ("damping", self.damping)] {
+                    if v.is_some() {
+                        return refuse(key, "applies to kind = \"differentiator\" only");
+                    }
+                }
+                EstimatorKind::Ekf {
+                    torque_noise_nm: self.torque_noise_nm.unwrap_or(0.1),
+                }
+            }
+            KindSpec::Differentiator => {
+                if self.torque_noise_nm.is_some() {
+                    return refuse("torque_noise_nm", "applies to kind = \"ekf\" only");
+                }
+                EstimatorKind::Differentiator {
+                    cutoff_hz: self.cutoff_hz.unwrap_or(50.0),
+                    damping: self.damping.unwrap_or(0.9),
+                }
+            }
+            KindSpec::FullState => {
+                if sensors.is_some() {
+                    return Err(invalid(
+                        "estimator.kind",
+                        "\"full-state\" means the full state is measured, but [sensors] \
+                         lists the rig's channels: choose \"ekf\" or \"differentiator\"",
+                    ));
+                }
+                return Ok(None);
+            }
+        };
+        let sensors = match sensors {
+            Some(s) => {
+                for (key, given) in [
+                    ("theta_noise_rad", self.theta_noise_rad.is_some()),
+                    ("tip_noise_m", self.tip_noise_m.is_some()),
+                    ("seed", self.seed.is_some()),
+                ] {
+                    if given {
+                        return refuse(
+                            key,
+                            "describes the simulated sensors, which [sensors] now lists: set \
+                             the noise in [sensors.<channel>] and the seed in [sensors]",
+                        );
+                    }
+                }
+                s.clone()
+            }
+            None => {
+                let theta = self.theta_noise_rad.unwrap_or(1e-4);
+                let tip = self.tip_noise_m.unwrap_or(1e-3);
+                for (key, v) in [("theta_noise_rad", theta), ("tip_noise_m", tip)] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return refuse(key, &format!("must be a positive finite number, got {v:?}"));
+                    }
+                }
+                SensorConfig::encoder_and_tip(theta, tip, self.seed.unwrap_or(0))
+            }
+        };
         let cfg = EstimatorConfig {
-            theta_noise_rad: self.theta_noise_rad,
-            tip_noise_m: self.tip_noise_m,
-            torque_noise_nm: self.torque_noise_nm,
-            seed: self.seed,
+            kind,
+            sensors,
             sample_time_s: step_s,
         };
-        cfg.validate().map_err(|e| control_error("estimator", e))?;
-        Ok(cfg)
+        cfg.validate(model)
+            .map_err(|e| control_error("estimator", e))?;
+        Ok(Some(cfg))
     }
 }

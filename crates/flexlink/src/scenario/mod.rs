@@ -13,6 +13,7 @@ mod file;
 mod ism;
 mod plant;
 mod reference;
+mod sensors;
 
 mod error;
 mod gain_bounds;
@@ -26,7 +27,8 @@ mod tuning_rules;
 use std::path::Path;
 
 use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, input_gain};
-use crate::model::{COEFFICIENTS, FlexibleLink, MAX_STATES};
+use crate::model::{COEFFICIENTS, DcMotor, FlexibleLink, MAX_STATES};
+use crate::sensors::SensorConfig;
 use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate_into};
 
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
@@ -39,6 +41,7 @@ pub(crate) use error::parse_error;
 use error::{control_error, invalid, model_error};
 use file::ScenarioFile;
 use stack::project_state;
+pub use stack::Stack;
 
 /// Largest accepted integration step (s).
 pub const MAX_STEP_S: f64 = 0.1;
@@ -75,12 +78,22 @@ pub struct Scenario {
     pub ampc: AmpcConfig,
     /// The nominal controller (`[controller]`): the AMPC or a baseline.
     pub controller_choice: ControllerChoice,
-    /// The actuator's torque limit (N m): every command is clipped to it.
+    /// The actuator's torque limit (N m) of a torque actuator: every command is
+    /// clipped to it.
     pub torque_limit_nm: Option<f64>,
+    /// The DC motor (`[actuator] kind = "dc-motor"`): the input is then its voltage.
+    pub motor: Option<DcMotor>,
+    /// The limit on the plant's input in its unit (the torque limit, or the motor's
+    /// `voltage_limit_v`): every command is clipped to it.
+    pub input_limit: Option<f64>,
+    /// Samples between the measurement a command is computed from and the sample it is
+    /// applied from (`[controller] delay_samples`).
+    pub delay_samples: usize,
     /// The sliding-mode layer, if any.
     pub ism: Option<IsmConfig>,
-    /// A state estimator between the plant's sensors and the controller; `None`: the
-    /// controller measures the full state (the paper's assumption).
+    /// A state estimator between the rig's channels and the controller, with the
+    /// channels it reads; `None`: the controller measures the full state (the paper's
+    /// assumption).
     pub estimator: Option<EstimatorConfig>,
     /// The disturbance torques, summed.
     pub disturbances: Vec<Disturbance>,
@@ -132,10 +145,11 @@ impl Scenario {
         let name = file.checked_name()?;
         let settings = file.settings()?;
         let step_s = settings.step_s;
-        let plant = file.plant.build("plant")?;
+        let actuator = actuator::ActuatorSpec::build(file.actuator.as_ref())?;
+        let plant = actuator.drive(file.plant.build("plant")?, "plant")?;
         let model = match &file.model {
             None => plant.clone(),
-            Some(spec) => spec.clone().overlay(&file.plant).build("model")?,
+            Some(spec) => actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?,
         };
         if model.n_modes() > plant.n_modes() {
             return Err(invalid(
@@ -161,13 +175,18 @@ impl Scenario {
                 ),
             ));
         }
-        let torque_limit_nm = actuator::torque_limit(file.actuator.as_ref())?;
+        let (torque_limit_nm, motor) = match actuator {
+            actuator::Actuator::Torque(limit) => (limit, None),
+            actuator::Actuator::DcMotor(m) => (None, Some(m)),
+        };
+        let input_limit = actuator.input_limit();
+        let delay_samples = controller_spec.delay_samples()?;
         let reference = file.reference.build()?;
-        let ampc =
-            file.ampc
-                .clone()
-                .unwrap_or_default()
-                .build(step_s, reference, torque_limit_nm)?;
+        let ampc = file
+            .ampc
+            .clone()
+            .unwrap_or_default()
+            .build(step_s, reference, input_limit)?;
         // Building the controller validates the tuning against the model (outputs).
         let controller_choice = controller_spec.build(&model, &ampc)?;
         let table = if kind == Kind::Ampc {
@@ -191,11 +210,17 @@ impl Scenario {
                 Some(cfg)
             }
         };
-        let estimator = file
-            .estimator
-            .as_ref()
-            .map(|e| e.build(step_s))
-            .transpose()?;
+        let sensors = file.sensors.as_ref().map(|s| s.build()).transpose()?;
+        let estimator = match (&file.estimator, &sensors) {
+            (Some(e), _) => e.build(sensors.as_ref(), &model, step_s)?,
+            (None, Some(_)) => {
+                return Err(invalid(
+                    "sensors",
+                    "the controller needs an [estimator] to turn the channels into a state:                      add [estimator] with kind = \"ekf\" or \"differentiator\"",
+                ));
+            }
+            (None, None) => None,
+        };
         let disturbances = file
             .disturbance
             .iter()
@@ -215,6 +240,9 @@ impl Scenario {
             ampc,
             controller_choice,
             torque_limit_nm,
+            motor,
+            input_limit,
+            delay_samples,
             ism,
             estimator,
             disturbances,
@@ -280,6 +308,22 @@ impl Scenario {
         s.estimator = None;
         s.disturbances.clear();
         s
+    }
+
+    /// The rig's channels, when the controller reads sensors rather than the state.
+    pub fn sensors(&self) -> Option<&SensorConfig> {
+        self.estimator.as_ref().map(|e| &e.sensors)
+    }
+
+    /// The names of the measurement vector `y` the controller reads, in order; empty
+    /// when it reads the full state.
+    pub fn measurement_names(&self) -> Vec<&'static str> {
+        self.sensors().map(|s| s.names()).unwrap_or_default()
+    }
+
+    /// The unit of the plant's input: `"N m"` or `"V"`.
+    pub fn input_unit(&self) -> &'static str {
+        self.plant.coefficients().actuator.unit
     }
 
     /// Simulate this scenario.

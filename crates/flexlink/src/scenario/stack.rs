@@ -2,32 +2,25 @@
 //! saturation, then the estimator (or the reduced measurement of a smaller model).
 
 use super::{Scenario, nominal_controller};
-use crate::control::{Command, ControlError, Controller, Observed, Saturated, SlidingModeLayer};
+use crate::control::{
+    Command, ControlError, Controller, Delayed, Estimator, Measured, Observed, Saturated,
+    SlidingModeLayer,
+};
 use crate::model::MAX_STATES;
 
+/// A controller stack behind a trait object, as every door holds it.
+pub type Stack = Box<dyn Controller + Send>;
+
 impl Scenario {
-    /// The controller stack this scenario describes, on the controller's model.
-    pub fn controller(&self) -> Result<Box<dyn Controller + Send>, ControlError> {
-        let nominal = nominal_controller(&self.controller_choice, &self.model, &self.ampc)?;
-        let mut stack: Box<dyn Controller + Send> = match &self.ism {
-            None => nominal,
-            Some(cfg) => Box::new(SlidingModeLayer::new(
-                nominal,
-                self.model.clone(),
-                cfg.clone(),
-            )?),
-        };
-        if let Some(limit) = self.torque_limit_nm {
-            stack = Box::new(Saturated::new(stack, limit));
-        }
+    /// The controller stack this scenario describes, on the controller's model, driven
+    /// by the true plant's state: the rig's channels (when the scenario has any) are
+    /// simulated on the plant in front of the estimator.
+    pub fn controller(&self) -> Result<Stack, ControlError> {
+        let stack = self.state_stack()?;
         if let Some(cfg) = &self.estimator {
+            let measured = self.measured_around(stack)?;
             // The sensors see the true plant (all its modes); the filter runs on the model.
-            return Ok(Box::new(Observed::new(
-                stack,
-                self.model.clone(),
-                &self.plant,
-                cfg,
-            )?));
+            return Ok(Box::new(Observed::new(measured, &cfg.sensors, &self.plant)));
         }
         if self.model.n_modes() < self.plant.n_modes() {
             Ok(Box::new(ReducedMeasurement {
@@ -39,6 +32,47 @@ impl Scenario {
         } else {
             Ok(stack)
         }
+    }
+
+    /// The controller a rig drives: the measurement `y` (the scenario's channels in
+    /// order, or the plant's full state without `[sensors]`) in, the command out.
+    pub fn measured_controller(&self) -> Result<Measured<Stack>, ControlError> {
+        let stack = self.state_stack()?;
+        self.measured_around(stack)
+    }
+
+    fn measured_around(&self, stack: Stack) -> Result<Measured<Stack>, ControlError> {
+        let estimator = match &self.estimator {
+            Some(cfg) => Estimator::new(cfg, &self.model, self.plant.n_modes())?,
+            None => Estimator::full_state(self.plant.n_modes(), self.model.n_modes()),
+        };
+        Ok(Measured::new(
+            stack,
+            estimator,
+            self.measurement_names(),
+            self.input_unit(),
+        ))
+    }
+
+    /// Nominal controller, sliding-mode layer, saturation and the command delay: the
+    /// controller of the model's state.
+    fn state_stack(&self) -> Result<Stack, ControlError> {
+        let nominal = nominal_controller(&self.controller_choice, &self.model, &self.ampc)?;
+        let mut stack: Stack = match &self.ism {
+            None => nominal,
+            Some(cfg) => Box::new(SlidingModeLayer::new(
+                nominal,
+                self.model.clone(),
+                cfg.clone(),
+            )?),
+        };
+        if let Some(limit) = self.input_limit {
+            stack = Box::new(Saturated::new(stack, limit));
+        }
+        if self.delay_samples > 0 {
+            stack = Box::new(Delayed::new(stack, self.delay_samples));
+        }
+        Ok(stack)
     }
 }
 

@@ -98,13 +98,18 @@ pub fn ampc_bandwidth_rad_s(
     Ok(critically_damped_rise() / tr)
 }
 
-/// PD gains that put the rigid-body poles of `J theta'' + b theta' = u` (`J` the
-/// inertia about the hub, `b` the hub friction) at a double pole `-omega`:
-/// `kp = J omega^2`, `kd = 2 J omega - b`.
+/// PD gains that put the rigid-body poles of `J theta'' + b theta' = k_u u` (`J` the
+/// inertia about the hub, `b` the hub friction plus a motor's back-EMF, `k_u` the torque
+/// per unit input) at a double pole `-omega`: `kp = J omega^2 / k_u`,
+/// `kd = (2 J omega - b) / k_u`.
 pub fn pd_pole_placement(model: &FlexibleLink, omega_rad_s: f64) -> (f64, f64) {
     let j = model.hub_inertia();
-    let b = model.coefficients().viscous_friction;
-    (j * omega_rad_s * omega_rad_s, 2.0 * j * omega_rad_s - b)
+    let b = model.hub_damping();
+    let k_u = model.coefficients().actuator.torque_per_input;
+    (
+        j * omega_rad_s * omega_rad_s / k_u,
+        (2.0 * j * omega_rad_s - b) / k_u,
+    )
 }
 
 /// Grid of the strain-gain search: `±10^e` N m/m for `e` in `[-2, 4]`, 20 per decade.

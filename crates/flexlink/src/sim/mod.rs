@@ -122,11 +122,11 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// Row-major states, `n_states` per sample.
     pub states: Vec<f64>,
-    /// Nominal (MPC or baseline) command (N m).
+    /// Nominal (MPC or baseline) command, in the plant's input unit (N m or V).
     pub u_nom: Vec<f64>,
-    /// Sliding-mode correction (N m; 0 without the layer).
+    /// Sliding-mode correction (input unit; 0 without the layer).
     pub u_ism: Vec<f64>,
-    /// Command applied to the plant, `u_nom + u_ism` after saturation (N m).
+    /// Command applied to the plant, `u_nom + u_ism` after saturation (input unit).
     pub u: Vec<f64>,
     /// Matched disturbance torque added at the hub (N m).
     pub disturbance: Vec<f64>,
@@ -145,6 +145,11 @@ pub struct Trajectory {
     pub estimates: Vec<f64>,
     /// Estimated states per sample (0 without an estimator).
     pub n_estimate: usize,
+    /// The rig's channels the controller read, row-major, one value per channel per
+    /// sample (empty when it read the state).
+    pub measurements: Vec<f64>,
+    /// The channels' names, in order (empty when it read the state).
+    pub measurement_names: Vec<&'static str>,
 }
 
 impl Trajectory {
@@ -171,6 +176,15 @@ impl Trajectory {
     /// The hub angle over time (rad).
     pub fn theta(&self) -> Vec<f64> {
         self.component(0).collect()
+    }
+
+    /// Channel `i` of the measurement over time (empty when the state was read).
+    pub fn measurement_component(&self, i: usize) -> Vec<f64> {
+        let m = self.measurement_names.len();
+        if m == 0 {
+            return Vec::new();
+        }
+        self.measurements.iter().skip(i).step_by(m).copied().collect()
     }
 
     /// The first modal coordinate.
@@ -266,6 +280,7 @@ pub fn simulate_into(
     log.states.reserve((steps + 1) * n);
 
     let dt = settings.step_s;
+    let k_u = plant.coefficients().actuator.torque_per_input;
     for k in 0..=steps {
         let t = k as f64 * dt;
         if interrupt::requested() {
@@ -293,10 +308,19 @@ pub fn simulate_into(
             }
             log.estimates.extend_from_slice(e);
         }
+        if let Some((names, y)) = controller.measurement() {
+            if log.measurement_names.is_empty() {
+                log.measurement_names = names.to_vec();
+                log.measurements.reserve((steps + 1) * y.len());
+            }
+            log.measurements.extend_from_slice(y);
+        }
         if k == steps {
             break;
         }
-        plant_state.step(cmd.torque() + d, dt, t, (k + 1) as f64 * dt)?;
+        // The disturbance is a torque; a voltage-driven plant takes it as the voltage
+        // that would give it at stall (exactly `d` for a torque input, k_u = 1).
+        plant_state.step(cmd.torque() + d / k_u, dt, t, (k + 1) as f64 * dt)?;
         if (k + 1) % 1000 == 0 {
             progress(k + 1);
         }

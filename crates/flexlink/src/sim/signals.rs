@@ -77,9 +77,11 @@ fn state_unit_and_meaning(index: usize, n_modes: usize) -> (&'static str, String
 }
 
 /// Every column of a closed-loop `trajectory.csv`, in its order: `t`, the first mode's
-/// states, [`COMMAND_SIGNALS`], the other modes' states, and (with an estimator) the
+/// states, [`COMMAND_SIGNALS`], the other modes' states, (with an estimator) the
 /// estimates `theta_hat, q_hat, theta_dot_hat, q_dot_hat`, then `q2_hat`.. and
-/// `q2_dot_hat`.. for a model of more modes.
+/// `q2_dot_hat`.. for a model of more modes; then the applied input by its unit
+/// (`u_nm` or `u_v`, with `hub_torque_nm` for a motor), and one `y_<channel>` per
+/// channel the controller read.
 pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
     let states = state_columns(plant);
     let (first, extra) = states.split_at(4);
@@ -109,13 +111,15 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
         &traj.energy,
         &traj.slack,
     ];
+    let input_unit = plant.coefficients().actuator.unit;
     out.extend(
         COMMAND_SIGNALS
             .iter()
             .zip(logged)
             .map(|(&(name, unit, meaning), v)| Column {
                 name: name.into(),
-                unit,
+                // The commands are in the plant's input unit (N m, or V for a motor).
+                unit: if name.starts_with("u") { input_unit } else { unit },
                 meaning: meaning.into(),
                 values: v.clone(),
             }),
@@ -143,7 +147,50 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
             });
         }
     }
+    out.extend(input_columns(traj, plant));
+    for (i, name) in traj.measurement_names.iter().enumerate() {
+        let (unit, meaning) = channel_unit_and_meaning(name);
+        out.push(Column {
+            name: format!("y_{name}"),
+            unit,
+            meaning: format!("{meaning}, as the controller received it"),
+            values: traj.measurement_component(i),
+        });
+    }
     out
+}
+
+/// The applied input named by its unit (`u_nm` or `u_v`), and for a motor the torque
+/// it put on the hub.
+fn input_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
+    let actuator = plant.coefficients().actuator;
+    let mut out = vec![Column {
+        name: actuator.input_column().into(),
+        unit: actuator.unit,
+        meaning: format!("input applied to the plant ({})", actuator.unit),
+        values: traj.u.clone(),
+    }];
+    if actuator.is_voltage() {
+        out.push(Column {
+            name: "hub_torque_nm".into(),
+            unit: "N m",
+            meaning: "torque the motor put on the hub, k_u u - b_emf theta_dot".into(),
+            values: (0..traj.len())
+                .map(|k| plant.actuator_torque(traj.state(k), traj.u[k]))
+                .collect(),
+        });
+    }
+    out
+}
+
+/// Unit and meaning of a measurement channel.
+fn channel_unit_and_meaning(name: &str) -> (&'static str, &'static str) {
+    match name {
+        "encoder" => ("rad", "encoder hub angle"),
+        "strain" => ("rad or V", "strain-gauge reading"),
+        "tip" => ("m", "tip-sensor deflection"),
+        _ => ("rad/s", "tachometer hub rate"),
+    }
 }
 
 /// Every column of an open-loop `trajectory.csv`: `t`, the states (in

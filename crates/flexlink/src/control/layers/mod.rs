@@ -1,12 +1,17 @@
 //! Layers that wrap a nominal controller: the integral sliding-mode correction (and the
-//! analysis of its gains), the state estimator, the actuator's saturation.
+//! analysis of its gains), the actuator's saturation, a command delay, and the state
+//! estimator between the rig's channels and the controller.
 
+mod delayed;
 mod estimator;
 mod gains;
 mod ism;
+mod measured;
 mod saturation;
 
-pub use estimator::{Ekf, EstimatorConfig, N_MEASUREMENTS, Observed, Sensors};
+pub use delayed::{Delayed, MAX_DELAY_SAMPLES};
+pub use estimator::{Differentiator, Ekf, Estimator, EstimatorConfig, EstimatorKind};
 pub use gains::{GainCheck, PerturbationBounds, SuperTwistingGains, levant_k1_squared};
 pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain};
+pub use measured::{Measured, Observed};
 pub use saturation::Saturated;

@@ -1,0 +1,227 @@
+//! State estimation: the paper assumes the full state is measured; a rig measures an
+//! encoder, a strain gauge or a tip sensor, a tachometer (the channels of
+//! [`crate::sensors`]). An estimator turns those channels into the state the controller
+//! acts on: the [`Ekf`] on the controller's model, the model-free [`Differentiator`],
+//! or nothing when the measurement is the full state.
+
+mod differentiator;
+mod ekf;
+
+pub use differentiator::Differentiator;
+pub use ekf::Ekf;
+
+use crate::control::{ControlError, config_error, scenario_config_error};
+use crate::model::{FlexibleLink, MAX_STATES};
+use crate::sensors::{ChannelKind, MeasurementModel, SensorConfig, unobservable_reason};
+
+/// Which estimator, with its own settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EstimatorKind {
+    /// The extended Kalman filter, with the process noise it assumes on the hub torque.
+    Ekf {
+        /// Process noise on the torque channel (N m).
+        torque_noise_nm: f64,
+    },
+    /// Angle and deflection read directly, rates by filtered differentiation.
+    Differentiator {
+        /// Corner frequency of the differentiators (Hz).
+        cutoff_hz: f64,
+        /// Their damping ratio.
+        damping: f64,
+    },
+    /// The measurement is the full state (the paper's assumption).
+    FullState,
+}
+
+/// An estimator and the channels it reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorConfig {
+    /// Which estimator.
+    pub kind: EstimatorKind,
+    /// The channels (ignored by [`EstimatorKind::FullState`]).
+    pub sensors: SensorConfig,
+    /// Sample time of the estimator (s).
+    pub sample_time_s: f64,
+}
+
+impl EstimatorConfig {
+    /// Check the estimator's own settings and that its channels can observe `model`.
+    pub fn validate(&self, model: &FlexibleLink) -> Result<(), ControlError> {
+        match self.kind {
+            EstimatorKind::Ekf { torque_noise_nm } => {
+                positive("torque_noise_nm", torque_noise_nm)?;
+                let channels = MeasurementModel::new(&self.sensors, model);
+                for (ch, kind) in channels.channels.iter().zip(&channels.kinds) {
+                    if !(ch.std > 0.0) {
+                        return Err(scenario_config_error(
+                            format!("sensors.{}.{}", kind.name(), kind.noise_key()),
+                            "the EKF needs every channel's noise (its variance is the \
+                             filter's R): give a positive value",
+                        ));
+                    }
+                    if ch.delay_samples > 0 {
+                        return Err(scenario_config_error(
+                            format!("sensors.{}.delay_samples", kind.name()),
+                            "the EKF does not model a delayed channel yet: use \
+                             kind = \"differentiator\", or 0",
+                        ));
+                    }
+                }
+                if let Some(reason) = unobservable_reason(&channels, model, self.sample_time_s)
+                {
+                    return Err(scenario_config_error("sensors.channels", reason));
+                }
+            }
+            EstimatorKind::Differentiator { cutoff_hz, damping } => {
+                positive("cutoff_hz", cutoff_hz)?;
+                positive("damping", damping)?;
+                let nyquist = 0.5 / self.sample_time_s;
+                if cutoff_hz >= nyquist {
+                    return Err(config_error(
+                        "cutoff_hz",
+                        format!("must be below the Nyquist frequency {nyquist} Hz, got {cutoff_hz}"),
+                    ));
+                }
+                let has = |k| self.sensors.position(k).is_some();
+                if !has(ChannelKind::Encoder) {
+                    return Err(scenario_config_error(
+                        "sensors.channels",
+                        "the hub angle is unobservable: the differentiator reads it from \
+                         an \"encoder\" channel",
+                    ));
+                }
+                if !(has(ChannelKind::Strain) || has(ChannelKind::Tip)) {
+                    return Err(scenario_config_error(
+                        "sensors.channels",
+                        "the deflection is unobservable to the differentiator: it reads it \
+                         from a \"strain\" or \"tip\" channel",
+                    ));
+                }
+            }
+            EstimatorKind::FullState => {}
+        }
+        Ok(())
+    }
+}
+
+impl EstimatorConfig {
+    /// One line for people.
+    pub fn describe(&self) -> String {
+        match self.kind {
+            EstimatorKind::Ekf { torque_noise_nm } => {
+                format!("EKF, torque process noise {torque_noise_nm} N m")
+            }
+            EstimatorKind::Differentiator { cutoff_hz, damping } => format!(
+                "filtered differentiator, corner {cutoff_hz} Hz, damping {damping}"
+            ),
+            EstimatorKind::FullState => "none (full state measured)".into(),
+        }
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ControlError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(config_error(
+            field,
+            format!("must be a positive finite number, got {v:?}"),
+        ))
+    }
+}
+
+/// A running estimator.
+#[derive(Debug, Clone)]
+pub enum Estimator {
+    /// The EKF.
+    Ekf(Ekf),
+    /// The filtered differentiator.
+    Differentiator(Differentiator),
+    /// The full state, measured (a plant of more modes than the model is projected).
+    FullState {
+        /// Modes of the measured state.
+        plant_modes: usize,
+        /// Modes of the model.
+        model_modes: usize,
+        /// The projected state.
+        x: [f64; MAX_STATES],
+    },
+}
+
+impl Estimator {
+    /// The estimator of `cfg` on the controller's `model`; a full-state one measures a
+    /// plant of `plant_modes` modes.
+    pub fn new(
+        cfg: &EstimatorConfig,
+        model: &FlexibleLink,
+        plant_modes: usize,
+    ) -> Result<Estimator, ControlError> {
+        cfg.validate(model)?;
+        let channels = MeasurementModel::new(&cfg.sensors, model);
+        Ok(match cfg.kind {
+            EstimatorKind::Ekf { torque_noise_nm } => Estimator::Ekf(Ekf::new(
+                model.clone(),
+                &channels,
+                torque_noise_nm,
+                cfg.sample_time_s,
+            )?),
+            EstimatorKind::Differentiator { cutoff_hz, damping } => Estimator::Differentiator(
+                Differentiator::new(model, &channels, cutoff_hz, damping, cfg.sample_time_s)?,
+            ),
+            EstimatorKind::FullState => Estimator::full_state(plant_modes, model.n_modes()),
+        })
+    }
+
+    /// The full state of a plant of `plant_modes` modes, seen by a model of
+    /// `model_modes`: `theta`, the first modes, and their rates.
+    pub fn full_state(plant_modes: usize, model_modes: usize) -> Estimator {
+        Estimator::FullState {
+            plant_modes,
+            model_modes,
+            x: [0.0; MAX_STATES],
+        }
+    }
+
+    /// How many values `y` has.
+    pub fn measurement_len(&self, channels: usize) -> usize {
+        match self {
+            Estimator::FullState { plant_modes, .. } => 2 * (plant_modes + 1),
+            _ => channels,
+        }
+    }
+
+    /// Read `y`, after the input `applied` over the last sample (none before the first).
+    pub fn step(&mut self, y: &[f64], applied: Option<f64>) -> Result<(), ControlError> {
+        match self {
+            Estimator::Ekf(ekf) => ekf.step(y, applied),
+            Estimator::Differentiator(d) => {
+                d.step(y);
+                Ok(())
+            }
+            Estimator::FullState {
+                plant_modes,
+                model_modes,
+                x,
+            } => {
+                let (pp, pm) = (*plant_modes + 1, *model_modes + 1);
+                x[..pm].copy_from_slice(&y[..pm]);
+                x[pm..2 * pm].copy_from_slice(&y[pp..pp + pm]);
+                Ok(())
+            }
+        }
+    }
+
+    /// The state the controller acts on.
+    pub fn estimate(&self) -> &[f64] {
+        match self {
+            Estimator::Ekf(ekf) => ekf.estimate(),
+            Estimator::Differentiator(d) => d.estimate(),
+            Estimator::FullState { model_modes, x, .. } => &x[..2 * (model_modes + 1)],
+        }
+    }
+
+    /// Whether the estimate is more than the measurement passed through.
+    pub fn estimates(&self) -> bool {
+        !matches!(self, Estimator::FullState { .. })
+    }
+}
