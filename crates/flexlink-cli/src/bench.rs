@@ -200,8 +200,13 @@ fn mode_steps(modes: usize, max_steps: usize) -> (f64, f64) {
     let (ampc_us, traj) = timed_loop(&scenario, scenario.ampc.clone(), max_steps);
     let sensors_cfg = SensorConfig::encoder_and_tip(1e-4, 1e-3, 0);
     let channels = MeasurementModel::new(&sensors_cfg, &scenario.model);
-    let mut ekf = Ekf::new(scenario.model.clone(), &channels, 0.1, scenario.settings.step_s)
-        .expect("valid filter");
+    let mut ekf = Ekf::new(
+        scenario.model.clone(),
+        &channels,
+        0.1,
+        scenario.settings.step_s,
+    )
+    .expect("valid filter");
     let mut sensors = SensorSet::new(&sensors_cfg, &scenario.plant);
     let mut y = [0.0; 4];
     let mut ekf_us = Vec::with_capacity(traj.len());

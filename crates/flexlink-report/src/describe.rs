@@ -175,16 +175,18 @@ pub fn resolved(scenario: &Scenario) -> String {
 }
 
 /// The metrics of a run as `flexlink run` prints them.
-pub fn metrics_lines(m: &Metrics, has_ism: bool) -> String {
+pub fn metrics_lines(m: &Metrics, has_ism: bool, input_unit: &str) -> String {
+    let u = input_unit;
+    let u2 = if u == "N m" { "N² m²" } else { "V²" };
     format!(
         "  overshoot            {} (standard, / the move theta_ref - theta(0)); {:.2} % (paper's convention, / 2 pi)\n\
          \x20 settling time (5 %)  {}\n\
          \x20 max |q|              {:.5}\n\
          \x20 max |tip|            {:.2} mm\n\
          \x20 RMSE(q)              {:.5}\n\
-         \x20 max |u|              {:.4} N m (total variation {:.3} N m, ∫u² dt {:.4} N² m² s)\n\
+         \x20 max |u|              {:.4} {u} (total variation {:.3} {u}, ∫u² dt {:.4} {u2} s)\n\
          \x20 max |s|              {}\n\
-         \x20 u_ism variation      {:.4} N m/s (total variation per second)\n",
+         \x20 u_ism variation      {:.4} {u}/s (total variation per second)\n",
         m.overshoot_pct.map_or_else(
             || "– (no move: theta(0) = theta_ref)".to_string(),
             |v| format!("{v:.2} %")

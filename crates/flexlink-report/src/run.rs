@@ -68,7 +68,10 @@ pub fn run_figures(
             series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
         },
     )?;
-    let mut torque = vec![line("τ_nom = u_nom", t, &traj.u_nom, 0, false)];
+    let unit = scenario.input_unit();
+    let volts = unit == "V";
+    let nominal = if volts { "u_nom" } else { "τ_nom = u_nom" };
+    let mut torque = vec![line(nominal, t, &traj.u_nom, 0, false)];
     if scenario.ism.is_some() {
         torque.push(line("u_ism", t, &traj.u_ism, 1, false));
         torque.push(line("u = u_nom + u_ism", t, &traj.u, 2, false));
@@ -80,7 +83,9 @@ pub fn run_figures(
     let limit_lines: Vec<(String, Vec<f64>)> =
         [("u_min", limits.u_min_nm), ("u_max", limits.u_max_nm)]
             .into_iter()
-            .filter_map(|(name, v)| v.map(|v| (format!("{name} = {v} N m"), vec![v; traj.len()])))
+            .filter_map(|(name, v)| {
+                v.map(|v| (format!("{name} = {v} {unit}"), vec![v; traj.len()]))
+            })
             .collect();
     for (label, v) in &limit_lines {
         torque.push(line(label, t, v, 4, true));
@@ -89,8 +94,12 @@ pub fn run_figures(
         out,
         "torque",
         &Figure {
-            title: format!("{}: torques", scenario.name),
-            y_label: "τ (N m)".to_string(),
+            title: if volts {
+                format!("{}: motor voltage", scenario.name)
+            } else {
+                format!("{}: torques", scenario.name)
+            },
+            y_label: if volts { "u (V)" } else { "τ (N m)" }.to_string(),
             y_log10: false,
             series: torque,
         },

@@ -207,7 +207,8 @@ fn output_constrained_step_allocates_nothing() {
 fn estimator_step_allocates_nothing() {
     // The legacy [estimator] (encoder + tip), the EKF on a quantized encoder + strain
     // gauge with a motor in volts, and the differentiator: simulated sensors in front.
-    let sensors = "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n";
+    let sensors =
+        "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n";
     for text in [
         "[estimator]\nkind = \"ekf\"\n".to_string(),
         format!("{sensors}[estimator]\nkind = \"ekf\"\n[actuator]\nkind = \"dc-motor\"\n"),

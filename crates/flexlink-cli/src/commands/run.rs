@@ -74,6 +74,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     emit(&flexlink_report::describe::metrics_lines(
         &report.metrics,
         scenario.ism.is_some(),
+        scenario.input_unit(),
     ))?;
     if let (Some(dt), Some(dq)) = (report.max_abs_theta_deviation, report.max_abs_q_deviation) {
         say!(

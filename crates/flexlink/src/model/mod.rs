@@ -23,8 +23,8 @@ use thiserror::Error;
 
 pub use actuator::ActuatorModel;
 pub use beam::{BeamParameters, ModeNormalization};
-pub use motor::{DcMotor, PowerBalance};
 pub use coefficient::{COEFFICIENTS, Coefficient, CoefficientInfo};
+pub use motor::{DcMotor, PowerBalance};
 
 /// Largest number of assumed modes supported.
 pub const MAX_MODES: usize = 5;

@@ -90,7 +90,10 @@ impl DcMotor {
 
     /// Hub torque per volt at stall, `k_u = eta_g K_g eta_m k_t / R_m` (N m/V).
     pub fn torque_per_volt(&self) -> f64 {
-        self.gear_efficiency * self.gear_ratio * self.motor_efficiency * self.torque_constant_nm_per_a
+        self.gear_efficiency
+            * self.gear_ratio
+            * self.motor_efficiency
+            * self.torque_constant_nm_per_a
             / self.resistance_ohm
     }
 

@@ -94,7 +94,10 @@ impl ActuatorSpec {
     fn motor_keys(&self) -> [(&'static str, bool); 8] {
         [
             ("resistance_ohm", self.resistance_ohm.is_some()),
-            ("torque_constant_nm_per_a", self.torque_constant_nm_per_a.is_some()),
+            (
+                "torque_constant_nm_per_a",
+                self.torque_constant_nm_per_a.is_some(),
+            ),
             ("back_emf_v_s_per_rad", self.back_emf_v_s_per_rad.is_some()),
             ("gear_ratio", self.gear_ratio.is_some()),
             ("gear_efficiency", self.gear_efficiency.is_some()),
@@ -116,7 +119,11 @@ impl Actuator {
 
     /// `link` driven by this actuator: a motor's reflected rotor joins the hub inertia
     /// and its voltage becomes the input.
-    pub(super) fn drive(&self, link: FlexibleLink, table: &str) -> Result<FlexibleLink, ScenarioError> {
+    pub(super) fn drive(
+        &self,
+        link: FlexibleLink,
+        table: &str,
+    ) -> Result<FlexibleLink, ScenarioError> {
         match self {
             Actuator::Torque(_) => Ok(link),
             Actuator::DcMotor(m) => {

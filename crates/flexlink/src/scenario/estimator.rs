@@ -42,7 +42,8 @@ impl EstimatorSpec {
         model: &FlexibleLink,
         step_s: f64,
     ) -> Result<Option<EstimatorConfig>, ScenarioError> {
-        let refuse = |key: &str, why: &str| Err(invalid(format!("estimator.{key}"), why.to_string()));
+        let refuse =
+            |key: &str, why: &str| Err(invalid(format!("estimator.{key}"), why.to_string()));
         let kind = match self.kind {
             KindSpec::Ekf => {
                 for (key, v) in [("cutoff_hz", self.cutoff_hz), ("damping", self.damping)] {
@@ -96,7 +97,10 @@ impl EstimatorSpec {
                 let tip = self.tip_noise_m.unwrap_or(1e-3);
                 for (key, v) in [("theta_noise_rad", theta), ("tip_noise_m", tip)] {
                     if !(v.is_finite() && v > 0.0) {
-                        return refuse(key, &format!("must be a positive finite number, got {v:?}"));
+                        return refuse(
+                            key,
+                            &format!("must be a positive finite number, got {v:?}"),
+                        );
                     }
                 }
                 SensorConfig::encoder_and_tip(theta, tip, self.seed.unwrap_or(0))

@@ -40,8 +40,8 @@ pub use shipped::PAPER_SCENARIOS;
 pub(crate) use error::parse_error;
 use error::{control_error, invalid, model_error};
 use file::ScenarioFile;
-use stack::project_state;
 pub use stack::Stack;
+use stack::project_state;
 
 /// Largest accepted integration step (s).
 pub const MAX_STEP_S: f64 = 0.1;
@@ -149,7 +149,9 @@ impl Scenario {
         let plant = actuator.drive(file.plant.build("plant")?, "plant")?;
         let model = match &file.model {
             None => plant.clone(),
-            Some(spec) => actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?,
+            Some(spec) => {
+                actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?
+            }
         };
         if model.n_modes() > plant.n_modes() {
             return Err(invalid(

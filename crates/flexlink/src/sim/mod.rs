@@ -184,7 +184,12 @@ impl Trajectory {
         if m == 0 {
             return Vec::new();
         }
-        self.measurements.iter().skip(i).step_by(m).copied().collect()
+        self.measurements
+            .iter()
+            .skip(i)
+            .step_by(m)
+            .copied()
+            .collect()
     }
 
     /// The first modal coordinate.

@@ -119,7 +119,11 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
             .map(|(&(name, unit, meaning), v)| Column {
                 name: name.into(),
                 // The commands are in the plant's input unit (N m, or V for a motor).
-                unit: if name.starts_with("u") { input_unit } else { unit },
+                unit: if name.starts_with("u") {
+                    input_unit
+                } else {
+                    unit
+                },
                 meaning: meaning.into(),
                 values: v.clone(),
             }),

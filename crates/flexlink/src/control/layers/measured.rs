@@ -108,6 +108,9 @@ impl<C: Controller> Controller for Observed<C> {
     }
 
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
-        Some((self.measured.measurement_names(), &self.y[..self.sensors.len()]))
+        Some((
+            self.measured.measurement_names(),
+            &self.y[..self.sensors.len()],
+        ))
     }
 }

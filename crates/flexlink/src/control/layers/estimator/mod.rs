@@ -67,8 +67,7 @@ impl EstimatorConfig {
                         ));
                     }
                 }
-                if let Some(reason) = unobservable_reason(&channels, model, self.sample_time_s)
-                {
+                if let Some(reason) = unobservable_reason(&channels, model, self.sample_time_s) {
                     return Err(scenario_config_error("sensors.channels", reason));
                 }
             }
@@ -79,7 +78,9 @@ impl EstimatorConfig {
                 if cutoff_hz >= nyquist {
                     return Err(config_error(
                         "cutoff_hz",
-                        format!("must be below the Nyquist frequency {nyquist} Hz, got {cutoff_hz}"),
+                        format!(
+                            "must be below the Nyquist frequency {nyquist} Hz, got {cutoff_hz}"
+                        ),
                     ));
                 }
                 let has = |k| self.sensors.position(k).is_some();
@@ -111,9 +112,9 @@ impl EstimatorConfig {
             EstimatorKind::Ekf { torque_noise_nm } => {
                 format!("EKF, torque process noise {torque_noise_nm} N m")
             }
-            EstimatorKind::Differentiator { cutoff_hz, damping } => format!(
-                "filtered differentiator, corner {cutoff_hz} Hz, damping {damping}"
-            ),
+            EstimatorKind::Differentiator { cutoff_hz, damping } => {
+                format!("filtered differentiator, corner {cutoff_hz} Hz, damping {damping}")
+            }
             EstimatorKind::FullState => "none (full state measured)".into(),
         }
     }
