@@ -122,7 +122,18 @@ class Controller:
     @staticmethod
     def from_scenario(scenario: Scenario) -> "Controller": ...
     def step(self, t: float, x: ArrayLike) -> float:
-        """The torque for the sample starting at t, from the state measured at t."""
+        """The input for the sample starting at t, from the plant's true state at t
+        (the scenario's sensors, if any, are simulated on it)."""
+    def step_measured(self, t: float, y: ArrayLike) -> float:
+        """The input (in input_unit) for the sample starting at t, from the rig's
+        measurement y read at t: one value per channel of measurement_names."""
+    @property
+    def measurement_names(self) -> list[str]:
+        """The channels of y, in order ("encoder", "strain", ...); the plant's state
+        names when the scenario has no [sensors]."""
+    @property
+    def input_unit(self) -> str:
+        """ "N m" (a torque) or "V" (a motor's voltage)."""
     @property
     def last_command(self) -> dict[str, Any]:
         """u_nom, u_ism, s, slack, constraint_active of the last step."""

@@ -3,8 +3,8 @@
 
 use std::sync::Mutex;
 
-use flexlink::control::{Command, Controller};
-use flexlink::scenario::Scenario;
+use flexlink::control::{Command, Controller, Measured};
+use flexlink::scenario::{Scenario, Stack as ControllerStack};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -14,24 +14,33 @@ use crate::errors::invalid;
 use crate::scenario::PyScenario;
 
 struct Stack {
-    controller: Box<dyn Controller + Send>,
+    /// Driven by the plant's true state (`step`): simulated sensors in front.
+    controller: ControllerStack,
+    /// Driven by the rig's measurement (`step_measured`).
+    measured: Measured<ControllerStack>,
+    /// Which of the two this instance has been stepped through, once it has.
+    driven_by: Option<&'static str>,
     last: Command,
     /// Why the last step failed: the stack's state is then undefined (half a step
     /// taken), so every step is refused until `reset()`.
     failed: Option<String>,
 }
 
-/// The controller stack of a scenario: AMPC [+ sliding mode] [+ EKF], as `run` uses it.
+/// The controller stack of a scenario: [estimator +] AMPC [+ sliding mode], as `run`
+/// uses it.
 #[pyclass(name = "Controller", module = "flexlink", frozen)]
 pub struct PyController {
     scenario: Scenario,
     n_states: usize,
+    n_measurements: usize,
     stack: Mutex<Stack>,
 }
 
 fn build(scenario: &Scenario) -> PyResult<Stack> {
     Ok(Stack {
         controller: scenario.controller().map_err(invalid)?,
+        measured: scenario.measured_controller().map_err(invalid)?,
+        driven_by: None,
         last: Command::default(),
         failed: None,
     })
@@ -43,36 +52,31 @@ impl PyController {
             .lock()
             .map_err(|_| PyRuntimeError::new_err("the controller failed in another thread"))
     }
-}
 
-#[pymethods]
-impl PyController {
-    /// The stack `scenario` describes, in its initial state.
-    #[staticmethod]
-    fn from_scenario(scenario: &PyScenario) -> PyResult<Self> {
-        let s = scenario.inner.clone();
-        Ok(PyController {
-            n_states: s.plant.n_states(),
-            stack: Mutex::new(build(&s)?),
-            scenario: s,
-        })
-    }
-
-    /// The torque (N m) to apply over the sample that starts at `t` (s), for the
-    /// plant's state `x` measured at `t` (with an EKF: the true state, which the
-    /// scenario's sensors measure). Call once per sample, `t = k step_s`. A step that
-    /// fails raises `flexlink.RunError`, and every later step raises it too until
-    /// `reset()` (a failed step leaves the stack's state undefined).
-    fn step(&self, t: f64, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let t = finite("t", t)?;
-        let x = vector("x", x, self.n_states, "the plant's state")?;
+    /// One step through `how` ("step" or "step_measured"), with the poisoning and the
+    /// one-door-per-instance rule both share.
+    fn step_with(
+        &self,
+        t: f64,
+        how: &'static str,
+        step: impl FnOnce(&mut Stack) -> Result<Command, flexlink::control::ControlError>,
+    ) -> PyResult<f64> {
         let mut stack = self.lock()?;
         if let Some(why) = &stack.failed {
             return Err(crate::errors::RunError::new_err(format!(
                 "the controller failed earlier ({why}) and refuses to step until reset()"
             )));
         }
-        match stack.controller.control(t, &x) {
+        match stack.driven_by {
+            Some(other) if other != how => {
+                return Err(PyRuntimeError::new_err(format!(
+                    "this Controller has been stepped with {other}(); {how}() would read a \
+                     second, separate stack: call reset() first, or use one door"
+                )));
+            }
+            _ => stack.driven_by = Some(how),
+        }
+        match step(&mut stack) {
             Ok(command) if command.torque().is_finite() => {
                 stack.last = command;
                 Ok(command.torque())
@@ -86,6 +90,65 @@ impl PyController {
                 Err(crate::errors::RunError::new_err(why))
             }
         }
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// The stack `scenario` describes, in its initial state.
+    #[staticmethod]
+    fn from_scenario(scenario: &PyScenario) -> PyResult<Self> {
+        let s = scenario.inner.clone();
+        let stack = build(&s)?;
+        Ok(PyController {
+            n_states: s.plant.n_states(),
+            n_measurements: stack.measured.measurement_len(),
+            stack: Mutex::new(stack),
+            scenario: s,
+        })
+    }
+
+    /// The input (N m, or V for a motor) to apply over the sample that starts at `t` (s), for the
+    /// plant's state `x` measured at `t` (with an EKF: the true state, which the
+    /// scenario's sensors measure). Call once per sample, `t = k step_s`. A step that
+    /// fails raises `flexlink.RunError`, and every later step raises it too until
+    /// `reset()` (a failed step leaves the stack's state undefined).
+    fn step(&self, t: f64, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let t = finite("t", t)?;
+        let x = vector("x", x, self.n_states, "the plant's state")?;
+        self.step_with(t, "step", |s| s.controller.control(t, &x))
+    }
+
+    /// The input (in `input_unit`: N m, or V for a motor) to apply over the sample that
+    /// starts at `t` (s), for the rig's measurement `y` read at `t`: one value per
+    /// channel of `measurement_names`, in that order (the plant's full state when the
+    /// scenario has no `[sensors]`). This is the door of a real rig: the estimator runs
+    /// here. Call once per sample. Errors as `step`.
+    fn step_measured(&self, t: f64, y: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let t = finite("t", t)?;
+        let what = if self.scenario.sensors().is_some() {
+            "the measurement: one value per channel of measurement_names"
+        } else {
+            "the measurement: the plant's full state, the scenario has no [sensors]"
+        };
+        let y = vector("y", y, self.n_measurements, what)?;
+        self.step_with(t, "step_measured", |s| s.measured.step_measured(t, &y))
+    }
+
+    /// The channels `step_measured` reads, in order (`"encoder"`, `"strain"`, ...);
+    /// without `[sensors]`, the plant's state names.
+    #[getter]
+    fn measurement_names(&self) -> Vec<String> {
+        match self.scenario.sensors() {
+            Some(s) => s.names().into_iter().map(String::from).collect(),
+            None => self.scenario.plant.state_names(),
+        }
+    }
+
+    /// The unit of the command: `"N m"` (a torque) or `"V"` (a motor's voltage).
+    #[getter]
+    fn input_unit(&self) -> &'static str {
+        self.scenario.input_unit()
     }
 
     /// The parts of the last command: `u_nom`, `u_ism`, `s`, `slack`,
