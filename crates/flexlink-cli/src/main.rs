@@ -14,7 +14,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    animate, bench as bench_cmd, check, compare, fmu, montecarlo, paper, run, simulate, sweep,
+    animate, bench as bench_cmd, check, compare, fmu, montecarlo, paper, run, sdk, simulate, sweep,
 };
 use terminal::{Failure, invalid};
 
@@ -41,6 +41,10 @@ enum Command {
     /// `flexlink-fmu` built beside this binary (`cargo build --release -p flexlink-fmi`);
     /// from a checkout it builds it first.
     Fmu(fmu::Args),
+    /// Write the C SDK: DIR/include/flexlink.h, DIR/lib/libflexlink.so and
+    /// DIR/lib/pkgconfig/flexlink.pc, for rig loops written in C or C++
+    /// (`cc rig.c $(pkg-config --cflags --libs flexlink)`).
+    Sdk(sdk::Args),
     /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
     Animate(animate::Args),
     /// Simulate a closed-loop scenario file.
@@ -94,6 +98,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
         Command::Paper(a) => paper::run(a),
         Command::Fmu(a) => fmu::run(a),
+        Command::Sdk(a) => sdk::run(a),
         Command::Animate(a) => animate::run(a),
         Command::Run(a) => run::run(a),
         Command::Sweep(a) => sweep::run(a),

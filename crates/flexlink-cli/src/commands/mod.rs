@@ -9,6 +9,7 @@ pub mod fmu;
 pub mod montecarlo;
 pub mod paper;
 pub mod run;
+pub mod sdk;
 pub mod simulate;
 pub mod sweep;
 

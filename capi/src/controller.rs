@@ -1,0 +1,244 @@
+//! `flexlink_controller_*`: the scenario's controller from the rig's measurement `y`.
+
+use std::ffi::{CString, c_char, c_int};
+
+use flexlink::control::{Command, Measured};
+use flexlink::scenario::{Scenario, Stack};
+
+use crate::status::*;
+
+/// A scenario's controller stack: estimator, nominal controller, sliding mode,
+/// saturation. Opaque to C.
+pub struct FlexlinkController {
+    scenario: Scenario,
+    measured: Measured<Stack>,
+    names: Vec<CString>,
+    unit: CString,
+    last: Command,
+    failed: bool,
+    last_error: CString,
+}
+
+impl FlexlinkController {
+    fn fail(&mut self, code: c_int, msg: String) -> c_int {
+        self.last_error = c_string(msg);
+        code
+    }
+}
+
+/// A controller from a scenario's TOML text (`len` bytes at `toml`, no NUL needed).
+/// Null on failure, with the reason written (cut, NUL-terminated) into `err`
+/// (`err_len` bytes; null or 0 to ignore).
+///
+/// # Safety
+/// `toml` points to `len` readable bytes; `err` is null or points to `err_len`
+/// writable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_new(
+    toml: *const c_char,
+    len: usize,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut FlexlinkController {
+    let built = guarded(Err("internal error (panic) while building".to_string()), || {
+        // SAFETY: forwarded from the caller.
+        let scenario = unsafe { scenario_from(toml, len) }?;
+        let measured = scenario.measured_controller().map_err(|e| e.to_string())?;
+        let names = match scenario.sensors() {
+            Some(s) => s.names().into_iter().map(c_string).collect(),
+            None => scenario.plant.state_names().into_iter().map(c_string).collect(),
+        };
+        Ok(FlexlinkController {
+            unit: c_string(scenario.input_unit()),
+            scenario,
+            measured,
+            names,
+            last: Command::default(),
+            failed: false,
+            last_error: CString::default(),
+        })
+    });
+    match built {
+        Ok(c) => Box::into_raw(Box::new(c)),
+        Err(msg) => {
+            // SAFETY: forwarded from the caller.
+            unsafe { write_error(err, err_len, &msg) };
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// The command for the measurement `y` (`ny` values: the scenario's channels in order,
+/// or the plant's full state without `[sensors]`) read at `t` seconds, written to `*u`
+/// in the plant's input unit (N m, or V for a motor). Call once per sample, `t = k
+/// step_s`. `FLEXLINK_OK`, or a status (reason in `flexlink_controller_last_error`);
+/// after `FLEXLINK_ERR_FAILED` every step is `FLEXLINK_ERR_POISONED` until reset.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`; `y` points to `ny` doubles; `u` to
+/// one writable double.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_step(
+    ctrl: *mut FlexlinkController,
+    t: f64,
+    y: *const f64,
+    ny: usize,
+    u: *mut f64,
+) -> c_int {
+    // SAFETY: null or ours, by the contract.
+    let Some(c) = (unsafe { ctrl.as_mut() }) else {
+        return FLEXLINK_ERR_NULL;
+    };
+    guarded(FLEXLINK_ERR_INTERNAL, || {
+        if u.is_null() {
+            return c.fail(FLEXLINK_ERR_NULL, "`u` is null".into());
+        }
+        if c.failed {
+            return c.fail(
+                FLEXLINK_ERR_POISONED,
+                "an earlier step failed: call flexlink_controller_reset".into(),
+            );
+        }
+        if !t.is_finite() {
+            return c.fail(FLEXLINK_ERR_INVALID, format!("`t` is not finite ({t})"));
+        }
+        let expected = c.measured.measurement_len();
+        // SAFETY: the caller gives ny doubles at y.
+        let y = match unsafe { doubles(y, ny, expected, "y") } {
+            Ok(y) => y,
+            Err((code, msg)) => return c.fail(code, msg),
+        };
+        match c.measured.step_measured(t, y) {
+            Ok(cmd) if cmd.torque().is_finite() => {
+                c.last = cmd;
+                // SAFETY: u is a writable double, checked non-null above.
+                unsafe { *u = cmd.torque() };
+                FLEXLINK_OK
+            }
+            outcome => {
+                c.failed = true;
+                let why = match outcome {
+                    Err(e) => format!("at t = {t} s: {e}"),
+                    Ok(cmd) => format!("at t = {t} s: the command is not finite ({})", cmd.torque()),
+                };
+                c.fail(FLEXLINK_ERR_FAILED, why)
+            }
+        }
+    })
+}
+
+/// The parts of the last command: nominal, sliding-mode correction, sliding variable
+/// (any pointer may be null to skip it).
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`; the others null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_last_command(
+    ctrl: *const FlexlinkController,
+    u_nom: *mut f64,
+    u_ism: *mut f64,
+    s: *mut f64,
+) -> c_int {
+    // SAFETY: null or ours, by the contract.
+    let Some(c) = (unsafe { ctrl.as_ref() }) else {
+        return FLEXLINK_ERR_NULL;
+    };
+    for (p, v) in [(u_nom, c.last.u_nom), (u_ism, c.last.u_ism), (s, c.last.s)] {
+        if !p.is_null() {
+            // SAFETY: writable by the contract.
+            unsafe { *p = v };
+        }
+    }
+    FLEXLINK_OK
+}
+
+/// How many values `y` has.
+///
+/// # Safety
+/// `ctrl` is null (0 is returned) or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_measurement_len(
+    ctrl: *const FlexlinkController,
+) -> usize {
+    // SAFETY: null or ours, by the contract.
+    unsafe { ctrl.as_ref() }.map_or(0, |c| c.measured.measurement_len())
+}
+
+/// The name of `y[i]` (`"encoder"`, `"strain"`, ..., or a state name), NUL-terminated,
+/// owned by `ctrl`; null when `i` is out of range.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_measurement_name(
+    ctrl: *const FlexlinkController,
+    i: usize,
+) -> *const c_char {
+    // SAFETY: null or ours, by the contract.
+    match unsafe { ctrl.as_ref() }.and_then(|c| c.names.get(i)) {
+        Some(n) => n.as_ptr(),
+        None => std::ptr::null(),
+    }
+}
+
+/// The command's unit, `"N m"` or `"V"`, owned by `ctrl`; null for a null `ctrl`.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_input_unit(
+    ctrl: *const FlexlinkController,
+) -> *const c_char {
+    // SAFETY: null or ours, by the contract.
+    unsafe { ctrl.as_ref() }.map_or(std::ptr::null(), |c| c.unit.as_ptr())
+}
+
+/// Why the last call on `ctrl` failed (empty if none), NUL-terminated, owned by `ctrl`
+/// and valid until its next call; null for a null `ctrl`.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_last_error(
+    ctrl: *const FlexlinkController,
+) -> *const c_char {
+    // SAFETY: null or ours, by the contract.
+    unsafe { ctrl.as_ref() }.map_or(std::ptr::null(), |c| c.last_error.as_ptr())
+}
+
+/// Back to the initial state (estimator, integrators, previous input), clearing a
+/// failure.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_reset(ctrl: *mut FlexlinkController) -> c_int {
+    // SAFETY: null or ours, by the contract.
+    let Some(c) = (unsafe { ctrl.as_mut() }) else {
+        return FLEXLINK_ERR_NULL;
+    };
+    guarded(FLEXLINK_ERR_INTERNAL, || {
+        match c.scenario.measured_controller() {
+            Ok(m) => {
+                c.measured = m;
+                c.last = Command::default();
+                c.failed = false;
+                c.last_error = CString::default();
+                FLEXLINK_OK
+            }
+            Err(e) => c.fail(FLEXLINK_ERR_INVALID, e.to_string()),
+        }
+    })
+}
+
+/// Free a controller (null is ignored).
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`, not used afterwards.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_free(ctrl: *mut FlexlinkController) {
+    if !ctrl.is_null() {
+        // SAFETY: ours, by the contract, and freed once.
+        guarded((), || drop(unsafe { Box::from_raw(ctrl) }));
+    }
+}
