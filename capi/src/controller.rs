@@ -44,9 +44,9 @@ pub unsafe extern "C" fn flexlink_controller_new(
         // SAFETY: forwarded from the caller.
         let scenario = unsafe { scenario_from(toml, len) }?;
         let measured = scenario.measured_controller().map_err(|e| e.to_string())?;
-        let names = match scenario.sensors() {
-            Some(s) => s.names().into_iter().map(c_string).collect(),
-            None => scenario.plant.state_names().into_iter().map(c_string).collect(),
+        let names = match scenario.measurement_names() {
+            n if !n.is_empty() => n.into_iter().map(c_string).collect(),
+            _ => scenario.plant.state_names().into_iter().map(c_string).collect(),
         };
         Ok(FlexlinkController {
             unit: c_string(scenario.input_unit()),

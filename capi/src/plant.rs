@@ -60,7 +60,11 @@ pub unsafe extern "C" fn flexlink_plant_new(
         .map_err(|e| e.to_string())?;
         Ok(FlexlinkPlant {
             stepper,
-            sensors: s.sensors().map(|cfg| SensorSet::new(cfg, &s.plant)),
+            // The rig's channels when declared; else the full state is what it measures.
+            sensors: s
+                .sensors()
+                .filter(|_| s.sensors_declared)
+                .map(|cfg| SensorSet::new(cfg, &s.plant)),
             disturbance: DisturbanceSignal::new(&s.disturbances, s.settings.step_s),
             step_s: s.settings.step_s,
             n_steps: s.settings.n_steps(),

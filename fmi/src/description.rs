@@ -6,20 +6,21 @@ use flexlink::scenario::Scenario;
 
 use crate::variables::{Causality, Unit, Variable, variables};
 
-/// Units used by the variables, as SI base-unit exponents (kg, m, s, rad).
-const UNITS: [(&str, [i32; 4]); 12] = [
-    ("rad", [0, 0, 0, 1]),
-    ("rad/s", [0, 0, -1, 1]),
-    ("1/s", [0, 0, -1, 0]),
-    ("m", [0, 1, 0, 0]),
-    ("s", [0, 0, 1, 0]),
-    ("kg", [1, 0, 0, 0]),
-    ("kg.m", [1, 1, 0, 0]),
-    ("kg.m2", [1, 2, 0, 0]),
-    ("N.m", [1, 2, -2, 0]),
-    ("N/m", [1, 0, -2, 0]),
-    ("N.m.s/rad", [1, 2, -1, -1]),
-    ("J", [1, 2, -2, 0]),
+/// Units used by the variables, as SI base-unit exponents (kg, m, s, rad, A).
+const UNITS: [(&str, [i32; 5]); 13] = [
+    ("rad", [0, 0, 0, 1, 0]),
+    ("rad/s", [0, 0, -1, 1, 0]),
+    ("1/s", [0, 0, -1, 0, 0]),
+    ("m", [0, 1, 0, 0, 0]),
+    ("s", [0, 0, 1, 0, 0]),
+    ("kg", [1, 0, 0, 0, 0]),
+    ("kg.m", [1, 1, 0, 0, 0]),
+    ("kg.m2", [1, 2, 0, 0, 0]),
+    ("N.m", [1, 2, -2, 0, 0]),
+    ("N/m", [1, 0, -2, 0, 0]),
+    ("N.m.s/rad", [1, 2, -1, -1, 0]),
+    ("J", [1, 2, -2, 0, 0]),
+    ("V", [1, 2, -3, 0, -1]),
 ];
 
 /// Text for an XML attribute.
@@ -97,14 +98,14 @@ pub fn model_description(unit: Unit, scenario: &Scenario) -> String {
             "the nonlinear flexible link (assumed modes, RK4): hub torque tau in, state out"
         }
         Unit::Controller => {
-            "adaptive MPC [+ sliding mode] [+ EKF], sampled every step_s: measured state in, torque u out"
+            "[estimator +] adaptive MPC [+ sliding mode], sampled every step_s: the rig's measurement in, the plant's input u out (depends directly on the inputs at the same communication point)"
         }
     };
     let mut body = String::new();
     body.push_str("  <UnitDefinitions>\n");
-    for (name, [kg, m, s, rad]) in UNITS {
+    for (name, [kg, m, s, rad, a]) in UNITS {
         let mut base = String::new();
-        for (k, e) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
+        for (k, e) in [("kg", kg), ("m", m), ("s", s), ("A", a), ("rad", rad)] {
             if e != 0 {
                 let _ = write!(base, " {k}=\"{e}\"");
             }
@@ -126,12 +127,27 @@ pub fn model_description(unit: Unit, scenario: &Scenario) -> String {
     let outputs: Vec<usize> = (0..vars.len())
         .filter(|&i| vars[i].causality == Causality::Output)
         .collect();
+    // The controller's outputs depend directly on its inputs at the same instant (the
+    // command for the measurement just set); the plant's only through its state.
+    let inputs: Vec<String> = (0..vars.len())
+        .filter(|&i| vars[i].causality == Causality::Input)
+        .map(|i| (i + 1).to_string())
+        .collect();
+    let unknown = |i: usize| match unit {
+        Unit::Controller => format!(
+            "      <Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{}\"/>",
+            i + 1,
+            inputs.join(" "),
+            vec!["dependent"; inputs.len()].join(" ")
+        ),
+        Unit::Plant => format!("      <Unknown index=\"{}\"/>", i + 1),
+    };
     for i in &outputs {
-        let _ = writeln!(body, "      <Unknown index=\"{}\"/>", i + 1);
+        let _ = writeln!(body, "{}", unknown(*i));
     }
     body.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     for i in &outputs {
-        let _ = writeln!(body, "      <Unknown index=\"{}\"/>", i + 1);
+        let _ = writeln!(body, "{}", unknown(*i));
     }
     body.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     let head = |guid: &str| {

@@ -1,9 +1,10 @@
 //! One FMU instance: its variables' values, its lifecycle, and the plant or controller
 //! it runs. Everything here is safe Rust; [`crate::api`] only converts C arguments.
 
-use flexlink::control::{Command, Controller};
+use flexlink::control::{Command, Measured};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
-use flexlink::scenario::{ControllerKind, Scenario, set_dotted};
+use flexlink::scenario::{ControllerKind, Scenario, Stack, set_dotted};
+use flexlink::sensors::{MAX_CHANNELS, SensorSet};
 use flexlink::sim::PlantStepper;
 
 use crate::ffi::Log;
@@ -31,13 +32,20 @@ struct PlantRun {
     /// The plant and its state: the stepper and guards of `flexlink run`.
     plant: PlantStepper,
     step_s: f64,
+    /// The rig's channels (`[sensors]`), read once per communication point.
+    sensors: Option<SensorSet>,
+    y: [f64; MAX_CHANNELS],
 }
 
 struct ControllerRun {
-    stack: Box<dyn Controller + Send>,
+    measured: Measured<Stack>,
     step_s: f64,
-    /// The measured state, filled from the inputs at each step.
-    x: Vec<f64>,
+    /// The measurement, filled from the inputs.
+    y: Vec<f64>,
+    /// The communication point whose command the outputs hold, once computed.
+    computed_at: Option<f64>,
+    /// Whether an input was set since the command was last computed.
+    inputs_set: bool,
 }
 
 enum Run {
@@ -112,15 +120,50 @@ impl Instance {
         Ok(v)
     }
 
-    /// `fmi2GetReal` / `fmi2GetInteger` (as f64) of one variable.
-    pub fn get(&self, vr: u32, integer: bool) -> Result<f64, Refusal> {
-        self.variable(vr, integer)?;
+    /// `fmi2GetReal` / `fmi2GetInteger` (as f64) of one variable. The controller's
+    /// outputs depend directly on its inputs: read after inputs were set at this
+    /// communication point, they are the command for those inputs (computed here, once).
+    pub fn get(&mut self, vr: u32, integer: bool) -> Result<f64, Refusal> {
+        let output = self.variable(vr, integer)?.causality == Causality::Output;
+        if output
+            && let Run::Controller(c) = &self.run
+            && c.inputs_set
+            && !c.computed_at.is_some_and(|at| same_point(at, self.time))
+        {
+            self.compute_command(self.time)?;
+        }
         Ok(self.values[vr as usize])
+    }
+
+    /// The controller's command for the inputs as set, at communication point `t`.
+    fn compute_command(&mut self, t: f64) -> Result<(), Refusal> {
+        let Instance {
+            vars, values, run, ..
+        } = self;
+        let Run::Controller(c) = run else {
+            return Ok(());
+        };
+        for (v, value) in vars.iter().zip(values.iter()) {
+            match (v.causality, &v.role) {
+                (Causality::Input, Role::State(i)) | (Causality::Input, Role::Measurement(i)) => {
+                    c.y[*i] = *value
+                }
+                _ => {}
+            }
+        }
+        let command = c
+            .measured
+            .step_measured(t, &c.y)
+            .map_err(|e| format!("controller at t = {t}: {e}"))?;
+        write_command(vars, values, &command);
+        c.computed_at = Some(t);
+        c.inputs_set = false;
+        Ok(())
     }
 
     /// `fmi2SetReal` / `fmi2SetInteger` of one variable.
     pub fn set(&mut self, vr: u32, integer: bool, value: f64) -> Result<(), Refusal> {
-        let v = self.variable(vr, integer)?;
+        let v = self.variable(vr, integer)?.clone();
         if !value.is_finite() {
             return Err(format!("`{}` must be finite, got {value:?}", v.name));
         }
@@ -138,6 +181,22 @@ impl Instance {
             }
             _ => {}
         }
+        if v.causality == Causality::Input
+            && let Run::Controller(c) = &mut self.run
+        {
+            // The command at this point is computed once (the controller's state moves
+            // on); changing an input it was computed from cannot be honoured.
+            if c.computed_at.is_some_and(|at| same_point(at, self.time))
+                && self.values[vr as usize] != value
+            {
+                return Err(format!(
+                    "`{}` changed after the command for t = {} s was computed from it: the \
+                     controller steps once per communication point",
+                    v.name, self.time
+                ));
+            }
+            c.inputs_set = true;
+        }
         self.values[vr as usize] = value;
         Ok(())
     }
@@ -149,13 +208,8 @@ impl Instance {
             Unit::Plant => Run::Plant(Box::new(self.build_plant()?)),
             Unit::Controller => Run::Controller(self.build_controller()?),
         };
-        if let Run::Plant(p) = &self.run {
-            write_plant_outputs(
-                &self.vars,
-                &mut self.values,
-                p.plant.plant(),
-                p.plant.state(),
-            );
+        if let Run::Plant(p) = &mut self.run {
+            write_plant_outputs(&self.vars, &mut self.values, p);
         }
         self.time = 0.0;
         Ok(())
@@ -185,9 +239,19 @@ impl Instance {
             ));
         }
         let link = FlexibleLink::new(c).map_err(|e| format!("plant parameters: {e}"))?;
+        let sensors = self
+            .scenario
+            .sensors()
+            .filter(|_| self.scenario.sensors_declared)
+            .map(|cfg| SensorSet::new(cfg, &link));
         let plant = PlantStepper::new(link, &x, self.scenario.settings.divergence_bound)
             .map_err(|e| format!("initial state: {e}"))?;
-        Ok(PlantRun { plant, step_s })
+        Ok(PlantRun {
+            plant,
+            step_s,
+            sensors,
+            y: [0.0; MAX_CHANNELS],
+        })
     }
 
     fn build_controller(&self) -> Result<ControllerRun, Refusal> {
@@ -217,13 +281,15 @@ impl Instance {
         }
         let scenario =
             Scenario::from_table(table).map_err(|e| format!("controller parameters: {e}"))?;
-        let stack = scenario
-            .controller()
+        let measured = scenario
+            .measured_controller()
             .map_err(|e| format!("controller parameters: {e}"))?;
         Ok(ControllerRun {
-            stack,
+            y: vec![0.0; measured.measurement_len()],
+            measured,
             step_s: scenario.settings.step_s,
-            x: vec![0.0; scenario.plant.n_states()],
+            computed_at: None,
+            inputs_set: false,
         })
     }
 
@@ -237,8 +303,7 @@ impl Instance {
         // The communication point is where the last step ended (the units keep no
         // history to jump back to, nor skip ahead without stepping), to rounding of the
         // sum of the steps.
-        let tolerance = 1e-9 * (1.0 + self.time.abs());
-        if (t - self.time).abs() > tolerance {
+        if !same_point(t, self.time) {
             return Err(format!(
                 "currentCommunicationPoint = {t:?} s, but the unit is at t = {:?} s",
                 self.time
@@ -255,6 +320,7 @@ impl Instance {
                     .zip(values.iter())
                     .find(|(v, _)| v.role == Role::Torque)
                     .map_or(0.0, |(_, x)| *x);
+                let p = p.as_mut();
                 // Substeps of at most step_s: one RK4 step when h = step_s, as `run`.
                 let n = ((h / p.step_s) * (1.0 - 1e-12)).ceil().max(1.0);
                 if n > 1e7 {
@@ -268,7 +334,7 @@ impl Instance {
                     let (from, to) = (t + i as f64 * dt, t + (i + 1) as f64 * dt);
                     p.plant.step(tau, dt, from, to).map_err(|e| e.to_string())?;
                 }
-                write_plant_outputs(vars, values, p.plant.plant(), p.plant.state());
+                write_plant_outputs(vars, values, p);
             }
             Run::Controller(c) => {
                 if (h - c.step_s).abs() > 1e-9 * c.step_s {
@@ -277,16 +343,11 @@ impl Instance {
                         c.step_s
                     ));
                 }
-                for (v, value) in vars.iter().zip(values.iter()) {
-                    if let (Causality::Input, Role::State(i)) = (v.causality, &v.role) {
-                        c.x[*i] = *value;
-                    }
+                // Commit the command for t: computed now from the inputs unless an
+                // output was read after they were set (then it already is).
+                if !c.computed_at.is_some_and(|at| same_point(at, t)) {
+                    self.compute_command(t)?;
                 }
-                let command = c
-                    .stack
-                    .control(t, &c.x)
-                    .map_err(|e| format!("controller at t = {t}: {e}"))?;
-                write_command(vars, values, &command);
             }
         }
         self.time = t + h;
@@ -299,14 +360,26 @@ impl Instance {
     }
 }
 
-/// The plant's outputs (state entries, tip deflection, energy) at `x`.
-fn write_plant_outputs(vars: &[Variable], values: &mut [f64], link: &FlexibleLink, x: &[f64]) {
+/// Whether two communication times are the same point: equal to the rounding of a sum
+/// of steps (`t_k + h` against the master's `(k + 1) h`).
+fn same_point(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+/// The plant's outputs (state entries, tip deflection, energy, the rig's channels) at
+/// its current state; the channels are read (noise drawn) once per call.
+fn write_plant_outputs(vars: &[Variable], values: &mut [f64], p: &mut PlantRun) {
+    let (link, x): (&FlexibleLink, &[f64]) = (p.plant.plant(), p.plant.state());
     let (tip, energy) = (link.tip_deflection(x), link.energy(x));
+    if let Some(s) = &mut p.sensors {
+        s.measure(x, &mut p.y);
+    }
     for (v, value) in vars.iter().zip(values.iter_mut()) {
         match v.role {
             Role::State(i) => *value = x[i],
             Role::TipDeflection => *value = tip,
             Role::Energy => *value = energy,
+            Role::Measurement(i) => *value = p.y[i],
             _ => {}
         }
     }

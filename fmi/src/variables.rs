@@ -11,7 +11,7 @@ use flexlink::sim::state_columns;
 pub enum Unit {
     /// The flexible link: torque in, state out.
     Plant,
-    /// The controller stack: measured state in, torque out.
+    /// The controller stack: the rig's measurement in, the plant's input out.
     Controller,
 }
 
@@ -63,10 +63,12 @@ pub enum Role {
     InitialState(usize),
     /// Plant: the internal integration step (s).
     StepSize,
-    /// Plant: the hub torque input.
+    /// Plant: its input (the hub torque, or a motor's voltage).
     Torque,
     /// Plant output / controller input: state entry `i` (the model's state order).
     State(usize),
+    /// Plant output / controller input: channel `i` of the scenario's `[sensors]`.
+    Measurement(usize),
     /// Plant output: the tip deflection.
     TipDeflection,
     /// Plant output: the mechanical energy.
@@ -148,6 +150,16 @@ fn state_unit(name: &str) -> Option<&'static str> {
     }
 }
 
+/// The unit of a measurement channel (a strain gauge's depends on its calibration).
+fn channel_unit(name: &str) -> Option<&'static str> {
+    match name {
+        "encoder" => Some("rad"),
+        "tip" => Some("m"),
+        "tachometer" => Some("rad/s"),
+        _ => None,
+    }
+}
+
 /// Suffix of mode `i` (0-based) as in the state names: `""`, `"2"`, `"3"`, ...
 fn mode_suffix(i: usize) -> String {
     if i == 0 {
@@ -166,14 +178,13 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
     match unit {
         Unit::Plant => {
             let c = plant.coefficients();
-            v.push(Variable::real(
-                "tau",
-                Input,
-                0.0,
-                Some("N.m"),
-                "hub torque, held over each step",
-                Role::Torque,
-            ));
+            // The plant's input: the hub torque, or a motor's voltage.
+            let (input, unit, what) = if scenario.input_unit() == "V" {
+                ("u_v", "V", "motor voltage, held over each step")
+            } else {
+                ("tau", "N.m", "hub torque, held over each step")
+            };
+            v.push(Variable::real(input, Input, 0.0, Some(unit), what, Role::Torque));
             for (name, i) in &states {
                 v.push(Variable::real(
                     name,
@@ -200,6 +211,17 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                 "mechanical energy",
                 Role::Energy,
             ));
+            // The rig's channels, as the controller unit's inputs of the same names.
+            for (i, name) in scenario.measurement_names().into_iter().enumerate() {
+                v.push(Variable::real(
+                    name,
+                    Output,
+                    0.0,
+                    channel_unit(name),
+                    format!("the `{name}` channel of [sensors], read at the communication point"),
+                    Role::Measurement(i),
+                ));
+            }
             // The coefficients' table: the link-wide ones, then each mode's, then the
             // payload's (the value-reference order of earlier releases).
             let first_per_mode = COEFFICIENTS.iter().position(|k| k.per_mode).unwrap_or(0);
@@ -252,28 +274,46 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
             ));
         }
         Unit::Controller => {
-            for (name, i) in &states {
+            let names = scenario.measurement_names();
+            if names.is_empty() {
+                for (name, i) in &states {
+                    v.push(Variable::real(
+                        name,
+                        Input,
+                        0.0,
+                        state_unit(name),
+                        format!("measured `{name}`"),
+                        Role::State(*i),
+                    ));
+                }
+            }
+            for (i, name) in names.into_iter().enumerate() {
                 v.push(Variable::real(
                     name,
                     Input,
                     0.0,
-                    state_unit(name),
-                    format!("measured `{name}`"),
-                    Role::State(*i),
+                    channel_unit(name),
+                    format!("channel {i} of the rig's measurement (`{name}` of [sensors])"),
+                    Role::Measurement(i),
                 ));
             }
+            let input_unit = if scenario.input_unit() == "V" {
+                "V"
+            } else {
+                "N.m"
+            };
             for (name, part, desc) in [
                 (
                     "u",
                     CommandPart::Torque,
-                    "torque to apply over the step, u_nom + u_ism",
+                    "input to apply from this communication point, u_nom + u_ism (N m, or V for a motor)",
                 ),
                 (
                     "u_nom",
                     CommandPart::Nominal,
-                    "nominal torque (the AMPC or the baseline)",
+                    "nominal input (the AMPC or the baseline)",
                 ),
-                ("u_ism", CommandPart::SlidingMode, "sliding-mode torque"),
+                ("u_ism", CommandPart::SlidingMode, "sliding-mode correction"),
                 ("s", CommandPart::Surface, "integral sliding variable"),
                 (
                     "slack",
@@ -284,7 +324,7 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                 let unit = if name == "s" || name == "slack" {
                     None
                 } else {
-                    Some("N.m")
+                    Some(input_unit)
                 };
                 v.push(Variable::real(
                     name,

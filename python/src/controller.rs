@@ -126,7 +126,7 @@ impl PyController {
     /// here. Call once per sample. Errors as `step`.
     fn step_measured(&self, t: f64, y: &Bound<'_, PyAny>) -> PyResult<f64> {
         let t = finite("t", t)?;
-        let what = if self.scenario.sensors().is_some() {
+        let what = if self.scenario.sensors_declared {
             "the measurement: one value per channel of measurement_names"
         } else {
             "the measurement: the plant's full state, the scenario has no [sensors]"
@@ -139,9 +139,9 @@ impl PyController {
     /// without `[sensors]`, the plant's state names.
     #[getter]
     fn measurement_names(&self) -> Vec<String> {
-        match self.scenario.sensors() {
-            Some(s) => s.names().into_iter().map(String::from).collect(),
-            None => self.scenario.plant.state_names(),
+        match self.scenario.measurement_names() {
+            names if !names.is_empty() => names.into_iter().map(String::from).collect(),
+            _ => self.scenario.plant.state_names(),
         }
     }
 

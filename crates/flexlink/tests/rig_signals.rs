@@ -188,11 +188,13 @@ fn bad_sensor_and_motor_settings_name_their_key() {
 fn the_measured_door_reproduces_the_simulation_bit_for_bit() {
     // What the run's controller received (the y_* columns), fed to the measured
     // controller a rig drives, gives the run's commands exactly: the simulation and a
-    // rig's loop are the same controller.
-    for extra in [
-        "",
-        "[actuator]\nkind = \"dc-motor\"\n",
-        "[controller]\ndelay_samples = 2\n",
+    // rig's loop are the same controller. With a command delay of d the run applies
+    // each command d samples later; the rig's door answers at once (the delay is the
+    // rig's).
+    for (extra, d) in [
+        ("", 0),
+        ("[actuator]\nkind = \"dc-motor\"\n", 0),
+        ("[controller]\ndelay_samples = 2\n", 2),
     ] {
         let s = load(&format!(
             "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n{ENCODER_STRAIN}{extra}"
@@ -200,14 +202,11 @@ fn the_measured_door_reproduces_the_simulation_bit_for_bit() {
         let traj = s.run(&mut |_| {}).unwrap();
         let mut c = s.measured_controller().unwrap();
         assert_eq!(c.measurement_names(), ["encoder", "strain"]);
-        for k in 0..traj.len() {
+        for k in 0..traj.len() - d {
             let y = &traj.measurements[2 * k..2 * k + 2];
             let cmd = c.step_measured(traj.t[k], y).unwrap();
-            assert_eq!(
-                cmd.torque().to_bits(),
-                traj.u[k].to_bits(),
-                "{extra} k = {k}"
-            );
+            let applied = traj.u[k + d];
+            assert_eq!(cmd.torque().to_bits(), applied.to_bits(), "{extra} k = {k}");
         }
         // A wrong-length y is refused, naming the lengths.
         let e = c.step_measured(1.0, &[0.0]).unwrap_err().to_string();

@@ -89,6 +89,10 @@ pub struct Scenario {
     /// Samples between the measurement a command is computed from and the sample it is
     /// applied from (`[controller] delay_samples`).
     pub delay_samples: usize,
+    /// Whether the scenario declares the rig's channels (`[sensors]`): the measurement a
+    /// rig hands the controller is then those channels; otherwise the full state (with a
+    /// bare `[estimator]`, its encoder + tip pair is simulated inside the controller).
+    pub sensors_declared: bool,
     /// The sliding-mode layer, if any.
     pub ism: Option<IsmConfig>,
     /// A state estimator between the rig's channels and the controller, with the
@@ -245,6 +249,7 @@ impl Scenario {
             motor,
             input_limit,
             delay_samples,
+            sensors_declared: sensors.is_some(),
             ism,
             estimator,
             disturbances,
@@ -317,10 +322,13 @@ impl Scenario {
         self.estimator.as_ref().map(|e| &e.sensors)
     }
 
-    /// The names of the measurement vector `y` the controller reads, in order; empty
-    /// when it reads the full state.
+    /// The names of the measurement vector `y` a rig hands the controller, in order:
+    /// the `[sensors]` channels; empty when it is the full state.
     pub fn measurement_names(&self) -> Vec<&'static str> {
-        self.sensors().map(|s| s.names()).unwrap_or_default()
+        match self.sensors() {
+            Some(s) if self.sensors_declared => s.names(),
+            _ => Vec::new(),
+        }
     }
 
     /// The unit of the plant's input: `"N m"` or `"V"`.

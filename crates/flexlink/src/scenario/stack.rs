@@ -15,7 +15,18 @@ impl Scenario {
     /// The controller stack this scenario describes, on the controller's model, driven
     /// by the true plant's state: the rig's channels (when the scenario has any) are
     /// simulated on the plant in front of the estimator.
+    /// With `[controller] delay_samples = d` its commands reach the plant `d` samples
+    /// late, unknown to the controller (its estimator predicts with its own commands):
+    /// what a rig answering late, or a fixed-step Jacobi co-simulation (d = 1), does.
     pub fn controller(&self) -> Result<Stack, ControlError> {
+        let stack = self.undelayed_controller()?;
+        if self.delay_samples > 0 {
+            return Ok(Box::new(Delayed::new(stack, self.delay_samples)));
+        }
+        Ok(stack)
+    }
+
+    fn undelayed_controller(&self) -> Result<Stack, ControlError> {
         let stack = self.state_stack()?;
         if let Some(cfg) = &self.estimator {
             let measured = self.measured_around(stack)?;
@@ -34,9 +45,19 @@ impl Scenario {
         }
     }
 
-    /// The controller a rig drives: the measurement `y` (the scenario's channels in
-    /// order, or the plant's full state without `[sensors]`) in, the command out.
+    /// The controller a rig drives: the measurement `y` (the scenario's `[sensors]`
+    /// channels in order, or the plant's full state without them) in, the command out.
+    /// Without `[sensors]`, a bare `[estimator]`'s encoder + tip pair is simulated on
+    /// that state inside, as in [`Scenario::controller`]. `delay_samples` is not in it:
+    /// the delay is the rig's (or the co-simulation master's), between the command and
+    /// the arm.
     pub fn measured_controller(&self) -> Result<Measured<Stack>, ControlError> {
+        if !self.sensors_declared {
+            let n = self.plant.n_modes();
+            let full = Estimator::full_state(n, n);
+            let stack = self.undelayed_controller()?;
+            return Ok(Measured::new(stack, full, Vec::new(), self.input_unit()));
+        }
         let stack = self.state_stack()?;
         self.measured_around(stack)
     }
@@ -54,8 +75,8 @@ impl Scenario {
         ))
     }
 
-    /// Nominal controller, sliding-mode layer, saturation and the command delay: the
-    /// controller of the model's state.
+    /// Nominal controller, sliding-mode layer and saturation: the controller of the
+    /// model's state.
     fn state_stack(&self) -> Result<Stack, ControlError> {
         let nominal = nominal_controller(&self.controller_choice, &self.model, &self.ampc)?;
         let mut stack: Stack = match &self.ism {
@@ -68,9 +89,6 @@ impl Scenario {
         };
         if let Some(limit) = self.input_limit {
             stack = Box::new(Saturated::new(stack, limit));
-        }
-        if self.delay_samples > 0 {
-            stack = Box::new(Delayed::new(stack, self.delay_samples));
         }
         Ok(stack)
     }

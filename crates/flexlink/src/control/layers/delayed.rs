@@ -1,6 +1,7 @@
 //! `[controller] delay_samples = d`: the command computed from the measurement at `t_k`
 //! is applied from `t_{k+d}` (what a fixed-step Jacobi co-simulation master, or a rig
-//! that answers one sample late, does). Until then the zero command is applied.
+//! that answers one sample late, does). Until then the zero command is applied. The
+//! layer wraps the whole stack: the controller does not know its commands are late.
 
 use crate::control::{Command, ControlError, Controller};
 
@@ -37,5 +38,9 @@ impl<C: Controller> Controller for Delayed<C> {
 
     fn estimate(&self) -> Option<&[f64]> {
         self.inner.estimate()
+    }
+
+    fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
+        self.inner.measurement()
     }
 }
