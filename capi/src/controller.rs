@@ -40,24 +40,32 @@ pub unsafe extern "C" fn flexlink_controller_new(
     err: *mut c_char,
     err_len: usize,
 ) -> *mut FlexlinkController {
-    let built = guarded(Err("internal error (panic) while building".to_string()), || {
-        // SAFETY: forwarded from the caller.
-        let scenario = unsafe { scenario_from(toml, len) }?;
-        let measured = scenario.measured_controller().map_err(|e| e.to_string())?;
-        let names = match scenario.measurement_names() {
-            n if !n.is_empty() => n.into_iter().map(c_string).collect(),
-            _ => scenario.plant.state_names().into_iter().map(c_string).collect(),
-        };
-        Ok(FlexlinkController {
-            unit: c_string(scenario.input_unit()),
-            scenario,
-            measured,
-            names,
-            last: Command::default(),
-            failed: false,
-            last_error: CString::default(),
-        })
-    });
+    let built = guarded(
+        Err("internal error (panic) while building".to_string()),
+        || {
+            // SAFETY: forwarded from the caller.
+            let scenario = unsafe { scenario_from(toml, len) }?;
+            let measured = scenario.measured_controller().map_err(|e| e.to_string())?;
+            let names = match scenario.measurement_names() {
+                n if !n.is_empty() => n.into_iter().map(c_string).collect(),
+                _ => scenario
+                    .plant
+                    .state_names()
+                    .into_iter()
+                    .map(c_string)
+                    .collect(),
+            };
+            Ok(FlexlinkController {
+                unit: c_string(scenario.input_unit()),
+                scenario,
+                measured,
+                names,
+                last: Command::default(),
+                failed: false,
+                last_error: CString::default(),
+            })
+        },
+    );
     match built {
         Ok(c) => Box::into_raw(Box::new(c)),
         Err(msg) => {
@@ -119,7 +127,9 @@ pub unsafe extern "C" fn flexlink_controller_step(
                 c.failed = true;
                 let why = match outcome {
                     Err(e) => format!("at t = {t} s: {e}"),
-                    Ok(cmd) => format!("at t = {t} s: the command is not finite ({})", cmd.torque()),
+                    Ok(cmd) => {
+                        format!("at t = {t} s: the command is not finite ({})", cmd.torque())
+                    }
                 };
                 c.fail(FLEXLINK_ERR_FAILED, why)
             }

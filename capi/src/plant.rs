@@ -49,32 +49,35 @@ pub unsafe extern "C" fn flexlink_plant_new(
     err: *mut c_char,
     err_len: usize,
 ) -> *mut FlexlinkPlant {
-    let built = guarded(Err("internal error (panic) while building".to_string()), || {
-        // SAFETY: forwarded from the caller.
-        let s: Scenario = unsafe { scenario_from(toml, len) }?;
-        let stepper = PlantStepper::new(
-            s.plant.clone(),
-            &s.initial_state,
-            s.settings.divergence_bound,
-        )
-        .map_err(|e| e.to_string())?;
-        Ok(FlexlinkPlant {
-            stepper,
-            // The rig's channels when declared; else the full state is what it measures.
-            sensors: s
-                .sensors()
-                .filter(|_| s.sensors_declared)
-                .map(|cfg| SensorSet::new(cfg, &s.plant)),
-            disturbance: DisturbanceSignal::new(&s.disturbances, s.settings.step_s),
-            step_s: s.settings.step_s,
-            n_steps: s.settings.n_steps(),
-            torque_per_input: s.plant.coefficients().actuator.torque_per_input,
-            k: 0,
-            y: [0.0; MAX_CHANNELS],
-            failed: false,
-            last_error: CString::default(),
-        })
-    });
+    let built = guarded(
+        Err("internal error (panic) while building".to_string()),
+        || {
+            // SAFETY: forwarded from the caller.
+            let s: Scenario = unsafe { scenario_from(toml, len) }?;
+            let stepper = PlantStepper::new(
+                s.plant.clone(),
+                &s.initial_state,
+                s.settings.divergence_bound,
+            )
+            .map_err(|e| e.to_string())?;
+            Ok(FlexlinkPlant {
+                stepper,
+                // The rig's channels when declared; else the full state is what it measures.
+                sensors: s
+                    .sensors()
+                    .filter(|_| s.sensors_declared)
+                    .map(|cfg| SensorSet::new(cfg, &s.plant)),
+                disturbance: DisturbanceSignal::new(&s.disturbances, s.settings.step_s),
+                step_s: s.settings.step_s,
+                n_steps: s.settings.n_steps(),
+                torque_per_input: s.plant.coefficients().actuator.torque_per_input,
+                k: 0,
+                y: [0.0; MAX_CHANNELS],
+                failed: false,
+                last_error: CString::default(),
+            })
+        },
+    );
     match built {
         Ok(p) => Box::into_raw(Box::new(p)),
         Err(msg) => {
@@ -146,10 +149,7 @@ pub unsafe extern "C" fn flexlink_plant_step(plant: *mut FlexlinkPlant, u: f64) 
         let (k, dt) = (p.k, p.step_s);
         let d = p.disturbance.sample(k);
         let held = u + d / p.torque_per_input;
-        match p
-            .stepper
-            .step(held, dt, k as f64 * dt, (k + 1) as f64 * dt)
-        {
+        match p.stepper.step(held, dt, k as f64 * dt, (k + 1) as f64 * dt) {
             Ok(()) => {
                 p.k += 1;
                 FLEXLINK_OK
@@ -182,7 +182,10 @@ pub unsafe extern "C" fn flexlink_plant_state(
     }
     if nx != state.len() {
         let n = state.len();
-        return p.fail(FLEXLINK_ERR_LENGTH, format!("`x` has {nx} values, expected {n}"));
+        return p.fail(
+            FLEXLINK_ERR_LENGTH,
+            format!("`x` has {nx} values, expected {n}"),
+        );
     }
     // SAFETY: nx writable doubles at x, by the contract.
     unsafe { std::slice::from_raw_parts_mut(x, nx) }.copy_from_slice(state);

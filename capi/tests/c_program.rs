@@ -60,7 +60,10 @@ fn a_c_rig_loop_equals_flexlink_run() {
     let tmp = tempfile::tempdir().unwrap();
     let exe = compile(tmp.path());
     let repo = crate_dir().join("..");
-    for scenario in ["scenarios/quanser_rfl.toml", "scenarios/robust_disturbed.toml"] {
+    for scenario in [
+        "scenarios/quanser_rfl.toml",
+        "scenarios/robust_disturbed.toml",
+    ] {
         let path = repo.join(scenario);
         let out = Command::new(&exe).arg(&path).output().unwrap();
         assert!(
@@ -69,7 +72,10 @@ fn a_c_rig_loop_equals_flexlink_run() {
             String::from_utf8_lossy(&out.stderr)
         );
         let text = String::from_utf8(out.stdout).unwrap();
-        let run = Scenario::from_path(&path).unwrap().run(&mut |_| {}).unwrap();
+        let run = Scenario::from_path(&path)
+            .unwrap()
+            .run(&mut |_| {})
+            .unwrap();
         let u: Vec<f64> = text
             .lines()
             .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
@@ -77,7 +83,11 @@ fn a_c_rig_loop_equals_flexlink_run() {
         assert_eq!(u.len(), run.len(), "{scenario}");
         for (k, (c, r)) in u.iter().zip(&run.u).enumerate() {
             // %.17g round-trips a double: equality is the same bits.
-            assert_eq!(c.to_bits(), r.to_bits(), "{scenario} sample {k}: {c} vs {r}");
+            assert_eq!(
+                c.to_bits(),
+                r.to_bits(),
+                "{scenario} sample {k}: {c} vs {r}"
+            );
         }
     }
 }

@@ -184,7 +184,14 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
             } else {
                 ("tau", "N.m", "hub torque, held over each step")
             };
-            v.push(Variable::real(input, Input, 0.0, Some(unit), what, Role::Torque));
+            v.push(Variable::real(
+                input,
+                Input,
+                0.0,
+                Some(unit),
+                what,
+                Role::Torque,
+            ));
             for (name, i) in &states {
                 v.push(Variable::real(
                     name,

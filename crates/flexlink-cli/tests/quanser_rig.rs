@@ -12,14 +12,28 @@ fn the_quanser_scenario_settles_within_ten_volts() {
         "{}/../../scenarios/quanser_rfl.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    let o = flexlink(&["run", &scenario, "--out", out.to_str().unwrap(), "--no-plots"]);
+    let o = flexlink(&[
+        "run",
+        &scenario,
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains(" V (total variation"), "the input is reported in volts: {text}");
+    assert!(
+        text.contains(" V (total variation"),
+        "the input is reported in volts: {text}"
+    );
 
     let mut r = csv::Reader::from_path(out.join("trajectory.csv")).unwrap();
     let header = r.headers().unwrap().clone();
-    let col = |n: &str| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("{n}"));
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
     let (u, enc, theta) = (col("u_v"), col("y_encoder"), col("theta"));
     col("y_strain");
     col("hub_torque_nm");
@@ -38,5 +52,8 @@ fn the_quanser_scenario_settles_within_ten_volts() {
     assert!((last_theta - target).abs() < 0.05 * target, "{last_theta}");
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
-    assert!(metrics["settling_time_s"].as_f64().unwrap() < 3.0, "{metrics}");
+    assert!(
+        metrics["settling_time_s"].as_f64().unwrap() < 3.0,
+        "{metrics}"
+    );
 }

@@ -139,3 +139,177 @@ fn a_scenario_takes_the_preset_and_overrides_its_keys() {
     // Unit-tip shapes: q_i is mode i's tip deflection.
     assert!(c.modes.iter().all(|m| (m.tip_shape - 1.0).abs() < 1e-12));
 }
+
+/// The flexible frequencies of the undamped link at rest, free hub, ascending (rad/s).
+fn free_frequencies(link: &FlexibleLink) -> Vec<f64> {
+    let link = link.undamped();
+    let n = link.n_states();
+    let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n]);
+    link.jacobian(&vec![0.0; n], 0.0, &mut a, &mut b).unwrap();
+    let mut w: Vec<f64> = DMatrix::from_row_slice(n, n, &a)
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.im)
+        .filter(|w| *w > 1e-6)
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+#[test]
+fn with_the_full_rotary_inertia_the_frequencies_interlace_for_any_rho_i() {
+    // Rayleigh–Ritz on nested bases (1..5 clamped-free shapes) with the consistent mass
+    // matrix: adding a shape never raises the k-th frequency (Cauchy interlacing), so
+    // each is an upper bound of the exact one. That needs every rho I term, the
+    // off-diagonal rho I ∫ phi_i' phi_j' included; a rotary inertia 1e3 and 1e5 times
+    // the steel strip's makes the terms matter.
+    for scale in [1.0, 1e3, 1e5] {
+        let rho_i = BeamParameters::quanser_rfl().rho_i * scale;
+        let mut previous: Vec<f64> = Vec::new();
+        for modes in 1..=5 {
+            let link = link(modes, rho_i);
+            if modes > 1 {
+                assert!(link.coefficients().rotary_cross[1][0] != 0.0);
+            }
+            let w = free_frequencies(&link);
+            assert_eq!(w.len(), modes);
+            for (k, (now, before)) in w.iter().zip(&previous).enumerate() {
+                assert!(
+                    *now <= before * (1.0 + 1e-9),
+                    "rho I x {scale}: mode {} rose from {before} to {now} with {modes} shapes",
+                    k + 1
+                );
+            }
+            previous = w;
+        }
+    }
+}
+
+/// The first flexible frequency (rad/s) of the hub + Rayleigh beam (rotary inertia
+/// included) by `n` Hermite-cubic finite elements: an independent oracle, itself an
+/// upper bound that converges as h^4. Kinetic energy 1/2 I_H th'^2 + 1/2 ∫ rhoA (r th' +
+/// w')^2 + 1/2 ∫ rhoI (th' + w'_r')^2, potential 1/2 ∫ EI w''^2, w clamped in the rotating
+/// frame at the hub.
+fn fe_frequencies(b: &BeamParameters, n: usize) -> Vec<f64> {
+    let h = b.length_m / n as f64;
+    let dofs = 1 + 2 * n; // theta, then (w, w') at nodes 1..=n
+    let mut m = DMatrix::<f64>::zeros(dofs, dofs);
+    let mut k = DMatrix::<f64>::zeros(dofs, dofs);
+    m[(0, 0)] = b.hub_inertia + b.rho_a * b.length_m.powi(3) / 3.0 + b.rho_i * b.length_m;
+    let ke = [
+        [12.0, 6.0 * h, -12.0, 6.0 * h],
+        [6.0 * h, 4.0 * h * h, -6.0 * h, 2.0 * h * h],
+        [-12.0, -6.0 * h, 12.0, -6.0 * h],
+        [6.0 * h, 2.0 * h * h, -6.0 * h, 4.0 * h * h],
+    ];
+    let mt = [
+        [156.0, 22.0 * h, 54.0, -13.0 * h],
+        [22.0 * h, 4.0 * h * h, 13.0 * h, -3.0 * h * h],
+        [54.0, 13.0 * h, 156.0, -22.0 * h],
+        [-13.0 * h, -3.0 * h * h, -22.0 * h, 4.0 * h * h],
+    ];
+    let mr = [
+        [36.0, 3.0 * h, -36.0, 3.0 * h],
+        [3.0 * h, 4.0 * h * h, -3.0 * h, -h * h],
+        [-36.0, -3.0 * h, 36.0, -3.0 * h],
+        [3.0 * h, -h * h, -3.0 * h, 4.0 * h * h],
+    ];
+    // Hermite shapes on xi in [0, 1] and their r-derivatives.
+    let shapes = |xi: f64| {
+        [
+            1.0 - 3.0 * xi * xi + 2.0 * xi.powi(3),
+            h * (xi - 2.0 * xi * xi + xi.powi(3)),
+            3.0 * xi * xi - 2.0 * xi.powi(3),
+            h * (-xi * xi + xi.powi(3)),
+        ]
+    };
+    let slopes = |xi: f64| {
+        [
+            (-6.0 * xi + 6.0 * xi * xi) / h,
+            1.0 - 4.0 * xi + 3.0 * xi * xi,
+            (6.0 * xi - 6.0 * xi * xi) / h,
+            -2.0 * xi + 3.0 * xi * xi,
+        ]
+    };
+    // 3-point Gauss–Legendre on [0, 1]: exact for the quartic r N(r).
+    let g = (0.6f64).sqrt() / 2.0;
+    let gauss = [
+        (0.5 - g, 5.0 / 18.0),
+        (0.5, 8.0 / 18.0),
+        (0.5 + g, 5.0 / 18.0),
+    ];
+    for e in 0..n {
+        // Global index of the element's local dof a (node e: a = 0, 1; node e + 1: 2, 3).
+        let index = |a: usize| {
+            let node = e + a / 2;
+            (node > 0).then(|| 1 + 2 * (node - 1) + a % 2)
+        };
+        for a in 0..4 {
+            let Some(i) = index(a) else { continue };
+            for c in 0..4 {
+                let Some(j) = index(c) else { continue };
+                k[(i, j)] += b.ei / h.powi(3) * ke[a][c];
+                m[(i, j)] += b.rho_a * h / 420.0 * mt[a][c] + b.rho_i / (30.0 * h) * mr[a][c];
+            }
+            let coupling: f64 = gauss
+                .iter()
+                .map(|&(xi, wt)| {
+                    let r = (e as f64 + xi) * h;
+                    wt * h * (b.rho_a * r * shapes(xi)[a] + b.rho_i * slopes(xi)[a])
+                })
+                .sum();
+            m[(0, i)] += coupling;
+            m[(i, 0)] += coupling;
+        }
+    }
+    let l = m.cholesky().expect("positive definite mass").l();
+    let l_inv = l.clone().try_inverse().unwrap();
+    let a = &l_inv * k * l_inv.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let mut w: Vec<f64> = a
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|l| l.max(0.0).sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w.remove(0); // the rigid-body mode
+    w
+}
+
+#[test]
+fn the_assumed_modes_bound_the_rayleigh_beam_from_above_for_any_rho_i() {
+    // The oracle first: without rotary inertia it is the exact hub-beam frequency.
+    let b0 = BeamParameters {
+        rho_i: 0.0,
+        ..BeamParameters::quanser_rfl()
+    };
+    let beta = first_hub_beam_beta(&b0);
+    let exact = beta * beta * (b0.ei / b0.rho_a).sqrt();
+    let fe = fe_frequencies(&b0, 100)[0];
+    // 100 elements: an error of order (h / L)^4 = 1e-8 times a modest constant.
+    assert!(
+        fe >= exact && fe - exact < 1e-6 * exact,
+        "FE {fe} vs exact {exact}"
+    );
+    for scale in [1.0, 1e3, 1e4, 1e5] {
+        let b = BeamParameters {
+            rho_i: BeamParameters::quanser_rfl().rho_i * scale,
+            ..BeamParameters::quanser_rfl()
+        };
+        let (coarse, fine) = (fe_frequencies(&b, 50), fe_frequencies(&b, 100));
+        for modes in 1..=5 {
+            let w = free_frequencies(&link(modes, b.rho_i));
+            // Every Ritz frequency bounds the same-numbered exact one from above. The
+            // FE's own error at 100 elements is below its change from 50 (h^4: 1/15).
+            for (i, w) in w.iter().enumerate() {
+                let truth_floor = fine[i] - (coarse[i] - fine[i]).abs();
+                assert!(
+                    *w >= truth_floor * (1.0 - 1e-10),
+                    "rho I x {scale}, {modes} modes: mode {} at {w} below the Rayleigh beam's {}",
+                    i + 1,
+                    fine[i]
+                );
+            }
+        }
+    }
+}

@@ -251,6 +251,26 @@ impl BeamParameters {
             ));
         }
         let len = self.length_m;
+        let scale_of = |shape: &ModeShape| match self.normalization {
+            ModeNormalization::Appendix => APPENDIX_MODE_SCALE,
+            ModeNormalization::Classical => 1.0,
+            ModeNormalization::UnitTip => 1.0 / shape.value(len),
+        };
+        let shapes: Vec<ModeShape> = (0..self.modes)
+            .map(|i| ModeShape::new(clamped_free_root(i), len))
+            .collect();
+        let mut rotary_cross = [[0.0; MAX_MODES]; MAX_MODES];
+        for i in 0..self.modes {
+            for j in 0..i {
+                let (a, b) = (&shapes[i], &shapes[j]);
+                let v = self.rho_i
+                    * scale_of(a)
+                    * scale_of(b)
+                    * integrate(len, |r| a.slope(r) * b.slope(r));
+                rotary_cross[i][j] = v;
+                rotary_cross[j][i] = v;
+            }
+        }
         let modes = (0..self.modes)
             .map(|i| {
                 let shape = ModeShape::new(clamped_free_root(i), len);
@@ -286,6 +306,7 @@ impl BeamParameters {
                 lever_m: len,
             },
             actuator: super::ActuatorModel::TORQUE,
+            rotary_cross,
         })
     }
 }

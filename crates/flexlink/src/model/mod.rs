@@ -168,6 +168,11 @@ pub struct LinkCoefficients {
     pub payload: TipPayload,
     /// What the input is: a torque (default) or a motor's voltage.
     pub actuator: ActuatorModel,
+    /// Off-diagonal entries of the modal mass matrix from the beam's rotary inertia,
+    /// `rho I ∫ phi_i' phi_j' dr` for `i != j` (kg; 0 on the diagonal, whose term is in
+    /// each mode's `modal_mass`). Zero for the paper preset. Kept so that the
+    /// frequencies at rest are the Rayleigh–Ritz ones, upper bounds for any `rho I`.
+    pub rotary_cross: [[f64; MAX_MODES]; MAX_MODES],
 }
 
 /// Hub rate over which the Coulomb friction turns from `-tau_c` to `+tau_c` (rad/s): the
@@ -209,6 +214,7 @@ impl LinkCoefficients {
                 ..TipPayload::default()
             },
             actuator: ActuatorModel::TORQUE,
+            rotary_cross: [[0.0; MAX_MODES]; MAX_MODES],
         }
     }
 }
@@ -288,6 +294,19 @@ impl FlexibleLink {
         require_non_negative("viscous_friction", coeffs.viscous_friction)?;
         require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
         coeffs.actuator.validate()?;
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (coeffs.rotary_cross[i][j], coeffs.rotary_cross[j][i]);
+                if !(a.is_finite() && a == b) {
+                    return Err(invalid(
+                        "rotary_cross",
+                        format!(
+                            "must be finite and symmetric, got [{i}][{j}] = {a}, [{j}][{i}] = {b}"
+                        ),
+                    ));
+                }
+            }
+        }
         let payload = coeffs.payload;
         require_non_negative("tip_mass_kg", payload.mass_kg)?;
         require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
@@ -334,7 +353,14 @@ impl FlexibleLink {
             for j in 0..n {
                 let diagonal = if i == j { modes[i].modal_mass } else { 0.0 };
                 transverse[i][j] = diagonal + mt * modes[i].tip_shape * modes[j].tip_shape;
-                modal_mass[i][j] = transverse[i][j] + jt * modes[i].tip_slope * modes[j].tip_slope;
+                // The rotary inertia moves with the slope, not the deflection: Mq, not G.
+                let rotary = if i == j {
+                    0.0
+                } else {
+                    coeffs.rotary_cross[i][j]
+                };
+                modal_mass[i][j] =
+                    transverse[i][j] + jt * modes[i].tip_slope * modes[j].tip_slope + rotary;
             }
         }
         // A payload so heavy that the matrices are singular to rounding is the payload's
