@@ -67,12 +67,9 @@ impl Scenario {
             Some(cfg) => Estimator::new(cfg, &self.model, self.plant.n_modes())?,
             None => Estimator::full_state(self.plant.n_modes(), self.model.n_modes()),
         };
-        Ok(Measured::new(
-            stack,
-            estimator,
-            self.measurement_names(),
-            self.input_unit(),
-        ))
+        // The estimator's channels: the declared [sensors], or a bare [estimator]'s pair.
+        let names = self.sensors().map(|s| s.names()).unwrap_or_default();
+        Ok(Measured::new(stack, estimator, names, self.input_unit()))
     }
 
     /// Nominal controller, sliding-mode layer and saturation: the controller of the
