@@ -92,6 +92,12 @@ pub struct BenchReport {
     pub closed_loop_10s_np2000_s: f64,
     /// The same closed loop with the super-twisting layer and the sine disturbance (s).
     pub closed_loop_10s_np2000_stismc_s: f64,
+    /// The step a rig drives, from measurements (EKF on encoder + strain, then the AMPC
+    /// at Np = 2000), against the step from the state, keys "1" and "5" (modes).
+    pub controller_step_measured_us: BTreeMap<String, crate::bench_measured::MeasuredStep>,
+    /// The C ABI's step minus the Rust step on the same controller and inputs (µs per
+    /// call, difference of medians in the same run; 1 mode).
+    pub c_api_step_overhead_us: f64,
     /// Median wall time of `flexlink compare`'s default matrix (5 controllers × 6
     /// conditions, 10 s each, in parallel on every core; tuning and runs, no files) (s).
     pub compare_default_matrix_s: f64,
@@ -501,6 +507,17 @@ pub fn run(quick: bool) -> BenchReport {
         ampc_step_us,
         closed_loop_10s_np2000_s: time_closed_loop(&plain, repeats),
         closed_loop_10s_np2000_stismc_s: time_closed_loop(&robust, repeats),
+        controller_step_measured_us: [1, 5]
+            .into_iter()
+            .map(|m| {
+                let steps = if quick { 300 } else { 1000 };
+                (m.to_string(), crate::bench_measured::measured_step(m, steps, median))
+            })
+            .collect(),
+        c_api_step_overhead_us: crate::bench_measured::c_api_overhead(
+            if quick { 300 } else { 1000 },
+            median,
+        ),
         compare_default_matrix_s: time_compare(if quick { 1 } else { 3 }),
     }
 }
@@ -609,6 +626,20 @@ impl BenchReport {
             self.closed_loop_10s_np2000_s,
             self.closed_loop_10s_np2000_stismc_s,
             100.0 * (self.closed_loop_10s_np2000_stismc_s / self.closed_loop_10s_np2000_s - 1.0)
+        ));
+        s.push_str(
+            "the rig's door (beam model, Np = 2000): state-driven step | from encoder + strain \
+             through the EKF, median µs\n",
+        );
+        for (modes, m) in &self.controller_step_measured_us {
+            s.push_str(&format!(
+                "{modes:>7} {:>8.2} | {:>8.2}   ratio {:.2}\n",
+                m.state_us, m.measured_us, m.ratio
+            ));
+        }
+        s.push_str(&format!(
+            "C ABI call overhead against the Rust call (same controller, same run): {:.3} µs\n",
+            self.c_api_step_overhead_us
         ));
         s.push_str(&format!(
             "compare, default matrix (5 controllers × 6 conditions, {} threads): {:.3} s\n",

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 mod bench;
+mod bench_measured;
 mod commands;
 mod terminal;
 

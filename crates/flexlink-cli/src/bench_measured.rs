@@ -1,0 +1,118 @@
+//! `flexlink bench`'s figures of the rig's door: the step from measurements (estimator
+//! + AMPC) against the step from the state, and the C ABI's call against the Rust call,
+//! each pair measured in the same run on the same inputs.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use flexlink::scenario::Scenario;
+use serde::Serialize;
+
+/// Medians (µs) of one mode count's steps.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MeasuredStep {
+    /// AMPC (Np = 2000) on the true state, no estimator.
+    pub state_us: f64,
+    /// EKF on a 4096-count encoder + strain gauge, then the AMPC: `step_measured`.
+    pub measured_us: f64,
+    /// `measured_us / state_us`.
+    pub ratio: f64,
+}
+
+fn scenario(modes: usize, sensors: bool) -> Scenario {
+    let channels = if sensors {
+        "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
+         [estimator]\nkind = \"ekf\"\n"
+    } else {
+        ""
+    };
+    Scenario::from_toml_str(&format!(
+        "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
+         [plant.beam]\nmodes = {modes}\n{channels}"
+    ))
+    .expect("bench scenario")
+}
+
+/// Per-call times (µs) of `step` over the inputs `ys`.
+fn times(ys: &[Vec<f64>], dt: f64, mut step: impl FnMut(f64, &[f64])) -> Vec<f64> {
+    ys.iter()
+        .enumerate()
+        .map(|(k, y)| {
+            let t0 = Instant::now();
+            step(k as f64 * dt, black_box(y));
+            t0.elapsed().as_secs_f64() * 1e6
+        })
+        .collect()
+}
+
+/// The measured door against the state door, `modes` modes, over `steps` samples of
+/// the closed loop's own measurements and states.
+pub fn measured_step(modes: usize, steps: usize, median: fn(Vec<f64>) -> f64) -> MeasuredStep {
+    let with = scenario(modes, true);
+    let traj = with.run(&mut |_| {}).expect("bench run");
+    let n = traj.len().min(steps);
+    let dt = with.settings.step_s;
+    let ys: Vec<Vec<f64>> = (0..n)
+        .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
+        .collect();
+    let xs: Vec<Vec<f64>> = (0..n).map(|k| traj.state(k).to_vec()).collect();
+    let mut measured = with.measured_controller().expect("bench controller");
+    let measured_us = median(times(&ys, dt, |t, y| {
+        black_box(measured.step_measured(t, y)).expect("bench step");
+    }));
+    let mut state = scenario(modes, false)
+        .measured_controller()
+        .expect("bench controller");
+    let state_us = median(times(&xs, dt, |t, x| {
+        black_box(state.step_measured(t, x)).expect("bench step");
+    }));
+    MeasuredStep {
+        state_us,
+        measured_us,
+        ratio: (measured_us / state_us * 1e3).round() / 1e3,
+    }
+}
+
+/// The C ABI's `flexlink_controller_step` against the Rust `step_measured` on the same
+/// controller and inputs (1 mode, encoder + strain): the difference of the medians (µs).
+pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
+    let with = scenario(1, true);
+    let traj = with.run(&mut |_| {}).expect("bench run");
+    let n = traj.len().min(steps);
+    let dt = with.settings.step_s;
+    let ys: Vec<Vec<f64>> = (0..n)
+        .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
+        .collect();
+    let text = format!(
+        "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
+         [sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
+         [estimator]\nkind = \"ekf\"\n"
+    );
+    let mut err = [0 as std::ffi::c_char; 256];
+    // SAFETY: the text and the error buffer outlive the call; lengths are theirs.
+    let ctrl = unsafe {
+        flexlink_c::flexlink_controller_new(
+            text.as_ptr().cast(),
+            text.len(),
+            err.as_mut_ptr(),
+            err.len(),
+        )
+    };
+    assert!(!ctrl.is_null(), "bench controller through the C ABI");
+    let mut u = 0.0;
+    let c_us = median(times(&ys, dt, |t, y| {
+        // SAFETY: ctrl is live; y has y.len() doubles; u is writable.
+        let status = unsafe {
+            flexlink_c::flexlink_controller_step(ctrl, t, y.as_ptr(), y.len(), &mut u)
+        };
+        assert_eq!(status, 0);
+        black_box(u);
+    }));
+    // SAFETY: ctrl came from flexlink_controller_new and is freed once.
+    unsafe { flexlink_c::flexlink_controller_free(ctrl) };
+    let mut rust = with.measured_controller().expect("bench controller");
+    let rust_us = median(times(&ys, dt, |t, y| {
+        black_box(rust.step_measured(t, y)).expect("bench step");
+    }));
+    ((c_us - rust_us) * 1e3).round() / 1e3
+}
