@@ -51,7 +51,7 @@ struct ControllerRun {
 enum Run {
     None,
     Plant(Box<PlantRun>),
-    Controller(ControllerRun),
+    Controller(Box<ControllerRun>),
 }
 
 /// An FMU instance.
@@ -206,7 +206,7 @@ impl Instance {
     pub fn initialize(&mut self) -> Result<(), Refusal> {
         self.run = match self.unit {
             Unit::Plant => Run::Plant(Box::new(self.build_plant()?)),
-            Unit::Controller => Run::Controller(self.build_controller()?),
+            Unit::Controller => Run::Controller(Box::new(self.build_controller()?)),
         };
         if let Run::Plant(p) = &mut self.run {
             write_plant_outputs(&self.vars, &mut self.values, p);

@@ -511,7 +511,10 @@ pub fn run(quick: bool) -> BenchReport {
             .into_iter()
             .map(|m| {
                 let steps = if quick { 300 } else { 1000 };
-                (m.to_string(), crate::bench_measured::measured_step(m, steps, median))
+                (
+                    m.to_string(),
+                    crate::bench_measured::measured_step(m, steps, median),
+                )
             })
             .collect(),
         c_api_step_overhead_us: crate::bench_measured::c_api_overhead(

@@ -1,6 +1,6 @@
-//! `flexlink bench`'s figures of the rig's door: the step from measurements (estimator
-//! + AMPC) against the step from the state, and the C ABI's call against the Rust call,
-//! each pair measured in the same run on the same inputs.
+//! `flexlink bench`'s figures of the rig's door: the step from measurements (the
+//! estimator, then the AMPC) against the step from the state, and the C ABI's call
+//! against the Rust call, each pair measured in the same run on the same inputs.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -83,11 +83,9 @@ pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
     let ys: Vec<Vec<f64>> = (0..n)
         .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
         .collect();
-    let text = format!(
-        "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
-         [sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
-         [estimator]\nkind = \"ekf\"\n"
-    );
+    let text = "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
+                [sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
+                [estimator]\nkind = \"ekf\"\n";
     let mut err = [0 as std::ffi::c_char; 256];
     // SAFETY: the text and the error buffer outlive the call; lengths are theirs.
     let ctrl = unsafe {
@@ -102,9 +100,8 @@ pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
     let mut u = 0.0;
     let c_us = median(times(&ys, dt, |t, y| {
         // SAFETY: ctrl is live; y has y.len() doubles; u is writable.
-        let status = unsafe {
-            flexlink_c::flexlink_controller_step(ctrl, t, y.as_ptr(), y.len(), &mut u)
-        };
+        let status =
+            unsafe { flexlink_c::flexlink_controller_step(ctrl, t, y.as_ptr(), y.len(), &mut u) };
         assert_eq!(status, 0);
         black_box(u);
     }));

@@ -128,7 +128,10 @@ pub fn resolved(scenario: &Scenario) -> String {
         );
         line!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1]);
         if !a.constraints.is_empty() {
-            line!("  input limits: {}", a.constraints.describe());
+            line!(
+                "  input limits: {}",
+                a.constraints.describe(scenario.input_unit())
+            );
         }
         for (i, c) in a.output_constraints.iter().enumerate() {
             let instants = c.resolve_instants(a.np);

@@ -243,9 +243,9 @@ fn a_delayed_channel_arrives_late_and_the_ekf_refuses_it() {
     let traj = s.run(&mut |_| {}).unwrap();
     let delta = TAU / 4096.0;
     let y = traj.measurement_component(0);
-    for k in 4..traj.len() {
+    for (k, got) in y.iter().enumerate().skip(4) {
         let read_then = delta * (traj.state(k - 4)[0] / delta).round();
-        assert_eq!(y[k], read_then, "k = {k}");
+        assert_eq!(*got, read_then, "k = {k}");
     }
     let e = err(
         "[sensors]\nchannels = [\"encoder\", \"tip\"]\n[sensors.encoder]\ndelay_samples = 1\n\

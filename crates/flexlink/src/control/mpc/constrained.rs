@@ -33,17 +33,18 @@ impl InputConstraints {
         self.u_min_nm.is_none() && self.u_max_nm.is_none() && self.du_max_nm.is_none()
     }
 
-    /// The limits as text, e.g. `-2.5 <= u_nom <= 2.5 N m, |du| <= 0.1 N m per sample`.
-    pub fn describe(&self) -> String {
+    /// The limits as text in the input's `unit`, e.g. `-2.5 <= u_nom <= 2.5 N m,
+    /// |du| <= 0.1 N m per sample`.
+    pub fn describe(&self, unit: &str) -> String {
         let torque = match (self.u_min_nm, self.u_max_nm) {
-            (Some(lo), Some(hi)) => Some(format!("{lo:?} <= u_nom <= {hi:?} N m")),
-            (Some(lo), None) => Some(format!("u_nom >= {lo:?} N m")),
-            (None, Some(hi)) => Some(format!("u_nom <= {hi:?} N m")),
+            (Some(lo), Some(hi)) => Some(format!("{lo:?} <= u_nom <= {hi:?} {unit}")),
+            (Some(lo), None) => Some(format!("u_nom >= {lo:?} {unit}")),
+            (None, Some(hi)) => Some(format!("u_nom <= {hi:?} {unit}")),
             (None, None) => None,
         };
         let rate = self
             .du_max_nm
-            .map(|d| format!("|du_nom| <= {d:?} N m per sample"));
+            .map(|d| format!("|du_nom| <= {d:?} {unit} per sample"));
         let parts: Vec<String> = torque.into_iter().chain(rate).collect();
         if parts.is_empty() {
             "none".to_string()

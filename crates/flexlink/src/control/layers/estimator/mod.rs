@@ -52,7 +52,7 @@ impl EstimatorConfig {
                 positive("torque_noise_nm", torque_noise_nm)?;
                 let channels = MeasurementModel::new(&self.sensors, model);
                 for (ch, kind) in channels.channels.iter().zip(&channels.kinds) {
-                    if !(ch.std > 0.0) {
+                    if ch.std.is_nan() || ch.std <= 0.0 {
                         return Err(scenario_config_error(
                             format!("sensors.{}.{}", kind.name(), kind.noise_key()),
                             "the EKF needs every channel's noise (its variance is the \
@@ -131,7 +131,8 @@ fn positive(field: &str, v: f64) -> Result<(), ControlError> {
     }
 }
 
-/// A running estimator.
+/// A running estimator (built once; the filter's size does not matter).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Estimator {
     /// The EKF.
