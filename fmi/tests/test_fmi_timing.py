@@ -7,15 +7,14 @@ on the values of the previous exchange) reproduces `flexlink run` with
 rig's channels (encoder, strain) rather than the state."""
 
 import csv
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
 
 from conftest import REPO
+from test_fmu import open_unit as open_raw, start
 
 QUANSER = REPO / "scenarios" / "quanser_rfl.toml"
 
@@ -26,15 +25,9 @@ def units_of(packager, scenario, out):
 
 
 def open_unit(path, name, tmp_path):
-    md = read_model_description(str(path))
-    unzipped = shutil.unpack_archive(str(path), tmp_path / name, "zip") or tmp_path / name
-    unit = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped),
-                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    unit.instantiate()
-    unit.setupExperiment(startTime=0.0)
-    unit.enterInitializationMode()
-    unit.exitInitializationMode()
-    return unit, {v.name: v.valueReference for v in md.modelVariables}, md
+    unit, refs = open_raw(str(path), name, tmp_path)
+    start(unit)
+    return unit, refs, read_model_description(str(path))
 
 
 def run_u(cli, scenario_text, tmp_path, name):

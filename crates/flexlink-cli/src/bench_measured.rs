@@ -19,18 +19,22 @@ pub struct MeasuredStep {
     pub ratio: f64,
 }
 
-fn scenario(modes: usize, sensors: bool) -> Scenario {
+/// A 1 s move of a `modes`-mode beam, read by encoder + strain through the EKF or not.
+fn scenario_text(modes: usize, sensors: bool) -> String {
     let channels = if sensors {
         "[sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
          [estimator]\nkind = \"ekf\"\n"
     } else {
         ""
     };
-    Scenario::from_toml_str(&format!(
+    format!(
         "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
          [plant.beam]\nmodes = {modes}\n{channels}"
-    ))
-    .expect("bench scenario")
+    )
+}
+
+fn scenario(modes: usize, sensors: bool) -> Scenario {
+    Scenario::from_toml_str(&scenario_text(modes, sensors)).expect("bench scenario")
 }
 
 /// Per-call times (µs) of `step` over the inputs `ys`.
@@ -45,17 +49,24 @@ fn times(ys: &[Vec<f64>], dt: f64, mut step: impl FnMut(f64, &[f64])) -> Vec<f64
         .collect()
 }
 
-/// The measured door against the state door, `modes` modes, over `steps` samples of
-/// the closed loop's own measurements and states.
-pub fn measured_step(modes: usize, steps: usize, median: fn(Vec<f64>) -> f64) -> MeasuredStep {
+/// The encoder + strain scenario of `modes` modes, and the first `steps` samples of its
+/// closed loop: the measurements and the states.
+fn recorded(modes: usize, steps: usize) -> (Scenario, Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let with = scenario(modes, true);
     let traj = with.run(&mut |_| {}).expect("bench run");
     let n = traj.len().min(steps);
-    let dt = with.settings.step_s;
-    let ys: Vec<Vec<f64>> = (0..n)
+    let ys = (0..n)
         .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
         .collect();
-    let xs: Vec<Vec<f64>> = (0..n).map(|k| traj.state(k).to_vec()).collect();
+    let xs = (0..n).map(|k| traj.state(k).to_vec()).collect();
+    (with, ys, xs)
+}
+
+/// The measured door against the state door, `modes` modes, over `steps` samples of
+/// the closed loop's own measurements and states.
+pub fn measured_step(modes: usize, steps: usize, median: fn(Vec<f64>) -> f64) -> MeasuredStep {
+    let (with, ys, xs) = recorded(modes, steps);
+    let dt = with.settings.step_s;
     let mut measured = with.measured_controller().expect("bench controller");
     let measured_us = median(times(&ys, dt, |t, y| {
         black_box(measured.step_measured(t, y)).expect("bench step");
@@ -76,16 +87,9 @@ pub fn measured_step(modes: usize, steps: usize, median: fn(Vec<f64>) -> f64) ->
 /// The C ABI's `flexlink_controller_step` against the Rust `step_measured` on the same
 /// controller and inputs (1 mode, encoder + strain): the difference of the medians (µs).
 pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
-    let with = scenario(1, true);
-    let traj = with.run(&mut |_| {}).expect("bench run");
-    let n = traj.len().min(steps);
+    let (with, ys, _) = recorded(1, steps);
     let dt = with.settings.step_s;
-    let ys: Vec<Vec<f64>> = (0..n)
-        .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
-        .collect();
-    let text = "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[plant]\npreset = \"beam\"\n\
-                [sensors]\nchannels = [\"encoder\", \"strain\"]\n[sensors.strain]\nnoise = 1e-4\n\
-                [estimator]\nkind = \"ekf\"\n";
+    let text = scenario_text(1, true);
     let mut err = [0 as std::ffi::c_char; 256];
     // SAFETY: the text and the error buffer outlive the call; lengths are theirs.
     let ctrl = unsafe {

@@ -4,10 +4,13 @@
 use std::path::Path;
 use std::path::PathBuf;
 
+#[cfg(feature = "fmu")]
 use crate::say;
+use crate::terminal::Failure;
 #[cfg(not(feature = "fmu"))]
 use crate::terminal::failed;
-use crate::terminal::{Failure, invalid};
+#[cfg(feature = "fmu")]
+use crate::terminal::invalid;
 
 /// Flags of `flexlink fmu`.
 #[derive(clap::Args)]
@@ -42,28 +45,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
 /// `flexlink-fmu --out OUT [SCENARIO]`, built first from a checkout if need be.
 #[cfg(not(feature = "fmu"))]
 fn delegate(scenario: Option<&Path>, out: &Path) -> Result<(), Failure> {
-    let exe = std::env::current_exe().map_err(|e| failed(e.to_string()))?;
-    let packager = exe.with_file_name("flexlink-fmu");
-    if !packager.exists() {
-        // target/<profile>/flexlink inside a checkout: build the FMI crate with cargo.
-        let checkout = exe.parent().and_then(Path::parent).and_then(Path::parent);
-        let Some(root) = checkout.filter(|r| r.join("fmi").join("Cargo.toml").is_file()) else {
-            return Err(invalid(format!(
-                "the FMI packager {} is not built: run `cargo build --release -p flexlink-fmi` \
-                 in a flexlink checkout",
-                packager.display()
-            )));
-        };
-        say!("building the FMI units' library (cargo build --release -p flexlink-fmi)...")?;
-        let built = std::process::Command::new("cargo")
-            .args(["build", "--release", "-p", "flexlink-fmi"])
-            .current_dir(root)
-            .status()
-            .map_err(|e| failed(format!("cannot run cargo: {e}")))?;
-        if !built.success() || !packager.exists() {
-            return Err(failed("building flexlink-fmi failed"));
-        }
-    }
+    let packager =
+        super::built_beside_exe("flexlink-fmu", "flexlink-fmi", "fmi", "the FMI packager")?;
     let mut command = std::process::Command::new(&packager);
     command.arg("--out").arg(out);
     if let Some(s) = scenario {

@@ -37,3 +37,41 @@ pub fn read_scenarios(
         })
         .collect()
 }
+
+/// The file `name` beside this binary (`target/release/`), built first with
+/// `cargo build --release -p PACKAGE` when this binary runs from a checkout whose folder
+/// `dir` holds that crate; `what` names it for people.
+#[cfg(not(all(feature = "fmu", feature = "sdk")))]
+pub fn built_beside_exe(
+    name: &str,
+    package: &str,
+    dir: &str,
+    what: &str,
+) -> Result<PathBuf, Failure> {
+    use crate::terminal::failed;
+    use std::path::Path;
+    let exe = std::env::current_exe().map_err(|e| failed(e.to_string()))?;
+    let path = exe.with_file_name(name);
+    if path.exists() {
+        return Ok(path);
+    }
+    // target/<profile>/flexlink inside a checkout: build the crate with cargo.
+    let checkout = exe.parent().and_then(Path::parent).and_then(Path::parent);
+    let Some(root) = checkout.filter(|r| r.join(dir).join("Cargo.toml").is_file()) else {
+        return Err(invalid(format!(
+            "{what} {} is not built: run `cargo build --release -p {package}` in a flexlink \
+             checkout",
+            path.display()
+        )));
+    };
+    crate::say!("building {what} (cargo build --release -p {package})...")?;
+    let built = std::process::Command::new("cargo")
+        .args(["build", "--release", "-p", package])
+        .current_dir(root)
+        .status()
+        .map_err(|e| failed(format!("cannot run cargo: {e}")))?;
+    if !built.success() || !path.exists() {
+        return Err(failed(format!("building {package} failed")));
+    }
+    Ok(path)
+}

@@ -49,27 +49,8 @@ fn library() -> Result<Vec<u8>, Failure> {
 /// first from a checkout if need be.
 #[cfg(not(feature = "sdk"))]
 fn library() -> Result<Vec<u8>, Failure> {
-    let exe = std::env::current_exe().map_err(|e| failed(e.to_string()))?;
-    let path = exe.with_file_name("libflexlink_c.so");
-    if !path.exists() {
-        let checkout = exe.parent().and_then(Path::parent).and_then(Path::parent);
-        let Some(root) = checkout.filter(|r| r.join("capi").join("Cargo.toml").is_file()) else {
-            return Err(invalid(format!(
-                "the C library {} is not built: run `cargo build --release -p flexlink-capi` in \
-                 a flexlink checkout, or install with `--features sdk`",
-                path.display()
-            )));
-        };
-        say!("building the C library (cargo build --release -p flexlink-capi)...")?;
-        let built = std::process::Command::new("cargo")
-            .args(["build", "--release", "-p", "flexlink-capi"])
-            .current_dir(root)
-            .status()
-            .map_err(|e| failed(format!("cannot run cargo: {e}")))?;
-        if !built.success() || !path.exists() {
-            return Err(failed("building flexlink-capi failed"));
-        }
-    }
+    let path =
+        super::built_beside_exe("libflexlink_c.so", "flexlink-capi", "capi", "the C library")?;
     fs::read(&path).map_err(|e| failed(format!("cannot read {}: {e}", path.display())))
 }
 
