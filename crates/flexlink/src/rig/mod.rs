@@ -1,4 +1,45 @@
-//! The way to a real arm: the rig protocol's datagrams (the paced loop, the emulator
-//! and the safety layer of `flexlink rig` / `flexlink emulate` build on it).
+//! The way to a real arm: the rig protocol's datagrams, the server that answers a rig
+//! with the scenario's controller (`flexlink rig`), and the emulator that plays the
+//! scenario's plant as a rig (`flexlink emulate`). The safety layer and the paced
+//! real-time emulation are still to come.
 
+mod emulate;
 pub mod protocol;
+mod serve;
+
+pub use emulate::{EmulateConfig, emulate};
+pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
+
+/// Why a rig loop could not run or stopped with an error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RigError {
+    /// The scenario or the settings cannot make a loop.
+    #[error("rig setup: {0}")]
+    Setup(String),
+    /// A socket failed.
+    #[error("network: {0}")]
+    Io(String),
+    /// The plant diverged or failed (the emulator).
+    #[error("plant: {0}")]
+    Plant(String),
+    /// The controller did not answer a sample in time (lockstep emulation).
+    #[error("the controller did not answer sample {seq} (t = {t_s} s) in time")]
+    NoAnswer {
+        /// The sample.
+        seq: u64,
+        /// Its time.
+        t_s: f64,
+    },
+    /// The controller said it stopped.
+    #[error("the controller stopped at t = {t_s} s")]
+    Stopped {
+        /// When.
+        t_s: f64,
+    },
+    /// An interrupt was requested.
+    #[error("interrupted at t = {t_s} s")]
+    Interrupted {
+        /// When.
+        t_s: f64,
+    },
+}

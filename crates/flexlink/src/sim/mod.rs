@@ -210,7 +210,9 @@ impl Trajectory {
             .collect()
     }
 
-    fn push(&mut self, t: f64, x: &[f64], cmd: &Command, d: f64, plant: &FlexibleLink) {
+    /// Log one sample: the time, the plant's state, the command applied from it, the
+    /// disturbance (what `simulate` records; the rig emulator records the same).
+    pub fn push(&mut self, t: f64, x: &[f64], cmd: &Command, d: f64, plant: &FlexibleLink) {
         self.t.push(t);
         self.states.extend_from_slice(x);
         self.u_nom.push(cmd.u_nom);

@@ -1,0 +1,193 @@
+//! `flexlink emulate`: the scenario's true plant as a rig. Every sample it reads its
+//! sensors, sends the measurement packet to the controller, and applies the command
+//! that answers it over the sample. In lockstep there is no wall clock: it waits for
+//! each answer, so its log equals `flexlink run`'s bit for bit (the loop is
+//! `simulate`'s, with the controller across a socket).
+
+use std::net::{SocketAddr, UdpSocket};
+use std::time::Duration;
+
+use super::RigError;
+use super::protocol::{COMMAND_BYTES, MAX_CHANNELS, Status, decode_command, encode_measurement};
+use crate::control::Command;
+use crate::scenario::Scenario;
+use crate::sensors::SensorSet;
+use crate::sim::{DisturbanceSignal, PlantStepper, Trajectory, interrupt};
+
+/// How long the lockstep emulator waits for an answer before sending the sample again.
+const RESEND: Duration = Duration::from_millis(20);
+
+/// How the emulator runs.
+#[derive(Debug, Clone)]
+pub struct EmulateConfig {
+    /// Where the controller listens.
+    pub controller: SocketAddr,
+    /// Simulated time (s); the scenario's `duration_s` when `None`.
+    pub duration_s: Option<f64>,
+    /// How long to wait for one answer before giving up (lockstep).
+    pub answer_timeout: Duration,
+    /// The rig's own address; an ephemeral port when `None`.
+    pub bind: Option<SocketAddr>,
+}
+
+/// Emulate the rig of `scenario` against the controller at `cfg.controller`, logging
+/// into `log` (every sample up to a failure stays there).
+pub fn emulate(
+    scenario: &Scenario,
+    cfg: &EmulateConfig,
+    log: &mut Trajectory,
+) -> Result<(), RigError> {
+    let settings = crate::sim::SimSettings {
+        duration_s: cfg.duration_s.unwrap_or(scenario.settings.duration_s),
+        ..scenario.settings
+    };
+    settings
+        .validate()
+        .map_err(|e| RigError::Setup(e.to_string()))?;
+    let bind: SocketAddr = match cfg.bind {
+        Some(b) => b,
+        None if cfg.controller.ip().is_loopback() => "127.0.0.1:0".parse().expect("an address"),
+        None => "0.0.0.0:0".parse().expect("an address"),
+    };
+    let socket = UdpSocket::bind(bind).map_err(|e| RigError::Io(format!("bind {bind}: {e}")))?;
+    socket
+        .connect(cfg.controller)
+        .map_err(|e| RigError::Io(format!("connect {}: {e}", cfg.controller)))?;
+    socket
+        .set_read_timeout(Some(Duration::from_millis(5)))
+        .map_err(|e| RigError::Io(e.to_string()))?;
+
+    let plant = &scenario.plant;
+    let mut stepper = PlantStepper::new(
+        plant.clone(),
+        &scenario.initial_state,
+        settings.divergence_bound,
+    )
+    .map_err(|e| RigError::Setup(e.to_string()))?;
+    let mut sensors = scenario
+        .sensors()
+        .filter(|_| scenario.sensors_declared)
+        .map(|cfg| SensorSet::new(cfg, plant));
+    let mut disturbance = DisturbanceSignal::new(&scenario.disturbances, settings.step_s);
+    let k_u = plant.coefficients().actuator.torque_per_input;
+    let names = scenario.measurement_names();
+    let m = if names.is_empty() {
+        plant.n_states()
+    } else {
+        names.len()
+    };
+    let steps = settings.n_steps();
+    *log = Trajectory {
+        n_states: plant.n_states(),
+        measurement_names: names,
+        ..Trajectory::default()
+    };
+    let (mut y, mut packet, mut answer) = (
+        [0.0; MAX_CHANNELS],
+        [0u8; 8 * (MAX_CHANNELS + 2)],
+        [0u8; 2 * COMMAND_BYTES],
+    );
+    let dt = settings.step_s;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        if interrupt::requested() {
+            return Err(RigError::Interrupted { t_s: t });
+        }
+        let x = stepper.state();
+        match &mut sensors {
+            Some(s) => s.measure(x, &mut y),
+            None => y[..m].copy_from_slice(x),
+        }
+        let n =
+            encode_measurement(k as f64, t, &y[..m], &mut packet).expect("room for the channels");
+        let (u, cmd) = ask(
+            &socket,
+            &packet[..n],
+            k as u64,
+            cfg.answer_timeout,
+            &mut answer,
+            t,
+        )?;
+        let d = disturbance.sample(k);
+        log.push(t, x, &cmd, d, plant);
+        // What the rig applies is the packet's `u` (the controller's safety layer may
+        // have changed it from u_nom + u_ism).
+        if let Some(last) = log.u.last_mut() {
+            *last = u;
+        }
+        if !log.measurement_names.is_empty() {
+            log.measurements.extend_from_slice(&y[..m]);
+        }
+        if k == steps {
+            break;
+        }
+        stepper
+            .step(u + d / k_u, dt, t, (k + 1) as f64 * dt)
+            .map_err(|e| RigError::Plant(e.to_string()))?;
+    }
+    // The experiment is over: a negative seq; the controller answers "stopped".
+    let n = encode_measurement(-1.0, steps as f64 * dt, &y[..m], &mut packet).expect("room");
+    let _ = socket.send(&packet[..n]);
+    Ok(())
+}
+
+/// Send the measurement `packet` of sample `seq` and wait for its answer: the input to
+/// apply and the command's parts. UDP may lose either datagram, so the packet is sent
+/// again every [`RESEND`] without an answer (the controller answers a repeat with the
+/// same command, not a second step); older answers are skipped; a stopped controller
+/// or no answer within `timeout` is an error.
+fn ask(
+    socket: &UdpSocket,
+    packet: &[u8],
+    seq: u64,
+    timeout: Duration,
+    buf: &mut [u8],
+    t_s: f64,
+) -> Result<(f64, Command), RigError> {
+    let send = || {
+        socket
+            .send(packet)
+            .map_err(|e| RigError::Io(format!("send to the controller: {e}")))
+    };
+    send()?;
+    let start = std::time::Instant::now();
+    let mut last_sent = start;
+    loop {
+        if last_sent.elapsed() > RESEND {
+            send()?;
+            last_sent = std::time::Instant::now();
+        }
+        if interrupt::requested() {
+            return Err(RigError::Interrupted { t_s });
+        }
+        match socket.recv(buf) {
+            Ok(n) => {
+                let Some((got, parts, status)) = decode_command(&buf[..n]) else {
+                    continue; // not a command packet: ignored
+                };
+                if status == Status::Stopped {
+                    return Err(RigError::Stopped { t_s });
+                }
+                if got == seq {
+                    let [u, u_nom, u_ism, s] = parts;
+                    let cmd = Command {
+                        u_nom,
+                        u_ism,
+                        s,
+                        ..Command::default()
+                    };
+                    return Ok((u, cmd));
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(e) => return Err(RigError::Io(format!("receive from the controller: {e}"))),
+        }
+        if start.elapsed() > timeout {
+            return Err(RigError::NoAnswer { seq, t_s });
+        }
+    }
+}

@@ -1,0 +1,271 @@
+//! `flexlink rig`: the scenario's controller served over the rig protocol. The rig is
+//! the clock: each measurement packet from the peer is answered with the command for
+//! it. The first sender becomes the peer (or only the one named); anyone else's
+//! datagrams are dropped and counted, rejected packets never reach the controller, and
+//! the loop stops when the rig ends the experiment, the duration is reached, the
+//! watchdog sees no valid measurement for too long, the controller fails, or an
+//! interrupt is requested — answering "stopped" each time.
+
+use std::net::{SocketAddr, UdpSocket};
+use std::time::{Duration, Instant};
+
+use super::RigError;
+use super::protocol::{
+    MAX_CHANNELS, Measurement, MeasurementDecoder, Rejection, Rejections, Status, encode_command,
+};
+use crate::control::Command;
+use crate::scenario::Scenario;
+use crate::sim::interrupt;
+
+/// How the server runs.
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    /// Where to listen.
+    pub listen: SocketAddr,
+    /// The only sender accepted; the first sender when `None`.
+    pub peer: Option<SocketAddr>,
+    /// Stop after the sample at this rig time (s); the rig decides when `None`.
+    pub duration_s: Option<f64>,
+    /// Stop when no valid measurement arrives for this long once the first has.
+    pub watchdog: Duration,
+}
+
+/// Why the loop stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// The rig sent a negative `seq`.
+    RigEnded,
+    /// The sample at `duration_s` was answered.
+    Duration,
+    /// No valid measurement for longer than the watchdog.
+    Watchdog,
+    /// The controller's step failed (the message).
+    ControllerFailed(String),
+    /// An interrupt was requested (SIGINT, SIGTERM).
+    Interrupted,
+}
+
+impl StopReason {
+    /// In a few words, for `safety.json`.
+    pub fn describe(&self) -> String {
+        match self {
+            StopReason::RigEnded => "the rig ended the experiment".into(),
+            StopReason::Duration => "the duration was reached".into(),
+            StopReason::Watchdog => "watchdog: no valid measurement in time".into(),
+            StopReason::ControllerFailed(e) => format!("the controller failed: {e}"),
+            StopReason::Interrupted => "interrupted".into(),
+        }
+    }
+}
+
+/// Every answered sample: what arrived, what was answered, when.
+#[derive(Debug, Clone, Default)]
+pub struct RigLog {
+    /// The channels' names (the state's names without `[sensors]`).
+    pub names: Vec<String>,
+    /// The rig's time stamps (s).
+    pub t: Vec<f64>,
+    /// The rig's sequence numbers.
+    pub seq: Vec<u64>,
+    /// The measurements, row-major, `names.len()` per sample.
+    pub y: Vec<f64>,
+    /// The estimates, row-major, `n_estimate` per sample (empty without an estimator).
+    pub estimates: Vec<f64>,
+    /// Values per estimate.
+    pub n_estimate: usize,
+    /// The commands answered.
+    pub commands: Vec<Command>,
+    /// Nanoseconds from the start of the loop to the packet's arrival and to the answer.
+    pub rx_ns: Vec<u64>,
+    /// See `rx_ns`.
+    pub tx_ns: Vec<u64>,
+    /// The controller's step (µs).
+    pub compute_us: Vec<f64>,
+}
+
+/// What the loop counted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServeReport {
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// The address it listened on (with the port the system chose for port 0).
+    pub local: SocketAddr,
+    /// Rejected packets, by reason.
+    pub rejected: Rejections,
+    /// Datagrams from a sender other than the peer.
+    pub foreign: u64,
+    /// Samples missing from the peer's sequence (gaps).
+    pub lost: u64,
+}
+
+/// A bound server, ready to run (bind first, so that a caller can learn the port).
+pub struct Server {
+    socket: UdpSocket,
+    local: SocketAddr,
+}
+
+impl Server {
+    /// Bind `listen`.
+    pub fn bind(listen: SocketAddr) -> Result<Server, RigError> {
+        let socket =
+            UdpSocket::bind(listen).map_err(|e| RigError::Io(format!("bind {listen}: {e}")))?;
+        let local = socket
+            .local_addr()
+            .map_err(|e| RigError::Io(e.to_string()))?;
+        socket
+            .set_read_timeout(Some(Duration::from_millis(20)))
+            .map_err(|e| RigError::Io(e.to_string()))?;
+        Ok(Server { socket, local })
+    }
+
+    /// The bound address.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local
+    }
+
+    /// Serve `scenario`'s controller until a stop, logging every answered sample.
+    pub fn serve(
+        self,
+        scenario: &Scenario,
+        cfg: &ServeConfig,
+        log: &mut RigLog,
+    ) -> Result<ServeReport, RigError> {
+        let mut controller = scenario
+            .measured_controller()
+            .map_err(|e| RigError::Setup(e.to_string()))?;
+        let m = controller.measurement_len();
+        let mut decoder = MeasurementDecoder::new(m)
+            .ok_or_else(|| RigError::Setup(format!("{m} channels exceed {MAX_CHANNELS}")))?;
+        let names: Vec<String> = match scenario.measurement_names() {
+            n if !n.is_empty() => n.into_iter().map(String::from).collect(),
+            _ => scenario.plant.state_names(),
+        };
+        // Room for the scenario's (or the given) duration, so that the loop does not
+        // allocate while it runs.
+        let duration = cfg.duration_s.unwrap_or(scenario.settings.duration_s);
+        let samples = ((duration / scenario.settings.step_s).round() as usize + 1)
+            .min(crate::sim::MAX_STEPS as usize + 1);
+        *log = RigLog {
+            names,
+            ..RigLog::default()
+        };
+        log.t.reserve(samples);
+        log.seq.reserve(samples);
+        log.y.reserve(samples * m);
+        log.commands.reserve(samples);
+        log.rx_ns.reserve(samples);
+        log.tx_ns.reserve(samples);
+        log.compute_us.reserve(samples);
+
+        let start = Instant::now();
+        let ns = || start.elapsed().as_nanos() as u64;
+        let mut peer = cfg.peer;
+        let mut foreign = 0u64;
+        let mut lost = 0u64;
+        let mut last_seq: Option<u64> = None;
+        let mut last_valid: Option<Instant> = None;
+        let mut last_answer: Option<[u8; super::protocol::COMMAND_BYTES]> = None;
+        let (mut buf, mut y) = ([0u8; 8 * (MAX_CHANNELS + 3)], [0.0; MAX_CHANNELS]);
+        let stop = loop {
+            if interrupt::requested() {
+                break StopReason::Interrupted;
+            }
+            if last_valid.is_some_and(|t| t.elapsed() > cfg.watchdog) {
+                break StopReason::Watchdog;
+            }
+            let (n, from) = match self.socket.recv_from(&mut buf) {
+                Ok(got) => got,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    continue;
+                }
+                Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
+            };
+            match peer {
+                Some(p) if p != from => {
+                    foreign += 1;
+                    continue;
+                }
+                None => peer = Some(from),
+                _ => {}
+            }
+            let rx = ns();
+            let (seq, t_s) = match decoder.decode(&buf[..n], &mut y[..m]) {
+                Err(Rejection::Stale) => {
+                    // The rig asks again for the sample just answered (its copy of the
+                    // answer was lost): the same answer, not a second step.
+                    if let Some(p) = &last_answer
+                        && n >= 8
+                        && f64::from_le_bytes(buf[..8].try_into().expect("8 bytes"))
+                            == last_seq.unwrap_or(u64::MAX) as f64
+                    {
+                        let _ = self.socket.send_to(p, from);
+                    }
+                    continue;
+                }
+                Err(_) => continue, // counted by the decoder
+                Ok(Measurement::End) => break StopReason::RigEnded,
+                Ok(Measurement::Sample { seq, t_s }) => (seq, t_s),
+            };
+            last_valid = Some(Instant::now());
+            if let Some(last) = last_seq {
+                lost += seq.saturating_sub(last + 1);
+            }
+            last_seq = Some(seq);
+            let t0 = Instant::now();
+            let outcome = controller.step_measured(t_s, &y[..m]);
+            let compute_us = t0.elapsed().as_secs_f64() * 1e6;
+            let cmd = match outcome {
+                Ok(c) if c.torque().is_finite() => c,
+                Ok(c) => {
+                    break StopReason::ControllerFailed(format!(
+                        "non-finite command {}",
+                        c.torque()
+                    ));
+                }
+                Err(e) => break StopReason::ControllerFailed(e.to_string()),
+            };
+            let packet = encode_command(seq, &cmd, Status::Running);
+            self.socket
+                .send_to(&packet, from)
+                .map_err(|e| RigError::Io(format!("send to {from}: {e}")))?;
+            last_answer = Some(packet);
+            log.t.push(t_s);
+            log.seq.push(seq);
+            log.y.extend_from_slice(&y[..m]);
+            if let Some(e) = controller.estimate() {
+                log.n_estimate = e.len();
+                log.estimates.extend_from_slice(e);
+            }
+            log.commands.push(cmd);
+            log.rx_ns.push(rx);
+            log.tx_ns.push(ns());
+            log.compute_us.push(compute_us);
+            if cfg
+                .duration_s
+                .is_some_and(|d| t_s >= d - 0.5 * scenario.settings.step_s)
+            {
+                break StopReason::Duration;
+            }
+        };
+        // Say "stopped" to the peer, with the safe (zero) command.
+        if let Some(p) = peer {
+            let last = last_seq.unwrap_or(0);
+            let _ = self.socket.send_to(
+                &encode_command(last, &Command::default(), Status::Stopped),
+                p,
+            );
+        }
+        Ok(ServeReport {
+            stop,
+            local: self.local,
+            rejected: decoder.rejected,
+            foreign,
+            lost,
+        })
+    }
+}
