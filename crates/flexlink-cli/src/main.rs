@@ -7,6 +7,7 @@
 mod bench;
 mod bench_measured;
 mod commands;
+mod signals;
 mod terminal;
 
 use std::io::Write;
@@ -15,7 +16,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    animate, bench as bench_cmd, check, compare, fmu, montecarlo, paper, run, sdk, simulate, sweep,
+    animate, bench as bench_cmd, check, compare, emulate, fmu, montecarlo, paper, rig, run, sdk,
+    simulate, sweep,
 };
 use terminal::{Failure, invalid};
 
@@ -46,6 +48,14 @@ enum Command {
     /// DIR/lib/pkgconfig/flexlink.pc, for rig loops written in C or C++
     /// (`cc rig.c $(pkg-config --cflags --libs flexlink)`).
     Sdk(sdk::Args),
+    /// Serve the scenario's controller to a rig over UDP (docs/rig-protocol.md): answer
+    /// each measurement packet with its command; writes trajectory.csv, timing.json and
+    /// safety.json. Exit 0 when the rig ends or the duration is reached, 3 on a safety
+    /// stop (watchdog, controller failure), 130/143 on SIGINT/SIGTERM.
+    Rig(rig::Args),
+    /// Play the scenario's plant as a rig against `flexlink rig` (--lockstep: equal to
+    /// `flexlink run` bit for bit).
+    Emulate(emulate::Args),
     /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
     Animate(animate::Args),
     /// Simulate a closed-loop scenario file.
@@ -100,6 +110,8 @@ fn dispatch(command: Command) -> Result<(), Failure> {
         Command::Paper(a) => paper::run(a),
         Command::Fmu(a) => fmu::run(a),
         Command::Sdk(a) => sdk::run(a),
+        Command::Rig(a) => rig::run(a),
+        Command::Emulate(a) => emulate::run(a),
         Command::Animate(a) => animate::run(a),
         Command::Run(a) => run::run(a),
         Command::Sweep(a) => sweep::run(a),

@@ -1,0 +1,188 @@
+//! `flexlink rig`: serve the scenario's controller to a rig over the rig protocol
+//! (`docs/rig-protocol.md`), then write what happened: `trajectory.csv` (every answered
+//! sample: measurement, estimate, command, timing), `timing.json`, `safety.json`.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use flexlink::output::OutputDir;
+use flexlink::rig::{RigLog, ServeConfig, ServeReport, Server, StopReason};
+use flexlink::scenario::Scenario;
+use flexlink::sim::Column;
+
+use crate::say;
+use crate::terminal::{Failure, failed, invalid};
+
+/// Flags of `flexlink rig`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML): its controller, estimator and channels.
+    scenario: PathBuf,
+    /// Address to listen on (loopback unless another is given explicitly; port 0: any
+    /// free port, printed).
+    #[arg(long, default_value = "127.0.0.1:9870")]
+    listen: SocketAddr,
+    /// Accept measurements only from this address (default: the first sender).
+    #[arg(long)]
+    peer: Option<SocketAddr>,
+    /// Stop after the sample at this rig time (s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Stop when no valid measurement arrives for this long (ms) once the first has.
+    #[arg(long, default_value_t = 500)]
+    watchdog_ms: u64,
+    /// Output directory.
+    #[arg(long, default_value = "flexlink-rig")]
+    out: PathBuf,
+}
+
+/// Run the command.
+pub fn run(args: Args) -> Result<(), Failure> {
+    let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(invalid(format!("--duration must be positive, got {d}")));
+    }
+    if !(1..=60_000).contains(&args.watchdog_ms) {
+        return Err(invalid("--watchdog-ms must be in 1..=60000"));
+    }
+    let out = OutputDir::create(&args.out).map_err(invalid)?;
+    crate::signals::install();
+    let server = Server::bind(args.listen).map_err(failed)?;
+    say!("listening on {} (rig protocol v1)", server.local_addr())?;
+    let cfg = ServeConfig {
+        listen: args.listen,
+        peer: args.peer,
+        duration_s: args.duration,
+        watchdog: Duration::from_millis(args.watchdog_ms),
+    };
+    let mut log = RigLog::default();
+    let report = server.serve(&scenario, &cfg, &mut log).map_err(failed)?;
+    write(&out, &scenario, &log, &report).map_err(failed)?;
+    let dir = out.commit().map_err(failed)?;
+    say!(
+        "{} samples answered; stopped: {}; wrote {}",
+        log.t.len(),
+        report.stop.describe(),
+        dir.display()
+    )?;
+    match report.stop {
+        StopReason::RigEnded | StopReason::Duration => Ok(()),
+        StopReason::Interrupted => Err(Failure {
+            code: crate::signals::exit_code(),
+            message: String::new(),
+        }),
+        StopReason::Watchdog | StopReason::ControllerFailed(_) => Err(Failure {
+            code: 3,
+            message: format!("safety stop: {}", report.stop.describe()),
+        }),
+    }
+}
+
+/// `{p50, p99, p999, max}` of `v`.
+fn quantiles(v: &[f64]) -> serde_json::Value {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        if s.is_empty() {
+            serde_json::Value::Null
+        } else {
+            serde_json::json!(s[((s.len() - 1) as f64 * p).round() as usize])
+        }
+    };
+    serde_json::json!({"p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": q(1.0)})
+}
+
+fn write(
+    out: &OutputDir,
+    scenario: &Scenario,
+    log: &RigLog,
+    report: &ServeReport,
+) -> Result<(), flexlink::output::ReportError> {
+    let n = log.t.len();
+    let m = log.names.len();
+    let column = |name: String, unit: &'static str, values: Vec<f64>| Column {
+        name,
+        unit,
+        meaning: String::new(),
+        values,
+    };
+    let mut columns = vec![
+        column("t".into(), "s", log.t.clone()),
+        column(
+            "seq".into(),
+            "-",
+            log.seq.iter().map(|s| *s as f64).collect(),
+        ),
+    ];
+    for (i, name) in log.names.iter().enumerate() {
+        let values = (0..n).map(|k| log.y[k * m + i]).collect();
+        columns.push(column(format!("y_{name}"), "-", values));
+    }
+    // The estimate in the model's state order: theta_hat, q_hat, .., theta_dot_hat, ..
+    let model_names = scenario.model.state_names();
+    for i in 0..log.n_estimate {
+        let values = (0..n)
+            .map(|k| log.estimates[k * log.n_estimate + i])
+            .collect();
+        let name = model_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("x{i}"));
+        columns.push(column(format!("{name}_hat"), "-", values));
+    }
+    let part = |f: fn(&flexlink::control::Command) -> f64| log.commands.iter().map(f).collect();
+    columns.push(column("u_nom".into(), "-", part(|c| c.u_nom)));
+    columns.push(column("u_ism".into(), "-", part(|c| c.u_ism)));
+    columns.push(column("u".into(), "-", part(|c| c.torque())));
+    columns.push(column("s".into(), "-", part(|c| c.s)));
+    columns.push(column(
+        "rx_ns".into(),
+        "ns",
+        log.rx_ns.iter().map(|v| *v as f64).collect(),
+    ));
+    columns.push(column(
+        "tx_ns".into(),
+        "ns",
+        log.tx_ns.iter().map(|v| *v as f64).collect(),
+    ));
+    columns.push(column("compute_us".into(), "us", log.compute_us.clone()));
+    out.write("trajectory.csv", &flexlink_report::columns_csv(&columns)?)?;
+    let periods: Vec<f64> = log
+        .rx_ns
+        .windows(2)
+        .map(|w| (w[1] as f64 - w[0] as f64) / 1e3)
+        .collect();
+    out.write_json(
+        "timing.json",
+        &serde_json::json!({
+            "samples": n,
+            "rejected": report.rejected.total(),
+            "rejected_by_reason": {
+                "wrong_length": report.rejected.wrong_length,
+                "non_finite": report.rejected.non_finite,
+                "stale": report.rejected.stale,
+            },
+            "foreign": report.foreign,
+            "lost": report.lost,
+            "late": serde_json::Value::Null,
+            "compute_us": quantiles(&log.compute_us),
+            "period_us": quantiles(&periods),
+            "round_trip_us": serde_json::Value::Null,
+            "realtime": {"sched": "other", "memory_locked": false, "cpu": serde_json::Value::Null},
+        }),
+    )?;
+    let last_t = log.t.last().copied();
+    out.write_json(
+        "safety.json",
+        &serde_json::json!({
+            "reason": report.stop.describe(),
+            "t_s": last_t,
+            "sample": n.checked_sub(1),
+            "value": serde_json::Value::Null,
+            "limit": serde_json::Value::Null,
+        }),
+    )
+}

@@ -1,0 +1,183 @@
+//! `flexlink rig` and `flexlink emulate --lockstep` as a user runs them, on loopback:
+//! the emulated rig's trajectory equals `flexlink run`'s; the watchdog, SIGINT and a
+//! refused mode end with their documented exit codes and a whole output directory.
+
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+mod common;
+use common::{flexlink, stderr};
+
+fn bin() -> String {
+    env!("CARGO_BIN_EXE_flexlink").to_string()
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Start `flexlink rig` on an ephemeral port; the child and the address it printed.
+fn start_rig(scenario: &str, out: &std::path::Path, extra: &[&str]) -> (Child, String) {
+    let mut child = Command::new(bin())
+        .args(["rig", scenario, "--listen", "127.0.0.1:0", "--out"])
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    stdout.read_line(&mut line).unwrap();
+    // Keep reading, so that the rig's last words do not meet a closed pipe.
+    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
+    let addr = line
+        .split_whitespace()
+        .find(|w| w.starts_with("127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_string();
+    (child, addr)
+}
+
+/// Wait for `child` at most 30 s (the loops stop by themselves well before).
+fn wait(child: &mut Child) -> i32 {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.code().unwrap_or(-1);
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the rig did not stop"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn csv_columns(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn lockstep_emulation_against_the_rig_equals_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario("quanser_rfl.toml");
+    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
+    let emu = tmp.path().join("emu");
+    let o = flexlink(&[
+        "emulate",
+        &s,
+        "--controller",
+        &addr,
+        "--lockstep",
+        "--out",
+        emu.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 0);
+    let run = tmp.path().join("run");
+    let o = flexlink(&["run", &s, "--out", run.to_str().unwrap(), "--no-plots"]);
+    assert!(o.status.success());
+    let (h_emu, r_emu) = csv_columns(&emu.join("trajectory.csv"));
+    let (h_run, r_run) = csv_columns(&run.join("trajectory.csv"));
+    assert_eq!(r_emu.len(), r_run.len());
+    // Every plant column of the run (the estimate lives in the rig's log) to the digit.
+    let mut compared = 0;
+    for (j, name) in h_run.iter().enumerate() {
+        if let Some(i) = h_emu.iter().position(|h| h == name) {
+            compared += 1;
+            for (a, b) in r_emu.iter().zip(&r_run) {
+                assert_eq!(a[i], b[j], "{name}");
+            }
+        }
+    }
+    assert!(compared >= 15, "{h_emu:?}");
+    // The rig's own log: every sample, its timing, and why it stopped.
+    let rig_dir = tmp.path().join("rig");
+    let (h_rig, r_rig) = csv_columns(&rig_dir.join("trajectory.csv"));
+    assert_eq!(r_rig.len(), r_run.len());
+    for c in [
+        "y_encoder",
+        "y_strain",
+        "theta_hat",
+        "u",
+        "rx_ns",
+        "tx_ns",
+        "compute_us",
+    ] {
+        assert!(h_rig.iter().any(|h| h == c), "{c} in {h_rig:?}");
+    }
+    let timing: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rig_dir.join("timing.json")).unwrap())
+            .unwrap();
+    for key in [
+        "samples",
+        "rejected",
+        "lost",
+        "late",
+        "compute_us",
+        "period_us",
+        "realtime",
+    ] {
+        assert!(timing.get(key).is_some(), "{key}: {timing}");
+    }
+    assert_eq!(timing["samples"], r_run.len());
+    let safety = std::fs::read_to_string(rig_dir.join("safety.json")).unwrap();
+    assert!(safety.contains("the rig ended the experiment"), "{safety}");
+}
+
+#[test]
+fn the_watchdog_stops_a_rig_whose_measurements_stop() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rig");
+    let (mut rig, addr) = start_rig(
+        &scenario("paper_case3.toml"),
+        &out,
+        &["--watchdog-ms", "100"],
+    );
+    // Two samples of the full state, then silence: a pulled cable.
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    for k in 0..2 {
+        let mut packet = Vec::new();
+        for v in [k as f64, k as f64 * 1e-3, 0.0, 0.0, 0.0, 0.0] {
+            packet.extend_from_slice(&v.to_le_bytes());
+        }
+        socket.send_to(&packet, &addr).unwrap();
+    }
+    assert_eq!(wait(&mut rig), 3, "a safety stop exits 3");
+    let (_, rows) = csv_columns(&out.join("trajectory.csv"));
+    assert_eq!(rows.len(), 2, "every sample before the stop is logged");
+    let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
+    assert!(safety.contains("watchdog"), "{safety}");
+}
+
+#[test]
+fn sigint_stops_the_rig_with_its_log_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rig");
+    let (mut rig, _) = start_rig(&scenario("paper_case3.toml"), &out, &[]);
+    // SAFETY: a plain kill(2) of our own child.
+    unsafe { libc::kill(rig.id() as libc::pid_t, libc::SIGINT) };
+    assert_eq!(wait(&mut rig), 130);
+    assert!(out.join("trajectory.csv").is_file() && out.join("safety.json").is_file());
+}
+
+#[test]
+fn emulate_without_lockstep_is_refused_for_now() {
+    let o = flexlink(&[
+        "emulate",
+        &scenario("paper_case3.toml"),
+        "--controller",
+        "127.0.0.1:9",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--lockstep"), "{}", stderr(&o));
+}
