@@ -181,3 +181,86 @@ fn emulate_without_lockstep_is_refused_for_now() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--lockstep"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_safety_limit_stops_the_arm_with_a_ramp_and_names_the_limit() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A 1 rad move with a 0.5 rad fence and a 0.4 N m clip, ramped down over 50 ms.
+    let text = "duration_s = 4.0\n[reference]\ntheta_rad = 1.0\n[safety]\ntheta_max_rad = 0.5\n\
+                torque_limit_nm = 0.4\nstop = \"ramp\"\nramp_s = 0.05\n";
+    let path = tmp.path().join("fenced.toml");
+    std::fs::write(&path, text).unwrap();
+    let s = path.to_str().unwrap();
+    let out = tmp.path().join("rig");
+    let (mut rig, addr) = start_rig(s, &out, &[]);
+    let emu = tmp.path().join("emu");
+    let o = flexlink(&[
+        "emulate",
+        s,
+        "--controller",
+        &addr,
+        "--lockstep",
+        "--out",
+        emu.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the rig stopped the emulation: {}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("stopped"), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 3);
+    let safety: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("safety.json")).unwrap()).unwrap();
+    assert_eq!(safety["limit_key"], "theta_max_rad", "{safety}");
+    assert_eq!(safety["limit"], 0.5);
+    assert!(safety["value"].as_f64().unwrap() > 0.5, "{safety}");
+    let (h, rows) = csv_columns(&out.join("trajectory.csv"));
+    let (iu, it) = (
+        h.iter().position(|c| c == "u").unwrap(),
+        h.iter().position(|c| c == "t").unwrap(),
+    );
+    let u: Vec<f64> = rows.iter().map(|r| r[iu].parse().unwrap()).collect();
+    let t: Vec<f64> = rows.iter().map(|r| r[it].parse().unwrap()).collect();
+    assert!(u.iter().all(|v| v.abs() <= 0.4), "clipped to the limit");
+    // The ramp: after the trip every answer shrinks towards zero, within ramp_s.
+    let trip = safety["sample"].as_u64().unwrap() as usize;
+    assert!(rows.len() > trip + 10, "the ramp's samples are logged");
+    for k in trip + 1..rows.len() {
+        assert!(u[k].abs() <= u[k - 1].abs() + 1e-15, "ramp rises at {k}");
+    }
+    assert!(t[rows.len() - 1] - t[trip] <= 0.05 + 1e-9);
+    // The emulator wrote every sample it ran, up to the stop.
+    let (_, emu_rows) = csv_columns(&emu.join("trajectory.csv"));
+    assert!(emu_rows.len() >= rows.len() - 1);
+}
+
+#[test]
+fn safety_keys_are_checked_like_any_scenario_key() {
+    use flexlink::scenario::Scenario;
+    for (text, key) in [
+        (
+            "[safety]\ntheta_min_rad = 1.0\ntheta_max_rad = 0.5\n",
+            "safety.theta_max_rad",
+        ),
+        (
+            "[safety]\nwatchdog_samples = 0\n",
+            "safety.watchdog_samples",
+        ),
+        ("[safety]\nstop = \"zero\"\nramp_s = 0.1\n", "safety.ramp_s"),
+        (
+            "[safety]\nvoltage_limit_v = 5.0\n",
+            "safety.voltage_limit_v",
+        ),
+        (
+            "[actuator]\nkind = \"dc-motor\"\n[safety]\ntorque_limit_nm = 1.0\n",
+            "safety.torque_limit_nm",
+        ),
+        ("[safety]\ntip_limit_m = -1.0\n", "safety.tip_limit_m"),
+        ("[safety]\nspeed = 1.0\n", "speed"),
+    ] {
+        let e = Scenario::from_toml_str(text).unwrap_err().to_string();
+        assert!(e.contains(key), "expected {key} in: {e}");
+    }
+}

@@ -74,10 +74,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             code: crate::signals::exit_code(),
             message: String::new(),
         }),
-        StopReason::Watchdog | StopReason::ControllerFailed(_) => Err(Failure {
+        ref stop if stop.is_safety() => Err(Failure {
             code: 3,
             message: format!("safety stop: {}", report.stop.describe()),
         }),
+        _ => Ok(()),
     }
 }
 
@@ -136,7 +137,7 @@ fn write(
     let part = |f: fn(&flexlink::control::Command) -> f64| log.commands.iter().map(f).collect();
     columns.push(column("u_nom".into(), "-", part(|c| c.u_nom)));
     columns.push(column("u_ism".into(), "-", part(|c| c.u_ism)));
-    columns.push(column("u".into(), "-", part(|c| c.torque())));
+    columns.push(column("u".into(), "-", log.applied.clone()));
     columns.push(column("s".into(), "-", part(|c| c.s)));
     columns.push(column(
         "rx_ns".into(),
@@ -174,15 +175,28 @@ fn write(
             "realtime": {"sched": "other", "memory_locked": false, "cpu": serde_json::Value::Null},
         }),
     )?;
-    let last_t = log.t.last().copied();
+    let (t_s, sample, value, limit) = match &report.stop {
+        StopReason::Safety { trip, t_s, sample } => (
+            Some(*t_s),
+            Some(*sample),
+            Some(trip.value),
+            Some(trip.limit),
+        ),
+        _ => (log.t.last().copied(), n.checked_sub(1), None, None),
+    };
+    let key = match &report.stop {
+        StopReason::Safety { trip, .. } => Some(trip.reason),
+        _ => None,
+    };
     out.write_json(
         "safety.json",
         &serde_json::json!({
             "reason": report.stop.describe(),
-            "t_s": last_t,
-            "sample": n.checked_sub(1),
-            "value": serde_json::Value::Null,
-            "limit": serde_json::Value::Null,
+            "limit_key": key,
+            "t_s": t_s,
+            "sample": sample,
+            "value": value,
+            "limit": limit,
         }),
     )
 }

@@ -161,11 +161,18 @@ pub fn encode_measurement(seq: f64, t_s: f64, y: &[f64], out: &mut [u8]) -> Opti
     Some(n)
 }
 
-/// The command packet `[seq, u, u_nom, u_ism, s, status]` answering sample `seq`.
+/// The command packet `[seq, u, u_nom, u_ism, s, status]` answering sample `seq`, with
+/// `u = u_nom + u_ism`.
 pub fn encode_command(seq: u64, command: &Command, status: Status) -> [u8; COMMAND_BYTES] {
+    encode_applied(seq, command.torque(), command, status)
+}
+
+/// The command packet with the input `u` to apply (a safety layer's clipped or ramped
+/// value) beside the controller's parts.
+pub fn encode_applied(seq: u64, u: f64, command: &Command, status: Status) -> [u8; COMMAND_BYTES] {
     let values = [
         seq as f64,
-        command.torque(),
+        u,
         command.u_nom,
         command.u_ism,
         command.s,

@@ -11,10 +11,11 @@ use std::time::{Duration, Instant};
 
 use super::RigError;
 use super::protocol::{
-    MAX_CHANNELS, Measurement, MeasurementDecoder, Rejection, Rejections, Status, encode_command,
+    MAX_CHANNELS, Measurement, MeasurementDecoder, Rejection, Rejections, Status, encode_applied,
+    encode_command,
 };
 use crate::control::Command;
-use crate::scenario::Scenario;
+use crate::scenario::{SafeStop, Scenario, Trip};
 use crate::sim::interrupt;
 
 /// How the server runs.
@@ -43,6 +44,15 @@ pub enum StopReason {
     ControllerFailed(String),
     /// An interrupt was requested (SIGINT, SIGTERM).
     Interrupted,
+    /// A `[safety]` limit was crossed at sample `sample` (rig time `t_s`).
+    Safety {
+        /// Which limit, its value and the limit.
+        trip: Trip,
+        /// When.
+        t_s: f64,
+        /// The sample.
+        sample: usize,
+    },
 }
 
 impl StopReason {
@@ -54,7 +64,19 @@ impl StopReason {
             StopReason::Watchdog => "watchdog: no valid measurement in time".into(),
             StopReason::ControllerFailed(e) => format!("the controller failed: {e}"),
             StopReason::Interrupted => "interrupted".into(),
+            StopReason::Safety { trip, .. } => format!(
+                "safety: {} = {} crossed {}",
+                trip.reason, trip.value, trip.limit
+            ),
         }
+    }
+
+    /// Whether it is a safety stop (exit 3): a limit, the watchdog, a failed step.
+    pub fn is_safety(&self) -> bool {
+        matches!(
+            self,
+            StopReason::Safety { .. } | StopReason::Watchdog | StopReason::ControllerFailed(_)
+        )
     }
 }
 
@@ -73,8 +95,10 @@ pub struct RigLog {
     pub estimates: Vec<f64>,
     /// Values per estimate.
     pub n_estimate: usize,
-    /// The commands answered.
+    /// The commands the controller computed.
     pub commands: Vec<Command>,
+    /// The input sent to the rig (after the `[safety]` clip, or the stop ramp).
+    pub applied: Vec<f64>,
     /// Nanoseconds from the start of the loop to the packet's arrival and to the answer.
     pub rx_ns: Vec<u64>,
     /// See `rx_ns`.
@@ -153,10 +177,18 @@ impl Server {
         log.seq.reserve(samples);
         log.y.reserve(samples * m);
         log.commands.reserve(samples);
+        log.applied.reserve(samples);
         log.rx_ns.reserve(samples);
         log.tx_ns.reserve(samples);
         log.compute_us.reserve(samples);
 
+        let limits = scenario.safety;
+        let watchdog = match limits.and_then(|l| l.watchdog_samples) {
+            Some(n) => Duration::from_secs_f64(n as f64 * scenario.settings.step_s),
+            None => cfg.watchdog,
+        };
+        // A stop under way: the trip, the command it ramps down from, and when it began.
+        let mut stopping: Option<(StopReason, f64, f64)> = None;
         let start = Instant::now();
         let ns = || start.elapsed().as_nanos() as u64;
         let mut peer = cfg.peer;
@@ -170,7 +202,7 @@ impl Server {
             if interrupt::requested() {
                 break StopReason::Interrupted;
             }
-            if last_valid.is_some_and(|t| t.elapsed() > cfg.watchdog) {
+            if last_valid.is_some_and(|t| t.elapsed() > watchdog) {
                 break StopReason::Watchdog;
             }
             let (n, from) = match self.socket.recv_from(&mut buf) {
@@ -218,6 +250,39 @@ impl Server {
                 lost += seq.saturating_sub(last + 1);
             }
             last_seq = Some(seq);
+            if let Some((reason, from_u, began)) = &stopping {
+                // The stop ramp: answered at the rig's clock, no controller step.
+                let ramp = match limits.map(|l| l.stop) {
+                    Some(SafeStop::Ramp(r)) => r,
+                    _ => 0.0,
+                };
+                let left = if ramp > 0.0 {
+                    1.0 - (t_s - began) / ramp
+                } else {
+                    0.0
+                };
+                if left <= 0.0 {
+                    break reason.clone();
+                }
+                let ramped = from_u * left;
+                let packet = encode_applied(seq, ramped, &Command::default(), Status::Stopping);
+                let _ = self.socket.send_to(&packet, from);
+                last_answer = Some(packet);
+                // Logged too: nothing measured is lost.
+                log.t.push(t_s);
+                log.seq.push(seq);
+                log.y.extend_from_slice(&y[..m]);
+                if log.n_estimate > 0 {
+                    let last = log.estimates.len() - log.n_estimate;
+                    log.estimates.extend_from_within(last..);
+                }
+                log.commands.push(Command::default());
+                log.applied.push(ramped);
+                log.rx_ns.push(rx);
+                log.tx_ns.push(ns());
+                log.compute_us.push(0.0);
+                continue;
+            }
             let t0 = Instant::now();
             let outcome = controller.step_measured(t_s, &y[..m]);
             let compute_us = t0.elapsed().as_secs_f64() * 1e6;
@@ -231,7 +296,24 @@ impl Server {
                 }
                 Err(e) => break StopReason::ControllerFailed(e.to_string()),
             };
-            let packet = encode_command(seq, &cmd, Status::Running);
+            let u = limits.map_or(cmd.torque(), |l| l.clip(cmd.torque()));
+            // The limits on the state the controller acted on (the measurement itself
+            // when it is the full state).
+            let trip: Option<Trip> = limits.and_then(|l| match controller.estimate() {
+                Some(x) => l.check(x, &scenario.model),
+                None => l.check(&y[..m], &scenario.plant),
+            });
+            let status = if trip.is_some() {
+                Status::Stopping
+            } else {
+                Status::Running
+            };
+            let sent = if trip.is_some() && matches!(limits.map(|l| l.stop), Some(SafeStop::Zero)) {
+                0.0
+            } else {
+                u
+            };
+            let packet = encode_applied(seq, sent, &cmd, status);
             self.socket
                 .send_to(&packet, from)
                 .map_err(|e| RigError::Io(format!("send to {from}: {e}")))?;
@@ -244,9 +326,22 @@ impl Server {
                 log.estimates.extend_from_slice(e);
             }
             log.commands.push(cmd);
+            log.applied.push(sent);
             log.rx_ns.push(rx);
             log.tx_ns.push(ns());
             log.compute_us.push(compute_us);
+            if let Some(trip) = trip {
+                let reason = StopReason::Safety {
+                    trip,
+                    t_s,
+                    sample: log.t.len() - 1,
+                };
+                if matches!(limits.map(|l| l.stop), Some(SafeStop::Zero)) {
+                    break reason;
+                }
+                stopping = Some((reason, u, t_s));
+                continue;
+            }
             if cfg
                 .duration_s
                 .is_some_and(|d| t_s >= d - 0.5 * scenario.settings.step_s)

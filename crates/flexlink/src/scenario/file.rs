@@ -12,6 +12,7 @@ use super::estimator::EstimatorSpec;
 use super::ism::IsmSpec;
 use super::plant::PlantSpec;
 use super::reference::ReferenceSpec;
+use super::safety::SafetySpec;
 use super::sensors::SensorsSpec;
 use super::{MAX_DURATION_S, MAX_STEP_S};
 use crate::sim::{DEFAULT_DIVERGENCE_BOUND, SimError, SimSettings};
@@ -46,6 +47,7 @@ pub(super) struct ScenarioFile {
     pub(super) ism: Option<IsmSpec>,
     pub(super) estimator: Option<EstimatorSpec>,
     pub(super) sensors: Option<SensorsSpec>,
+    pub(super) safety: Option<SafetySpec>,
     #[serde(default)]
     pub(super) disturbance: Vec<DisturbanceSpec>,
 }

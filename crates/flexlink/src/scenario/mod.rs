@@ -13,6 +13,7 @@ mod file;
 mod ism;
 mod plant;
 mod reference;
+mod safety;
 mod sensors;
 
 mod error;
@@ -34,6 +35,7 @@ use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simula
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
 pub use error::{RunError, ScenarioError};
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
+pub use safety::{MAX_WATCHDOG_SAMPLES, SafeStop, SafetyLimits, Trip};
 pub use setting::{Setting, apply_settings, set_dotted};
 pub use shipped::PAPER_SCENARIOS;
 
@@ -101,6 +103,8 @@ pub struct Scenario {
     pub estimator: Option<EstimatorConfig>,
     /// The disturbance torques, summed.
     pub disturbances: Vec<Disturbance>,
+    /// What `flexlink rig` enforces whatever the controller says (`[safety]`).
+    pub safety: Option<SafetyLimits>,
 }
 
 impl Scenario {
@@ -227,6 +231,8 @@ impl Scenario {
             }
             (None, None) => None,
         };
+        let volts = plant.coefficients().actuator.is_voltage();
+        let safety = file.safety.as_ref().map(|s| s.build(volts)).transpose()?;
         let disturbances = file
             .disturbance
             .iter()
@@ -253,6 +259,7 @@ impl Scenario {
             ism,
             estimator,
             disturbances,
+            safety,
         })
     }
 

@@ -1,0 +1,195 @@
+//! The `[safety]` table: limits `flexlink rig` enforces whatever the controller says —
+//! the command clipped, the arm's estimated state bounded, a watchdog on the rig's
+//! measurements, and how to stop.
+
+use serde::Deserialize;
+
+use super::error::{ScenarioError, invalid};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+enum StopSpec {
+    #[default]
+    Ramp,
+    Zero,
+}
+
+/// The `[safety]` table as written.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SafetySpec {
+    torque_limit_nm: Option<f64>,
+    voltage_limit_v: Option<f64>,
+    theta_min_rad: Option<f64>,
+    theta_max_rad: Option<f64>,
+    rate_limit_rad_s: Option<f64>,
+    tip_limit_m: Option<f64>,
+    watchdog_samples: Option<usize>,
+    #[serde(default)]
+    stop: StopSpec,
+    ramp_s: Option<f64>,
+}
+
+/// How a safety stop brings the command to zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SafeStop {
+    /// At once.
+    Zero,
+    /// Linearly from the last command to zero over this long (s).
+    Ramp(f64),
+}
+
+/// The limits of `[safety]`, validated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyLimits {
+    /// Every command is clipped to `±input_limit` (the plant's input unit).
+    pub input_limit: Option<f64>,
+    /// The hub angle the arm may reach (rad), on the estimate.
+    pub theta_range: (Option<f64>, Option<f64>),
+    /// The largest hub rate (rad/s), on the estimate.
+    pub rate_limit_rad_s: Option<f64>,
+    /// The largest tip deflection (m), on the estimate.
+    pub tip_limit_m: Option<f64>,
+    /// Samples without a valid measurement before a stop.
+    pub watchdog_samples: Option<usize>,
+    /// How to stop.
+    pub stop: SafeStop,
+}
+
+/// Most samples the watchdog may wait.
+pub const MAX_WATCHDOG_SAMPLES: usize = 1_000_000;
+
+impl SafetySpec {
+    /// The limits for a plant whose input is a voltage (`volts`) or a torque.
+    pub(super) fn build(&self, volts: bool) -> Result<SafetyLimits, ScenarioError> {
+        let positive = |key: &str, v: Option<f64>| -> Result<Option<f64>, ScenarioError> {
+            match v {
+                Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
+                    format!("safety.{key}"),
+                    format!("must be positive and finite, got {x:?}"),
+                )),
+                other => Ok(other),
+            }
+        };
+        let input_limit = match (self.torque_limit_nm, self.voltage_limit_v, volts) {
+            (Some(_), _, true) => {
+                return Err(invalid(
+                    "safety.torque_limit_nm",
+                    "the plant takes a voltage (a dc-motor actuator): use voltage_limit_v",
+                ));
+            }
+            (_, Some(_), false) => {
+                return Err(invalid(
+                    "safety.voltage_limit_v",
+                    "the plant takes a torque: use torque_limit_nm",
+                ));
+            }
+            (t, None, false) => positive("torque_limit_nm", t)?,
+            (None, v, true) => positive("voltage_limit_v", v)?,
+        };
+        for (key, v) in [
+            ("theta_min_rad", self.theta_min_rad),
+            ("theta_max_rad", self.theta_max_rad),
+        ] {
+            if v.is_some_and(|x| !x.is_finite()) {
+                return Err(invalid(format!("safety.{key}"), "must be finite"));
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.theta_min_rad, self.theta_max_rad)
+            && lo >= hi
+        {
+            return Err(invalid(
+                "safety.theta_max_rad",
+                format!("must exceed theta_min_rad = {lo}, got {hi}"),
+            ));
+        }
+        if let Some(n) = self.watchdog_samples
+            && !(1..=MAX_WATCHDOG_SAMPLES).contains(&n)
+        {
+            return Err(invalid(
+                "safety.watchdog_samples",
+                format!("must be in 1..={MAX_WATCHDOG_SAMPLES}, got {n}"),
+            ));
+        }
+        let stop = match (self.stop, self.ramp_s) {
+            (StopSpec::Zero, Some(_)) => {
+                return Err(invalid("safety.ramp_s", "applies to stop = \"ramp\" only"));
+            }
+            (StopSpec::Zero, None) => SafeStop::Zero,
+            (StopSpec::Ramp, r) => SafeStop::Ramp(positive("ramp_s", r)?.unwrap_or(0.5)),
+        };
+        Ok(SafetyLimits {
+            input_limit,
+            theta_range: (self.theta_min_rad, self.theta_max_rad),
+            rate_limit_rad_s: positive("rate_limit_rad_s", self.rate_limit_rad_s)?,
+            tip_limit_m: positive("tip_limit_m", self.tip_limit_m)?,
+            watchdog_samples: self.watchdog_samples,
+            stop,
+        })
+    }
+}
+
+/// A limit crossed: which, when, by how much.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trip {
+    /// The `[safety]` key.
+    pub reason: &'static str,
+    /// The value that crossed it.
+    pub value: f64,
+    /// The limit.
+    pub limit: f64,
+}
+
+impl SafetyLimits {
+    /// The first limit the estimate `x` (the model's layout) crosses, if any.
+    pub fn check(&self, x: &[f64], model: &crate::model::FlexibleLink) -> Option<Trip> {
+        let theta = x[0];
+        if let Some(lo) = self.theta_range.0
+            && theta < lo
+        {
+            return Some(Trip {
+                reason: "theta_min_rad",
+                value: theta,
+                limit: lo,
+            });
+        }
+        if let Some(hi) = self.theta_range.1
+            && theta > hi
+        {
+            return Some(Trip {
+                reason: "theta_max_rad",
+                value: theta,
+                limit: hi,
+            });
+        }
+        let rate = x[model.n_coords()];
+        if let Some(r) = self.rate_limit_rad_s
+            && rate.abs() > r
+        {
+            return Some(Trip {
+                reason: "rate_limit_rad_s",
+                value: rate,
+                limit: r,
+            });
+        }
+        let tip = model.tip_deflection(x);
+        if let Some(t) = self.tip_limit_m
+            && tip.abs() > t
+        {
+            return Some(Trip {
+                reason: "tip_limit_m",
+                value: tip,
+                limit: t,
+            });
+        }
+        None
+    }
+
+    /// `u` clipped to the input limit.
+    pub fn clip(&self, u: f64) -> f64 {
+        match self.input_limit {
+            Some(l) => u.clamp(-l, l),
+            None => u,
+        }
+    }
+}
