@@ -171,15 +171,20 @@ fn sigint_stops_the_rig_with_its_log_written() {
 }
 
 #[test]
-fn emulate_without_lockstep_is_refused_for_now() {
-    let o = flexlink(&[
-        "emulate",
-        &scenario("paper_case3.toml"),
-        "--controller",
-        "127.0.0.1:9",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--lockstep"), "{}", stderr(&o));
+fn bad_emulate_flags_are_refused_naming_the_flag() {
+    let s = scenario("paper_case3.toml");
+    for (flags, says) in [
+        (vec!["--loss", "2"], "--loss"),
+        (vec!["--fault", "gremlin@1"], "sensor-nan"),
+        (vec!["--fault", "silence@-1"], "seconds"),
+        (vec!["--lockstep", "--loss", "0.1"], "--loss"),
+    ] {
+        let mut args = vec!["emulate", s.as_str(), "--controller", "127.0.0.1:9"];
+        args.extend(flags);
+        let o = flexlink(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    }
 }
 
 #[test]
@@ -263,4 +268,152 @@ fn safety_keys_are_checked_like_any_scenario_key() {
         let e = Scenario::from_toml_str(text).unwrap_err().to_string();
         assert!(e.contains(key), "expected {key} in: {e}");
     }
+}
+
+/// Write `text` as a scenario file in `dir`.
+fn scenario_file(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn real_time_emulation_on_loopback_tracks_run() {
+    // 10 s of paper case 3 on the wall clock: commands arrive some µs into their sample
+    // and a loaded machine makes some late (the previous command is then held), so the
+    // loop is not run's bit for bit — but it must be the same manoeuvre: settling within
+    // 2 ms (two samples) and max |q| within 1 %.
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario("paper_case3.toml");
+    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
+    let emu = tmp.path().join("emu");
+    let o = flexlink(&[
+        "emulate",
+        &s,
+        "--controller",
+        &addr,
+        "--out",
+        emu.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 0);
+    let run = tmp.path().join("run");
+    assert!(
+        flexlink(&["run", &s, "--out", run.to_str().unwrap(), "--no-plots"])
+            .status
+            .success()
+    );
+    let read = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (m_emu, m_run) = (
+        read(emu.join("metrics.json")),
+        read(run.join("metrics.json")),
+    );
+    let ts = |m: &serde_json::Value| m["settling_time_s"].as_f64().unwrap();
+    let q = |m: &serde_json::Value| m["max_abs_q"].as_f64().unwrap();
+    assert!(
+        (ts(&m_emu) - ts(&m_run)).abs() <= 2e-3,
+        "{m_emu} vs {m_run}"
+    );
+    assert!(
+        (q(&m_emu) - q(&m_run)).abs() <= 0.01 * q(&m_run),
+        "{m_emu} vs {m_run}"
+    );
+    let timing = read(emu.join("timing.json"));
+    for key in [
+        "samples",
+        "late",
+        "lost",
+        "round_trip_us",
+        "period_us",
+        "realtime",
+    ] {
+        assert!(timing.get(key).is_some(), "{key}: {timing}");
+    }
+    for key in ["p50", "p99", "p999", "max"] {
+        assert!(
+            timing["round_trip_us"][key].as_f64().unwrap() > 0.0,
+            "{timing}"
+        );
+    }
+}
+
+#[test]
+fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
+    let tmp = tempfile::tempdir().unwrap();
+    let guarded = scenario_file(
+        tmp.path(),
+        "guarded.toml",
+        "duration_s = 1.0\n[reference]\ntheta_rad = 1.0\n[safety]\nwatchdog_samples = 50\n",
+    );
+    for (fault, rejected) in [("silence@0.3", false), ("sensor-nan@0.3", true)] {
+        let out = tmp.path().join(fault.replace('@', "_"));
+        let (mut rig, addr) = start_rig(&guarded, &out, &[]);
+        let emu = tmp.path().join(format!("emu-{fault}"));
+        let o = flexlink(&[
+            "emulate",
+            &guarded,
+            "--controller",
+            &addr,
+            "--fault",
+            fault,
+            "--out",
+            emu.to_str().unwrap(),
+        ]);
+        assert_eq!(wait(&mut rig), 3, "{fault}: a watchdog stop");
+        assert!(!o.status.success(), "{fault}: the rig said it stopped");
+        let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
+        assert!(safety.contains("watchdog"), "{fault}: {safety}");
+        // Every valid sample is logged, none after the fault.
+        let (h, rows) = csv_columns(&out.join("trajectory.csv"));
+        let it = h.iter().position(|c| c == "t").unwrap();
+        let last: f64 = rows.last().unwrap()[it].parse().unwrap();
+        assert!(
+            last < 0.3 && rows.len() >= 250,
+            "{fault}: last {last}, {} rows",
+            rows.len()
+        );
+        let timing: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("timing.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            timing["rejected_by_reason"]["non_finite"].as_u64().unwrap() > 0,
+            rejected,
+            "{timing}"
+        );
+    }
+    // A stuck encoder reads the same count from the fault on; the loop runs to the end.
+    let q = scenario("quanser_rfl.toml");
+    let out = tmp.path().join("stuck");
+    let (mut rig, addr) = start_rig(&q, &out, &[]);
+    let emu = tmp.path().join("emu-stuck");
+    let o = flexlink(&[
+        "emulate",
+        &q,
+        "--controller",
+        &addr,
+        "--duration",
+        "0.6",
+        "--fault",
+        "stuck-encoder@0.2",
+        "--out",
+        emu.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 0);
+    let (h, rows) = csv_columns(&emu.join("trajectory.csv"));
+    let (it, ie) = (
+        h.iter().position(|c| c == "t").unwrap(),
+        h.iter().position(|c| c == "y_encoder").unwrap(),
+    );
+    let after: Vec<&String> = rows
+        .iter()
+        .filter(|r| r[it].parse::<f64>().unwrap() >= 0.2)
+        .map(|r| &r[ie])
+        .collect();
+    assert!(
+        after.len() > 100 && after.iter().all(|v| *v == after[0]),
+        "stuck"
+    );
 }

@@ -1,7 +1,8 @@
 //! `flexlink emulate`: the scenario's true plant (its `[plant]`, `[sensors]`,
 //! `[actuator]` and disturbances) as a rig, talking the rig protocol to a controller
 //! (`flexlink rig`). In `--lockstep` it waits for each answer, so its `trajectory.csv`
-//! equals `flexlink run`'s bit for bit.
+//! equals `flexlink run`'s bit for bit; otherwise it runs on the wall clock, every
+//! `step_s`, with the faults asked for, and writes `timing.json` too.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -9,7 +10,9 @@ use std::time::Duration;
 
 use flexlink::metrics::Metrics;
 use flexlink::output::OutputDir;
-use flexlink::rig::{EmulateConfig, RigError, emulate};
+use flexlink::rig::{
+    EmulateConfig, Fault, PacedConfig, PacedTiming, RigError, emulate, emulate_paced,
+};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
@@ -25,10 +28,22 @@ pub struct Args {
     #[arg(long)]
     controller: SocketAddr,
     /// Wait for each command before advancing the plant (no wall clock): the run of
-    /// `flexlink run`, bit for bit. Required for now: the paced real-time emulation is
-    /// not built yet.
+    /// `flexlink run`, bit for bit. Without it the rig runs on the wall clock.
     #[arg(long)]
     lockstep: bool,
+    /// Probability that a datagram is lost, each way (real time only).
+    #[arg(long, default_value_t = 0.0, conflicts_with = "lockstep")]
+    loss: f64,
+    /// Delay before each measurement leaves (µs; real time only).
+    #[arg(long, default_value_t = 0, conflicts_with = "lockstep")]
+    latency_us: u64,
+    /// A fault from rig time T on: sensor-nan@T, silence@T, stuck-encoder@T (repeat for
+    /// several; real time only).
+    #[arg(long, conflicts_with = "lockstep")]
+    fault: Vec<Fault>,
+    /// Seed of the losses.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Simulated time (s); the scenario's `duration_s` by default.
     #[arg(long)]
     duration: Option<f64>,
@@ -42,11 +57,14 @@ pub struct Args {
 
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
-    if !args.lockstep {
-        return Err(invalid(
-            "only --lockstep emulation exists so far (the paced real-time emulator is not \
-             built yet): add --lockstep",
-        ));
+    if !(0.0..=1.0).contains(&args.loss) {
+        return Err(invalid(format!(
+            "--loss must be in [0, 1], got {}",
+            args.loss
+        )));
+    }
+    if args.latency_us > 1_000_000 {
+        return Err(invalid("--latency-us must be at most 1 000 000"));
     }
     if !(1..=600_000).contains(&args.answer_timeout_ms) {
         return Err(invalid("--answer-timeout-ms must be in 1..=600000"));
@@ -61,7 +79,18 @@ pub fn run(args: Args) -> Result<(), Failure> {
         bind: None,
     };
     let mut traj = Trajectory::default();
-    let outcome = emulate(&scenario, &cfg, &mut traj);
+    let mut timing = PacedTiming::default();
+    let outcome = if args.lockstep {
+        emulate(&scenario, &cfg, &mut traj)
+    } else {
+        let paced = PacedConfig {
+            loss: args.loss,
+            latency_us: args.latency_us,
+            faults: args.fault.clone(),
+            seed: args.seed,
+        };
+        emulate_paced(&scenario, &cfg, &paced, &mut traj, &mut timing)
+    };
     // Every sample up to a failure is written.
     out.write(
         "trajectory.csv",
@@ -75,6 +104,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         )
         .map_err(failed)?;
     }
+    if !args.lockstep {
+        out.write_json("timing.json", &timing_json(&timing))
+            .map_err(failed)?;
+    }
     let dir = out.commit().map_err(failed)?;
     match outcome {
         Ok(()) => say!("{} samples emulated; wrote {}", traj.len(), dir.display()),
@@ -84,4 +117,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }),
         Err(e) => Err(failed(format!("{e}; wrote {} up to it", dir.display()))),
     }
+}
+
+/// `timing.json` of a paced emulation.
+fn timing_json(t: &PacedTiming) -> serde_json::Value {
+    serde_json::json!({
+        "samples": t.samples,
+        "late": t.late,
+        "lost": t.dropped,
+        "round_trip_us": crate::commands::rig::quantiles(&t.round_trip_us),
+        "period_us": crate::commands::rig::quantiles(&t.period_us),
+        "realtime": {"sched": "other", "memory_locked": false, "cpu": serde_json::Value::Null},
+    })
 }

@@ -83,7 +83,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
 }
 
 /// `{p50, p99, p999, max}` of `v`.
-fn quantiles(v: &[f64]) -> serde_json::Value {
+pub fn quantiles(v: &[f64]) -> serde_json::Value {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let q = |p: f64| {

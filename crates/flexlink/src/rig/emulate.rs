@@ -30,6 +30,127 @@ pub struct EmulateConfig {
     pub bind: Option<SocketAddr>,
 }
 
+/// The scenario's plant as a rig: its socket to the controller, the plant, its sensors
+/// and disturbances, and the buffers of one sample (shared by the lockstep and the
+/// paced emulators).
+pub(super) struct EmulatedRig<'a> {
+    pub(super) socket: UdpSocket,
+    pub(super) plant: &'a crate::model::FlexibleLink,
+    pub(super) stepper: PlantStepper,
+    sensors: Option<SensorSet>,
+    pub(super) disturbance: DisturbanceSignal,
+    pub(super) k_u: f64,
+    /// Values per measurement.
+    pub(super) m: usize,
+    pub(super) steps: usize,
+    pub(super) dt: f64,
+    pub(super) y: [f64; MAX_CHANNELS],
+    pub(super) packet: [u8; 8 * (MAX_CHANNELS + 2)],
+    pub(super) answer: [u8; 2 * COMMAND_BYTES],
+}
+
+impl<'a> EmulatedRig<'a> {
+    /// Bind, connect to the controller, set the plant at its initial state, and start
+    /// `log` for it.
+    pub(super) fn new(
+        scenario: &'a Scenario,
+        cfg: &EmulateConfig,
+        read_timeout: Duration,
+        log: &mut Trajectory,
+    ) -> Result<Self, RigError> {
+        let settings = crate::sim::SimSettings {
+            duration_s: cfg.duration_s.unwrap_or(scenario.settings.duration_s),
+            ..scenario.settings
+        };
+        settings
+            .validate()
+            .map_err(|e| RigError::Setup(e.to_string()))?;
+        let bind: SocketAddr = match cfg.bind {
+            Some(b) => b,
+            None if cfg.controller.ip().is_loopback() => "127.0.0.1:0".parse().expect("an address"),
+            None => "0.0.0.0:0".parse().expect("an address"),
+        };
+        let socket =
+            UdpSocket::bind(bind).map_err(|e| RigError::Io(format!("bind {bind}: {e}")))?;
+        socket
+            .connect(cfg.controller)
+            .map_err(|e| RigError::Io(format!("connect {}: {e}", cfg.controller)))?;
+        socket
+            .set_read_timeout(Some(read_timeout))
+            .map_err(|e| RigError::Io(e.to_string()))?;
+        let plant = &scenario.plant;
+        let stepper = PlantStepper::new(
+            plant.clone(),
+            &scenario.initial_state,
+            settings.divergence_bound,
+        )
+        .map_err(|e| RigError::Setup(e.to_string()))?;
+        let names = scenario.measurement_names();
+        let m = if names.is_empty() {
+            plant.n_states()
+        } else {
+            names.len()
+        };
+        *log = Trajectory {
+            n_states: plant.n_states(),
+            measurement_names: names,
+            ..Trajectory::default()
+        };
+        Ok(EmulatedRig {
+            socket,
+            plant,
+            stepper,
+            sensors: scenario
+                .sensors()
+                .filter(|_| scenario.sensors_declared)
+                .map(|cfg| SensorSet::new(cfg, plant)),
+            disturbance: DisturbanceSignal::new(&scenario.disturbances, settings.step_s),
+            k_u: plant.coefficients().actuator.torque_per_input,
+            m,
+            steps: settings.n_steps(),
+            dt: settings.step_s,
+            y: [0.0; MAX_CHANNELS],
+            packet: [0u8; 8 * (MAX_CHANNELS + 2)],
+            answer: [0u8; 2 * COMMAND_BYTES],
+        })
+    }
+
+    /// Read the sensors at the current state into `y`.
+    pub(super) fn measure(&mut self) {
+        let x = self.stepper.state();
+        match &mut self.sensors {
+            Some(s) => s.measure(x, &mut self.y),
+            None => self.y[..self.m].copy_from_slice(x),
+        }
+    }
+
+    /// The measurement packet of sample `seq` at `t_s` (its length in `packet`).
+    pub(super) fn encode(&mut self, seq: f64, t_s: f64) -> usize {
+        encode_measurement(seq, t_s, &self.y[..self.m], &mut self.packet)
+            .expect("room for the channels")
+    }
+
+    /// Log sample `k`: the state, the command's parts, the input `u` applied, `y`.
+    pub(super) fn log(&self, log: &mut Trajectory, t: f64, cmd: &Command, u: f64, d: f64) {
+        log.push(t, self.stepper.state(), cmd, d, self.plant);
+        // What the rig applies is the packet's `u` (the controller's safety layer may
+        // have changed it from u_nom + u_ism).
+        if let Some(last) = log.u.last_mut() {
+            *last = u;
+        }
+        if !log.measurement_names.is_empty() {
+            log.measurements.extend_from_slice(&self.y[..self.m]);
+        }
+    }
+
+    /// Tell the controller the experiment is over (a negative `seq`).
+    pub(super) fn end(&mut self) {
+        let t = self.steps as f64 * self.dt;
+        let n = self.encode(-1.0, t);
+        let _ = self.socket.send(&self.packet[..n]);
+    }
+}
+
 /// Emulate the rig of `scenario` against the controller at `cfg.controller`, logging
 /// into `log` (every sample up to a failure stays there).
 pub fn emulate(
@@ -37,97 +158,34 @@ pub fn emulate(
     cfg: &EmulateConfig,
     log: &mut Trajectory,
 ) -> Result<(), RigError> {
-    let settings = crate::sim::SimSettings {
-        duration_s: cfg.duration_s.unwrap_or(scenario.settings.duration_s),
-        ..scenario.settings
-    };
-    settings
-        .validate()
-        .map_err(|e| RigError::Setup(e.to_string()))?;
-    let bind: SocketAddr = match cfg.bind {
-        Some(b) => b,
-        None if cfg.controller.ip().is_loopback() => "127.0.0.1:0".parse().expect("an address"),
-        None => "0.0.0.0:0".parse().expect("an address"),
-    };
-    let socket = UdpSocket::bind(bind).map_err(|e| RigError::Io(format!("bind {bind}: {e}")))?;
-    socket
-        .connect(cfg.controller)
-        .map_err(|e| RigError::Io(format!("connect {}: {e}", cfg.controller)))?;
-    socket
-        .set_read_timeout(Some(Duration::from_millis(5)))
-        .map_err(|e| RigError::Io(e.to_string()))?;
-
-    let plant = &scenario.plant;
-    let mut stepper = PlantStepper::new(
-        plant.clone(),
-        &scenario.initial_state,
-        settings.divergence_bound,
-    )
-    .map_err(|e| RigError::Setup(e.to_string()))?;
-    let mut sensors = scenario
-        .sensors()
-        .filter(|_| scenario.sensors_declared)
-        .map(|cfg| SensorSet::new(cfg, plant));
-    let mut disturbance = DisturbanceSignal::new(&scenario.disturbances, settings.step_s);
-    let k_u = plant.coefficients().actuator.torque_per_input;
-    let names = scenario.measurement_names();
-    let m = if names.is_empty() {
-        plant.n_states()
-    } else {
-        names.len()
-    };
-    let steps = settings.n_steps();
-    *log = Trajectory {
-        n_states: plant.n_states(),
-        measurement_names: names,
-        ..Trajectory::default()
-    };
-    let (mut y, mut packet, mut answer) = (
-        [0.0; MAX_CHANNELS],
-        [0u8; 8 * (MAX_CHANNELS + 2)],
-        [0u8; 2 * COMMAND_BYTES],
-    );
-    let dt = settings.step_s;
+    let mut rig = EmulatedRig::new(scenario, cfg, Duration::from_millis(5), log)?;
+    let (steps, dt) = (rig.steps, rig.dt);
     for k in 0..=steps {
         let t = k as f64 * dt;
         if interrupt::requested() {
             return Err(RigError::Interrupted { t_s: t });
         }
-        let x = stepper.state();
-        match &mut sensors {
-            Some(s) => s.measure(x, &mut y),
-            None => y[..m].copy_from_slice(x),
-        }
-        let n =
-            encode_measurement(k as f64, t, &y[..m], &mut packet).expect("room for the channels");
+        rig.measure();
+        let n = rig.encode(k as f64, t);
+        let mut answer = rig.answer;
         let (u, cmd) = ask(
-            &socket,
-            &packet[..n],
+            &rig.socket,
+            &rig.packet[..n],
             k as u64,
             cfg.answer_timeout,
             &mut answer,
             t,
         )?;
-        let d = disturbance.sample(k);
-        log.push(t, x, &cmd, d, plant);
-        // What the rig applies is the packet's `u` (the controller's safety layer may
-        // have changed it from u_nom + u_ism).
-        if let Some(last) = log.u.last_mut() {
-            *last = u;
-        }
-        if !log.measurement_names.is_empty() {
-            log.measurements.extend_from_slice(&y[..m]);
-        }
+        let d = rig.disturbance.sample(k);
+        rig.log(log, t, &cmd, u, d);
         if k == steps {
             break;
         }
-        stepper
-            .step(u + d / k_u, dt, t, (k + 1) as f64 * dt)
+        rig.stepper
+            .step(u + d / rig.k_u, dt, t, (k + 1) as f64 * dt)
             .map_err(|e| RigError::Plant(e.to_string()))?;
     }
-    // The experiment is over: a negative seq; the controller answers "stopped".
-    let n = encode_measurement(-1.0, steps as f64 * dt, &y[..m], &mut packet).expect("room");
-    let _ = socket.send(&packet[..n]);
+    rig.end();
     Ok(())
 }
 

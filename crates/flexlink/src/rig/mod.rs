@@ -1,13 +1,19 @@
 //! The way to a real arm: the rig protocol's datagrams, the server that answers a rig
 //! with the scenario's controller (`flexlink rig`), and the emulator that plays the
-//! scenario's plant as a rig (`flexlink emulate`). The safety layer and the paced
-//! real-time emulation are still to come.
+//! scenario's plant as a rig (`flexlink emulate`), in lockstep or paced on the wall
+//! clock with faults injected on purpose.
 
+mod clock;
 mod emulate;
+mod faults;
+mod paced;
 pub mod protocol;
 mod serve;
 
+pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
+pub use faults::{FAULT_KINDS, Fault};
+pub use paced::{PacedConfig, PacedTiming, emulate_paced};
 pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
 
 /// Why a rig loop could not run or stopped with an error.
