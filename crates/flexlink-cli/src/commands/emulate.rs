@@ -50,6 +50,13 @@ pub struct Args {
     /// How long to wait for one answer before giving up (ms).
     #[arg(long, default_value_t = 5000)]
     answer_timeout_ms: u64,
+    /// Ask for SCHED_FIFO, locked memory and (with --cpu) a pinned CPU; what the system
+    /// grants is said and recorded in timing.json (a refusal is not an error).
+    #[arg(long)]
+    realtime: bool,
+    /// The CPU to pin the loop to (with --realtime).
+    #[arg(long, requires = "realtime")]
+    cpu: Option<usize>,
     /// Output directory.
     #[arg(long, default_value = "flexlink-emulate")]
     out: PathBuf,
@@ -72,6 +79,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
     let out = OutputDir::create(&args.out).map_err(invalid)?;
     crate::signals::install();
+    let granted = if args.realtime {
+        let g = flexlink::rig::request_realtime(args.cpu);
+        for r in &g.refused {
+            eprintln!("warning: --realtime: refused, running on without it: {r}");
+        }
+        g
+    } else {
+        flexlink::rig::Granted::none()
+    };
     let cfg = EmulateConfig {
         controller: args.controller,
         duration_s: args.duration,
@@ -105,7 +121,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map_err(failed)?;
     }
     if !args.lockstep {
-        out.write_json("timing.json", &timing_json(&timing))
+        out.write_json("timing.json", &timing_json(&timing, &granted))
             .map_err(failed)?;
     }
     let dir = out.commit().map_err(failed)?;
@@ -120,13 +136,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
 }
 
 /// `timing.json` of a paced emulation.
-fn timing_json(t: &PacedTiming) -> serde_json::Value {
+fn timing_json(t: &PacedTiming, granted: &flexlink::rig::Granted) -> serde_json::Value {
     serde_json::json!({
         "samples": t.samples,
         "late": t.late,
         "lost": t.dropped,
         "round_trip_us": crate::commands::rig::quantiles(&t.round_trip_us),
         "period_us": crate::commands::rig::quantiles(&t.period_us),
-        "realtime": {"sched": "other", "memory_locked": false, "cpu": serde_json::Value::Null},
+        "realtime": granted,
     })
 }

@@ -32,6 +32,13 @@ pub struct Args {
     /// Stop when no valid measurement arrives for this long (ms) once the first has.
     #[arg(long, default_value_t = 500)]
     watchdog_ms: u64,
+    /// Ask for SCHED_FIFO, locked memory and (with --cpu) a pinned CPU; what the system
+    /// grants is said and recorded in timing.json (a refusal is not an error).
+    #[arg(long)]
+    realtime: bool,
+    /// The CPU to pin the loop to (with --realtime).
+    #[arg(long, requires = "realtime")]
+    cpu: Option<usize>,
     /// Output directory.
     #[arg(long, default_value = "flexlink-rig")]
     out: PathBuf,
@@ -50,6 +57,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let out = OutputDir::create(&args.out).map_err(invalid)?;
     crate::signals::install();
+    let granted = if args.realtime {
+        let g = flexlink::rig::request_realtime(args.cpu);
+        for r in &g.refused {
+            eprintln!("warning: --realtime: refused, running on without it: {r}");
+        }
+        g
+    } else {
+        flexlink::rig::Granted::none()
+    };
     let server = Server::bind(args.listen).map_err(failed)?;
     say!("listening on {} (rig protocol v1)", server.local_addr())?;
     let cfg = ServeConfig {
@@ -60,7 +76,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let mut log = RigLog::default();
     let report = server.serve(&scenario, &cfg, &mut log).map_err(failed)?;
-    write(&out, &scenario, &log, &report).map_err(failed)?;
+    write(&out, &scenario, &log, &report, &granted).map_err(failed)?;
     let dir = out.commit().map_err(failed)?;
     say!(
         "{} samples answered; stopped: {}; wrote {}",
@@ -101,6 +117,7 @@ fn write(
     scenario: &Scenario,
     log: &RigLog,
     report: &ServeReport,
+    granted: &flexlink::rig::Granted,
 ) -> Result<(), flexlink::output::ReportError> {
     let n = log.t.len();
     let m = log.names.len();
@@ -172,7 +189,7 @@ fn write(
             "compute_us": quantiles(&log.compute_us),
             "period_us": quantiles(&periods),
             "round_trip_us": serde_json::Value::Null,
-            "realtime": {"sched": "other", "memory_locked": false, "cpu": serde_json::Value::Null},
+            "realtime": granted,
         }),
     )?;
     let (t_s, sample, value, limit) = match &report.stop {

@@ -8,12 +8,14 @@ mod emulate;
 mod faults;
 mod paced;
 pub mod protocol;
+mod realtime;
 mod serve;
 
 pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
 pub use faults::{FAULT_KINDS, Fault};
 pub use paced::{PacedConfig, PacedTiming, emulate_paced};
+pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
 
 /// Why a rig loop could not run or stopped with an error.

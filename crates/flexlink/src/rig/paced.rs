@@ -62,9 +62,6 @@ pub fn emulate_paced(
         )));
     }
     let mut rig = EmulatedRig::new(scenario, cfg, Duration::from_micros(100), log)?;
-    rig.socket
-        .set_nonblocking(true)
-        .map_err(|e| RigError::Io(e.to_string()))?;
     let (steps, dt) = (rig.steps, rig.dt);
     let period = Duration::from_secs_f64(dt);
     let mut rng = ChaCha8Rng::seed_from_u64(paced.seed);
@@ -114,6 +111,12 @@ pub fn emulate_paced(
         let d = rig.disturbance.sample(k);
         let mut arrived: Option<(f64, f64, Command)> = None; // (fraction of the sample, u, parts)
         while arrived.is_none() && Instant::now() < next && k < steps {
+            // Block until the answer or the next tick (no busy wait: under SCHED_FIFO a
+            // spinning rig would starve a controller sharing its CPU).
+            let left = next.saturating_duration_since(Instant::now());
+            let _ = rig
+                .socket
+                .set_read_timeout(Some(left.max(Duration::from_micros(10))));
             let mut buf = rig.answer;
             match rig.socket.recv(&mut buf) {
                 Ok(len) => {
@@ -140,9 +143,11 @@ pub fn emulate_paced(
                     };
                     arrived = Some((frac, u, cmd));
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    std::hint::spin_loop();
-                }
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) => {}
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
             }
