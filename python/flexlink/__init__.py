@@ -17,6 +17,7 @@ from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__
 from ._core import compare_csv as _compare_csv
 from ._core import montecarlo_csv as _montecarlo_csv
 from ._core import sweep_csv as _sweep_csv
+from . import rig
 
 __all__ = [
     "Controller",
@@ -27,6 +28,7 @@ __all__ = [
     "compare",
     "kernel",
     "montecarlo",
+    "rig",
     "sweep",
     "__version__",
 ]

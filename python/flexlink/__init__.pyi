@@ -4,6 +4,7 @@ import os
 from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
+from . import rig as rig
 import numpy.typing as npt
 
 __version__: str

@@ -11,6 +11,7 @@ mod errors;
 mod interruptible;
 mod plant;
 mod result;
+mod rig;
 mod scenario;
 mod study;
 
@@ -38,6 +39,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::sweep_csv, m)?)?;
     m.add_function(wrap_pyfunction!(bench::time_steps_ns, m)?)?;
     m.add_function(wrap_pyfunction!(kernel, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::serve, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::emulate_rig, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
