@@ -79,15 +79,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
     let out = OutputDir::create(&args.out).map_err(invalid)?;
     crate::signals::install();
-    let granted = if args.realtime {
-        let g = flexlink::rig::request_realtime(args.cpu);
-        for r in &g.refused {
-            eprintln!("warning: --realtime: refused, running on without it: {r}");
-        }
-        g
-    } else {
-        flexlink::rig::Granted::none()
-    };
+    let granted = super::realtime(args.realtime, args.cpu);
     let cfg = EmulateConfig {
         controller: args.controller,
         duration_s: args.duration,

@@ -77,3 +77,16 @@ pub fn built_beside_exe(
     }
     Ok(path)
 }
+
+/// `--realtime [--cpu N]` of the rig commands: ask, say what was refused (on standard
+/// error: the loop runs on), and return what was granted, for `timing.json`.
+pub fn realtime(asked: bool, cpu: Option<usize>) -> flexlink::rig::Granted {
+    if !asked {
+        return flexlink::rig::Granted::none();
+    }
+    let granted = flexlink::rig::request_realtime(cpu);
+    for r in &granted.refused {
+        eprintln!("warning: --realtime: refused, running on without it: {r}");
+    }
+    granted
+}

@@ -57,15 +57,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let out = OutputDir::create(&args.out).map_err(invalid)?;
     crate::signals::install();
-    let granted = if args.realtime {
-        let g = flexlink::rig::request_realtime(args.cpu);
-        for r in &g.refused {
-            eprintln!("warning: --realtime: refused, running on without it: {r}");
-        }
-        g
-    } else {
-        flexlink::rig::Granted::none()
-    };
+    let granted = super::realtime(args.realtime, args.cpu);
     let server = Server::bind(args.listen).map_err(failed)?;
     say!("listening on {} (rig protocol v1)", server.local_addr())?;
     let cfg = ServeConfig {

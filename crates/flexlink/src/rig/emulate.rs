@@ -237,13 +237,7 @@ fn ask(
                     return Ok((u, cmd));
                 }
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::Interrupted
-                ) => {}
+            Err(e) if super::nothing_yet(&e) => {}
             Err(e) => return Err(RigError::Io(format!("receive from the controller: {e}"))),
         }
         if start.elapsed() > timeout {

@@ -18,6 +18,17 @@ pub use paced::{PacedConfig, PacedTiming, emulate_paced};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
 
+/// Whether a receive error only means that nothing arrived in time (or a signal woke
+/// the call): the loop goes on.
+pub(crate) fn nothing_yet(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock
+            | std::io::ErrorKind::TimedOut
+            | std::io::ErrorKind::Interrupted
+    )
+}
+
 /// Why a rig loop could not run or stopped with an error.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RigError {

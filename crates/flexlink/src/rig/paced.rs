@@ -143,12 +143,7 @@ pub fn emulate_paced(
                     };
                     arrived = Some((frac, u, cmd));
                 }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                    ) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) if super::nothing_yet(&e) => {}
                 Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
             }
         }

@@ -207,14 +207,7 @@ impl Server {
             }
             let (n, from) = match self.socket.recv_from(&mut buf) {
                 Ok(got) => got,
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock
-                            | std::io::ErrorKind::TimedOut
-                            | std::io::ErrorKind::Interrupted
-                    ) =>
-                {
+                Err(e) if super::nothing_yet(&e) => {
                     continue;
                 }
                 Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
