@@ -215,7 +215,7 @@ pub fn animation(scenario: &Scenario, traj: &Trajectory) -> String {
     let data = format!(
         "{{\"length_m\":{length:.6e},\"exaggeration\":{exaggeration},\"theta_ref\":{:.6e},\
          \"x\":{},\"t\":{},\"theta\":{},\"w\":[{}],\
-         \"trace\":{{\"t\":{},\"theta\":{},\"u\":{}}}}}",
+         \"trace\":{{\"t\":{},\"theta\":{},\"u\":{},\"u_label\":\"{}\"}}}}",
         scenario.reference.theta_rad,
         json_array(xs.iter().copied()),
         json_array(frames.iter().map(|&k| traj.t[k])),
@@ -227,6 +227,12 @@ pub fn animation(scenario: &Scenario, traj: &Trajectory) -> String {
         json_array(trace.iter().map(|&k| traj.t[k])),
         json_array(trace.iter().map(|&k| traj.state(k)[0])),
         json_array(trace.iter().map(|&k| traj.u[k])),
+        // The input's axis in its unit: a torque, or a motor's voltage.
+        if scenario.input_unit() == "V" {
+            "u (V)"
+        } else {
+            "\u{3c4} (N m)"
+        },
     );
     format!(
         "<div class=\"animation\">\n\
@@ -372,7 +378,7 @@ const SCRIPT: &str = r##"
     document.getElementById("exaggeration").textContent = "\u00d7 " + E;
     ref.setAttribute("x2", Math.cos(d.theta_ref)); ref.setAttribute("y2", Math.sin(d.theta_ref));
     var traces = [trace("trace-theta", d.trace.t, d.trace.theta, "\u03b8 (rad)"),
-                  trace("trace-u", d.trace.t, d.trace.u, "\u03c4 (N m)")];
+                  trace("trace-u", d.trace.t, d.trace.u, d.trace.u_label || "\u03c4 (N m)")];
     function draw(i) {
       k = i;
       var th = d.theta[i], c = Math.cos(th), s = Math.sin(th), w = d.w[i], pts = [];
