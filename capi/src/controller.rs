@@ -40,11 +40,9 @@ pub unsafe extern "C" fn flexlink_controller_new(
     err: *mut c_char,
     err_len: usize,
 ) -> *mut FlexlinkController {
-    let built = guarded(
-        Err("internal error (panic) while building".to_string()),
-        || {
-            // SAFETY: forwarded from the caller.
-            let scenario = unsafe { scenario_from(toml, len) }?;
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        construct(toml, len, err, err_len, |scenario: Scenario| {
             let measured = scenario.measured_controller().map_err(|e| e.to_string())?;
             let names = match scenario.measurement_names() {
                 n if !n.is_empty() => n.into_iter().map(c_string).collect(),
@@ -64,15 +62,7 @@ pub unsafe extern "C" fn flexlink_controller_new(
                 failed: false,
                 last_error: CString::default(),
             })
-        },
-    );
-    match built {
-        Ok(c) => Box::into_raw(Box::new(c)),
-        Err(msg) => {
-            // SAFETY: forwarded from the caller.
-            unsafe { write_error(err, err_len, &msg) };
-            std::ptr::null_mut()
-        }
+        })
     }
 }
 

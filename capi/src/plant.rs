@@ -49,11 +49,9 @@ pub unsafe extern "C" fn flexlink_plant_new(
     err: *mut c_char,
     err_len: usize,
 ) -> *mut FlexlinkPlant {
-    let built = guarded(
-        Err("internal error (panic) while building".to_string()),
-        || {
-            // SAFETY: forwarded from the caller.
-            let s: Scenario = unsafe { scenario_from(toml, len) }?;
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        construct(toml, len, err, err_len, |s: Scenario| {
             let stepper = PlantStepper::new(
                 s.plant.clone(),
                 &s.initial_state,
@@ -76,15 +74,7 @@ pub unsafe extern "C" fn flexlink_plant_new(
                 failed: false,
                 last_error: CString::default(),
             })
-        },
-    );
-    match built {
-        Ok(p) => Box::into_raw(Box::new(p)),
-        Err(msg) => {
-            // SAFETY: forwarded from the caller.
-            unsafe { write_error(err, err_len, &msg) };
-            std::ptr::null_mut()
-        }
+        })
     }
 }
 

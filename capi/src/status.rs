@@ -101,3 +101,32 @@ pub(crate) unsafe fn doubles<'a>(
         None => Ok(v),
     }
 }
+
+/// A constructor's whole contract: the scenario from the caller's `len` bytes at `toml`,
+/// `build` on it, a boxed object or null with the reason written into `err`.
+///
+/// # Safety
+/// As `scenario_from` and `write_error`.
+pub(crate) unsafe fn construct<T>(
+    toml: *const c_char,
+    len: usize,
+    err: *mut c_char,
+    err_len: usize,
+    build: impl FnOnce(Scenario) -> Result<T, String>,
+) -> *mut T {
+    let built = guarded(
+        Err("internal error (panic) while building".to_string()),
+        || {
+            // SAFETY: forwarded from the caller.
+            build(unsafe { scenario_from(toml, len) }?)
+        },
+    );
+    match built {
+        Ok(object) => Box::into_raw(Box::new(object)),
+        Err(msg) => {
+            // SAFETY: forwarded from the caller.
+            unsafe { write_error(err, err_len, &msg) };
+            std::ptr::null_mut()
+        }
+    }
+}

@@ -41,6 +41,25 @@ fn start_rig(scenario: &str, out: &std::path::Path, extra: &[&str]) -> (Child, S
     (child, addr)
 }
 
+/// `flexlink emulate SCENARIO --controller ADDR --out OUT EXTRA..`.
+fn emulate(
+    scenario: &str,
+    addr: &str,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "emulate",
+        scenario,
+        "--controller",
+        addr,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    flexlink(&args)
+}
+
 /// Wait for `child` at most 30 s (the loops stop by themselves well before).
 fn wait(child: &mut Child) -> i32 {
     let start = Instant::now();
@@ -72,15 +91,7 @@ fn lockstep_emulation_against_the_rig_equals_run() {
     let s = scenario("quanser_rfl.toml");
     let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
     let emu = tmp.path().join("emu");
-    let o = flexlink(&[
-        "emulate",
-        &s,
-        "--controller",
-        &addr,
-        "--lockstep",
-        "--out",
-        emu.to_str().unwrap(),
-    ]);
+    let o = emulate(&s, &addr, &emu, &["--lockstep"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(wait(&mut rig), 0);
     let run = tmp.path().join("run");
@@ -193,21 +204,11 @@ fn a_safety_limit_stops_the_arm_with_a_ramp_and_names_the_limit() {
     // A 1 rad move with a 0.5 rad fence and a 0.4 N m clip, ramped down over 50 ms.
     let text = "duration_s = 4.0\n[reference]\ntheta_rad = 1.0\n[safety]\ntheta_max_rad = 0.5\n\
                 torque_limit_nm = 0.4\nstop = \"ramp\"\nramp_s = 0.05\n";
-    let path = tmp.path().join("fenced.toml");
-    std::fs::write(&path, text).unwrap();
-    let s = path.to_str().unwrap();
+    let s = &scenario_file(tmp.path(), "fenced.toml", text);
     let out = tmp.path().join("rig");
     let (mut rig, addr) = start_rig(s, &out, &[]);
     let emu = tmp.path().join("emu");
-    let o = flexlink(&[
-        "emulate",
-        s,
-        "--controller",
-        &addr,
-        "--lockstep",
-        "--out",
-        emu.to_str().unwrap(),
-    ]);
+    let o = emulate(s, &addr, &emu, &["--lockstep"]);
     assert_eq!(
         o.status.code(),
         Some(1),
@@ -287,14 +288,7 @@ fn real_time_emulation_on_loopback_tracks_run() {
     let s = scenario("paper_case3.toml");
     let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
     let emu = tmp.path().join("emu");
-    let o = flexlink(&[
-        "emulate",
-        &s,
-        "--controller",
-        &addr,
-        "--out",
-        emu.to_str().unwrap(),
-    ]);
+    let o = emulate(&s, &addr, &emu, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(wait(&mut rig), 0);
     let run = tmp.path().join("run");
@@ -351,16 +345,7 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
         let out = tmp.path().join(fault.replace('@', "_"));
         let (mut rig, addr) = start_rig(&guarded, &out, &[]);
         let emu = tmp.path().join(format!("emu-{fault}"));
-        let o = flexlink(&[
-            "emulate",
-            &guarded,
-            "--controller",
-            &addr,
-            "--fault",
-            fault,
-            "--out",
-            emu.to_str().unwrap(),
-        ]);
+        let o = emulate(&guarded, &addr, &emu, &["--fault", fault]);
         assert_eq!(wait(&mut rig), 3, "{fault}: a watchdog stop");
         assert!(!o.status.success(), "{fault}: the rig said it stopped");
         let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
@@ -388,18 +373,12 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
     let out = tmp.path().join("stuck");
     let (mut rig, addr) = start_rig(&q, &out, &[]);
     let emu = tmp.path().join("emu-stuck");
-    let o = flexlink(&[
-        "emulate",
+    let o = emulate(
         &q,
-        "--controller",
         &addr,
-        "--duration",
-        "0.6",
-        "--fault",
-        "stuck-encoder@0.2",
-        "--out",
-        emu.to_str().unwrap(),
-    ]);
+        &emu,
+        &["--duration", "0.6", "--fault", "stuck-encoder@0.2"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(wait(&mut rig), 0);
     let (h, rows) = csv_columns(&emu.join("trajectory.csv"));

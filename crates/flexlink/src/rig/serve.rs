@@ -107,6 +107,45 @@ pub struct RigLog {
     pub compute_us: Vec<f64>,
 }
 
+/// One answered sample, as logged.
+struct Answered<'a> {
+    t_s: f64,
+    seq: u64,
+    y: &'a [f64],
+    /// The state the controller acted on; `None` repeats the last one (a stop ramp).
+    estimate: Option<&'a [f64]>,
+    command: Command,
+    applied: f64,
+    rx_ns: u64,
+    tx_ns: u64,
+    compute_us: f64,
+}
+
+impl RigLog {
+    /// Append `a` (into room reserved before the loop: no allocation while it runs).
+    fn record(&mut self, a: Answered) {
+        self.t.push(a.t_s);
+        self.seq.push(a.seq);
+        self.y.extend_from_slice(a.y);
+        match a.estimate {
+            Some(e) => {
+                self.n_estimate = e.len();
+                self.estimates.extend_from_slice(e);
+            }
+            None if self.n_estimate > 0 => {
+                let last = self.estimates.len() - self.n_estimate;
+                self.estimates.extend_from_within(last..);
+            }
+            None => {}
+        }
+        self.commands.push(a.command);
+        self.applied.push(a.applied);
+        self.rx_ns.push(a.rx_ns);
+        self.tx_ns.push(a.tx_ns);
+        self.compute_us.push(a.compute_us);
+    }
+}
+
 /// What the loop counted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServeReport {
@@ -176,6 +215,7 @@ impl Server {
         log.t.reserve(samples);
         log.seq.reserve(samples);
         log.y.reserve(samples * m);
+        log.estimates.reserve(samples * scenario.model.n_states());
         log.commands.reserve(samples);
         log.applied.reserve(samples);
         log.rx_ns.reserve(samples);
@@ -262,18 +302,17 @@ impl Server {
                 let _ = self.socket.send_to(&packet, from);
                 last_answer = Some(packet);
                 // Logged too: nothing measured is lost.
-                log.t.push(t_s);
-                log.seq.push(seq);
-                log.y.extend_from_slice(&y[..m]);
-                if log.n_estimate > 0 {
-                    let last = log.estimates.len() - log.n_estimate;
-                    log.estimates.extend_from_within(last..);
-                }
-                log.commands.push(Command::default());
-                log.applied.push(ramped);
-                log.rx_ns.push(rx);
-                log.tx_ns.push(ns());
-                log.compute_us.push(0.0);
+                log.record(Answered {
+                    t_s,
+                    seq,
+                    y: &y[..m],
+                    estimate: None,
+                    command: Command::default(),
+                    applied: ramped,
+                    rx_ns: rx,
+                    tx_ns: ns(),
+                    compute_us: 0.0,
+                });
                 continue;
             }
             let t0 = Instant::now();
@@ -311,18 +350,17 @@ impl Server {
                 .send_to(&packet, from)
                 .map_err(|e| RigError::Io(format!("send to {from}: {e}")))?;
             last_answer = Some(packet);
-            log.t.push(t_s);
-            log.seq.push(seq);
-            log.y.extend_from_slice(&y[..m]);
-            if let Some(e) = controller.estimate() {
-                log.n_estimate = e.len();
-                log.estimates.extend_from_slice(e);
-            }
-            log.commands.push(cmd);
-            log.applied.push(sent);
-            log.rx_ns.push(rx);
-            log.tx_ns.push(ns());
-            log.compute_us.push(compute_us);
+            log.record(Answered {
+                t_s,
+                seq,
+                y: &y[..m],
+                estimate: controller.estimate(),
+                command: cmd,
+                applied: sent,
+                rx_ns: rx,
+                tx_ns: ns(),
+                compute_us,
+            });
             if let Some(trip) = trip {
                 let reason = StopReason::Safety {
                     trip,
