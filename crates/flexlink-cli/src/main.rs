@@ -16,8 +16,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    animate, bench as bench_cmd, check, compare, emulate, fmu, montecarlo, paper, rig, run, sdk,
-    simulate, sweep,
+    animate, bench as bench_cmd, check, compare, emulate, excite, fmu, identify, montecarlo, paper,
+    rig, run, sdk, simulate, sweep,
 };
 use terminal::{Failure, invalid};
 
@@ -73,6 +73,15 @@ enum Command {
     /// limit, noisy sensors with the EKF). Writes compare.md, compare.json,
     /// compare.csv, figures and report.html.
     Compare(compare::Args),
+    /// Design an identification experiment (PRBS, chirp or multisine within the input
+    /// and [safety] limits, optionally under a proportional hub loop) and simulate it on
+    /// the scenario's plant and sensors: excitation.csv, log.csv.
+    Excite(excite::Args),
+    /// Fit a scenario's parameters (any numeric keys) to a logged experiment: output
+    /// error by Levenberg–Marquardt, with standard errors, 95 % intervals, correlations
+    /// and an identifiability check. Writes identified.toml, identify.json, figures and
+    /// report.html.
+    Identify(identify::Args),
     /// Check a scenario file and print what it resolves to, without simulating.
     Check(check::Args),
     /// Open-loop simulation of the plant: under a torque step, or a scenario's plant
@@ -117,6 +126,8 @@ fn dispatch(command: Command) -> Result<(), Failure> {
         Command::Sweep(a) => sweep::run(a),
         Command::Montecarlo(a) => montecarlo::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Excite(a) => excite::run(a),
+        Command::Identify(a) => identify::run(a),
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Bench(a) => bench_cmd::run(a),

@@ -9,6 +9,7 @@ pub mod compare;
 pub mod describe;
 pub mod gif;
 pub mod html;
+pub mod identify;
 pub mod motion;
 pub mod open_loop;
 pub mod paper;

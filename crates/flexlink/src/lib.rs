@@ -28,6 +28,7 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod identify;
 pub mod metrics;
 pub mod model;
 pub mod numerics;

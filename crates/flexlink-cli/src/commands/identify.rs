@@ -1,0 +1,175 @@
+//! `flexlink identify`: fit a scenario's parameters to a logged experiment (output error,
+//! Levenberg–Marquardt), with standard errors, and write the identified scenario.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use flexlink::identify::{
+    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_column_map, parse_range,
+};
+use flexlink::output::OutputDir;
+use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text, read_text_file};
+
+use crate::say;
+use crate::terminal::{Failure, failed, invalid};
+
+/// Largest log file read (1 GiB).
+const MAX_LOG_BYTES: u64 = 1 << 30;
+
+/// The scenario fitted when `--scenario` is not given: the Quanser rig's.
+const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/quanser_rfl.toml");
+
+/// Flags of `flexlink identify`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The log: a CSV with a header, columns `t` (s), `u` (the plant's input, N m or V)
+    /// and the scenario's measurement channels (`encoder`, `strain`, ...).
+    log: PathBuf,
+    /// The model to fit: its preset, modes, actuator and `[sensors]`; the shipped
+    /// `scenarios/quanser_rfl.toml` by default.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// The keys to estimate, comma separated: any numeric scenario key
+    /// (`plant.stiffness`, `plant.beam.ei`, `sensors.strain.gain`,
+    /// `actuator.resistance_ohm`, ...), an array entry as `plant.stiffness[1]`.
+    #[arg(long, value_delimiter = ',', required = true)]
+    fit: Vec<String>,
+    /// A second log (or the same one with --validate-range) on which the identified
+    /// model's fit is reported.
+    #[arg(long)]
+    validate: Option<PathBuf>,
+    /// The log's own names for flexlink's: `encoder=theta,strain=alpha,u=volts`.
+    #[arg(long, default_value = "")]
+    columns: String,
+    /// The span of the log fitted, `LO..HI` in seconds (the whole log by default).
+    #[arg(long)]
+    range: Option<String>,
+    /// The span of the validation log, `LO..HI` in seconds.
+    #[arg(long, requires = "validate")]
+    validate_range: Option<String>,
+    /// Split the span into this many windows, each from its own estimated initial state.
+    #[arg(long, default_value_t = 1)]
+    windows: usize,
+    /// Where each window's initial state comes from: `auto` (the scenario's for one
+    /// window from the log's start, else estimated), `scenario`, `estimate`.
+    #[arg(long, default_value = "auto")]
+    initial_state: InitialState,
+    /// Limit on model simulations of Levenberg–Marquardt.
+    #[arg(long, default_value_t = identify::DEFAULT_MAX_EVALUATIONS)]
+    max_evaluations: usize,
+    /// Output directory.
+    #[arg(long, default_value = "flexlink-identify")]
+    out: PathBuf,
+    /// Skip the figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+fn read_log(path: &Path, channels: &[&str], columns: &str) -> Result<ExperimentLog, Failure> {
+    let text = read_text_file(path, MAX_LOG_BYTES)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
+    let map = parse_column_map(columns).map_err(invalid)?;
+    ExperimentLog::from_csv(&text, channels, &map)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))
+}
+
+/// Run the command.
+pub fn run(args: Args) -> Result<(), Failure> {
+    let (text, source) = match &args.scenario {
+        Some(p) => (
+            read_scenario_text(p).map_err(invalid)?,
+            p.display().to_string(),
+        ),
+        None => (
+            DEFAULT_SCENARIO.to_string(),
+            "scenarios/quanser_rfl.toml (built in)".to_string(),
+        ),
+    };
+    debug_assert!(text.len() as u64 <= MAX_SCENARIO_BYTES);
+    let table = Scenario::parse_table(&text).map_err(invalid)?;
+    let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
+    let channels = channel_names(&scenario).map_err(invalid)?;
+    let log = read_log(&args.log, &channels, &args.columns)?;
+    let spec = IdentifySpec {
+        fit: args.fit.clone(),
+        range_s: args
+            .range
+            .as_deref()
+            .map(parse_range)
+            .transpose()
+            .map_err(invalid)?,
+        windows: args.windows,
+        initial_state: args.initial_state,
+        max_evaluations: args.max_evaluations,
+    };
+    let validation_log = match &args.validate {
+        Some(p) => Some(read_log(p, &channels, &args.columns)?),
+        None => None,
+    };
+    let validate_spec = IdentifySpec {
+        range_s: args
+            .validate_range
+            .as_deref()
+            .map(parse_range)
+            .transpose()
+            .map_err(invalid)?,
+        ..spec.clone()
+    };
+    let dir = OutputDir::create(&args.out).map_err(invalid)?;
+    let started = Instant::now();
+    let id = identify::identify(&table, &log, &spec).map_err(|e| match e {
+        identify::IdentifyError::Model { .. } => failed(e),
+        _ => invalid(e),
+    })?;
+    let seconds = started.elapsed().as_secs_f64();
+    let validation = match &validation_log {
+        Some(v) => Some(identify::validate(&id.table, v, &validate_spec).map_err(invalid)?),
+        None => None,
+    };
+    let source_log = format!("{} with {}", args.log.display(), source);
+    flexlink_report::identify::write(&dir, &id, validation.as_ref(), &source_log, !args.no_plots)
+        .map_err(invalid)?;
+    let path = dir.commit().map_err(invalid)?;
+    let mut text = format!(
+        "identified {} parameter(s) from {} samples in {seconds:.2} s ({} iterations, {} simulations):\n",
+        id.keys.len(),
+        id.prediction.t.len(),
+        id.iterations,
+        id.simulations
+    );
+    for (i, k) in id.keys.iter().enumerate() {
+        let se = id
+            .std_errors
+            .as_ref()
+            .map_or(String::from("(no standard error)"), |s| {
+                format!("+- {:.2e}", s[i])
+            });
+        text.push_str(&format!(
+            "  {k:<28} {:>14.6e} {se}   (start {:.6e})\n",
+            id.estimates[i], id.start[i]
+        ));
+    }
+    for (c, name) in id.prediction.names.iter().enumerate() {
+        text.push_str(&format!(
+            "  fit {name}: {:.1} %",
+            id.prediction.fit_percent[c]
+        ));
+        if let Some(v) = &validation {
+            text.push_str(&format!(" (validation {:.1} %)", v.fit_percent[c]));
+        }
+        text.push('\n');
+    }
+    text.push_str(&format!("wrote {}", path.display()));
+    say!("{text}")?;
+    if let Some(why) = &id.unidentifiable {
+        eprintln!("warning: not identifiable: {why}");
+    }
+    if !id.converged {
+        return Err(failed(format!(
+            "the fit did not converge ({}); {} holds the last iterate",
+            id.termination,
+            path.display()
+        )));
+    }
+    Ok(())
+}

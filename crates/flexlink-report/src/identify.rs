@@ -1,0 +1,265 @@
+//! The files of `flexlink identify`: `identified.toml`, `identify.json`, the measured
+//! against simulated channels, the residuals and their autocorrelation, `report.html`.
+
+use std::fmt::Write as _;
+
+use flexlink::identify::{Identification, Prediction, autocorrelation};
+use serde::Serialize;
+use serde::ser::SerializeMap;
+
+use crate::html;
+use crate::plot::{self, Figure, line};
+use crate::{OutputDir, ReportError};
+
+/// Most points a figure's curve is drawn with: a 60 s log at 1 kHz is decimated by
+/// striding (the figure is a picture, the CSV-level data stay in the log).
+const MAX_POINTS: usize = 4000;
+/// Lags of the residuals' autocorrelation shown.
+const LAGS: usize = 200;
+
+/// A JSON object whose keys keep the order given (the fit's key order).
+struct Ordered<'a, T: Serialize>(Vec<(&'a str, T)>);
+
+impl<T: Serialize> Serialize for Ordered<'_, T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+fn per_key<'a, T: Serialize + Clone>(keys: &'a [String], v: &[T]) -> Ordered<'a, T> {
+    Ordered(
+        keys.iter()
+            .map(String::as_str)
+            .zip(v.iter().cloned())
+            .collect(),
+    )
+}
+
+/// `identify.json` of a fit (and its validation on another log, if any).
+pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json::Value {
+    let p = &id.prediction;
+    let channels = |pred: &Prediction| {
+        serde_json::json!({
+            "fit_percent": per_key(&pred.names, &pred.fit_percent),
+            "residual_rms": per_key(&pred.names, &pred.residual_rms),
+        })
+    };
+    serde_json::json!({
+        "keys": id.keys,
+        "start": per_key(&id.keys, &id.start),
+        "estimates": per_key(&id.keys, &id.estimates),
+        "std_errors": id.std_errors.as_ref().map(|se| per_key(&id.keys, se)),
+        "ci95": id.ci95().map(|ci| per_key(&id.keys, &ci)),
+        "correlation": id.correlation,
+        "fit_percent": per_key(&p.names, &p.fit_percent),
+        "residual_rms": per_key(&p.names, &p.residual_rms),
+        "sigma": per_key(&p.names, &id.sigma),
+        "iterations": id.iterations,
+        "simulations": id.simulations,
+        "cost": id.cost,
+        "condition_number": finite_or_null(id.condition_number),
+        "identifiable": id.identifiable(),
+        "unidentifiable_reason": id.unidentifiable,
+        "converged": id.converged,
+        "termination": id.termination,
+        "samples": p.t.len(),
+        "windows": id.windows.iter().map(|(a, b, x0)| serde_json::json!({
+            "t_start_s": a, "t_end_s": b, "initial_state": x0,
+        })).collect::<Vec<_>>(),
+        "validation": validation.map(channels),
+    })
+}
+
+fn finite_or_null(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The scenario text with the estimates in, and a header saying where they came from.
+pub fn identified_toml(id: &Identification, source: &str) -> Result<String, ReportError> {
+    let body = toml::to_string(&id.table).map_err(|e| ReportError::Encode {
+        path: "identified.toml".to_string(),
+        reason: e.to_string(),
+    })?;
+    let mut head = format!("# Identified by `flexlink identify` from {source}.\n");
+    match (&id.std_errors, id.identifiable()) {
+        (Some(se), true) => {
+            for ((k, v), s) in id.keys.iter().zip(&id.estimates).zip(se) {
+                let _ = writeln!(head, "#   {k} = {v:.6e} +- {s:.2e} (1 standard error)");
+            }
+        }
+        _ => {
+            let _ = writeln!(
+                head,
+                "# NOT IDENTIFIABLE: {}\n# The values below are one point of a family that fits equally well.",
+                id.unidentifiable.as_deref().unwrap_or("")
+            );
+        }
+    }
+    if !id.converged {
+        let _ = writeln!(
+            head,
+            "# DID NOT CONVERGE ({}): the last iterate.",
+            id.termination
+        );
+    }
+    Ok(format!("{head}\n{body}"))
+}
+
+fn stride(len: usize) -> usize {
+    len.div_ceil(MAX_POINTS).max(1)
+}
+
+fn every<T: Copy>(v: &[T], step: usize) -> Vec<T> {
+    v.iter().step_by(step).copied().collect()
+}
+
+/// The figures of a prediction, stems prefixed by `prefix` (`fit`, `validation`).
+fn prediction_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<(), ReportError> {
+    let step = stride(pred.t.len());
+    let t = every(&pred.t, step);
+    for (c, name) in pred.names.iter().enumerate() {
+        let measured = every(&pred.measured[c], step);
+        let simulated = every(&pred.simulated[c], step);
+        plot::save(
+            out,
+            &format!("{prefix}_{name}"),
+            &Figure {
+                title: format!(
+                    "{name}: measured and simulated ({prefix}, fit {:.1} %)",
+                    pred.fit_percent[c]
+                ),
+                y_label: format!("{name} ({})", unit_of(name)),
+                y_log10: false,
+                series: vec![
+                    line("measured", &t, &measured, 4, false),
+                    line("model", &t, &simulated, 0, true),
+                ],
+            },
+        )?;
+    }
+    Ok(())
+}
+
+fn unit_of(channel: &str) -> &'static str {
+    match channel {
+        "encoder" => "rad",
+        "tip" => "m",
+        "tachometer" => "rad/s",
+        _ => "channel unit",
+    }
+}
+
+/// Every file of a fit into `out`.
+pub fn write(
+    out: &OutputDir,
+    id: &Identification,
+    validation: Option<&Prediction>,
+    source: &str,
+    plots: bool,
+) -> Result<(), ReportError> {
+    out.write("identified.toml", identified_toml(id, source)?.as_bytes())?;
+    let json = json(id, validation);
+    out.write_json("identify.json", &json)?;
+    let pred = &id.prediction;
+    if plots {
+        prediction_figures(out, pred, "fit")?;
+        let step = stride(pred.t.len());
+        let t = every(&pred.t, step);
+        let dt = if pred.t.len() > 1 {
+            pred.t[1] - pred.t[0]
+        } else {
+            1.0
+        };
+        for (c, name) in pred.names.iter().enumerate() {
+            let r: Vec<f64> = pred.measured[c]
+                .iter()
+                .zip(&pred.simulated[c])
+                .map(|(a, b)| a - b)
+                .collect();
+            let shown = every(&r, step);
+            plot::save(
+                out,
+                &format!("residuals_{name}"),
+                &Figure {
+                    title: format!("{name}: residual, measured − model"),
+                    y_label: format!("residual ({})", unit_of(name)),
+                    y_log10: false,
+                    series: vec![line("residual", &t, &shown, 0, false)],
+                },
+            )?;
+            let ac = autocorrelation(&r, LAGS);
+            let lags: Vec<f64> = (0..ac.len()).map(|l| l as f64 * dt).collect();
+            let band = 1.96 / (r.len() as f64).sqrt();
+            let (hi, lo) = (vec![band; ac.len()], vec![-band; ac.len()]);
+            plot::save(
+                out,
+                &format!("autocorrelation_{name}"),
+                &Figure {
+                    title: format!(
+                        "{name}: residual autocorrelation against lag (s); white noise stays inside ±1.96/√N"
+                    ),
+                    y_label: "autocorrelation".to_string(),
+                    y_log10: false,
+                    series: vec![
+                        line("autocorrelation", &lags, &ac, 0, false),
+                        line("±1.96/√N", &lags, &hi, 4, true),
+                        line("", &lags, &lo, 4, true),
+                    ],
+                },
+            )?;
+        }
+        if let Some(v) = validation {
+            prediction_figures(out, v, "validation")?;
+        }
+    }
+    let mut body = String::new();
+    let verdict = match (id.identifiable(), id.converged) {
+        (true, true) => "<p>Converged; every parameter is determined by the data.</p>".to_string(),
+        (false, _) => format!(
+            "<p><strong>Not identifiable:</strong> {}</p>",
+            html::escape(id.unidentifiable.as_deref().unwrap_or(""))
+        ),
+        (true, false) => format!(
+            "<p><strong>Did not converge</strong> ({}): the values are the last iterate.</p>",
+            html::escape(&id.termination)
+        ),
+    };
+    body.push_str(&html::section("verdict", "Result", &verdict));
+    let mut table = String::from(
+        "<table><tr><th>key</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th></tr>",
+    );
+    let ci = id.ci95();
+    for (i, k) in id.keys.iter().enumerate() {
+        let se = id
+            .std_errors
+            .as_ref()
+            .map_or("—".to_string(), |s| format!("{:.3e}", s[i]));
+        let interval = ci.as_ref().map_or("—".to_string(), |c| {
+            format!("[{:.6e}, {:.6e}]", c[i][0], c[i][1])
+        });
+        let _ = write!(
+            table,
+            "<tr><td><code>{}</code></td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td></tr>",
+            html::escape(k),
+            id.start[i],
+            id.estimates[i]
+        );
+    }
+    table.push_str("</table>");
+    body.push_str(&html::section("estimates", "Estimates", &table));
+    body.push_str(&html::section(
+        "numbers",
+        "identify.json",
+        &html::key_values(&json),
+    ));
+    body.push_str(&html::section("figures", "Figures", &html::figures(out)?));
+    out.write(
+        "report.html",
+        html::page("flexlink identify", &body).as_bytes(),
+    )?;
+    Ok(())
+}

@@ -1,0 +1,585 @@
+//! Grey-box identification: the scenario's model (preset, modes, actuator, sensors)
+//! driven by a log's input, its parameters — any numeric scenario keys — fitted to the
+//! log's measurements by output error with Levenberg–Marquardt, with standard errors,
+//! confidence intervals, correlations and an identifiability check.
+//!
+//! A log may be split into windows, each starting from its own estimated initial state
+//! (multiple shooting without continuity, as MATLAB's `InitialState = "estimate"` on a
+//! multi-experiment data set): a quantized encoder's velocity is never differentiated,
+//! and an integrating hub's drift cannot accumulate over a long record.
+
+mod excitation;
+mod keys;
+mod log;
+mod problem;
+mod sensitivity;
+mod statistics;
+
+use levenberg_marquardt::LevenbergMarquardt;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use thiserror::Error;
+
+pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
+pub use keys::{FitKey, MAX_FIT_KEYS};
+pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
+pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
+
+use crate::scenario::{Scenario, ScenarioError};
+use problem::{Problem, Segment, Setup};
+
+/// Most windows one log may be split into.
+pub const MAX_WINDOWS: usize = 1000;
+/// Largest Jacobian (entries) a fit may build: 160 MB of doubles, checked before it is
+/// allocated.
+pub const MAX_JACOBIAN_ENTRIES: usize = 20_000_000;
+/// Default limit on Levenberg–Marquardt's residual evaluations.
+pub const DEFAULT_MAX_EVALUATIONS: usize = 200;
+
+/// Why an identification cannot run.
+#[derive(Debug, Error)]
+pub enum IdentifyError {
+    /// A `--fit` key is unusable.
+    #[error("--fit `{key}`: {reason}")]
+    Key {
+        /// The key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// The log as a whole is unusable.
+    #[error("log: {reason}")]
+    Log {
+        /// Why.
+        reason: String,
+    },
+    /// One cell of the log is unusable.
+    #[error("log: row {row}, column `{column}`: {reason}")]
+    Value {
+        /// The 1-based data row.
+        row: usize,
+        /// Its column.
+        column: String,
+        /// Why.
+        reason: String,
+    },
+    /// The scenario (or a candidate parameter vector) is invalid.
+    #[error("scenario: {0}")]
+    Scenario(ScenarioError),
+    /// The request does not fit the scenario or the log.
+    #[error("{reason}")]
+    Spec {
+        /// Why.
+        reason: String,
+    },
+    /// The model could not be simulated.
+    #[error("the model could not be simulated: {reason}")]
+    Model {
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Where each window's initial state comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialState {
+    /// The scenario's `initial_state` when the (single) window starts at the log's first
+    /// row, estimated otherwise.
+    #[default]
+    Auto,
+    /// The scenario's `initial_state` (one window from the log's first row only).
+    Scenario,
+    /// Estimated with the parameters, per window.
+    Estimate,
+}
+
+impl std::str::FromStr for InitialState {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(InitialState::Auto),
+            "scenario" => Ok(InitialState::Scenario),
+            "estimate" => Ok(InitialState::Estimate),
+            _ => Err(format!("`{s}`: expected auto, scenario or estimate")),
+        }
+    }
+}
+
+/// What to fit, over which part of the log.
+#[derive(Debug, Clone)]
+pub struct IdentifySpec {
+    /// The keys to fit.
+    pub fit: Vec<String>,
+    /// The span of the log used (s); the whole log by default.
+    pub range_s: Option<(f64, f64)>,
+    /// Number of windows the span is split into.
+    pub windows: usize,
+    /// Where the windows' initial states come from.
+    pub initial_state: InitialState,
+    /// Limit on residual evaluations.
+    pub max_evaluations: usize,
+}
+
+impl Default for IdentifySpec {
+    fn default() -> Self {
+        IdentifySpec {
+            fit: Vec::new(),
+            range_s: None,
+            windows: 1,
+            initial_state: InitialState::Auto,
+            max_evaluations: DEFAULT_MAX_EVALUATIONS,
+        }
+    }
+}
+
+/// Measured and simulated channels over the fitted windows.
+#[derive(Debug, Clone, Serialize)]
+pub struct Prediction {
+    /// Sample times, window after window.
+    pub t: Vec<f64>,
+    /// Channel names.
+    pub names: Vec<String>,
+    /// Per channel, the log's values.
+    pub measured: Vec<Vec<f64>>,
+    /// Per channel, the model's.
+    pub simulated: Vec<Vec<f64>>,
+    /// Per channel, NRMSE fit (%).
+    pub fit_percent: Vec<f64>,
+    /// Per channel, RMS of `measured - simulated` (channel unit).
+    pub residual_rms: Vec<f64>,
+}
+
+/// The result of a fit.
+#[derive(Debug, Clone)]
+pub struct Identification {
+    /// The fitted keys, in order.
+    pub keys: Vec<String>,
+    /// The starting values.
+    pub start: Vec<f64>,
+    /// The estimates (the last iterate when not converged).
+    pub estimates: Vec<f64>,
+    /// Standard errors (`None` when not identifiable).
+    pub std_errors: Option<Vec<f64>>,
+    /// Correlation matrix of the estimates (`None` when not identifiable).
+    pub correlation: Option<Vec<Vec<f64>>>,
+    /// The condition number of the column-normalized Jacobian.
+    pub condition_number: f64,
+    /// Why the data do not determine the parameters, when they do not.
+    pub unidentifiable: Option<String>,
+    /// Whether Levenberg–Marquardt met its convergence test.
+    pub converged: bool,
+    /// How it stopped.
+    pub termination: String,
+    /// Accepted iterations (Jacobian evaluations).
+    pub iterations: usize,
+    /// Model simulations (residual evaluations plus sensitivity runs).
+    pub simulations: usize,
+    /// `1/2 sum r^2` of the weighted residuals at the estimate.
+    pub cost: f64,
+    /// Each window's span (s) and its initial state (estimated or the scenario's).
+    pub windows: Vec<(f64, f64, Vec<f64>)>,
+    /// Per channel, the weight's sigma (channel unit).
+    pub sigma: Vec<f64>,
+    /// The fitted data against the model at the estimate.
+    pub prediction: Prediction,
+    /// The scenario's TOML with the estimates written in.
+    pub table: toml::Table,
+}
+
+impl Identification {
+    /// 95 % confidence intervals, `estimate -+ 1.96 std_error` (normal: the residuals
+    /// number thousands, so Student's t is the normal to three digits).
+    pub fn ci95(&self) -> Option<Vec<[f64; 2]>> {
+        self.std_errors.as_ref().map(|se| {
+            self.estimates
+                .iter()
+                .zip(se)
+                .map(|(e, s)| [e - 1.96 * s, e + 1.96 * s])
+                .collect()
+        })
+    }
+
+    /// Whether every parameter is determined by the data.
+    pub fn identifiable(&self) -> bool {
+        self.unidentifiable.is_none()
+    }
+}
+
+/// The scenario's channel names (what the log's columns must hold).
+pub fn channel_names(scenario: &Scenario) -> Result<Vec<&'static str>, IdentifyError> {
+    match scenario.sensors() {
+        Some(s) if scenario.sensors_declared => Ok(s.names()),
+        _ => Err(IdentifyError::Spec {
+            reason: "identification compares the model with measured channels: the scenario \
+                     needs a [sensors] table (channels = [\"encoder\", \"strain\"], ...) \
+                     naming the log's columns"
+                .to_string(),
+        }),
+    }
+}
+
+/// Fit `spec.fit` of the scenario `table` to `log`.
+pub fn identify(
+    table: &toml::Table,
+    log: &ExperimentLog,
+    spec: &IdentifySpec,
+) -> Result<Identification, IdentifyError> {
+    let scenario = Scenario::from_table(table.clone()).map_err(IdentifyError::Scenario)?;
+    channel_names(&scenario)?;
+    if spec.fit.is_empty() {
+        return Err(IdentifyError::Spec {
+            reason: "--fit names no key: give the parameters to estimate, e.g. \
+                     --fit plant.stiffness,plant.damping_ratio"
+                .to_string(),
+        });
+    }
+    if spec.fit.len() > MAX_FIT_KEYS {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "--fit names {} keys; at most {MAX_FIT_KEYS}",
+                spec.fit.len()
+            ),
+        });
+    }
+    let keys = spec
+        .fit
+        .iter()
+        .map(|k| FitKey::parse(k))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, k) in keys.iter().enumerate() {
+        if keys[..i].iter().any(|o| o.name == k.name) {
+            return Err(IdentifyError::Key {
+                key: k.name.clone(),
+                reason: "is named twice".to_string(),
+            });
+        }
+    }
+    let start = keys
+        .iter()
+        .map(|k| k.start_value(table, &scenario))
+        .collect::<Result<Vec<_>, _>>()?;
+    let setup = setup(table, &scenario, &keys, &start, log, spec)?;
+    // Every key must be one the scenario accepts as a real number: a perturbed copy
+    // builds, or the key is named with the scenario's reason.
+    for (j, k) in keys.iter().enumerate() {
+        let mut theta = start.clone();
+        theta[j] += 1e-3 * setup.scales[j];
+        if let Err(e) = setup.arm(&theta) {
+            return Err(IdentifyError::Key {
+                key: k.name.clone(),
+                reason: match e {
+                    IdentifyError::Scenario(s) => s.to_string(),
+                    other => other.to_string(),
+                },
+            });
+        }
+    }
+    let start_arm = setup.arm(&start)?;
+    setup.predict(&start_arm, &setup.unpack(&setup.start(&start)).1)?;
+
+    let problem = Problem {
+        setup: &setup,
+        z: DVector::from_vec(setup.start(&start)),
+        jacobians: Default::default(),
+        evaluations: Default::default(),
+    };
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(spec.max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
+        .minimize(problem);
+    use levenberg_marquardt::TerminationReason as T;
+    let converged = matches!(
+        report.termination,
+        T::Converged { .. } | T::Orthogonal | T::ResidualsZero | T::NoImprovementPossible(_)
+    );
+    let z = problem.z.as_slice().to_vec();
+    let (theta, x0) = setup.unpack(&z);
+    let arm = setup.arm(&theta)?;
+    let y_hat = setup.predict(&arm, &x0)?;
+    let r = setup.residuals_of(&y_hat);
+    let ssr: f64 = r.iter().map(|v| v * v).sum();
+    let jac: DMatrix<f64> = setup.jacobian(&z)?;
+    // Back from scaled unknowns to the keys' units.
+    let mut names: Vec<String> = keys.iter().map(|k| k.name.clone()).collect();
+    for (w, s) in setup
+        .segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.estimated)
+    {
+        let _ = s;
+        for i in 0..setup.n {
+            names.push(format!("window {w} initial state x[{i}]"));
+        }
+    }
+    let mut jac_units = jac;
+    for j in 0..keys.len() {
+        let scale = setup.scales[j];
+        jac_units.column_mut(j).unscale_mut(scale);
+    }
+    let cov = statistics::covariance(&jac_units, ssr, keys.len(), &names);
+    let (std_errors, correlation) = match &cov.covariance {
+        Some(c) => {
+            let se: Vec<f64> = (0..keys.len()).map(|i| c[(i, i)].max(0.0).sqrt()).collect();
+            let corr = (0..keys.len())
+                .map(|a| {
+                    (0..keys.len())
+                        .map(|b| c[(a, b)] / (se[a] * se[b]))
+                        .collect()
+                })
+                .collect();
+            (Some(se), Some(corr))
+        }
+        None => (None, None),
+    };
+    let mut out_table = table.clone();
+    for (k, v) in keys.iter().zip(&theta) {
+        k.write(&mut out_table, *v, &scenario)?;
+    }
+    let prediction = setup.prediction(&y_hat);
+    Ok(Identification {
+        keys: names[..keys.len()].to_vec(),
+        start,
+        estimates: theta,
+        std_errors,
+        correlation,
+        condition_number: cov.condition_number,
+        unidentifiable: cov.unidentifiable,
+        converged,
+        termination: format!("{:?}", report.termination),
+        iterations: problem.jacobians.get(),
+        simulations: problem.evaluations.get() + problem.jacobians.get() + 1,
+        cost: 0.5 * ssr,
+        windows: setup
+            .segments
+            .iter()
+            .zip(x0)
+            .map(|(s, x0)| (log.t[s.first], log.t[s.last - 1], x0))
+            .collect(),
+        sigma: setup.weights.iter().map(|w| 1.0 / w).collect(),
+        prediction,
+        table: out_table,
+    })
+}
+
+/// The model of scenario `table` on another log (or another span of the same one),
+/// its windows' initial states estimated when `spec` says so (the parameters fixed):
+/// the validation fit.
+pub fn validate(
+    table: &toml::Table,
+    log: &ExperimentLog,
+    spec: &IdentifySpec,
+) -> Result<Prediction, IdentifyError> {
+    let scenario = Scenario::from_table(table.clone()).map_err(IdentifyError::Scenario)?;
+    channel_names(&scenario)?;
+    let setup = setup(table, &scenario, &[], &[], log, spec)?;
+    let arm = setup.arm(&[])?;
+    let mut z = setup.start(&[]);
+    if setup.n_unknowns() > 0 {
+        let problem = Problem {
+            setup: &setup,
+            z: DVector::from_vec(z.clone()),
+            jacobians: Default::default(),
+            evaluations: Default::default(),
+        };
+        let (problem, _) = LevenbergMarquardt::new()
+            .with_patience(spec.max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
+            .minimize(problem);
+        z = problem.z.as_slice().to_vec();
+    }
+    let (_, x0) = setup.unpack(&z);
+    let y_hat = setup.predict(&arm, &x0)?;
+    Ok(setup.prediction(&y_hat))
+}
+
+/// The windows, weights and scales of a fit.
+fn setup<'a>(
+    table: &'a toml::Table,
+    scenario: &'a Scenario,
+    keys: &'a [FitKey],
+    start: &[f64],
+    log: &'a ExperimentLog,
+    spec: &IdentifySpec,
+) -> Result<Setup<'a>, IdentifyError> {
+    let (first, last) = match spec.range_s {
+        Some((lo, hi)) => log.rows_in(lo, hi)?,
+        None => (0, log.len()),
+    };
+    if spec.windows == 0 || spec.windows > MAX_WINDOWS {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "--windows {}: must be between 1 and {MAX_WINDOWS}",
+                spec.windows
+            ),
+        });
+    }
+    let rows = last - first;
+    if rows / spec.windows < 2 {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "--windows {}: {rows} samples leave fewer than 2 per window",
+                spec.windows
+            ),
+        });
+    }
+    let estimated = match spec.initial_state {
+        InitialState::Estimate => true,
+        InitialState::Scenario => {
+            if spec.windows > 1 || first > 0 {
+                return Err(IdentifyError::Spec {
+                    reason: "--initial-state scenario: the scenario's initial state is the \
+                             log's first row's; a later window or a second one needs \
+                             --initial-state estimate"
+                        .to_string(),
+                });
+            }
+            false
+        }
+        InitialState::Auto => spec.windows > 1 || first > 0,
+    };
+    let sensors = scenario.sensors().ok_or_else(|| IdentifyError::Spec {
+        reason: "the scenario has no [sensors]".to_string(),
+    })?;
+    let channels = crate::sensors::MeasurementModel::new(sensors, &scenario.plant);
+    let n = scenario.plant.n_states();
+    let m = channels.len();
+    if log.channels.len() != m {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "the log has {} measured channels, the scenario {m}",
+                log.channels.len()
+            ),
+        });
+    }
+    let segments: Vec<Segment> = (0..spec.windows)
+        .map(|w| {
+            let a = first + rows * w / spec.windows;
+            let b = first + rows * (w + 1) / spec.windows;
+            let x0 = if estimated {
+                initial_guess(&channels, log, a, n)
+            } else {
+                scenario.initial_state.clone()
+            };
+            Segment {
+                first: a,
+                last: b,
+                x0,
+                estimated,
+            }
+        })
+        .collect();
+    let weights = (0..m)
+        .map(|c| {
+            let sigma = channels.channels[c].std;
+            let sigma = if sigma > 0.0 {
+                sigma
+            } else {
+                // No noise declared: weigh by a thousandth of the channel's spread, so
+                // that channels of different units count alike (the covariance takes
+                // the residuals' own variance, so only the ratio matters).
+                let y = &log.channels[c][first..last];
+                let mean = y.iter().sum::<f64>() / y.len() as f64;
+                let spread = rms(&y.iter().map(|v| v - mean).collect::<Vec<_>>());
+                if spread > 0.0 { 1e-3 * spread } else { 1.0 }
+            };
+            1.0 / sigma
+        })
+        .collect();
+    let setup = Setup {
+        table,
+        scenario,
+        keys,
+        scales: start
+            .iter()
+            .map(|v| if *v != 0.0 { v.abs() } else { 1.0 })
+            .collect(),
+        log,
+        segments,
+        weights,
+        n,
+    };
+    let (mr, nu) = (setup.n_residuals(), setup.n_unknowns());
+    if mr <= nu {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "the log is too short: {mr} measured values for {nu} unknowns ({} parameters{})",
+                keys.len(),
+                if estimated {
+                    format!(" and {n} initial states per window")
+                } else {
+                    String::new()
+                }
+            ),
+        });
+    }
+    if mr.saturating_mul(nu) > MAX_JACOBIAN_ENTRIES {
+        return Err(IdentifyError::Spec {
+            reason: format!(
+                "the Jacobian would have {mr} x {nu} entries, more than {MAX_JACOBIAN_ENTRIES}: \
+                 use a shorter --range or fewer --windows"
+            ),
+        });
+    }
+    Ok(setup)
+}
+
+/// A window's starting state: positions that reproduce its first sample by least
+/// squares (minimum norm), at rest.
+fn initial_guess(
+    channels: &crate::sensors::MeasurementModel,
+    log: &ExperimentLog,
+    row: usize,
+    n: usize,
+) -> Vec<f64> {
+    let p = n / 2;
+    let m = channels.len();
+    let h = DMatrix::from_fn(m, p, |c, i| channels.channels[c].row[i]);
+    let y = DVector::from_fn(m, |c, _| log.channels[c][row] - channels.channels[c].offset);
+    let mut x = vec![0.0; n];
+    if let Ok(pos) = h.svd(true, true).solve(&y, 1e-12) {
+        x[..p].copy_from_slice(pos.as_slice());
+    }
+    x
+}
+
+impl Setup<'_> {
+    fn prediction(&self, y_hat: &[f64]) -> Prediction {
+        let m = self.weights.len();
+        let mut t = Vec::new();
+        let mut measured = vec![Vec::new(); m];
+        let mut simulated = vec![Vec::new(); m];
+        let mut at = 0;
+        for s in &self.segments {
+            for k in s.first..s.last {
+                t.push(self.log.t[k]);
+                for c in 0..m {
+                    measured[c].push(self.log.channels[c][k]);
+                    simulated[c].push(y_hat[at]);
+                    at += 1;
+                }
+            }
+        }
+        let fit = (0..m)
+            .map(|c| fit_percent(&measured[c], &simulated[c]))
+            .collect();
+        let res = (0..m)
+            .map(|c| {
+                let d: Vec<f64> = measured[c]
+                    .iter()
+                    .zip(&simulated[c])
+                    .map(|(a, b)| a - b)
+                    .collect();
+                rms(&d)
+            })
+            .collect();
+        Prediction {
+            t,
+            names: self.log.names.clone(),
+            measured,
+            simulated,
+            fit_percent: fit,
+            residual_rms: res,
+        }
+    }
+}

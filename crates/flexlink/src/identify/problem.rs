@@ -1,0 +1,251 @@
+//! The output-error least-squares problem Levenberg–Marquardt solves: parameters (scaled
+//! to order one) and the windows' initial states in, weighted residuals `(y_hat - y) /
+//! sigma` and their Jacobian out.
+
+use std::cell::Cell;
+
+use levenberg_marquardt::LeastSquaresProblem;
+use nalgebra::{DMatrix, DVector, Dyn, Owned};
+
+use super::IdentifyError;
+use super::keys::FitKey;
+use super::log::ExperimentLog;
+use super::sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+use crate::scenario::Scenario;
+use crate::sensors::MeasurementModel;
+
+/// A residual a model that cannot be built or simulated gets: far beyond any real one,
+/// so that the step to it is rejected and the trust region shrinks.
+const REJECTED_RESIDUAL: f64 = 1e10;
+
+/// Relative step of the central differences of the right-hand side: near the cube root
+/// of the machine epsilon, where truncation (`~step^2`) and rounding (`~eps / step`)
+/// errors balance.
+const RELATIVE_STEP: f64 = 1e-5;
+
+/// One window of the log: its rows, and its initial state (fixed or estimated).
+#[derive(Debug, Clone)]
+pub struct Segment {
+    /// First row.
+    pub first: usize,
+    /// One past the last row.
+    pub last: usize,
+    /// The initial state: the scenario's, or the estimate's start.
+    pub x0: Vec<f64>,
+    /// Whether the initial state is a parameter of the fit.
+    pub estimated: bool,
+}
+
+/// Everything fixed during a fit.
+pub struct Setup<'a> {
+    /// The scenario's TOML, into which the parameters are written.
+    pub table: &'a toml::Table,
+    /// The scenario as given (for resolved defaults).
+    pub scenario: &'a Scenario,
+    /// The fitted keys.
+    pub keys: &'a [FitKey],
+    /// Their scales: a parameter is `z * scale`.
+    pub scales: Vec<f64>,
+    /// The log.
+    pub log: &'a ExperimentLog,
+    /// The windows.
+    pub segments: Vec<Segment>,
+    /// Per channel, the residual's weight `1 / sigma`.
+    pub weights: Vec<f64>,
+    /// The state dimension.
+    pub n: usize,
+}
+
+impl Setup<'_> {
+    /// Number of unknowns: parameters, then each estimated window's initial state.
+    pub fn n_unknowns(&self) -> usize {
+        self.keys.len() + self.n * self.segments.iter().filter(|s| s.estimated).count()
+    }
+
+    /// Number of residuals.
+    pub fn n_residuals(&self) -> usize {
+        let m = self.weights.len();
+        self.segments.iter().map(|s| (s.last - s.first) * m).sum()
+    }
+
+    /// The arm at parameter values `theta` (in the keys' units).
+    pub fn arm(&self, theta: &[f64]) -> Result<Arm, IdentifyError> {
+        let mut table = self.table.clone();
+        for (k, v) in self.keys.iter().zip(theta) {
+            k.write(&mut table, *v, self.scenario)?;
+        }
+        let s = Scenario::from_table(table).map_err(IdentifyError::Scenario)?;
+        let sensors = s.sensors().ok_or_else(|| IdentifyError::Spec {
+            reason: "the scenario has no [sensors] channels".to_string(),
+        })?;
+        let channels = MeasurementModel::new(sensors, &s.plant);
+        Ok(Arm {
+            plant: s.plant,
+            channels,
+        })
+    }
+
+    /// Parameters (keys' units) and each segment's initial state from the unknowns `z`.
+    pub fn unpack(&self, z: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+        let p = self.keys.len();
+        let theta = (0..p).map(|j| z[j] * self.scales[j]).collect();
+        let mut at = p;
+        let x0 = self
+            .segments
+            .iter()
+            .map(|s| {
+                if s.estimated {
+                    at += self.n;
+                    z[at - self.n..at].to_vec()
+                } else {
+                    s.x0.clone()
+                }
+            })
+            .collect();
+        (theta, x0)
+    }
+
+    /// The unknowns at the start.
+    pub fn start(&self, theta: &[f64]) -> Vec<f64> {
+        let mut z: Vec<f64> = theta.iter().zip(&self.scales).map(|(t, s)| t / s).collect();
+        for s in self.segments.iter().filter(|s| s.estimated) {
+            z.extend_from_slice(&s.x0);
+        }
+        z
+    }
+
+    /// Simulated measurements of every segment, concatenated (rows × channels).
+    pub fn predict(&self, arm: &Arm, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
+        let m = self.weights.len();
+        let mut y = vec![0.0; self.n_residuals()];
+        let mut at = 0;
+        for (s, x0) in self.segments.iter().zip(x0) {
+            let rows = s.last - s.first;
+            let w = Window {
+                t: &self.log.t[s.first..s.last],
+                u: &self.log.u[s.first..s.last],
+                x0,
+            };
+            simulate(arm, &w, &mut y[at..at + rows * m]).map_err(model_failed)?;
+            at += rows * m;
+        }
+        Ok(y)
+    }
+
+    /// Weighted residuals of predictions `y_hat`.
+    pub fn residuals_of(&self, y_hat: &[f64]) -> Vec<f64> {
+        let m = self.weights.len();
+        let mut r = Vec::with_capacity(y_hat.len());
+        let mut at = 0;
+        for s in &self.segments {
+            for k in s.first..s.last {
+                for c in 0..m {
+                    r.push((y_hat[at] - self.log.channels[c][k]) * self.weights[c]);
+                    at += 1;
+                }
+            }
+        }
+        r
+    }
+
+    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns).
+    pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+        let (theta, x0) = self.unpack(z);
+        let arm = self.arm(&theta)?;
+        let mut perturbed = Vec::with_capacity(theta.len());
+        for j in 0..theta.len() {
+            let delta = RELATIVE_STEP * self.scales[j];
+            let mut plus = theta.clone();
+            let mut minus = theta.clone();
+            plus[j] += delta / 2.0;
+            minus[j] -= delta / 2.0;
+            perturbed.push(Perturbed {
+                plus: self.arm(&plus)?,
+                minus: self.arm(&minus)?,
+                delta,
+            });
+        }
+        let (p, n, m) = (theta.len(), self.n, self.weights.len());
+        let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());
+        let (mut row0, mut col0) = (0, p);
+        for (s, x0) in self.segments.iter().zip(&x0) {
+            let rows = s.last - s.first;
+            let cols = p + if s.estimated { n } else { 0 };
+            let w = Window {
+                t: &self.log.t[s.first..s.last],
+                u: &self.log.u[s.first..s.last],
+                x0,
+            };
+            let mut y = vec![0.0; rows * m];
+            let mut local = vec![0.0; rows * m * cols];
+            simulate_with_sensitivity(&arm, &perturbed, s.estimated, &w, &mut y, &mut local)
+                .map_err(model_failed)?;
+            for r in 0..rows * m {
+                let weight = self.weights[r % m];
+                for j in 0..p {
+                    jac[(row0 + r, j)] = local[r * cols + j] * weight * self.scales[j];
+                }
+                if s.estimated {
+                    for i in 0..n {
+                        jac[(row0 + r, col0 + i)] = local[r * cols + p + i] * weight;
+                    }
+                }
+            }
+            row0 += rows * m;
+            if s.estimated {
+                col0 += n;
+            }
+        }
+        Ok(jac)
+    }
+}
+
+fn model_failed(e: crate::model::ModelError) -> IdentifyError {
+    IdentifyError::Model {
+        reason: e.to_string(),
+    }
+}
+
+/// The problem as the `levenberg-marquardt` crate sees it.
+pub struct Problem<'a> {
+    /// The fixed part.
+    pub setup: &'a Setup<'a>,
+    /// The current unknowns.
+    pub z: DVector<f64>,
+    /// Jacobians evaluated (one per accepted iteration).
+    pub jacobians: Cell<usize>,
+    /// Residual evaluations (one model simulation each; a Jacobian is one more, with
+    /// its sensitivities).
+    pub evaluations: Cell<usize>,
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, z: &DVector<f64>) {
+        self.z.copy_from(z);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.z.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let (theta, x0) = self.setup.unpack(self.z.as_slice());
+        let r = self
+            .setup
+            .arm(&theta)
+            .and_then(|arm| self.setup.predict(&arm, &x0))
+            .map(|y| self.setup.residuals_of(&y))
+            .unwrap_or_else(|_| vec![REJECTED_RESIDUAL; self.setup.n_residuals()]);
+        Some(DVector::from_vec(r))
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        self.jacobians.set(self.jacobians.get() + 1);
+        self.setup.jacobian(self.z.as_slice()).ok()
+    }
+}
