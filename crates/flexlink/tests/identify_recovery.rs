@@ -1,4 +1,5 @@
-//! Identification recovers parameters from logs simulated with known truth.
+//! Identification against known truth: logs simulated from a plant whose parameters
+//! differ from the scenario's, with white noise of stated size, are fitted back.
 
 use flexlink::identify::{self, Arm, ExperimentLog, IdentifySpec, Window};
 use flexlink::scenario::Scenario;
@@ -6,42 +7,41 @@ use flexlink::sensors::MeasurementModel;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
-const PAPER_WITH_SENSORS: &str = r#"
-name = "paper plant, encoder + strain"
-[plant]
-preset = "paper"
-[sensors]
-channels = ["encoder", "strain"]
-[sensors.encoder]
-noise_rad = 1e-4
-[sensors.strain]
-noise = 1e-5
-[estimator]
-kind = "ekf"
-"#;
+/// The paper's plant read by an encoder and a strain gauge (in rad), with the noise the
+/// logs below carry declared, so that the fit weighs the channels by it.
+fn scenario(
+    plant_extra: &str,
+    encoder_noise: f64,
+    strain_noise: f64,
+    strain_extra: &str,
+) -> String {
+    format!(
+        "name = \"paper plant, encoder + strain\"\n[plant]\npreset = \"paper\"\n{plant_extra}\n\
+         [sensors]\nchannels = [\"encoder\", \"strain\"]\n\
+         [sensors.encoder]\nnoise_rad = {encoder_noise:e}\n\
+         [sensors.strain]\nnoise = {strain_noise:e}\n{strain_extra}\n\
+         [estimator]\nkind = \"differentiator\"\n"
+    )
+}
 
-fn arm(text: &str) -> (Scenario, Arm) {
+/// The noise-free measurements of scenario `text` under a sum of three sines.
+fn clean_log(text: &str, seconds: f64) -> ExperimentLog {
     let s = Scenario::from_toml_str(text).unwrap();
     let channels = MeasurementModel::new(s.sensors().unwrap(), &s.plant);
     let arm = Arm {
         plant: s.plant.clone(),
         channels,
     };
-    (s, arm)
-}
-
-/// A log of `truth` under a sum of sines, with white noise of the declared sizes.
-fn log_of(truth: &str, seconds: f64, dt: f64, seed: u64) -> ExperimentLog {
-    let (s, arm) = arm(truth);
+    let dt = 1e-3;
     let n = (seconds / dt).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let u: Vec<f64> = t
         .iter()
         .map(|t| 0.3 * (2.0 * t).sin() + 0.2 * (9.0 * t).sin() + 0.15 * (23.0 * t).sin())
         .collect();
-    let x0 = s.initial_state.clone();
     let m = arm.channels.len();
     let mut y = vec![0.0; n * m];
+    let x0 = s.initial_state.clone();
     identify::simulate(
         &arm,
         &Window {
@@ -52,61 +52,269 @@ fn log_of(truth: &str, seconds: f64, dt: f64, seed: u64) -> ExperimentLog {
         &mut y,
     )
     .unwrap();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let noise = [1e-4, 1e-5];
-    let channels = (0..m)
-        .map(|c| {
-            (0..n)
-                .map(|k| {
-                    let e: f64 = StandardNormal.sample(&mut rng);
-                    y[k * m + c] + noise[c] * e
-                })
-                .collect()
-        })
-        .collect();
     ExperimentLog {
         t,
         u,
         names: vec!["encoder".into(), "strain".into()],
-        channels,
+        channels: (0..m)
+            .map(|c| (0..n).map(|k| y[k * m + c]).collect())
+            .collect(),
+    }
+}
+
+fn rms_dev(v: &[f64]) -> f64 {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// `clean` with white noise of standard deviation `std[c]` on channel `c`.
+fn noisy(clean: &ExperimentLog, std: [f64; 2], seed: u64) -> ExperimentLog {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut log = clean.clone();
+    for (c, ch) in log.channels.iter_mut().enumerate() {
+        for v in ch.iter_mut() {
+            let e: f64 = StandardNormal.sample(&mut rng);
+            *v += std[c] * e;
+        }
+    }
+    log
+}
+
+const SIX: [&str; 6] = [
+    "plant.rigid_inertia",
+    "plant.viscous_friction",
+    "plant.coupling",
+    "plant.modal_mass",
+    "plant.stiffness",
+    "plant.damping_ratio",
+];
+/// The paper preset's values of SIX (`damping_ratio` the default 0.045).
+const TRUTH: [f64; 6] = [0.13, 0.95, 0.1162, 0.2783, 22.94, 0.045];
+/// A start up to 30 % off, in both directions.
+const START: &str = "rigid_inertia = 0.16\nviscous_friction = 0.7\ncoupling = 0.14\n\
+                     modal_mass = 0.22\nstiffness = 29.8\ndamping_ratio = 0.035";
+
+fn fit(text: &str, log: &ExperimentLog, keys: &[&str]) -> identify::Identification {
+    let table: toml::Table = toml::from_str(text).unwrap();
+    let spec = IdentifySpec {
+        fit: keys.iter().map(|k| k.to_string()).collect(),
+        ..IdentifySpec::default()
+    };
+    identify::identify(&table, log, &spec).unwrap()
+}
+
+#[test]
+fn the_paper_preset_is_recovered_within_one_percent_at_40_db() {
+    let clean = clean_log(&scenario("", 0.0, 0.0, ""), 5.0);
+    // 40 dB: noise RMS a hundredth of each channel's signal RMS.
+    let std = [
+        rms_dev(&clean.channels[0]) / 100.0,
+        rms_dev(&clean.channels[1]) / 100.0,
+    ];
+    let log = noisy(&clean, std, 7);
+    let id = fit(&scenario(START, std[0], std[1], ""), &log, &SIX);
+    assert!(id.converged && id.identifiable(), "{:?}", id.unidentifiable);
+    let se = id.std_errors.clone().unwrap();
+    for i in 0..6 {
+        let err = (id.estimates[i] - TRUTH[i]).abs();
+        assert!(
+            err < 0.01 * TRUTH[i],
+            "{}: {} vs {}",
+            SIX[i],
+            id.estimates[i],
+            TRUTH[i]
+        );
+        assert!(
+            err < 3.0 * se[i],
+            "{}: off by {err:e}, se {:e}",
+            SIX[i],
+            se[i]
+        );
     }
 }
 
 #[test]
-fn paper_parameters_are_recovered_from_a_30_percent_start() {
-    let truth = PAPER_WITH_SENSORS.to_string();
-    let log = log_of(&truth, 5.0, 1e-3, 1);
-    let start = PAPER_WITH_SENSORS.replace(
-        "preset = \"paper\"",
-        "preset = \"paper\"\nrigid_inertia = 0.169\nviscous_friction = 0.7\nstiffness = 29.8\ndamping_ratio = 0.03",
-    );
-    let table: toml::Table = toml::from_str(&start).unwrap();
-    let spec = IdentifySpec {
-        fit: [
-            "plant.rigid_inertia",
-            "plant.viscous_friction",
-            "plant.stiffness",
-            "plant.damping_ratio",
-        ]
-        .map(String::from)
-        .to_vec(),
-        ..IdentifySpec::default()
-    };
-    let t0 = std::time::Instant::now();
-    let id = identify::identify(&table, &log, &spec).unwrap();
-    eprintln!(
-        "{:?} {:?} {:?} it={} sims={} {:?} {:?}",
-        id.estimates,
-        id.std_errors,
-        id.termination,
-        id.iterations,
-        id.simulations,
-        id.prediction.fit_percent,
-        t0.elapsed()
-    );
-    let truth = [0.13, 0.95, 22.94, 0.045];
+fn estimates_fall_within_three_standard_errors_at_20_db() {
+    let clean = clean_log(&scenario("", 0.0, 0.0, ""), 5.0);
+    let std = [
+        rms_dev(&clean.channels[0]) / 10.0,
+        rms_dev(&clean.channels[1]) / 10.0,
+    ];
+    let log = noisy(&clean, std, 11);
+    let id = fit(&scenario(START, std[0], std[1], ""), &log, &SIX);
     let se = id.std_errors.clone().unwrap();
-    for i in 0..4 {
-        assert!((id.estimates[i] - truth[i]).abs() < 3.0 * se[i], "{i}");
+    for i in 0..6 {
+        assert!(
+            (id.estimates[i] - TRUTH[i]).abs() < 3.0 * se[i],
+            "{}: {} vs {} (se {})",
+            SIX[i],
+            id.estimates[i],
+            TRUTH[i],
+            se[i]
+        );
     }
+}
+
+/// Over 100 noise realizations the 95 % interval holds the truth 90–99 times for every
+/// parameter. If the intervals are right the count is Binomial(100, 0.95): below 90
+/// with probability 1.1 %, 100 with 0.6 %; intervals too narrow by a factor 1.5 (a
+/// wrong `s^2`, a missing factor) give about 67, too wide by 1.5 give 99.8.
+#[test]
+fn the_95_percent_intervals_cover_the_truth_about_95_times_in_100() {
+    let clean = clean_log(&scenario("", 0.0, 0.0, ""), 3.0);
+    let std = [
+        rms_dev(&clean.channels[0]) / 30.0,
+        rms_dev(&clean.channels[1]) / 30.0,
+    ];
+    let keys = [
+        "plant.rigid_inertia",
+        "plant.stiffness",
+        "plant.damping_ratio",
+    ];
+    let truth = [0.13, 22.94, 0.045];
+    let text = scenario(
+        "rigid_inertia = 0.15\nstiffness = 25.0\ndamping_ratio = 0.04",
+        std[0],
+        std[1],
+        "",
+    );
+    let mut inside = [0usize; 3];
+    for seed in 0..100 {
+        let id = fit(&text, &noisy(&clean, std, 1000 + seed), &keys);
+        let ci = id.ci95().unwrap();
+        for i in 0..3 {
+            if ci[i][0] <= truth[i] && truth[i] <= ci[i][1] {
+                inside[i] += 1;
+            }
+        }
+    }
+    for i in 0..3 {
+        assert!(
+            (90..=99).contains(&inside[i]),
+            "{}: {} of 100",
+            keys[i],
+            inside[i]
+        );
+    }
+}
+
+/// `(c, m, k) -> (c s, m s^2, k s^2)` with the strain gain `g -> g / s` leaves the hub
+/// angle and the strain reading unchanged: a scaling family the Jacobian reveals.
+#[test]
+fn a_scaling_family_is_reported_and_fixing_the_gain_resolves_it() {
+    let clean = clean_log(&scenario("", 0.0, 0.0, ""), 3.0);
+    let std = [1e-4, 1e-5];
+    let log = noisy(&clean, std, 3);
+    let text = scenario(
+        "coupling = 0.12\nmodal_mass = 0.25\nstiffness = 21.0",
+        std[0],
+        std[1],
+        "gain = 1.1",
+    );
+    let family = [
+        "plant.coupling",
+        "plant.modal_mass",
+        "plant.stiffness",
+        "sensors.strain.gain",
+    ];
+    let id = fit(&text, &log, &family);
+    let why = id
+        .unidentifiable
+        .clone()
+        .expect("the family must be detected");
+    for k in family {
+        assert!(why.contains(k), "{k} not named in: {why}");
+    }
+    assert!(id.std_errors.is_none() && id.ci95().is_none());
+    let id = fit(
+        &text.replace("gain = 1.1", "gain = 1.0"),
+        &log,
+        &family[..3],
+    );
+    assert!(id.identifiable(), "{:?}", id.unidentifiable);
+    assert!((id.estimates[2] - 22.94).abs() < 3.0 * id.std_errors.unwrap()[2]);
+}
+
+/// The sensitivities are the derivative of the simulation: compared with central
+/// differences of whole simulations (the oracle, never used by the fit).
+#[test]
+fn forward_sensitivities_match_finite_differences_of_the_simulation() {
+    use identify::Perturbed;
+    let text = scenario("", 1e-4, 1e-5, "");
+    let s = Scenario::from_toml_str(&text).unwrap();
+    let arm_of = |k: f64| {
+        let t = text.replace(
+            "preset = \"paper\"",
+            &format!("preset = \"paper\"\nstiffness = {k:e}"),
+        );
+        let s = Scenario::from_toml_str(&t).unwrap();
+        let channels = MeasurementModel::new(s.sensors().unwrap(), &s.plant);
+        Arm {
+            plant: s.plant,
+            channels,
+        }
+    };
+    let log = clean_log(&text, 1.0);
+    let x0 = [0.1, 0.01, 0.5, -0.2];
+    let w = Window {
+        t: &log.t,
+        u: &log.u,
+        x0: &x0,
+    };
+    let k = 22.94;
+    let (m, rows) = (2, log.len());
+    let mut y = vec![0.0; rows * m];
+    let cols = 1 + 4;
+    let mut jac = vec![0.0; rows * m * cols];
+    let p = Perturbed {
+        plus: arm_of(k + 1e-4),
+        minus: arm_of(k - 1e-4),
+        delta: 2e-4,
+    };
+    identify::simulate_with_sensitivity(&arm_of(k), &[p], true, &w, &mut y, &mut jac).unwrap();
+    let sim = |arm: &Arm, x0: &[f64]| {
+        let mut out = vec![0.0; rows * m];
+        identify::simulate(
+            arm,
+            &Window {
+                t: &log.t,
+                u: &log.u,
+                x0,
+            },
+            &mut out,
+        )
+        .unwrap();
+        out
+    };
+    let h = 1e-3;
+    let (yp, ym) = (sim(&arm_of(k + h), &x0), sim(&arm_of(k - h), &x0));
+    let mut worst = 0.0f64;
+    let scale = jac.iter().step_by(cols).fold(0.0f64, |a, v| a.max(v.abs()));
+    for r in 0..rows * m {
+        let fd = (yp[r] - ym[r]) / (2.0 * h);
+        worst = worst.max((fd - jac[r * cols]).abs());
+    }
+    // Central differences of step h err by O(h^2 y'''): 1e-6 of the largest entry is
+    // far above that and far below any wrong term.
+    assert!(
+        worst < 1e-6 * scale,
+        "stiffness column: {worst:e} of {scale:e}"
+    );
+    for i in 0..4 {
+        let mut xp = x0;
+        let mut xm = x0;
+        xp[i] += 1e-6;
+        xm[i] -= 1e-6;
+        let (yp, ym) = (sim(&arm_of(k), &xp), sim(&arm_of(k), &xm));
+        let scale = jac
+            .iter()
+            .skip(1 + i)
+            .step_by(cols)
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = (0..rows * m)
+            .map(|r| ((yp[r] - ym[r]) / 2e-6 - jac[r * cols + 1 + i]).abs())
+            .fold(0.0f64, f64::max);
+        assert!(worst < 1e-6 * scale, "x0[{i}]: {worst:e} of {scale:e}");
+    }
+    let _ = s;
 }

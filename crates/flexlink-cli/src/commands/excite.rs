@@ -26,7 +26,7 @@ pub struct Args {
     duration: f64,
     /// Peak of the excitation in the plant's input unit (N m or V); half the input
     /// limit by default (0.2 without a limit). Refused above the limit.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     amplitude: Option<f64>,
     /// The band excited, `LO..HI` in Hz; 0.1 Hz to three times the first clamped
     /// mode's frequency by default.
@@ -34,7 +34,7 @@ pub struct Args {
     band: Option<String>,
     /// Close a proportional hub-angle loop, `u = excitation - KP theta_encoder` (input
     /// unit per rad): the rigid mode is an integrator, and open loop the arm drifts.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     closed_loop_kp: Option<f64>,
     /// Seed of the PRBS register (and of the multisine's phases when not 1).
     #[arg(long, default_value_t = 1)]

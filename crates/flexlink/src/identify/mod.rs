@@ -313,12 +313,7 @@ pub fn identify(
             names.push(format!("window {w} initial state x[{i}]"));
         }
     }
-    let mut jac_units = jac;
-    for j in 0..keys.len() {
-        let scale = setup.scales[j];
-        jac_units.column_mut(j).unscale_mut(scale);
-    }
-    let cov = statistics::covariance(&jac_units, ssr, keys.len(), &names);
+    let cov = statistics::covariance(&jac, &setup.scales, ssr, keys.len(), &names);
     let (std_errors, correlation) = match &cov.covariance {
         Some(c) => {
             let se: Vec<f64> = (0..keys.len()).map(|i| c[(i, i)].max(0.0).sqrt()).collect();

@@ -159,9 +159,15 @@ impl Setup<'_> {
             let mut minus = theta.clone();
             plus[j] += delta / 2.0;
             minus[j] -= delta / 2.0;
+            // A parameter at a bound (a friction starting at 0) cannot step below it:
+            // a forward difference from the arm itself then.
+            let (minus, delta) = match self.arm(&minus) {
+                Ok(arm) => (arm, delta),
+                Err(_) => (arm.clone(), delta / 2.0),
+            };
             perturbed.push(Perturbed {
                 plus: self.arm(&plus)?,
-                minus: self.arm(&minus)?,
+                minus,
                 delta,
             });
         }

@@ -11,13 +11,14 @@ use nalgebra::DMatrix;
 /// sensitivities, far beyond it.
 pub const MAX_CONDITION_NUMBER: f64 = 1e6;
 
-/// A parameter's share of the undetermined direction from which it is named in the
-/// reason (the direction is a unit vector).
+/// A parameter is named in the reason when it moves along the undetermined direction
+/// by at least this share of the unknown that moves most.
 const NAMED_SHARE: f64 = 0.2;
 
 /// The covariance and the diagnosis of a Jacobian `j` (weighted residuals by the
-/// parameters, `p` of its columns the reported parameters, the rest nuisance unknowns
-/// like initial states) at residual sum of squares `ssr`.
+/// unknowns `z`, parameter `j` being `z_j scales[j]`; `p` of its columns the reported
+/// parameters, the rest nuisance unknowns like initial states) at residual sum of
+/// squares `ssr`.
 pub struct Covariance {
     /// `s^2 (J'J)^-1` for the first `p` columns (`None` when not identifiable).
     pub covariance: Option<DMatrix<f64>>,
@@ -28,7 +29,13 @@ pub struct Covariance {
 }
 
 /// Diagnose `j`; `names` names all of its columns.
-pub fn covariance(j: &DMatrix<f64>, ssr: f64, p: usize, names: &[String]) -> Covariance {
+pub fn covariance(
+    j: &DMatrix<f64>,
+    scales: &[f64],
+    ssr: f64,
+    p: usize,
+    names: &[String],
+) -> Covariance {
     let (m, n) = j.shape();
     let norms: Vec<f64> = (0..n).map(|c| j.column(c).norm()).collect();
     if let Some(c) = norms.iter().position(|v| *v == 0.0 || !v.is_finite()) {
@@ -62,10 +69,14 @@ pub fn covariance(j: &DMatrix<f64>, ssr: f64, p: usize, names: &[String]) -> Cov
     let ratio = eig.eigenvalues[hi] / eig.eigenvalues[lo].max(0.0);
     let condition_number = ratio.sqrt();
     if !(condition_number <= MAX_CONDITION_NUMBER) {
+        // The undetermined direction as changes of the unknowns (relative changes for
+        // the parameters, scaled by their start): who moves along it.
         let v = eig.eigenvectors.column(lo);
+        let moves: Vec<f64> = (0..n).map(|i| (v[i] / norms[i]).abs()).collect();
+        let largest = moves.iter().copied().fold(0.0, f64::max);
         let mut named: Vec<(f64, &str)> = (0..n)
-            .filter(|&i| v[i].abs() >= NAMED_SHARE)
-            .map(|i| (v[i], names[i].as_str()))
+            .filter(|&i| moves[i] >= NAMED_SHARE * largest)
+            .map(|i| (moves[i], names[i].as_str()))
             .collect();
         named.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
         let list = named
@@ -89,7 +100,9 @@ pub fn covariance(j: &DMatrix<f64>, ssr: f64, p: usize, names: &[String]) -> Cov
     let inv = eig.eigenvectors.clone()
         * DMatrix::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l))
         * eig.eigenvectors.transpose();
-    let cov = DMatrix::from_fn(p, p, |a, b| s2 * inv[(a, b)] / (norms[a] * norms[b]));
+    let cov = DMatrix::from_fn(p, p, |a, b| {
+        s2 * inv[(a, b)] / (norms[a] * norms[b]) * scales[a] * scales[b]
+    });
     Covariance {
         covariance: Some(cov),
         condition_number,
@@ -141,7 +154,7 @@ mod tests {
         let t: Vec<f64> = (0..10).map(f64::from).collect();
         let j = DMatrix::from_fn(10, 2, |r, c| if c == 0 { 1.0 } else { t[r] });
         let names = ["a".to_string(), "b".to_string()];
-        let c = covariance(&j, 8.0, 2, &names);
+        let c = covariance(&j, &[1.0, 1.0], 8.0, 2, &names);
         let cov = c.covariance.unwrap();
         // X'X = [[10, 45], [45, 285]], det 825; s^2 = 8 / 8 = 1.
         assert!((cov[(0, 0)] - 285.0 / 825.0).abs() < 1e-12);
@@ -157,7 +170,7 @@ mod tests {
             _ => 1.0,
         });
         let names = ["a".to_string(), "b".to_string(), "c".to_string()];
-        let c = covariance(&j, 1.0, 3, &names);
+        let c = covariance(&j, &[1.0; 3], 1.0, 3, &names);
         let why = c.unidentifiable.unwrap();
         assert!(
             why.contains("`a`") && why.contains("`b`") && !why.contains("`c`"),
