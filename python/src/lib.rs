@@ -8,6 +8,7 @@ mod arrays;
 mod bench;
 mod controller;
 mod errors;
+mod identify;
 mod interruptible;
 mod plant;
 mod result;
@@ -40,6 +41,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench::time_steps_ns, m)?)?;
     m.add_function(wrap_pyfunction!(kernel, m)?)?;
     m.add_function(wrap_pyfunction!(rig::serve, m)?)?;
+    m.add_class::<identify::PyIdentification>()?;
+    m.add_function(wrap_pyfunction!(identify::identify_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::excite, m)?)?;
     m.add_function(wrap_pyfunction!(rig::emulate_rig, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

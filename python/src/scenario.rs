@@ -19,7 +19,7 @@ pub struct PyScenario {
 }
 
 impl PyScenario {
-    fn from_table(table: toml::Table) -> PyResult<Self> {
+    pub(crate) fn from_table(table: toml::Table) -> PyResult<Self> {
         let inner = Scenario::from_table(table.clone()).map_err(invalid)?;
         Ok(PyScenario { table, inner })
     }

@@ -101,6 +101,9 @@ pub struct BenchReport {
     /// Median wall time of `flexlink compare`'s default matrix (5 controllers × 6
     /// conditions, 10 s each, in parallel on every core; tuning and runs, no files) (s).
     pub compare_default_matrix_s: f64,
+    /// The grey-box fit of the paper preset's six coefficients from a 20 s log at 1 kHz
+    /// (encoder + strain), from a start 30 % off: median wall time on one thread.
+    pub identify_20s_6params_s: crate::bench_identify::IdentifyBench,
 }
 
 /// The median, rounded to 3 decimals (the clock and the machine are not better).
@@ -522,6 +525,10 @@ pub fn run(quick: bool) -> BenchReport {
             median,
         ),
         compare_default_matrix_s: time_compare(if quick { 1 } else { 3 }),
+        identify_20s_6params_s: crate::bench_identify::identify_20s_6params(
+            if quick { 1 } else { 3 },
+            median,
+        ),
     }
 }
 
@@ -648,6 +655,11 @@ impl BenchReport {
             "compare, default matrix (5 controllers × 6 conditions, {} threads): {:.3} s\n",
             rayon::current_num_threads(),
             self.compare_default_matrix_s
+        ));
+        let id = &self.identify_20s_6params_s;
+        s.push_str(&format!(
+            "identify, paper preset, 6 parameters from a 20 s 1 kHz log (one thread): {:.3} s, {} iterations, {} simulations ({:.1}/s), worst relative error {:.1e}\n",
+            id.seconds, id.iterations, id.simulations, id.simulations_per_s, id.worst_relative_error
         ));
         s
     }

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 mod bench;
+mod bench_identify;
 mod bench_measured;
 mod commands;
 mod signals;

@@ -78,37 +78,6 @@ fn finite_or_null(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-/// The scenario text with the estimates in, and a header saying where they came from.
-pub fn identified_toml(id: &Identification, source: &str) -> Result<String, ReportError> {
-    let body = toml::to_string(&id.table).map_err(|e| ReportError::Encode {
-        path: "identified.toml".to_string(),
-        reason: e.to_string(),
-    })?;
-    let mut head = format!("# Identified by `flexlink identify` from {source}.\n");
-    match (&id.std_errors, id.identifiable()) {
-        (Some(se), true) => {
-            for ((k, v), s) in id.keys.iter().zip(&id.estimates).zip(se) {
-                let _ = writeln!(head, "#   {k} = {v:.6e} +- {s:.2e} (1 standard error)");
-            }
-        }
-        _ => {
-            let _ = writeln!(
-                head,
-                "# NOT IDENTIFIABLE: {}\n# The values below are one point of a family that fits equally well.",
-                id.unidentifiable.as_deref().unwrap_or("")
-            );
-        }
-    }
-    if !id.converged {
-        let _ = writeln!(
-            head,
-            "# DID NOT CONVERGE ({}): the last iterate.",
-            id.termination
-        );
-    }
-    Ok(format!("{head}\n{body}"))
-}
-
 fn stride(len: usize) -> usize {
     len.div_ceil(MAX_POINTS).max(1)
 }
@@ -161,7 +130,11 @@ pub fn write(
     source: &str,
     plots: bool,
 ) -> Result<(), ReportError> {
-    out.write("identified.toml", identified_toml(id, source)?.as_bytes())?;
+    let toml = id.to_toml(source).map_err(|e| ReportError::Encode {
+        path: "identified.toml".to_string(),
+        reason: e.to_string(),
+    })?;
+    out.write("identified.toml", toml.as_bytes())?;
     let json = json(id, validation);
     out.write_json("identify.json", &json)?;
     let pred = &id.prediction;

@@ -268,7 +268,7 @@ fn forward_sensitivities_match_finite_differences_of_the_simulation() {
     let mut jac = vec![0.0; rows * m * cols];
     let p = Perturbed {
         plus: arm_of(k + 1e-4),
-        minus: arm_of(k - 1e-4),
+        minus: Some(arm_of(k - 1e-4)),
         delta: 2e-4,
     };
     identify::simulate_with_sensitivity(&arm_of(k), &[p], true, &w, &mut y, &mut jac).unwrap();

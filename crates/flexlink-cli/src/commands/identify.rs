@@ -16,9 +16,6 @@ use crate::terminal::{Failure, failed, invalid};
 /// Largest log file read (1 GiB).
 const MAX_LOG_BYTES: u64 = 1 << 30;
 
-/// The scenario fitted when `--scenario` is not given: the Quanser rig's.
-const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/quanser_rfl.toml");
-
 /// Flags of `flexlink identify`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -81,7 +78,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             p.display().to_string(),
         ),
         None => (
-            DEFAULT_SCENARIO.to_string(),
+            identify::DEFAULT_SCENARIO_TOML.to_string(),
             "scenarios/quanser_rfl.toml (built in)".to_string(),
         ),
     };

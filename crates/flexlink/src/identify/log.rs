@@ -38,7 +38,11 @@ pub fn parse_column_map(text: &str) -> Result<ColumnMap, IdentifyError> {
 impl ExperimentLog {
     /// Read `t`, `u` and `channels` from CSV text with a header; `map` renames: the
     /// value of `name` is read from column `column`.
-    pub fn from_csv(text: &str, channels: &[&str], map: &ColumnMap) -> Result<Self, IdentifyError> {
+    pub fn from_csv(
+        text: &str,
+        channels: &[&str],
+        map: &[(String, String)],
+    ) -> Result<Self, IdentifyError> {
         for (name, _) in map {
             if name != "t" && name != "u" && !channels.contains(&name.as_str()) {
                 return Err(IdentifyError::Log {

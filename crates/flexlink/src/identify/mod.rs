@@ -205,7 +205,41 @@ impl Identification {
     pub fn identifiable(&self) -> bool {
         self.unidentifiable.is_none()
     }
+
+    /// The identified scenario as TOML, headed by comments saying where the estimates
+    /// came from (`source`) and how sure they are, or that they are not.
+    pub fn to_toml(&self, source: &str) -> Result<String, toml::ser::Error> {
+        use std::fmt::Write as _;
+        let body = toml::to_string(&self.table)?;
+        let mut head = format!("# Identified by `flexlink identify` from {source}.\n");
+        match &self.std_errors {
+            Some(se) => {
+                for ((k, v), s) in self.keys.iter().zip(&self.estimates).zip(se) {
+                    let _ = writeln!(head, "#   {k} = {v:.6e} +- {s:.2e} (1 standard error)");
+                }
+            }
+            None => {
+                let _ = writeln!(
+                    head,
+                    "# NOT IDENTIFIABLE: {}\n# The values below are one point of a family that fits equally well.",
+                    self.unidentifiable.as_deref().unwrap_or("")
+                );
+            }
+        }
+        if !self.converged {
+            let _ = writeln!(
+                head,
+                "# DID NOT CONVERGE ({}): the last iterate.",
+                self.termination
+            );
+        }
+        Ok(format!("{head}\n{body}"))
+    }
 }
+
+/// The scenario `flexlink identify` fits when none is given: the shipped
+/// `scenarios/quanser_rfl.toml` (the Quanser rig on encoder + strain, in volts).
+pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../../../scenarios/quanser_rfl.toml");
 
 /// The scenario's channel names (what the log's columns must hold).
 pub fn channel_names(scenario: &Scenario) -> Result<Vec<&'static str>, IdentifyError> {
@@ -313,7 +347,7 @@ pub fn identify(
             names.push(format!("window {w} initial state x[{i}]"));
         }
     }
-    let cov = statistics::covariance(&jac, &setup.scales, ssr, keys.len(), &names);
+    let cov = statistics::covariance(&jac, &setup.scales, &theta, ssr, keys.len(), &names);
     let (std_errors, correlation) = match &cov.covariance {
         Some(c) => {
             let se: Vec<f64> = (0..keys.len()).map(|i| c[(i, i)].max(0.0).sqrt()).collect();

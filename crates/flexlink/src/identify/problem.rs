@@ -18,10 +18,10 @@ use crate::sensors::MeasurementModel;
 /// so that the step to it is rejected and the trust region shrinks.
 const REJECTED_RESIDUAL: f64 = 1e10;
 
-/// Relative step of the central differences of the right-hand side: near the cube root
-/// of the machine epsilon, where truncation (`~step^2`) and rounding (`~eps / step`)
-/// errors balance.
-const RELATIVE_STEP: f64 = 1e-5;
+/// Relative step of the forward differences of the right-hand side: a few times the
+/// square root of the machine epsilon, where truncation (`~step`) and rounding
+/// (`~eps / step`) errors balance; the derivatives are then good to about `1e-7`.
+const RELATIVE_STEP: f64 = 1e-7;
 
 /// One window of the log: its rows, and its initial state (fixed or estimated).
 #[derive(Debug, Clone)]
@@ -154,22 +154,19 @@ impl Setup<'_> {
         let arm = self.arm(&theta)?;
         let mut perturbed = Vec::with_capacity(theta.len());
         for j in 0..theta.len() {
-            let delta = RELATIVE_STEP * self.scales[j];
-            let mut plus = theta.clone();
-            let mut minus = theta.clone();
-            plus[j] += delta / 2.0;
-            minus[j] -= delta / 2.0;
-            // A parameter at a bound (a friction starting at 0) cannot step below it:
-            // a forward difference from the arm itself then.
-            let (minus, delta) = match self.arm(&minus) {
-                Ok(arm) => (arm, delta),
-                Err(_) => (arm.clone(), delta / 2.0),
+            // Upward, or downward for a parameter at its upper bound (an efficiency
+            // of 1): the difference quotient is the same derivative either way.
+            let step = |delta: f64| {
+                let mut moved = theta.clone();
+                moved[j] += delta;
+                self.arm(&moved).map(|plus| Perturbed {
+                    plus,
+                    minus: None,
+                    delta,
+                })
             };
-            perturbed.push(Perturbed {
-                plus: self.arm(&plus)?,
-                minus,
-                delta,
-            });
+            let delta = RELATIVE_STEP * self.scales[j];
+            perturbed.push(step(delta).or_else(|_| step(-delta))?);
         }
         let (p, n, m) = (theta.len(), self.n, self.weights.len());
         let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());

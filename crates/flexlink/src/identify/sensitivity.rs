@@ -6,8 +6,7 @@
 //! `S' = A(x) S + df/dtheta` through the same RK4 stages, which makes it the exact
 //! derivative of the discrete simulation (for an explicit Runge–Kutta method the
 //! variational equation integrated by the same scheme is the tangent of the scheme).
-//! `A` is the model's analytic Jacobian; `df/dtheta` and `dh/dtheta` are central
-//! differences of the *right-hand side* and the output map between two perturbed models
+//! `A` is the model's analytic Jacobian; `df/dtheta` and `dh/dtheta` are differences of the *right-hand side* and the output map between two perturbed models
 //! at the same state (what CVODES calls difference-quotient sensitivity right-hand
 //! sides): a parameter can be any scenario key, including the beam's physical ones, so
 //! there is no closed form for them, but nothing is differenced through the simulation.
@@ -45,14 +44,15 @@ impl Arm {
     }
 }
 
-/// One parameter's two perturbed arms and the difference between their values.
+/// One parameter's perturbed arms and the difference between their values.
 #[derive(Debug, Clone)]
 pub struct Perturbed {
-    /// The arm at `theta + delta / 2`.
+    /// The arm at the larger value.
     pub plus: Arm,
-    /// The arm at `theta - delta / 2`.
-    pub minus: Arm,
-    /// `delta`, in the parameter's own unit.
+    /// The arm at the smaller value; `None`: the arm itself (a forward difference,
+    /// which reuses the stage's own right-hand side and costs one evaluation, not two).
+    pub minus: Option<Arm>,
+    /// The difference of the two values, in the parameter's own unit.
     pub delta: f64,
 }
 
@@ -143,10 +143,17 @@ fn run(
                 for (j, o) in out.iter_mut().enumerate() {
                     *o = (0..n).map(|i| row[i] * sd[i * cols + j]).sum();
                 }
+                let nominal = y[k * m + c];
                 for (j, p) in params.iter().enumerate() {
                     p.plus.measure(xd, &mut hp);
-                    p.minus.measure(xd, &mut hm);
-                    out[j] += (hp[c] - hm[c]) / p.delta;
+                    let low = match &p.minus {
+                        Some(minus) => {
+                            minus.measure(xd, &mut hm);
+                            hm[c]
+                        }
+                        None => nominal,
+                    };
+                    out[j] += (hp[c] - low) / p.delta;
                 }
             }
         }
@@ -236,9 +243,15 @@ impl Stepper {
             }
             for (j, p) in params.iter().enumerate() {
                 p.plus.plant.dynamics(&self.xs, u, &mut self.fp)?;
-                p.minus.plant.dynamics(&self.xs, u, &mut self.fm)?;
+                let low = match &p.minus {
+                    Some(minus) => {
+                        minus.plant.dynamics(&self.xs, u, &mut self.fm)?;
+                        &self.fm
+                    }
+                    None => &self.k[stage],
+                };
                 for i in 0..n {
-                    kk[i * cols + j] += (self.fp[i] - self.fm[i]) / p.delta;
+                    kk[i * cols + j] += (self.fp[i] - low[i]) / p.delta;
                 }
             }
         }

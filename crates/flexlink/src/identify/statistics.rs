@@ -7,8 +7,8 @@ use nalgebra::DMatrix;
 /// A direction of the parameters the data determine this many times worse than the
 /// best-determined one (in column-normalized coordinates) counts as undetermined: its
 /// standard error would be a million times the best one's, and a true null direction
-/// (a scaling family) shows up near `1e-9` here, the accuracy of the difference-quotient
-/// sensitivities, far beyond it.
+/// (a scaling family) shows up near `1e-7` here, the accuracy of the difference-quotient
+/// sensitivities, ten times beyond it.
 pub const MAX_CONDITION_NUMBER: f64 = 1e6;
 
 /// A parameter is named in the reason when it moves along the undetermined direction
@@ -16,7 +16,7 @@ pub const MAX_CONDITION_NUMBER: f64 = 1e6;
 const NAMED_SHARE: f64 = 0.2;
 
 /// The covariance and the diagnosis of a Jacobian `j` (weighted residuals by the
-/// unknowns `z`, parameter `j` being `z_j scales[j]`; `p` of its columns the reported
+/// unknowns `z`, parameter `j` being `z_j scales[j]`, now at `at[j]`; `p` of its columns the reported
 /// parameters, the rest nuisance unknowns like initial states) at residual sum of
 /// squares `ssr`.
 pub struct Covariance {
@@ -32,6 +32,7 @@ pub struct Covariance {
 pub fn covariance(
     j: &DMatrix<f64>,
     scales: &[f64],
+    at: &[f64],
     ssr: f64,
     p: usize,
     names: &[String],
@@ -69,10 +70,19 @@ pub fn covariance(
     let ratio = eig.eigenvalues[hi] / eig.eigenvalues[lo].max(0.0);
     let condition_number = ratio.sqrt();
     if !(condition_number <= MAX_CONDITION_NUMBER) {
-        // The undetermined direction as changes of the unknowns (relative changes for
-        // the parameters, scaled by their start): who moves along it.
+        // The undetermined direction as relative changes of the parameters at the
+        // estimate (absolute ones for the nuisance unknowns): who moves along it.
         let v = eig.eigenvectors.column(lo);
-        let moves: Vec<f64> = (0..n).map(|i| (v[i] / norms[i]).abs()).collect();
+        let moves: Vec<f64> = (0..n)
+            .map(|i| {
+                let relative = if i < p && at[i] != 0.0 {
+                    scales[i] / at[i].abs()
+                } else {
+                    1.0
+                };
+                (v[i] / norms[i] * relative).abs()
+            })
+            .collect();
         let largest = moves.iter().copied().fold(0.0, f64::max);
         let mut named: Vec<(f64, &str)> = (0..n)
             .filter(|&i| moves[i] >= NAMED_SHARE * largest)
@@ -154,7 +164,7 @@ mod tests {
         let t: Vec<f64> = (0..10).map(f64::from).collect();
         let j = DMatrix::from_fn(10, 2, |r, c| if c == 0 { 1.0 } else { t[r] });
         let names = ["a".to_string(), "b".to_string()];
-        let c = covariance(&j, &[1.0, 1.0], 8.0, 2, &names);
+        let c = covariance(&j, &[1.0, 1.0], &[1.0, 1.0], 8.0, 2, &names);
         let cov = c.covariance.unwrap();
         // X'X = [[10, 45], [45, 285]], det 825; s^2 = 8 / 8 = 1.
         assert!((cov[(0, 0)] - 285.0 / 825.0).abs() < 1e-12);
@@ -170,7 +180,7 @@ mod tests {
             _ => 1.0,
         });
         let names = ["a".to_string(), "b".to_string(), "c".to_string()];
-        let c = covariance(&j, &[1.0; 3], 1.0, 3, &names);
+        let c = covariance(&j, &[1.0; 3], &[1.0; 3], 1.0, 3, &names);
         let why = c.unidentifiable.unwrap();
         assert!(
             why.contains("`a`") && why.contains("`b`") && !why.contains("`c`"),

@@ -1,0 +1,85 @@
+//! `identify_20s_6params_s`: the grey-box fit of the paper preset's six coefficients
+//! from a 20 s, 1 kHz log (20 000 samples of encoder + strain), started 30 % off.
+
+use flexlink::identify::{self, ExcitationSpec, IdentifySpec, Signal, simulate_experiment};
+use flexlink::scenario::Scenario;
+use serde::Serialize;
+
+/// The paper's plant on a rig's channels, sampled at 1 kHz; `start` adds plant keys.
+fn scenario(start: &str) -> String {
+    format!(
+        "name = \"bench: identify\"\nstep_s = 0.001\n[plant]\npreset = \"paper\"\n{start}\n\
+         [sensors]\nchannels = [\"encoder\", \"strain\"]\nseed = 3\n\
+         [sensors.encoder]\ncounts_per_rev = 4096\n[sensors.strain]\nnoise = 1e-4\n\
+         [estimator]\nkind = \"ekf\"\n"
+    )
+}
+
+/// What the bench reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdentifyBench {
+    /// Median wall time of the fit (s), one thread.
+    pub seconds: f64,
+    /// Levenberg–Marquardt iterations (Jacobians).
+    pub iterations: usize,
+    /// Model simulations (residual evaluations and sensitivity runs).
+    pub simulations: usize,
+    /// Simulations per second (each 20 000 RK4 steps; a sensitivity run carries six
+    /// more right-hand sides per parameter).
+    pub simulations_per_s: f64,
+    /// Largest relative error of the six estimates against the truth.
+    pub worst_relative_error: f64,
+}
+
+/// Fit `repeats` times; the median.
+pub fn identify_20s_6params(repeats: usize, median: fn(Vec<f64>) -> f64) -> IdentifyBench {
+    let truth = Scenario::from_toml_str(&scenario("")).expect("the bench scenario is valid");
+    let spec = ExcitationSpec {
+        duration_s: 20.0,
+        amplitude: 0.5,
+        band_hz: (0.1, 10.0),
+        closed_loop_kp: Some(2.0),
+        ..ExcitationSpec::defaults_for(&truth, Signal::Prbs)
+    };
+    let (t, u) = spec.profile(&truth).expect("the bench design is valid");
+    let log = simulate_experiment(&truth, &t, &u, spec.closed_loop_kp).expect("it simulates");
+    let start = "rigid_inertia = 0.169\nviscous_friction = 0.665\ncoupling = 0.151\n\
+                 modal_mass = 0.195\nstiffness = 29.8\ndamping_ratio = 0.0585";
+    let table: toml::Table = toml::from_str(&scenario(start)).expect("valid TOML");
+    let fit = IdentifySpec {
+        fit: [
+            "plant.rigid_inertia",
+            "plant.viscous_friction",
+            "plant.coupling",
+            "plant.modal_mass",
+            "plant.stiffness",
+            "plant.damping_ratio",
+        ]
+        .map(String::from)
+        .to_vec(),
+        ..IdentifySpec::default()
+    };
+    let truth_values = [0.13, 0.95, 0.1162, 0.2783, 22.94, 0.045];
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let started = std::time::Instant::now();
+        let id = identify::identify(&table, &log, &fit).expect("the bench fit runs");
+        times.push(started.elapsed().as_secs_f64());
+        last = Some(id);
+    }
+    let id = last.expect("at least one repeat");
+    let seconds = median(times);
+    IdentifyBench {
+        seconds,
+        iterations: id.iterations,
+        simulations: id.simulations,
+        simulations_per_s: id.simulations as f64 / seconds,
+        worst_relative_error: id
+            .estimates
+            .iter()
+            .zip(truth_values)
+            .map(|(e, t)| ((e - t) / t).abs())
+            .fold(0.0, f64::max),
+    }
+}

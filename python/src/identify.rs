@@ -1,0 +1,247 @@
+//! `flexlink.identify` and `flexlink.excite`: the grey-box fit and the experiment design
+//! of `flexlink identify` / `flexlink excite`, on CSV text the Python side hands over
+//! (a path's contents, or a DataFrame written as CSV).
+
+use flexlink::identify::{
+    self, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction, Signal,
+    channel_names, parse_column_map,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{RunError, invalid};
+use crate::interruptible::interruptible;
+use crate::scenario::PyScenario;
+
+/// The result of `flexlink.identify`.
+#[pyclass(name = "Identification", module = "flexlink", frozen)]
+pub struct PyIdentification {
+    id: Identification,
+    validation: Option<Prediction>,
+    source: String,
+}
+
+fn per_key<'py>(py: Python<'py>, keys: &[String], v: &[f64]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in keys.iter().zip(v) {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+#[pymethods]
+impl PyIdentification {
+    /// The fitted keys, in order (the order of `correlation`).
+    #[getter]
+    fn keys(&self) -> Vec<String> {
+        self.id.keys.clone()
+    }
+    /// Estimates by key.
+    #[getter]
+    fn estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        per_key(py, &self.id.keys, &self.id.estimates)
+    }
+    /// Standard errors by key; None when the parameters are not identifiable.
+    #[getter]
+    fn std_errors<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.id
+            .std_errors
+            .as_ref()
+            .map(|se| per_key(py, &self.id.keys, se))
+            .transpose()
+    }
+    /// 95 % intervals `(lo, hi)` by key; None when not identifiable.
+    #[getter]
+    fn ci95<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(ci) = self.id.ci95() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        for (k, c) in self.id.keys.iter().zip(ci) {
+            d.set_item(k, (c[0], c[1]))?;
+        }
+        Ok(Some(d))
+    }
+    /// The estimates' correlation matrix (rows and columns in `keys` order); None when
+    /// not identifiable.
+    #[getter]
+    fn correlation(&self) -> Option<Vec<Vec<f64>>> {
+        self.id.correlation.clone()
+    }
+    /// NRMSE fit (%) per channel on the fitted data.
+    #[getter]
+    fn fit_percent<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = &self.id.prediction;
+        per_key(py, &p.names, &p.fit_percent)
+    }
+    /// NRMSE fit (%) per channel on the validation log; None without one.
+    #[getter]
+    fn validation_fit_percent<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.validation
+            .as_ref()
+            .map(|v| per_key(py, &v.names, &v.fit_percent))
+            .transpose()
+    }
+    /// RMS residual per channel (channel unit).
+    #[getter]
+    fn residual_rms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = &self.id.prediction;
+        per_key(py, &p.names, &p.residual_rms)
+    }
+    /// Whether the data determine every parameter.
+    #[getter]
+    fn identifiable(&self) -> bool {
+        self.id.identifiable()
+    }
+    /// Why not, when they do not.
+    #[getter]
+    fn unidentifiable_reason(&self) -> Option<String> {
+        self.id.unidentifiable.clone()
+    }
+    /// Whether Levenberg–Marquardt converged.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.id.converged
+    }
+    /// Accepted iterations.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.id.iterations
+    }
+    /// `1/2 sum r^2` of the weighted residuals.
+    #[getter]
+    fn cost(&self) -> f64 {
+        self.id.cost
+    }
+    /// Condition number of the column-normalized Jacobian.
+    #[getter]
+    fn condition_number(&self) -> f64 {
+        self.id.condition_number
+    }
+    /// The identified scenario (a `Scenario`), ready for `run`, `compare`, `rig`.
+    #[getter]
+    fn scenario(&self) -> PyResult<PyScenario> {
+        PyScenario::from_table(self.id.table.clone())
+    }
+    /// The identified scenario as TOML text (as `identified.toml`).
+    fn to_toml(&self) -> PyResult<String> {
+        self.id.to_toml(&self.source).map_err(invalid)
+    }
+    fn __repr__(&self) -> String {
+        let parts: Vec<String> = self
+            .id
+            .keys
+            .iter()
+            .zip(&self.id.estimates)
+            .map(|(k, v)| format!("{k}={v:.4e}"))
+            .collect();
+        format!("Identification({})", parts.join(", "))
+    }
+}
+
+fn log_of(text: &str, channels: &[&str], columns: &str, what: &str) -> PyResult<ExperimentLog> {
+    let map = parse_column_map(columns).map_err(invalid)?;
+    ExperimentLog::from_csv(text, channels, &map).map_err(|e| invalid(format!("{what}: {e}")))
+}
+
+fn range(r: Option<(f64, f64)>, what: &str) -> PyResult<Option<(f64, f64)>> {
+    match r {
+        Some((lo, hi)) if !(lo.is_finite() && hi.is_finite() && lo < hi) => Err(invalid(format!(
+            "`{what}` must be (lo, hi) in seconds with lo < hi, got ({lo}, {hi})"
+        ))),
+        r => Ok(r),
+    }
+}
+
+/// The fit behind `flexlink.identify` (the Python wrapper turns paths and DataFrames
+/// into CSV text).
+#[pyfunction]
+#[pyo3(signature = (log_csv, scenario, fit, validate_csv = None, columns = "", fit_range = None, validate_range = None, windows = 1, initial_state = "auto", max_evaluations = identify::DEFAULT_MAX_EVALUATIONS, source = "a Python call"))]
+#[allow(clippy::too_many_arguments)]
+pub fn identify_csv(
+    py: Python<'_>,
+    log_csv: &str,
+    scenario: &PyScenario,
+    fit: Vec<String>,
+    validate_csv: Option<&str>,
+    columns: &str,
+    fit_range: Option<(f64, f64)>,
+    validate_range: Option<(f64, f64)>,
+    windows: usize,
+    initial_state: &str,
+    max_evaluations: usize,
+    source: &str,
+) -> PyResult<PyIdentification> {
+    let channels = channel_names(&scenario.inner).map_err(invalid)?;
+    let log = log_of(log_csv, &channels, columns, "log")?;
+    let validation_log = validate_csv
+        .map(|t| log_of(t, &channels, columns, "validate"))
+        .transpose()?;
+    let spec = IdentifySpec {
+        fit,
+        range_s: range(fit_range, "range")?,
+        windows,
+        initial_state: initial_state.parse().map_err(invalid)?,
+        max_evaluations,
+    };
+    let validate_spec = IdentifySpec {
+        range_s: range(validate_range, "validate_range")?,
+        ..spec.clone()
+    };
+    let table = scenario.table.clone();
+    let result = interruptible(py, false, move || {
+        let id = identify::identify(&table, &log, &spec)?;
+        let validation = validation_log
+            .map(|v| identify::validate(&id.table, &v, &validate_spec))
+            .transpose()?;
+        Ok::<_, identify::IdentifyError>((id, validation))
+    })?;
+    let (id, validation) = result.map_err(|e| match e {
+        identify::IdentifyError::Model { .. } => RunError::new_err(e.to_string()),
+        e => invalid(e),
+    })?;
+    Ok(PyIdentification {
+        id,
+        validation,
+        source: source.to_string(),
+    })
+}
+
+/// The experiment behind `flexlink.excite`: a dict of columns `t`, `excitation`, `u`
+/// and the scenario's channels.
+#[pyfunction]
+#[pyo3(signature = (scenario, signal = "prbs", duration_s = 20.0, amplitude = None, band_hz = None, closed_loop_kp = None, seed = 1))]
+pub fn excite<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    signal: &str,
+    duration_s: f64,
+    amplitude: Option<f64>,
+    band_hz: Option<(f64, f64)>,
+    closed_loop_kp: Option<f64>,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = &scenario.inner;
+    let signal: Signal = signal.parse().map_err(invalid)?;
+    let mut spec = ExcitationSpec::defaults_for(s, signal);
+    spec.duration_s = duration_s;
+    if let Some(a) = amplitude {
+        spec.amplitude = a;
+    }
+    if let Some(b) = band_hz {
+        spec.band_hz = b;
+    }
+    spec.closed_loop_kp = closed_loop_kp;
+    spec.seed = seed;
+    let (t, e) = spec.profile(s).map_err(invalid)?;
+    let log = identify::simulate_experiment(s, &t, &e, spec.closed_loop_kp)
+        .map_err(|e| RunError::new_err(e.to_string()))?;
+    let d = PyDict::new(py);
+    d.set_item("t", t)?;
+    d.set_item("excitation", e)?;
+    d.set_item("u", log.u)?;
+    for (name, values) in log.names.iter().zip(log.channels) {
+        d.set_item(name, values)?;
+    }
+    Ok(d)
+}
