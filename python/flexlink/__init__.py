@@ -13,19 +13,23 @@ and errors as the ``flexlink`` command line.
 
 import os
 
-from ._core import Controller, Plant, RunError, RunResult, Scenario, __version__, kernel
+from ._core import Controller, Identification, Plant, RunError, RunResult, Scenario, __version__, kernel
 from ._core import compare_csv as _compare_csv
 from ._core import montecarlo_csv as _montecarlo_csv
 from ._core import sweep_csv as _sweep_csv
 from . import rig
+from .identification import excite, identify
 
 __all__ = [
     "Controller",
+    "Identification",
     "Plant",
     "RunError",
     "RunResult",
     "Scenario",
     "compare",
+    "excite",
+    "identify",
     "kernel",
     "montecarlo",
     "rig",

@@ -163,3 +163,65 @@ def sweep(
 ) -> Any:
     """A pandas DataFrame, one row per scenario × grid point, the columns of sweep.csv."""
 
+
+class Identification:
+    """The result of `identify`: estimates with standard errors, or the reason the data
+    do not determine them."""
+    @property
+    def keys(self) -> list[str]: ...
+    @property
+    def estimates(self) -> dict[str, float]: ...
+    @property
+    def std_errors(self) -> Optional[dict[str, float]]: ...
+    @property
+    def ci95(self) -> Optional[dict[str, Tuple[float, float]]]: ...
+    @property
+    def correlation(self) -> Optional[list[list[float]]]: ...
+    @property
+    def fit_percent(self) -> dict[str, float]: ...
+    @property
+    def validation_fit_percent(self) -> Optional[dict[str, float]]: ...
+    @property
+    def residual_rms(self) -> dict[str, float]: ...
+    @property
+    def identifiable(self) -> bool: ...
+    @property
+    def unidentifiable_reason(self) -> Optional[str]: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def condition_number(self) -> float: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    def to_toml(self) -> str: ...
+
+def identify(
+    log: Any,
+    scenario: Union[Scenario, str, os.PathLike, None] = None,
+    fit: Union[Sequence[str], str] = (),
+    validate: Any = None,
+    columns: Union[Mapping[str, str], str, None] = None,
+    range: Optional[Tuple[float, float]] = None,
+    validate_range: Optional[Tuple[float, float]] = None,
+    windows: int = 1,
+    initial_state: str = "auto",
+    max_evaluations: int = 200,
+) -> Identification:
+    """Fit the keys `fit` of `scenario` to `log` (a path, DataFrame or dict of columns
+    `t`, `u` and the channels) by output error; see `flexlink identify`."""
+
+def excite(
+    scenario: Union[Scenario, str, os.PathLike, None],
+    signal: str = "prbs",
+    duration_s: float = 20.0,
+    amplitude: Optional[float] = None,
+    band_hz: Optional[Tuple[float, float]] = None,
+    closed_loop_kp: Optional[float] = None,
+    seed: int = 1,
+) -> Any:
+    """An identification experiment simulated on the scenario's arm: a DataFrame (dict
+    without pandas) with `t`, `excitation`, `u` and the channels."""

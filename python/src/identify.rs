@@ -245,3 +245,9 @@ pub fn excite<'py>(
     }
     Ok(d)
 }
+
+/// The scenario `flexlink.identify` fits when none is given (`scenarios/quanser_rfl.toml`).
+#[pyfunction]
+pub fn default_identify_scenario() -> &'static str {
+    identify::DEFAULT_SCENARIO_TOML
+}

@@ -44,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<identify::PyIdentification>()?;
     m.add_function(wrap_pyfunction!(identify::identify_csv, m)?)?;
     m.add_function(wrap_pyfunction!(identify::excite, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::default_identify_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(rig::emulate_rig, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,0 +1,55 @@
+"""flexlink.identify / flexlink.excite: the round trip from an experiment on the Quanser
+scenario back to its parameters, from a DataFrame and from a path, and bad input as
+ValueError naming the key or column."""
+
+import os
+
+import pytest
+
+import flexlink
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+QUANSER = os.path.join(ROOT, "scenarios", "quanser_rfl.toml")
+
+
+def test_an_experiment_is_identified_back_from_a_dataframe_and_a_path(tmp_path):
+    scn = flexlink.Scenario.from_toml(QUANSER)
+    log = flexlink.excite(scn, signal="prbs", duration_s=10, closed_loop_kp=5, band_hz=(0.1, 10))
+    assert list(log.columns) == ["t", "excitation", "u", "encoder", "strain"]
+    start = scn.set("plant.beam.ei", 0.14).set("plant.damping_ratio", 0.015)
+    keys = ["plant.beam.ei", "plant.damping_ratio"]
+    res = flexlink.identify(log, scenario=start, fit=keys)
+    assert res.converged and res.identifiable
+    for k, truth in zip(keys, [0.1864, 0.02]):
+        lo, hi = res.ci95[k]
+        assert abs(res.estimates[k] - truth) < 3 * res.std_errors[k], (k, res.estimates[k])
+        assert lo < res.estimates[k] < hi
+    assert len(res.correlation) == 2 and res.fit_percent["encoder"] > 90
+    # The identified scenario is a Scenario, and its TOML says where it came from.
+    assert "flexlink identify" in res.to_toml()
+    assert abs(res.scenario.run().metrics["settling_time_s"] - scn.run().metrics["settling_time_s"]) < 0.05
+    path = tmp_path / "log.csv"
+    log.to_csv(path, index=False)
+    again = flexlink.identify(str(path), scenario=start, fit=",".join(keys), validate=path)
+    assert again.estimates == pytest.approx(res.estimates, rel=1e-9)
+    assert again.validation_fit_percent["strain"] == pytest.approx(again.fit_percent["strain"], abs=1e-6)
+
+
+def test_bad_input_is_a_value_error_naming_it(tmp_path):
+    scn = flexlink.Scenario.from_toml(QUANSER)
+    log = {"t": [0.0, 0.002, 0.004, 0.006], "u": [0.0, 1.0, 1.0, 1.0],
+           "encoder": [0.0, 0.0, 0.0015, 0.003], "strain": [0.0, 0.0, 0.001, 0.002]}
+    with pytest.raises(ValueError, match="plant.nonsense"):
+        flexlink.identify(log, scenario=scn, fit=["plant.nonsense"])
+    with pytest.raises(ValueError, match="--fit names no key"):
+        flexlink.identify(log, scenario=scn, fit=[])
+    with pytest.raises(ValueError, match="no column `strain`"):
+        flexlink.identify({k: v for k, v in log.items() if k != "strain"}, scenario=scn,
+                          fit=["plant.damping_ratio"])
+    with pytest.raises(ValueError, match="time must increase"):
+        flexlink.identify(dict(log, t=[0.0, 0.002, 0.001, 0.003]), scenario=scn,
+                          fit=["plant.damping_ratio"])
+    with pytest.raises(ValueError, match="--amplitude"):
+        flexlink.excite(scn, amplitude=50.0)
+    with pytest.raises(TypeError):
+        flexlink.identify(42, scenario=scn, fit=["plant.damping_ratio"])
