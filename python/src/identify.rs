@@ -211,6 +211,7 @@ pub fn identify_csv(
 /// and the scenario's channels.
 #[pyfunction]
 #[pyo3(signature = (scenario, signal = "prbs", duration_s = 20.0, amplitude = None, band_hz = None, closed_loop_kp = None, seed = 1))]
+#[allow(clippy::too_many_arguments)]
 pub fn excite<'py>(
     py: Python<'py>,
     scenario: &PyScenario,

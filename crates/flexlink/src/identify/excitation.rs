@@ -106,17 +106,17 @@ impl ExcitationSpec {
                 format!("must be positive, got {}", self.amplitude),
             ));
         }
-        if let Some(l) = limit_of(scenario) {
-            if self.amplitude > l {
-                return Err(bad(
-                    "--amplitude",
-                    format!(
-                        "{} {} exceeds the scenario's input limit {l} (the actuator's limit or [safety])",
-                        self.amplitude,
-                        scenario.input_unit()
-                    ),
-                ));
-            }
+        if let Some(l) = limit_of(scenario)
+            && self.amplitude > l
+        {
+            return Err(bad(
+                "--amplitude",
+                format!(
+                    "{} {} exceeds the scenario's input limit {l} (the actuator's limit or [safety])",
+                    self.amplitude,
+                    scenario.input_unit()
+                ),
+            ));
         }
         let (lo, hi) = self.band_hz;
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
@@ -131,13 +131,13 @@ impl ExcitationSpec {
                 format!("{hi} Hz is above the Nyquist frequency {} Hz", 0.5 / dt),
             ));
         }
-        if let Some(kp) = self.closed_loop_kp {
-            if !(kp.is_finite() && kp >= 0.0) {
-                return Err(bad(
-                    "--closed-loop-kp",
-                    format!("must be finite and not negative, got {kp}"),
-                ));
-            }
+        if let Some(kp) = self.closed_loop_kp
+            && !(kp.is_finite() && kp >= 0.0)
+        {
+            return Err(bad(
+                "--closed-loop-kp",
+                format!("must be finite and not negative, got {kp}"),
+            ));
         }
         let n = steps as usize + 1;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
@@ -239,7 +239,7 @@ fn prbs(t: &[f64], clock_hz: f64, seed: u64, a: f64) -> Vec<f64> {
     let bits = (duration * clock_hz).ceil() as u64 + 1;
     let &(order, tap) = TAPS
         .iter()
-        .find(|(o, _)| (1u64 << o) - 1 >= bits)
+        .find(|(o, _)| (1u64 << o) > bits)
         .unwrap_or(&TAPS[TAPS.len() - 1]);
     let mask = (1u64 << order) - 1;
     let mut state = (ChaCha8Rng::seed_from_u64(seed).random::<u64>() & mask).max(1);
@@ -299,8 +299,8 @@ pub fn simulate_experiment(
     };
     for k in 0..t.len() {
         set.measure(plant.state(), &mut y[..m]);
-        for c in 0..m {
-            log.channels[c].push(y[c]);
+        for (channel, value) in log.channels.iter_mut().zip(&y[..m]) {
+            channel.push(*value);
         }
         let mut u = excitation[k];
         if let (Some(kp), Some(e)) = (kp, encoder) {

@@ -110,12 +110,11 @@ impl ExperimentLog {
                 if !v.is_finite() {
                     return Err(bad(format!("{v} is not finite")));
                 }
-                if j == 0 {
-                    if let Some(prev) = values[0].last() {
-                        if v <= *prev {
-                            return Err(bad(format!("time must increase: {v} after {prev}")));
-                        }
-                    }
+                if j == 0
+                    && let Some(prev) = values[0].last()
+                    && v <= *prev
+                {
+                    return Err(bad(format!("time must increase: {v} after {prev}")));
                 }
                 values[j].push(v);
             }

@@ -200,6 +200,8 @@ impl Stepper {
         }
     }
 
+    // The stages index the state, its sensitivity and four slopes together.
+    #[allow(clippy::needless_range_loop)]
     fn step(
         &mut self,
         arm: &Arm,

@@ -69,7 +69,7 @@ pub fn covariance(
     }
     let ratio = eig.eigenvalues[hi] / eig.eigenvalues[lo].max(0.0);
     let condition_number = ratio.sqrt();
-    if !(condition_number <= MAX_CONDITION_NUMBER) {
+    if condition_number.is_nan() || condition_number > MAX_CONDITION_NUMBER {
         // The undetermined direction as relative changes of the parameters at the
         // estimate (absolute ones for the nuisance unknowns): who moves along it.
         let v = eig.eigenvectors.column(lo);
