@@ -101,7 +101,7 @@ fn prediction_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Resul
                     "{name}: measured and simulated ({prefix}, fit {:.1} %)",
                     pred.fit_percent[c]
                 ),
-                y_label: format!("{name} ({})", unit_of(name)),
+                y_label: format!("{name} ({})", pred.units[c]),
                 y_log10: false,
                 series: vec![
                     line("measured", &t, &measured, 4, false),
@@ -111,15 +111,6 @@ fn prediction_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Resul
         )?;
     }
     Ok(())
-}
-
-fn unit_of(channel: &str) -> &'static str {
-    match channel {
-        "encoder" => "rad",
-        "tip" => "m",
-        "tachometer" => "rad/s",
-        _ => "channel unit",
-    }
 }
 
 /// Every file of a fit into `out`.
@@ -159,7 +150,7 @@ pub fn write(
                 &format!("residuals_{name}"),
                 &Figure {
                     title: format!("{name}: residual, measured − model"),
-                    y_label: format!("residual ({})", unit_of(name)),
+                    y_label: format!("residual ({})", pred.units[c]),
                     y_log10: false,
                     series: vec![line("residual", &t, &shown, 0, false)],
                 },
@@ -173,14 +164,14 @@ pub fn write(
                 &format!("autocorrelation_{name}"),
                 &Figure {
                     title: format!(
-                        "{name}: residual autocorrelation against lag (s); white noise stays inside ±1.96/√N"
+                        "{name}: residual autocorrelation; the horizontal axis is the lag (s)"
                     ),
                     y_label: "autocorrelation".to_string(),
                     y_log10: false,
                     series: vec![
                         line("autocorrelation", &lags, &ac, 0, false),
-                        line("±1.96/√N", &lags, &hi, 4, true),
-                        line("", &lags, &lo, 4, true),
+                        line("+1.96/√N", &lags, &hi, 4, true),
+                        line("−1.96/√N", &lags, &lo, 5, true),
                     ],
                 },
             )?;

@@ -24,7 +24,7 @@ pub struct Args {
     /// Length of the experiment (s).
     #[arg(long, default_value_t = 20.0)]
     duration: f64,
-    /// Peak of the excitation in the plant's input unit (N m or V); half the input
+    /// Peak of the excitation in the plant's input unit (N m or V); a fifth of the input
     /// limit by default (0.2 without a limit). Refused above the limit.
     #[arg(long, allow_hyphen_values = true)]
     amplitude: Option<f64>,

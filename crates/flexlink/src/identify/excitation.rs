@@ -59,8 +59,9 @@ pub struct ExcitationSpec {
 const MAX_SINES: usize = 2000;
 
 impl ExcitationSpec {
-    /// The defaults for `scenario`: 20 s, half the input limit (or 0.2 in the input unit
-    /// without one), the band from 0.1 Hz to three times the first clamped mode's
+    /// The defaults for `scenario`: 20 s, a fifth of the input limit (2 V on the SRV02's
+    /// 10 V, about what Quanser's own records use; 0.2 in the input unit without a
+    /// limit), the band from 0.1 Hz to three times the first clamped mode's
     /// frequency (capped at a fifth of the sample rate), open loop.
     pub fn defaults_for(scenario: &Scenario, signal: Signal) -> ExcitationSpec {
         let f1 = scenario
@@ -74,7 +75,7 @@ impl ExcitationSpec {
         ExcitationSpec {
             signal,
             duration_s: 20.0,
-            amplitude: limit_of(scenario).map_or(0.2, |l| 0.5 * l),
+            amplitude: limit_of(scenario).map_or(0.2, |l| 0.2 * l),
             band_hz: (0.1, (3.0 * f1).min(nyquist_fifth)),
             closed_loop_kp: None,
             seed: 1,

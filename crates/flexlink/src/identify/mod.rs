@@ -141,6 +141,8 @@ pub struct Prediction {
     pub t: Vec<f64>,
     /// Channel names.
     pub names: Vec<String>,
+    /// Their units.
+    pub units: Vec<&'static str>,
     /// Per channel, the log's values.
     pub measured: Vec<Vec<f64>>,
     /// Per channel, the model's.
@@ -602,9 +604,15 @@ impl Setup<'_> {
                 rms(&d)
             })
             .collect();
+        let units = self
+            .scenario
+            .sensors()
+            .map(|s| s.channels.iter().map(|c| c.unit()).collect())
+            .unwrap_or_default();
         Prediction {
             t,
             names: self.log.names.clone(),
+            units,
             measured,
             simulated,
             fit_percent: fit,

@@ -104,6 +104,18 @@ impl ChannelConfig {
         }
     }
 
+    /// The unit a reading is in: `rad`, `m`, `rad/s`; a strain gauge's `rad` (a
+    /// calibrated angle) or `V` (the bridge's output, `gain` V per unit strain).
+    pub fn unit(&self) -> &'static str {
+        match (self.kind, self.units) {
+            (ChannelKind::Encoder, _) => "rad",
+            (ChannelKind::Tip, _) => "m",
+            (ChannelKind::Tachometer, _) => "rad/s",
+            (ChannelKind::Strain, StrainUnits::Rad) => "rad",
+            (ChannelKind::Strain, StrainUnits::Strain) => "V",
+        }
+    }
+
     /// The quantization step (rad for the encoder; 0 otherwise).
     pub fn quantum(&self) -> f64 {
         match self.counts_per_rev {
