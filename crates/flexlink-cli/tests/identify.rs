@@ -339,3 +339,68 @@ fn excite_refuses_an_amplitude_beyond_the_limits() {
     }
     assert!(!out.exists());
 }
+
+/// `flexlink rig --play` runs the designed experiment through the rig loop: against the
+/// lockstep emulator of the same scenario its `log.csv` is `excite`'s, value for value.
+#[test]
+fn rig_play_reproduces_the_designed_experiment_bit_for_bit() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario("quanser_rfl.toml");
+    let log = excite(tmp.path(), "ex", &s, "4");
+    let excitation = log.with_file_name("excitation.csv");
+    let rig_out = tmp.path().join("rig");
+    let mut rig = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .args([
+            "rig",
+            &s,
+            "--listen",
+            "127.0.0.1:0",
+            "--closed-loop-kp",
+            "5",
+            "--play",
+        ])
+        .arg(&excitation)
+        .arg("--out")
+        .arg(&rig_out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(rig.stdout.take().unwrap());
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
+    let addr = line
+        .split_whitespace()
+        .find(|w| w.starts_with("127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_string();
+    let em = tmp.path().join("em");
+    let o = flexlink(&[
+        "emulate",
+        &s,
+        "--controller",
+        &addr,
+        "--lockstep",
+        "--duration",
+        "10",
+        "--out",
+        em.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(rig.wait().unwrap().success());
+    let read = |p: &Path| -> Vec<Vec<f64>> {
+        let mut r = csv::Reader::from_path(p).unwrap();
+        r.records()
+            .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (played, designed) = (read(&rig_out.join("log.csv")), read(&log));
+    assert_eq!(played.len(), designed.len());
+    assert!(
+        played == designed,
+        "the played experiment differs from the designed one"
+    );
+}

@@ -1,15 +1,17 @@
 //! `flexlink rig`: serve the scenario's controller to a rig over the rig protocol
-//! (`docs/rig-protocol.md`), then write what happened: `trajectory.csv` (every answered
-//! sample: measurement, estimate, command, timing), `timing.json`, `safety.json`.
+//! (`docs/rig-protocol.md`) — or play an experiment's input profile (`--play`) — then
+//! write what happened: `trajectory.csv` (every answered sample: measurement, estimate,
+//! command, timing), `log.csv` (`t`, `u` and the channels, for `flexlink identify`),
+//! `timing.json`, `safety.json`.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
 use flexlink::output::OutputDir;
-use flexlink::rig::{RigLog, ServeConfig, ServeReport, Server, StopReason};
+use flexlink::rig::{Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
 use flexlink::scenario::Scenario;
-use flexlink::sim::Column;
+use flexlink::sim::{Column, InputProfile};
 
 use crate::say;
 use crate::terminal::{Failure, failed, invalid};
@@ -39,10 +41,22 @@ pub struct Args {
     /// The CPU to pin the loop to (with --realtime).
     #[arg(long, requires = "realtime")]
     cpu: Option<usize>,
+    /// Play this input profile (a CSV with columns `t`, `u`: `flexlink excite`'s
+    /// `excitation.csv`) instead of the scenario's controller, through the same
+    /// `[safety]` layer: an identification experiment on the arm.
+    #[arg(long)]
+    play: Option<PathBuf>,
+    /// With --play: close the experiment's P loop on the encoder, `u = u_play - KP
+    /// (theta - theta_0)` (what `flexlink excite --closed-loop-kp` simulated).
+    #[arg(long, requires = "play", allow_hyphen_values = true)]
+    closed_loop_kp: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "flexlink-rig")]
     out: PathBuf,
 }
+
+/// Largest profile file `--play` reads (1 GiB).
+const MAX_PLAY_BYTES: u64 = 1 << 30;
 
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
@@ -55,6 +69,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if !(1..=60_000).contains(&args.watchdog_ms) {
         return Err(invalid("--watchdog-ms must be in 1..=60000"));
     }
+    let mut player = match &args.play {
+        Some(path) => {
+            let text = flexlink::scenario::read_text_file(path, MAX_PLAY_BYTES)
+                .map_err(|e| invalid(format!("--play {}: {e}", path.display())))?;
+            let profile = InputProfile::from_csv(&text, "u")
+                .map_err(|e| invalid(format!("--play {}: {e}", path.display())))?;
+            Some(Player::new(&scenario, profile, args.closed_loop_kp).map_err(invalid)?)
+        }
+        None => None,
+    };
     let out = OutputDir::create(&args.out).map_err(invalid)?;
     crate::signals::install();
     let granted = super::realtime(args.realtime, args.cpu);
@@ -67,7 +91,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         watchdog: Duration::from_millis(args.watchdog_ms),
     };
     let mut log = RigLog::default();
-    let report = server.serve(&scenario, &cfg, &mut log).map_err(failed)?;
+    let report = match &mut player {
+        Some(p) => server.serve_with(&scenario, p, &cfg, &mut log),
+        None => server.serve(&scenario, &cfg, &mut log),
+    }
+    .map_err(failed)?;
     write(&out, &scenario, &log, &report, &granted).map_err(failed)?;
     let dir = out.commit().map_err(failed)?;
     say!(
@@ -160,6 +188,18 @@ fn write(
     ));
     columns.push(column("compute_us".into(), "us", log.compute_us.clone()));
     out.write("trajectory.csv", &flexlink_report::columns_csv(&columns)?)?;
+    if m > 0 {
+        // The experiment's log in the columns `flexlink identify` reads.
+        let mut log_columns = vec![
+            column("t".into(), "s", log.t.clone()),
+            column("u".into(), "-", log.applied.clone()),
+        ];
+        for (i, name) in log.names.iter().enumerate() {
+            let values = (0..n).map(|k| log.y[k * m + i]).collect();
+            log_columns.push(column(name.clone(), "-", values));
+        }
+        out.write("log.csv", &flexlink_report::columns_csv(&log_columns)?)?;
+    }
     let periods: Vec<f64> = log
         .rx_ns
         .windows(2)

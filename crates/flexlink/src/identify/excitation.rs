@@ -312,8 +312,10 @@ pub fn simulate_experiment(
         }
         log.u.push(u);
         if k + 1 < t.len() {
+            // The scenario's step, as `run` and the rig emulator take it (not the
+            // difference of two grid times, which rounds differently).
             plant
-                .step(u, t[k + 1] - t[k], t[k], t[k + 1])
+                .step(u, scenario.settings.step_s, t[k], t[k + 1])
                 .map_err(|e| IdentifyError::Model {
                     reason: e.to_string(),
                 })?;

@@ -7,6 +7,7 @@ mod clock;
 mod emulate;
 mod faults;
 mod paced;
+mod play;
 pub mod protocol;
 mod realtime;
 mod serve;
@@ -15,6 +16,7 @@ pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
 pub use faults::{FAULT_KINDS, Fault};
 pub use paced::{PacedConfig, PacedTiming, emulate_paced};
+pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
 

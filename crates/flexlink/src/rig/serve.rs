@@ -9,11 +9,11 @@
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
-use super::RigError;
 use super::protocol::{
     MAX_CHANNELS, Measurement, MeasurementDecoder, Rejection, Rejections, Status, encode_applied,
     encode_command,
 };
+use super::{RigController, RigError};
 use crate::control::Command;
 use crate::scenario::{SafeStop, Scenario, Trip};
 use crate::sim::interrupt;
@@ -196,6 +196,18 @@ impl Server {
         let mut controller = scenario
             .measured_controller()
             .map_err(|e| RigError::Setup(e.to_string()))?;
+        self.serve_with(scenario, &mut controller, cfg, log)
+    }
+
+    /// [`Server::serve`] answering with `controller` (a [`super::Player`] for an
+    /// experiment) instead of the scenario's; the scenario's `[safety]` still applies.
+    pub fn serve_with(
+        self,
+        scenario: &Scenario,
+        controller: &mut dyn RigController,
+        cfg: &ServeConfig,
+        log: &mut RigLog,
+    ) -> Result<ServeReport, RigError> {
         let m = controller.measurement_len();
         let mut decoder = MeasurementDecoder::new(m)
             .ok_or_else(|| RigError::Setup(format!("{m} channels exceed {MAX_CHANNELS}")))?;
