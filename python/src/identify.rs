@@ -183,6 +183,7 @@ pub fn identify_csv(
         windows,
         initial_state: initial_state.parse().map_err(invalid)?,
         max_evaluations,
+        solver: Default::default(),
     };
     let validate_spec = IdentifySpec {
         range_s: range(validate_range, "validate_range")?,

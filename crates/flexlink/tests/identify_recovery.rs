@@ -318,3 +318,55 @@ fn forward_sensitivities_match_finite_differences_of_the_simulation() {
     }
     let _ = s;
 }
+
+/// The block-arrow solver (windows' initial states eliminated by their Schur
+/// complement) and MINPACK's dense Levenberg–Marquardt solve the same windowed problem:
+/// the same estimates, to a small fraction of a standard error, and the same standard
+/// errors (the parameters' block of `(J'J)^-1` either way).
+#[test]
+fn the_block_arrow_solver_agrees_with_the_dense_one() {
+    let clean = clean_log(&scenario("", 0.0, 0.0, ""), 3.0);
+    let std = [
+        rms_dev(&clean.channels[0]) / 50.0,
+        rms_dev(&clean.channels[1]) / 50.0,
+    ];
+    let log = noisy(&clean, std, 5);
+    let text = scenario(
+        "rigid_inertia = 0.15\nstiffness = 25.0\ndamping_ratio = 0.04",
+        std[0],
+        std[1],
+        "",
+    );
+    let table: toml::Table = toml::from_str(&text).unwrap();
+    let run = |solver| {
+        let spec = IdentifySpec {
+            fit: [
+                "plant.rigid_inertia",
+                "plant.stiffness",
+                "plant.damping_ratio",
+            ]
+            .map(String::from)
+            .to_vec(),
+            windows: 3,
+            solver,
+            ..IdentifySpec::default()
+        };
+        identify::identify(&table, &log, &spec).unwrap()
+    };
+    let (dense, arrow) = (run(identify::Solver::Dense), run(identify::Solver::Arrow));
+    assert!(dense.converged && arrow.converged);
+    let (sd, sa) = (dense.std_errors.unwrap(), arrow.std_errors.unwrap());
+    for i in 0..3 {
+        assert!(
+            (dense.estimates[i] - arrow.estimates[i]).abs() < 0.01 * sd[i],
+            "{i}"
+        );
+        assert!(
+            (sd[i] - sa[i]).abs() < 0.01 * sd[i],
+            "{i}: {} vs {}",
+            sd[i],
+            sa[i]
+        );
+    }
+    assert_eq!(dense.windows.len(), 3);
+}

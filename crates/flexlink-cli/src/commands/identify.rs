@@ -98,6 +98,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         windows: args.windows,
         initial_state: args.initial_state,
         max_evaluations: args.max_evaluations,
+        solver: Default::default(),
     };
     let validation_log = match &args.validate {
         Some(p) => Some(read_log(p, &channels, &args.columns)?),

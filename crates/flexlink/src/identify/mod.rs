@@ -8,6 +8,7 @@
 //! multi-experiment data set): a quantized encoder's velocity is never differentiated,
 //! and an integrating hub's drift cannot accumulate over a long record.
 
+mod arrow;
 mod excitation;
 mod keys;
 mod log;
@@ -120,6 +121,21 @@ pub struct IdentifySpec {
     pub initial_state: InitialState,
     /// Limit on residual evaluations.
     pub max_evaluations: usize,
+    /// Which solver; [`Solver::Auto`] chooses.
+    pub solver: Solver,
+}
+
+/// The least-squares solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// The block-arrow solver when several windows estimate their initial states, the
+    /// dense one otherwise.
+    #[default]
+    Auto,
+    /// MINPACK's Levenberg–Marquardt on the dense Jacobian (`levenberg-marquardt`).
+    Dense,
+    /// Levenberg–Marquardt on the block-arrow normal equations.
+    Arrow,
 }
 
 impl Default for IdentifySpec {
@@ -130,6 +146,7 @@ impl Default for IdentifySpec {
             windows: 1,
             initial_state: InitialState::Auto,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
+            solver: Solver::Auto,
         }
     }
 }
@@ -315,41 +332,60 @@ pub fn identify(
     let start_arm = setup.arm(&start)?;
     setup.predict(&start_arm, &setup.unpack(&setup.start(&start)).1)?;
 
-    let problem = Problem {
-        setup: &setup,
-        z: DVector::from_vec(setup.start(&start)),
-        jacobians: Default::default(),
-        evaluations: Default::default(),
-    };
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_patience(spec.max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
-        .minimize(problem);
-    use levenberg_marquardt::TerminationReason as T;
-    let converged = matches!(
-        report.termination,
-        T::Converged { .. } | T::Orthogonal | T::ResidualsZero | T::NoImprovementPossible(_)
-    );
-    let z = problem.z.as_slice().to_vec();
+    let solved = solve(
+        &setup,
+        setup.start(&start),
+        spec.max_evaluations,
+        spec.solver,
+    )?;
+    let z = solved.z;
     let (theta, x0) = setup.unpack(&z);
     let arm = setup.arm(&theta)?;
     let y_hat = setup.predict(&arm, &x0)?;
     let r = setup.residuals_of(&y_hat);
     let ssr: f64 = r.iter().map(|v| v * v).sum();
-    let jac: DMatrix<f64> = setup.jacobian(&z)?;
-    // Back from scaled unknowns to the keys' units.
     let mut names: Vec<String> = keys.iter().map(|k| k.name.clone()).collect();
-    for (w, s) in setup
-        .segments
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.estimated)
-    {
-        let _ = s;
-        for i in 0..setup.n {
-            names.push(format!("window {w} initial state x[{i}]"));
+    let (residuals, unknowns) = (setup.n_residuals(), setup.n_unknowns());
+    let cov = match solved.normal {
+        // The initial states eliminated: the parameters' own normal matrix.
+        Some(Some(schur)) => statistics::covariance(
+            &schur,
+            residuals,
+            unknowns,
+            &setup.scales,
+            &theta,
+            ssr,
+            keys.len(),
+            &names,
+        ),
+        Some(None) => statistics::Covariance {
+            covariance: None,
+            condition_number: f64::INFINITY,
+            unidentifiable: Some(
+                "a window's initial state is not determined by its measurements (too short a \
+                 window, or a channel set that cannot observe the arm)"
+                    .to_string(),
+            ),
+        },
+        None => {
+            for w in (0..setup.segments.len()).filter(|w| setup.segments[*w].estimated) {
+                for i in 0..setup.n {
+                    names.push(format!("window {w} initial state x[{i}]"));
+                }
+            }
+            let jac: DMatrix<f64> = setup.jacobian(&z)?;
+            statistics::covariance(
+                &jac.tr_mul(&jac),
+                residuals,
+                unknowns,
+                &setup.scales,
+                &theta,
+                ssr,
+                keys.len(),
+                &names,
+            )
         }
-    }
-    let cov = statistics::covariance(&jac, &setup.scales, &theta, ssr, keys.len(), &names);
+    };
     let (std_errors, correlation) = match &cov.covariance {
         Some(c) => {
             let se: Vec<f64> = (0..keys.len()).map(|i| c[(i, i)].max(0.0).sqrt()).collect();
@@ -377,10 +413,10 @@ pub fn identify(
         correlation,
         condition_number: cov.condition_number,
         unidentifiable: cov.unidentifiable,
-        converged,
-        termination: format!("{:?}", report.termination),
-        iterations: problem.jacobians.get(),
-        simulations: problem.evaluations.get() + problem.jacobians.get() + 1,
+        converged: solved.converged,
+        termination: solved.termination,
+        iterations: solved.iterations,
+        simulations: solved.simulations,
         cost: 0.5 * ssr,
         windows: setup
             .segments
@@ -408,20 +444,74 @@ pub fn validate(
     let arm = setup.arm(&[])?;
     let mut z = setup.start(&[]);
     if setup.n_unknowns() > 0 {
-        let problem = Problem {
-            setup: &setup,
-            z: DVector::from_vec(z.clone()),
-            jacobians: Default::default(),
-            evaluations: Default::default(),
-        };
-        let (problem, _) = LevenbergMarquardt::new()
-            .with_patience(spec.max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
-            .minimize(problem);
-        z = problem.z.as_slice().to_vec();
+        z = solve(&setup, z, spec.max_evaluations, spec.solver)?.z;
     }
     let (_, x0) = setup.unpack(&z);
     let y_hat = setup.predict(&arm, &x0)?;
     Ok(setup.prediction(&y_hat))
+}
+
+/// What a solver hands back.
+struct Solved {
+    z: Vec<f64>,
+    converged: bool,
+    termination: String,
+    iterations: usize,
+    simulations: usize,
+    /// With the block-arrow solver: the parameters' Schur complement (`None` inside
+    /// when an initial state is undetermined); `None` with the dense solver.
+    normal: Option<Option<DMatrix<f64>>>,
+}
+
+/// Minimize from `z0`: MINPACK's Levenberg–Marquardt (the `levenberg-marquardt` crate)
+/// on the dense Jacobian for one window; the block-arrow solver when several windows
+/// each estimate their initial state, whose dense Jacobian would be mostly zeros.
+fn solve(
+    setup: &Setup,
+    z0: Vec<f64>,
+    max_evaluations: usize,
+    solver: Solver,
+) -> Result<Solved, IdentifyError> {
+    let estimated = setup.segments.iter().filter(|s| s.estimated).count();
+    let arrow = match solver {
+        Solver::Auto => estimated > 1,
+        Solver::Dense => false,
+        Solver::Arrow => true,
+    };
+    if arrow {
+        let report = arrow::minimize(setup, z0, max_evaluations)?;
+        let normal = arrow::Normal::of(&report.blocks, setup.keys.len(), setup.n);
+        return Ok(Solved {
+            z: report.z,
+            converged: report.converged,
+            termination: report.termination,
+            iterations: report.iterations,
+            simulations: report.evaluations + report.iterations,
+            normal: Some(normal.schur()),
+        });
+    }
+    let problem = Problem {
+        setup,
+        z: DVector::from_vec(z0),
+        jacobians: Default::default(),
+        evaluations: Default::default(),
+    };
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
+        .minimize(problem);
+    use levenberg_marquardt::TerminationReason as T;
+    let converged = matches!(
+        report.termination,
+        T::Converged { .. } | T::Orthogonal | T::ResidualsZero | T::NoImprovementPossible(_)
+    );
+    Ok(Solved {
+        z: problem.z.as_slice().to_vec(),
+        converged,
+        termination: format!("{:?}", report.termination),
+        iterations: problem.jacobians.get(),
+        simulations: problem.evaluations.get() + problem.jacobians.get() + 1,
+        normal: None,
+    })
 }
 
 /// The windows, weights and scales of a fit.

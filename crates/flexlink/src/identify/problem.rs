@@ -148,8 +148,9 @@ impl Setup<'_> {
         r
     }
 
-    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns).
-    pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+    /// Per window, the weighted residuals at `z` and their derivatives by the
+    /// parameters and (if estimated) by the window's initial state.
+    pub fn blocks(&self, z: &[f64]) -> Result<Vec<Block>, IdentifyError> {
         let (theta, x0) = self.unpack(z);
         let arm = self.arm(&theta)?;
         let mut perturbed = Vec::with_capacity(theta.len());
@@ -169,38 +170,61 @@ impl Setup<'_> {
             perturbed.push(step(delta).or_else(|_| step(-delta))?);
         }
         let (p, n, m) = (theta.len(), self.n, self.weights.len());
-        let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());
-        let (mut row0, mut col0) = (0, p);
+        let mut blocks = Vec::with_capacity(self.segments.len());
         for (s, x0) in self.segments.iter().zip(&x0) {
-            let rows = s.last - s.first;
+            let rows = (s.last - s.first) * m;
             let cols = p + if s.estimated { n } else { 0 };
             let w = Window {
                 t: &self.log.t[s.first..s.last],
                 u: &self.log.u[s.first..s.last],
                 x0,
             };
-            let mut y = vec![0.0; rows * m];
-            let mut local = vec![0.0; rows * m * cols];
+            let mut y = vec![0.0; rows];
+            let mut local = vec![0.0; rows * cols];
             simulate_with_sensitivity(&arm, &perturbed, s.estimated, &w, &mut y, &mut local)
                 .map_err(model_failed)?;
-            for r in 0..rows * m {
-                let weight = self.weights[r % m];
-                for j in 0..p {
-                    jac[(row0 + r, j)] = local[r * cols + j] * weight * self.scales[j];
-                }
-                if s.estimated {
-                    for i in 0..n {
-                        jac[(row0 + r, col0 + i)] = local[r * cols + p + i] * weight;
-                    }
-                }
-            }
-            row0 += rows * m;
-            if s.estimated {
+            let weight = |r: usize| self.weights[r % m];
+            let r = DVector::from_fn(rows, |r, _| {
+                (y[r] - self.log.channels[r % m][s.first + r / m]) * weight(r)
+            });
+            let jt = DMatrix::from_fn(rows, p, |r, j| {
+                local[r * cols + j] * weight(r) * self.scales[j]
+            });
+            let jx = s
+                .estimated
+                .then(|| DMatrix::from_fn(rows, n, |r, i| local[r * cols + p + i] * weight(r)));
+            blocks.push(Block { r, jt, jx });
+        }
+        Ok(blocks)
+    }
+
+    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense.
+    pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+        let blocks = self.blocks(z)?;
+        let (p, n) = (self.keys.len(), self.n);
+        let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());
+        let (mut row0, mut col0) = (0, p);
+        for b in &blocks {
+            let rows = b.r.len();
+            jac.view_mut((row0, 0), (rows, p)).copy_from(&b.jt);
+            if let Some(jx) = &b.jx {
+                jac.view_mut((row0, col0), (rows, n)).copy_from(jx);
                 col0 += n;
             }
+            row0 += rows;
         }
         Ok(jac)
     }
+}
+
+/// One window's share of the least-squares problem.
+pub struct Block {
+    /// Weighted residuals.
+    pub r: DVector<f64>,
+    /// Their derivatives by the (scaled) parameters.
+    pub jt: DMatrix<f64>,
+    /// By the window's initial state, when it is estimated.
+    pub jx: Option<DMatrix<f64>>,
 }
 
 fn model_failed(e: crate::model::ModelError) -> IdentifyError {

@@ -15,12 +15,9 @@ pub const MAX_CONDITION_NUMBER: f64 = 1e6;
 /// by at least this share of the unknown that moves most.
 const NAMED_SHARE: f64 = 0.2;
 
-/// The covariance and the diagnosis of a Jacobian `j` (weighted residuals by the
-/// unknowns `z`, parameter `j` being `z_j scales[j]`, now at `at[j]`; `p` of its columns the reported
-/// parameters, the rest nuisance unknowns like initial states) at residual sum of
-/// squares `ssr`.
+/// What the normal matrix says about the parameters.
 pub struct Covariance {
-    /// `s^2 (J'J)^-1` for the first `p` columns (`None` when not identifiable).
+    /// `s^2 (J'J)^-1` for the first `p` unknowns (`None` when not identifiable).
     pub covariance: Option<DMatrix<f64>>,
     /// `sigma_max / sigma_min` of the column-normalized Jacobian.
     pub condition_number: f64,
@@ -28,17 +25,24 @@ pub struct Covariance {
     pub unidentifiable: Option<String>,
 }
 
-/// Diagnose `j`; `names` names all of its columns.
+/// The covariance and the diagnosis of a fit from its normal matrix `normal = J'J`
+/// (weighted residuals by the unknowns `z`, parameter `j` being `z_j scales[j]`, now
+/// at `at[j]`; its first `p` rows the reported parameters, the rest nuisance unknowns
+/// like initial states, or none when they were eliminated beforehand), `residuals`
+/// residuals and `unknowns` unknowns in all, at residual sum of squares `ssr`.
+#[allow(clippy::too_many_arguments)]
 pub fn covariance(
-    j: &DMatrix<f64>,
+    normal: &DMatrix<f64>,
+    residuals: usize,
+    unknowns: usize,
     scales: &[f64],
     at: &[f64],
     ssr: f64,
     p: usize,
     names: &[String],
 ) -> Covariance {
-    let (m, n) = j.shape();
-    let norms: Vec<f64> = (0..n).map(|c| j.column(c).norm()).collect();
+    let n = normal.nrows();
+    let norms: Vec<f64> = (0..n).map(|c| normal[(c, c)].max(0.0).sqrt()).collect();
     if let Some(c) = norms.iter().position(|v| *v == 0.0 || !v.is_finite()) {
         return Covariance {
             covariance: None,
@@ -51,13 +55,8 @@ pub fn covariance(
     }
     // The normal matrix of the column-normalized Jacobian: unit diagonal, its
     // eigenvalues the squared singular values.
-    let mut normal = j.transpose() * j;
-    for a in 0..n {
-        for b in 0..n {
-            normal[(a, b)] /= norms[a] * norms[b];
-        }
-    }
-    let eig = normal.clone().symmetric_eigen();
+    let normalized = DMatrix::from_fn(n, n, |a, b| normal[(a, b)] / (norms[a] * norms[b]));
+    let eig = normalized.symmetric_eigen();
     let (mut lo, mut hi) = (0, 0);
     for i in 0..n {
         if eig.eigenvalues[i] < eig.eigenvalues[lo] {
@@ -104,7 +103,7 @@ pub fn covariance(
             )),
         };
     }
-    let dof = m.saturating_sub(n).max(1) as f64;
+    let dof = residuals.saturating_sub(unknowns).max(1) as f64;
     let s2 = ssr / dof;
     // (J'J)^-1 = D^-1 (normal)^-1 D^-1.
     let inv = eig.eigenvectors.clone()
@@ -164,7 +163,16 @@ mod tests {
         let t: Vec<f64> = (0..10).map(f64::from).collect();
         let j = DMatrix::from_fn(10, 2, |r, c| if c == 0 { 1.0 } else { t[r] });
         let names = ["a".to_string(), "b".to_string()];
-        let c = covariance(&j, &[1.0, 1.0], &[1.0, 1.0], 8.0, 2, &names);
+        let c = covariance(
+            &j.tr_mul(&j),
+            10,
+            2,
+            &[1.0, 1.0],
+            &[1.0, 1.0],
+            8.0,
+            2,
+            &names,
+        );
         let cov = c.covariance.unwrap();
         // X'X = [[10, 45], [45, 285]], det 825; s^2 = 8 / 8 = 1.
         assert!((cov[(0, 0)] - 285.0 / 825.0).abs() < 1e-12);
@@ -180,7 +188,7 @@ mod tests {
             _ => 1.0,
         });
         let names = ["a".to_string(), "b".to_string(), "c".to_string()];
-        let c = covariance(&j, &[1.0; 3], &[1.0; 3], 1.0, 3, &names);
+        let c = covariance(&j.tr_mul(&j), 10, 3, &[1.0; 3], &[1.0; 3], 1.0, 3, &names);
         let why = c.unidentifiable.unwrap();
         assert!(
             why.contains("`a`") && why.contains("`b`") && !why.contains("`c`"),
