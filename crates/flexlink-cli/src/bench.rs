@@ -104,6 +104,9 @@ pub struct BenchReport {
     /// The grey-box fit of the paper preset's six coefficients from a 20 s log at 1 kHz
     /// (encoder + strain), from a start 30 % off: median wall time on one thread.
     pub identify_20s_6params_s: crate::bench_identify::IdentifyBench,
+    /// The documented identification of the real Quanser link from record A (40 s at
+    /// 1 kHz, 40 windows, 6 parameters), median wall time (s); null without the data.
+    pub identify_quanser_record_a_s: Option<f64>,
 }
 
 /// The median, rounded to 3 decimals (the clock and the machine are not better).
@@ -529,6 +532,10 @@ pub fn run(quick: bool) -> BenchReport {
             if quick { 1 } else { 3 },
             median,
         ),
+        identify_quanser_record_a_s: crate::bench_identify::identify_quanser_record_a(
+            if quick { 1 } else { 3 },
+            median,
+        ),
     }
 }
 
@@ -656,6 +663,11 @@ impl BenchReport {
             rayon::current_num_threads(),
             self.compare_default_matrix_s
         ));
+        if let Some(s_a) = self.identify_quanser_record_a_s {
+            s.push_str(&format!(
+                "identify, the real Quanser record A (40 s at 1 kHz, 40 windows, 6 parameters): {s_a:.2} s\n"
+            ));
+        }
         let id = &self.identify_20s_6params_s;
         s.push_str(&format!(
             "identify, paper preset, 6 parameters from a 20 s 1 kHz log (one thread): {:.3} s, {} iterations, {} simulations ({:.1}/s), worst relative error {:.1e}\n",

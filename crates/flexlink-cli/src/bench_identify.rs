@@ -83,3 +83,46 @@ pub fn identify_20s_6params(repeats: usize, median: fn(Vec<f64>) -> f64) -> Iden
             .fold(0.0, f64::max),
     }
 }
+
+/// Record A of the real Quanser logs, read from beside the checkout this binary was
+/// built from (`../shared/realdata/`); absent on a machine without it.
+const RECORD_A: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/realdata/quanser_flexlink_closedloop_random_1khz.csv"
+);
+
+/// `identify_quanser_record_a_s`: the documented identification of the real link (40 s
+/// at 1 kHz, 40 windows with estimated initial states, 6 parameters): median wall
+/// time (s), or `None` when the data are not on this machine.
+pub fn identify_quanser_record_a(repeats: usize, median: fn(Vec<f64>) -> f64) -> Option<f64> {
+    let text = std::fs::read_to_string(RECORD_A).ok()?;
+    let table: toml::Table = toml::from_str(flexlink::identify::DEFAULT_SCENARIO_TOML).ok()?;
+    let map = vec![
+        ("encoder".to_string(), "theta".to_string()),
+        ("strain".to_string(), "alpha".to_string()),
+    ];
+    let log =
+        flexlink::identify::ExperimentLog::from_csv(&text, &["encoder", "strain"], &map).ok()?;
+    let spec = IdentifySpec {
+        fit: [
+            "plant.beam.ei",
+            "plant.beam.hub_inertia",
+            "plant.viscous_friction",
+            "plant.damping_ratio",
+            "plant.coulomb_friction_nm",
+            "sensors.strain.gain",
+        ]
+        .map(String::from)
+        .to_vec(),
+        range_s: Some((0.0, 40.0)),
+        windows: 40,
+        ..IdentifySpec::default()
+    };
+    let mut times = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let started = std::time::Instant::now();
+        identify::identify(&table, &log, &spec).ok()?;
+        times.push(started.elapsed().as_secs_f64());
+    }
+    Some(median(times))
+}

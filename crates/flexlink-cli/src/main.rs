@@ -18,7 +18,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     animate, bench as bench_cmd, check, compare, emulate, excite, fmu, identify, montecarlo, paper,
-    rig, run, sdk, simulate, sweep,
+    rig, run, sdk, simulate, sweep, validate,
 };
 use terminal::{Failure, invalid};
 
@@ -83,6 +83,9 @@ enum Command {
     /// and an identifiability check. Writes identified.toml, identify.json, figures and
     /// report.html.
     Identify(identify::Args),
+    /// How well a scenario's model reproduces a logged experiment: NRMSE fit per
+    /// channel over windows, each from its estimated initial state (validate.json).
+    Validate(validate::Args),
     /// Check a scenario file and print what it resolves to, without simulating.
     Check(check::Args),
     /// Open-loop simulation of the plant: under a torque step, or a scenario's plant
@@ -129,6 +132,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
         Command::Compare(a) => compare::run(a),
         Command::Excite(a) => excite::run(a),
         Command::Identify(a) => identify::run(a),
+        Command::Validate(a) => validate::run(a),
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Bench(a) => bench_cmd::run(a),

@@ -87,8 +87,19 @@ fn csv_columns(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn lockstep_emulation_against_the_rig_equals_run() {
+    lockstep_equals_run("quanser_rfl.toml");
+}
+
+/// The rehearsal of a session on the real arm: the model identified from its logs
+/// plays the rig, the controller serves it.
+#[test]
+fn lockstep_emulation_of_the_identified_quanser_link_equals_run() {
+    lockstep_equals_run("quanser_rfl_identified.toml");
+}
+
+fn lockstep_equals_run(name: &str) {
     let tmp = tempfile::tempdir().unwrap();
-    let s = scenario("quanser_rfl.toml");
+    let s = scenario(name);
     let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
     let emu = tmp.path().join("emu");
     let o = emulate(&s, &addr, &emu, &["--lockstep"]);

@@ -45,6 +45,7 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
     let channels = |pred: &Prediction| {
         serde_json::json!({
             "fit_percent": per_key(&pred.names, &pred.fit_percent),
+            "window_fit_percent": per_key(&pred.names, &pred.window_fit_percent),
             "residual_rms": per_key(&pred.names, &pred.residual_rms),
         })
     };
@@ -56,6 +57,7 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
         "ci95": id.ci95().map(|ci| per_key(&id.keys, &ci)),
         "correlation": id.correlation,
         "fit_percent": per_key(&p.names, &p.fit_percent),
+        "window_fit_percent": per_key(&p.names, &p.window_fit_percent),
         "residual_rms": per_key(&p.names, &p.residual_rms),
         "sigma": per_key(&p.names, &id.sigma),
         "iterations": id.iterations,
@@ -87,7 +89,11 @@ fn every<T: Copy>(v: &[T], step: usize) -> Vec<T> {
 }
 
 /// The figures of a prediction, stems prefixed by `prefix` (`fit`, `validation`).
-fn prediction_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<(), ReportError> {
+pub fn prediction_figures(
+    out: &OutputDir,
+    pred: &Prediction,
+    prefix: &str,
+) -> Result<(), ReportError> {
     let step = stride(pred.t.len());
     let t = every(&pred.t, step);
     for (c, name) in pred.names.iter().enumerate() {
@@ -226,4 +232,16 @@ pub fn write(
         html::page("flexlink identify", &body).as_bytes(),
     )?;
     Ok(())
+}
+
+/// `validate.json` of a model on a log: fit and residual per channel, the windows.
+pub fn validation_json(pred: &Prediction, windows: usize, source: &str) -> serde_json::Value {
+    serde_json::json!({
+        "scenario": source,
+        "fit_percent": per_key(&pred.names, &pred.fit_percent),
+        "window_fit_percent": per_key(&pred.names, &pred.window_fit_percent),
+        "residual_rms": per_key(&pred.names, &pred.residual_rms),
+        "samples": pred.t.len(),
+        "windows": windows,
+    })
 }

@@ -47,6 +47,10 @@ pub struct Args {
     /// Split the span into this many windows, each from its own estimated initial state.
     #[arg(long, default_value_t = 1)]
     windows: usize,
+    /// Windows of the validation span; by default as many as give the fit's window
+    /// length.
+    #[arg(long, requires = "validate")]
+    validate_windows: Option<usize>,
     /// Where each window's initial state comes from: `auto` (the scenario's for one
     /// window from the log's start, else estimated), `scenario`, `estimate`.
     #[arg(long, default_value = "auto")]
@@ -104,13 +108,28 @@ pub fn run(args: Args) -> Result<(), Failure> {
         Some(p) => Some(read_log(p, &channels, &args.columns)?),
         None => None,
     };
+    let validate_range = args
+        .validate_range
+        .as_deref()
+        .map(parse_range)
+        .transpose()
+        .map_err(invalid)?;
+    let span = |log: &ExperimentLog, range: Option<(f64, f64)>| {
+        let (lo, hi) = range.unwrap_or((log.t[0], log.t[log.len() - 1]));
+        let clip = |t: f64| t.clamp(log.t[0], log.t[log.len() - 1]);
+        (clip(hi) - clip(lo)).max(0.0)
+    };
+    let validate_windows = match (&validation_log, args.validate_windows) {
+        (_, Some(w)) => w,
+        (Some(v), None) if args.windows > 1 => {
+            let length = span(&log, spec.range_s) / args.windows as f64;
+            ((span(v, validate_range) / length).round() as usize).max(1)
+        }
+        _ => 1,
+    };
     let validate_spec = IdentifySpec {
-        range_s: args
-            .validate_range
-            .as_deref()
-            .map(parse_range)
-            .transpose()
-            .map_err(invalid)?,
+        range_s: validate_range,
+        windows: validate_windows,
         ..spec.clone()
     };
     let dir = OutputDir::create(&args.out).map_err(invalid)?;

@@ -16,6 +16,7 @@ pub mod run;
 pub mod sdk;
 pub mod simulate;
 pub mod sweep;
+pub mod validate;
 
 use std::path::PathBuf;
 

@@ -164,8 +164,12 @@ pub struct Prediction {
     pub measured: Vec<Vec<f64>>,
     /// Per channel, the model's.
     pub simulated: Vec<Vec<f64>>,
-    /// Per channel, NRMSE fit (%).
+    /// Per channel, NRMSE fit (%) over all the windows together.
     pub fit_percent: Vec<f64>,
+    /// Per channel, the mean over the windows of each window's own NRMSE fit (%): what
+    /// MATLAB's `compare` reports window by window (a window's spread is its own, so
+    /// this is the stricter number when the hub drifts between windows).
+    pub window_fit_percent: Vec<f64>,
     /// Per channel, RMS of `measured - simulated` (channel unit).
     pub residual_rms: Vec<f64>,
 }
@@ -404,6 +408,11 @@ pub fn identify(
     for (k, v) in keys.iter().zip(&theta) {
         k.write(&mut out_table, *v, &scenario)?;
     }
+    // Its own name, so that a comparison of the two tells them apart.
+    out_table.insert(
+        "name".to_string(),
+        toml::Value::String(format!("{} (identified)", scenario.name)),
+    );
     let prediction = setup.prediction(&y_hat);
     Ok(Identification {
         keys: names[..keys.len()].to_vec(),
@@ -671,7 +680,9 @@ impl Setup<'_> {
         let mut measured = vec![Vec::new(); m];
         let mut simulated = vec![Vec::new(); m];
         let mut at = 0;
+        let mut window_fit = vec![0.0; m];
         for s in &self.segments {
+            let start = measured[0].len();
             for k in s.first..s.last {
                 t.push(self.log.t[k]);
                 for c in 0..m {
@@ -679,6 +690,10 @@ impl Setup<'_> {
                     simulated[c].push(y_hat[at]);
                     at += 1;
                 }
+            }
+            for c in 0..m {
+                window_fit[c] += fit_percent(&measured[c][start..], &simulated[c][start..])
+                    / self.segments.len() as f64;
             }
         }
         let fit = (0..m)
@@ -706,6 +721,7 @@ impl Setup<'_> {
             measured,
             simulated,
             fit_percent: fit,
+            window_fit_percent: window_fit,
             residual_rms: res,
         }
     }

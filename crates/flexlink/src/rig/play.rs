@@ -62,12 +62,12 @@ impl Player {
         } else {
             names.iter().position(|n| *n == ChannelKind::Encoder.name())
         };
-        if let Some(k) = kp {
-            if !(k.is_finite() && k >= 0.0) {
-                return Err(RigError::Setup(format!(
-                    "--closed-loop-kp must be finite and not negative, got {k}"
-                )));
-            }
+        if let Some(k) = kp
+            && !(k.is_finite() && k >= 0.0)
+        {
+            return Err(RigError::Setup(format!(
+                "--closed-loop-kp must be finite and not negative, got {k}"
+            )));
         }
         let encoder = match (kp, encoder) {
             (Some(_), None) => {

@@ -1,0 +1,97 @@
+//! `flexlink validate`: how well a scenario's model, as it is, reproduces a logged
+//! experiment (the NRMSE fit per channel, as MATLAB's `compare` reports it), each
+//! window from its own estimated initial state.
+
+use std::path::PathBuf;
+
+use flexlink::identify::{
+    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_column_map, parse_range,
+};
+use flexlink::output::OutputDir;
+use flexlink::scenario::{Scenario, read_scenario_text, read_text_file};
+
+use crate::say;
+use crate::terminal::{Failure, invalid};
+
+/// Largest log file read (1 GiB).
+const MAX_LOG_BYTES: u64 = 1 << 30;
+
+/// Flags of `flexlink validate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The log: `t`, `u` and the scenario's channels (see `flexlink identify`).
+    log: PathBuf,
+    /// The model to check (its `[sensors]` name the log's channels).
+    #[arg(long)]
+    scenario: PathBuf,
+    /// The log's own names for flexlink's: `encoder=theta,strain=alpha`.
+    #[arg(long, default_value = "")]
+    columns: String,
+    /// The span of the log, `LO..HI` in seconds (the whole log by default).
+    #[arg(long)]
+    range: Option<String>,
+    /// Split the span into this many windows, each from its own estimated initial state.
+    #[arg(long, default_value_t = 1)]
+    windows: usize,
+    /// Where each window's initial state comes from: `auto`, `scenario`, `estimate`.
+    #[arg(long, default_value = "estimate")]
+    initial_state: InitialState,
+    /// Output directory.
+    #[arg(long, default_value = "flexlink-validate")]
+    out: PathBuf,
+    /// Skip the figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+/// Run the command.
+pub fn run(args: Args) -> Result<(), Failure> {
+    let text = read_scenario_text(&args.scenario).map_err(invalid)?;
+    let table = Scenario::parse_table(&text).map_err(invalid)?;
+    let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
+    let channels = channel_names(&scenario).map_err(invalid)?;
+    let log_text = read_text_file(&args.log, MAX_LOG_BYTES)
+        .map_err(|e| invalid(format!("{}: {e}", args.log.display())))?;
+    let map = parse_column_map(&args.columns).map_err(invalid)?;
+    let log = ExperimentLog::from_csv(&log_text, &channels, &map)
+        .map_err(|e| invalid(format!("{}: {e}", args.log.display())))?;
+    let spec = IdentifySpec {
+        range_s: args
+            .range
+            .as_deref()
+            .map(parse_range)
+            .transpose()
+            .map_err(invalid)?,
+        windows: args.windows,
+        initial_state: args.initial_state,
+        ..IdentifySpec::default()
+    };
+    let dir = OutputDir::create(&args.out).map_err(invalid)?;
+    let pred = identify::validate(&table, &log, &spec).map_err(invalid)?;
+    let source = args.scenario.display().to_string();
+    dir.write_json(
+        "validate.json",
+        &flexlink_report::identify::validation_json(&pred, spec.windows, &source),
+    )
+    .map_err(invalid)?;
+    if !args.no_plots {
+        flexlink_report::identify::prediction_figures(&dir, &pred, "validation")
+            .map_err(invalid)?;
+    }
+    let path = dir.commit().map_err(invalid)?;
+    let mut text = format!(
+        "{source} on {} ({} samples, {} window(s)):\n",
+        args.log.display(),
+        pred.t.len(),
+        spec.windows
+    );
+    for (c, name) in pred.names.iter().enumerate() {
+        text.push_str(&format!(
+            "  fit {name}: {:.1} % over the windows together, {:.1} % window by window (residual rms {:.3e} {})\n",
+            pred.fit_percent[c], pred.window_fit_percent[c], pred.residual_rms[c], pred.units[c]
+        ));
+    }
+    text.push_str(&format!("wrote {}", path.display()));
+    say!("{text}")?;
+    Ok(())
+}
