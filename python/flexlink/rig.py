@@ -17,12 +17,13 @@ from ._core import serve as _serve
 __all__ = ["emulate", "serve"]
 
 
-def serve(scenario, listen="127.0.0.1:9870", peer=None, duration_s=None, watchdog_ms=500):
+def serve(scenario, listen="127.0.0.1:9870", peer=None, duration_s=None, watchdog_ms=500,
+          wait_s=600):
     """Answer a rig's measurement packets with ``scenario``'s controller until the rig ends
     the experiment, ``duration_s`` is reached, the watchdog or a ``[safety]`` limit stops
-    it, or Ctrl-C. Returns a dict: ``stop``, ``safety_stop``, ``samples``, ``rejected``,
+    it, Ctrl-C, or no rig comes within ``wait_s`` seconds (0: wait for ever). Returns a dict: ``stop``, ``safety_stop``, ``samples``, ``rejected``,
     ``foreign``, ``lost``, ``local`` and per answered sample ``t``, ``u``, ``compute_us``."""
-    return _serve(scenario, listen, peer, duration_s, watchdog_ms)
+    return _serve(scenario, listen, peer, duration_s, watchdog_ms, wait_s)
 
 
 def emulate(scenario, controller, lockstep=True, duration_s=None, loss=0.0, latency_us=0, seed=1):

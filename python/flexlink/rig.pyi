@@ -8,6 +8,7 @@ def serve(
     peer: Optional[str] = None,
     duration_s: Optional[float] = None,
     watchdog_ms: int = 500,
+    wait_s: int = 600,
 ) -> dict[str, Any]: ...
 def emulate(
     scenario: Scenario,

@@ -29,7 +29,7 @@ fn address(arg: &str, text: &str) -> PyResult<SocketAddr> {
 /// `rejected`, `foreign`, `lost`, `local` (the address bound), and per answered sample
 /// `t`, `u`, `compute_us` (lists).
 #[pyfunction]
-#[pyo3(signature = (scenario, listen = "127.0.0.1:9870", peer = None, duration_s = None, watchdog_ms = 500))]
+#[pyo3(signature = (scenario, listen = "127.0.0.1:9870", peer = None, duration_s = None, watchdog_ms = 500, wait_s = flexlink::rig::DEFAULT_FIRST_PACKET_S))]
 pub fn serve<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
@@ -37,6 +37,7 @@ pub fn serve<'py>(
     peer: Option<&str>,
     duration_s: Option<f64>,
     watchdog_ms: u64,
+    wait_s: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let listen = address("listen", listen)?;
     let peer = peer.map(|p| address("peer", p)).transpose()?;
@@ -54,6 +55,7 @@ pub fn serve<'py>(
         peer,
         duration_s,
         watchdog: Duration::from_millis(watchdog_ms),
+        first_packet: (wait_s > 0).then(|| Duration::from_secs(wait_s)),
     };
     let server = Server::bind(listen).map_err(|e| RunError::new_err(e.to_string()))?;
     let (log, report) = interruptible(py, false, move || {

@@ -407,3 +407,16 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
         "stuck"
     );
 }
+
+/// A rig that never comes: the server gives up after `--wait-s`, exit 1, with its
+/// (empty) output directory written whole rather than waiting for ever.
+#[test]
+fn a_rig_that_never_sends_ends_after_the_wait() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rig");
+    let (mut rig, _addr) = start_rig(&scenario("paper_case3.toml"), &out, &["--wait-s", "1"]);
+    assert_eq!(wait(&mut rig), 1);
+    let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
+    assert!(safety.contains("no rig"), "{safety}");
+    assert!(out.join("timing.json").is_file() && out.join("trajectory.csv").is_file());
+}

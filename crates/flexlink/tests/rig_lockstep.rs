@@ -25,6 +25,7 @@ fn lockstep(scenario: &Scenario) -> (Trajectory, RigLog, flexlink::rig::ServeRep
         peer: None,
         duration_s: None,
         watchdog: Duration::from_secs(5),
+        first_packet: Some(Duration::from_secs(30)),
     };
     let s = scenario.clone();
     let handle = std::thread::spawn(move || {
@@ -113,6 +114,7 @@ fn foreign_senders_and_garbage_are_dropped_while_the_peer_is_answered() {
         peer: Some(peer),
         duration_s: None,
         watchdog: Duration::from_secs(5),
+        first_packet: Some(Duration::from_secs(30)),
     };
     let s = scenario.clone();
     let server_thread = std::thread::spawn(move || {

@@ -25,7 +25,7 @@ pub struct Args {
     /// Scenario file (TOML): the plant, sensors, actuator and disturbances to emulate.
     scenario: PathBuf,
     /// Where the controller (`flexlink rig`) listens.
-    #[arg(long)]
+    #[arg(long, value_parser = super::socket_addr)]
     controller: SocketAddr,
     /// Wait for each command before advancing the plant (no wall clock): the run of
     /// `flexlink run`, bit for bit. Without it the rig runs on the wall clock.

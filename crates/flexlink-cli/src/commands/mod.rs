@@ -18,6 +18,7 @@ pub mod simulate;
 pub mod sweep;
 pub mod validate;
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use crate::terminal::{Failure, invalid};
@@ -92,4 +93,18 @@ pub fn realtime(asked: bool, cpu: Option<usize>) -> flexlink::rig::Granted {
         eprintln!("warning: --realtime: refused, running on without it: {r}");
     }
     granted
+}
+
+/// `HOST:PORT` with a name (`localhost:9870`) or an address; the first IPv4 address a
+/// name resolves to (the rig protocol's examples are IPv4), else the first at all.
+pub fn socket_addr(text: &str) -> Result<SocketAddr, String> {
+    let addrs: Vec<SocketAddr> = std::net::ToSocketAddrs::to_socket_addrs(text)
+        .map_err(|e| format!("`{text}` is not HOST:PORT: {e}"))?
+        .collect();
+    addrs
+        .iter()
+        .find(|a| a.is_ipv4())
+        .or(addrs.first())
+        .copied()
+        .ok_or_else(|| format!("`{text}` resolves to no address"))
 }

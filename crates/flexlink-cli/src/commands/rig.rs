@@ -23,17 +23,22 @@ pub struct Args {
     scenario: PathBuf,
     /// Address to listen on (loopback unless another is given explicitly; port 0: any
     /// free port, printed).
-    #[arg(long, default_value = "127.0.0.1:9870")]
+    #[arg(long, default_value = "127.0.0.1:9870", value_parser = super::socket_addr)]
     listen: SocketAddr,
     /// Accept measurements only from this address (default: the first sender).
-    #[arg(long)]
+    #[arg(long, value_parser = super::socket_addr)]
     peer: Option<SocketAddr>,
     /// Stop after the sample at this rig time (s).
     #[arg(long)]
     duration: Option<f64>,
-    /// Stop when no valid measurement arrives for this long (ms) once the first has.
+    /// Stop when no valid measurement arrives for this long (ms) once the first has
+    /// (`[safety] watchdog_samples` overrides it).
     #[arg(long, default_value_t = 500)]
     watchdog_ms: u64,
+    /// Give up when the rig's first measurement has not arrived after this long (s);
+    /// 0: wait for ever.
+    #[arg(long, default_value_t = flexlink::rig::DEFAULT_FIRST_PACKET_S)]
+    wait_s: u64,
     /// Ask for SCHED_FIFO, locked memory and (with --cpu) a pinned CPU; what the system
     /// grants is said and recorded in timing.json (a refusal is not an error).
     #[arg(long)]
@@ -89,6 +94,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         peer: args.peer,
         duration_s: args.duration,
         watchdog: Duration::from_millis(args.watchdog_ms),
+        first_packet: (args.wait_s > 0).then(|| Duration::from_secs(args.wait_s)),
     };
     let mut log = RigLog::default();
     let report = match &mut player {
@@ -114,6 +120,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
             code: 3,
             message: format!("safety stop: {}", report.stop.describe()),
         }),
+        StopReason::NoRig => Err(failed(format!(
+            "no measurement arrived within {} s (--wait-s)",
+            args.wait_s
+        ))),
         _ => Ok(()),
     }
 }

@@ -18,7 +18,7 @@ pub use faults::{FAULT_KINDS, Fault};
 pub use paced::{PacedConfig, PacedTiming, emulate_paced};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
-pub use serve::{RigLog, ServeConfig, ServeReport, Server, StopReason};
+pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke
 /// the call): the loop goes on.

@@ -29,7 +29,13 @@ pub struct ServeConfig {
     pub duration_s: Option<f64>,
     /// Stop when no valid measurement arrives for this long once the first has.
     pub watchdog: Duration,
+    /// Give up when no valid measurement has arrived this long after the start (a rig
+    /// that never comes: the loop must not wait forever); `None`: wait.
+    pub first_packet: Option<Duration>,
 }
+
+/// How long `flexlink rig` waits for its rig's first measurement by default.
+pub const DEFAULT_FIRST_PACKET_S: u64 = 600;
 
 /// Why the loop stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +50,8 @@ pub enum StopReason {
     ControllerFailed(String),
     /// An interrupt was requested (SIGINT, SIGTERM).
     Interrupted,
+    /// No valid measurement arrived within `first_packet` of the start.
+    NoRig,
     /// A `[safety]` limit was crossed at sample `sample` (rig time `t_s`).
     Safety {
         /// Which limit, its value and the limit.
@@ -64,6 +72,7 @@ impl StopReason {
             StopReason::Watchdog => "watchdog: no valid measurement in time".into(),
             StopReason::ControllerFailed(e) => format!("the controller failed: {e}"),
             StopReason::Interrupted => "interrupted".into(),
+            StopReason::NoRig => "no rig: no valid measurement arrived in time".into(),
             StopReason::Safety { trip, .. } => format!(
                 "safety: {} = {} crossed {}",
                 trip.reason, trip.value, trip.limit
@@ -256,6 +265,9 @@ impl Server {
             }
             if last_valid.is_some_and(|t| t.elapsed() > watchdog) {
                 break StopReason::Watchdog;
+            }
+            if last_valid.is_none() && cfg.first_packet.is_some_and(|d| start.elapsed() > d) {
+                break StopReason::NoRig;
             }
             let (n, from) = match self.socket.recv_from(&mut buf) {
                 Ok(got) => got,
