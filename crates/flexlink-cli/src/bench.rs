@@ -107,6 +107,9 @@ pub struct BenchReport {
     /// The documented identification of the real Quanser link from record A (40 s at
     /// 1 kHz, 40 windows, 6 parameters), median wall time (s); null without the data.
     pub identify_quanser_record_a_s: Option<f64>,
+    /// `flexlink rig` against the paced emulator over loopback (paper case 3, 1 kHz),
+    /// 60 s (3 s with --quick), keys "default" and "realtime" (what the system grants).
+    pub rig_loopback: BTreeMap<String, Option<crate::bench_rig::RigLoopback>>,
 }
 
 /// The median, rounded to 3 decimals (the clock and the machine are not better).
@@ -536,6 +539,13 @@ pub fn run(quick: bool) -> BenchReport {
             if quick { 1 } else { 3 },
             median,
         ),
+        rig_loopback: [("default", false), ("realtime", true)]
+            .into_iter()
+            .map(|(k, rt)| {
+                let seconds = if quick { 3.0 } else { 60.0 };
+                (k.to_string(), crate::bench_rig::rig_loopback(seconds, rt))
+            })
+            .collect(),
     }
 }
 
@@ -667,6 +677,21 @@ impl BenchReport {
             s.push_str(&format!(
                 "identify, the real Quanser record A (40 s at 1 kHz, 40 windows, 6 parameters): {s_a:.2} s\n"
             ));
+        }
+        for (k, r) in &self.rig_loopback {
+            match r {
+                Some(r) => s.push_str(&format!(
+                    "rig over loopback ({k}: {}), {} samples at 1 kHz: compute p50 {:.1} µs, p99.9 {:.1} µs; round trip p50 {:.0} µs, p99 {:.0} µs; late {}\n",
+                    r.sched,
+                    r.samples,
+                    r.compute_us_p50.unwrap_or(f64::NAN),
+                    r.compute_us_p999.unwrap_or(f64::NAN),
+                    r.round_trip_us_p50.unwrap_or(f64::NAN),
+                    r.round_trip_us_p99.unwrap_or(f64::NAN),
+                    r.late
+                )),
+                None => s.push_str(&format!("rig over loopback ({k}): could not run\n")),
+            }
         }
         let id = &self.identify_20s_6params_s;
         s.push_str(&format!(

@@ -7,6 +7,7 @@
 mod bench;
 mod bench_identify;
 mod bench_measured;
+mod bench_rig;
 mod commands;
 mod signals;
 mod terminal;

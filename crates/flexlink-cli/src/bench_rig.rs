@@ -1,0 +1,91 @@
+//! `rig_loopback`: `flexlink rig` and the paced emulator on this machine, over loopback,
+//! for a given time at the scenario's rate (paper case 3: 1 kHz, Np = 2000, one mode),
+//! without and with the real-time setup (what the system grants is recorded).
+
+use std::time::Duration;
+
+use flexlink::rig::{
+    EmulateConfig, PacedConfig, PacedTiming, RigLog, ServeConfig, Server, emulate_paced,
+    request_realtime,
+};
+use flexlink::scenario::{PAPER_SCENARIOS, Scenario};
+use flexlink::sim::Trajectory;
+use serde::Serialize;
+
+/// One loopback run's timing.
+#[derive(Debug, Clone, Serialize)]
+pub struct RigLoopback {
+    /// Samples the emulated rig sent.
+    pub samples: usize,
+    /// The controller's step inside the server loop (µs), median and 99.9th percentile.
+    pub compute_us_p50: Option<f64>,
+    /// See `compute_us_p50`.
+    pub compute_us_p999: Option<f64>,
+    /// The emulator's send-to-answer time (µs), median and 99th percentile.
+    pub round_trip_us_p50: Option<f64>,
+    /// See `round_trip_us_p50`.
+    pub round_trip_us_p99: Option<f64>,
+    /// Commands that arrived after their sample.
+    pub late: u64,
+    /// The scheduler granted (`fifo` or `other`) to the two loops.
+    pub sched: String,
+}
+
+fn quantile(v: &[f64], p: f64) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (!s.is_empty()).then(|| s[((s.len() - 1) as f64 * p).round() as usize])
+}
+
+/// Run `seconds` of paper case 3 over loopback; `None` if a socket cannot be had.
+pub fn rig_loopback(seconds: f64, realtime: bool) -> Option<RigLoopback> {
+    let (_, text) = PAPER_SCENARIOS[2];
+    let mut scenario = Scenario::from_toml_str(text).ok()?;
+    scenario.settings.duration_s = seconds;
+    let server = Server::bind("127.0.0.1:0".parse().ok()?).ok()?;
+    let local = server.local_addr();
+    let serve_cfg = ServeConfig {
+        listen: local,
+        peer: None,
+        duration_s: None,
+        watchdog: Duration::from_secs(2),
+        first_packet: Some(Duration::from_secs(10)),
+    };
+    let s = scenario.clone();
+    let rig = std::thread::spawn(move || {
+        let granted = realtime.then(|| request_realtime(Some(0)));
+        let mut log = RigLog::default();
+        server.serve(&s, &serve_cfg, &mut log).ok()?;
+        Some((log.compute_us, granted.map(|g| g.sched)))
+    });
+    let granted = realtime.then(|| request_realtime(Some(1)));
+    let cfg = EmulateConfig {
+        controller: local,
+        duration_s: Some(seconds),
+        answer_timeout: Duration::from_millis(500),
+        bind: None,
+    };
+    let paced = PacedConfig {
+        loss: 0.0,
+        latency_us: 0,
+        faults: Vec::new(),
+        seed: 1,
+    };
+    let (mut traj, mut timing) = (Trajectory::default(), PacedTiming::default());
+    let outcome = emulate_paced(&scenario, &cfg, &paced, &mut traj, &mut timing);
+    let (compute, rig_sched) = rig.join().ok()??;
+    outcome.ok()?;
+    let sched = match (granted.map(|g| g.sched), rig_sched) {
+        (Some(a), Some(b)) => format!("emulator {a}, rig {b}"),
+        _ => "other".to_string(),
+    };
+    Some(RigLoopback {
+        samples: timing.samples,
+        compute_us_p50: quantile(&compute, 0.5),
+        compute_us_p999: quantile(&compute, 0.999),
+        round_trip_us_p50: quantile(&timing.round_trip_us, 0.5),
+        round_trip_us_p99: quantile(&timing.round_trip_us, 0.99),
+        late: timing.late,
+        sched,
+    })
+}
