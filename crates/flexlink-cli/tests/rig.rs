@@ -154,6 +154,15 @@ fn lockstep_equals_run(name: &str) {
     assert_eq!(timing["samples"], r_run.len());
     let safety = std::fs::read_to_string(rig_dir.join("safety.json")).unwrap();
     assert!(safety.contains("the rig ended the experiment"), "{safety}");
+    // The session's metrics are the estimate's; its report and log for identify.
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rig_dir.join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(metrics["computed_on"], "the controller's state estimate");
+    assert!(metrics["settling_time_s"].as_f64().is_some(), "{metrics}");
+    for f in ["report.html", "log.csv", "rig_u.svg"] {
+        assert!(rig_dir.join(f).is_file(), "{f}");
+    }
 }
 
 #[test]

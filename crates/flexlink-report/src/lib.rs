@@ -14,6 +14,7 @@ pub mod motion;
 pub mod open_loop;
 pub mod paper;
 pub mod plot;
+pub mod rig;
 pub mod run;
 pub mod study;
 

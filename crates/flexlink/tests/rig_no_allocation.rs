@@ -36,7 +36,10 @@ static GLOBAL: Counting = Counting;
 /// The server thread's allocations over a lockstep session of `samples` samples of
 /// the shipped Quanser scenario (EKF on encoder + strain, AMPC + STISMC, in volts).
 fn server_allocations(samples: usize) -> usize {
-    let path = format!("{}/../../scenarios/quanser_rfl.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../scenarios/quanser_rfl.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let mut scenario = Scenario::from_path(Path::new(&path)).unwrap();
     scenario.settings.duration_s = (samples - 1) as f64 * scenario.settings.step_s;
     let server = Server::bind("127.0.0.1:0".parse().unwrap()).unwrap();
@@ -72,5 +75,8 @@ fn the_server_loop_allocates_nothing_per_sample() {
     let (short, long) = (server_allocations(500), server_allocations(2000));
     // The setup allocates (the controller, the logs' room): the counter counts.
     assert!(short > 0);
-    assert_eq!(short, long, "500 samples: {short} allocations, 2000: {long}");
+    assert_eq!(
+        short, long,
+        "500 samples: {short} allocations, 2000: {long}"
+    );
 }

@@ -2,7 +2,8 @@
 //! (`docs/rig-protocol.md`) — or play an experiment's input profile (`--play`) — then
 //! write what happened: `trajectory.csv` (every answered sample: measurement, estimate,
 //! command, timing), `log.csv` (`t`, `u` and the channels, for `flexlink identify`),
-//! `timing.json`, `safety.json`.
+//! `timing.json`, `safety.json`, `metrics.json` (of the controller's estimate), figures
+//! and `report.html`.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -215,9 +216,7 @@ fn write(
         .windows(2)
         .map(|w| (w[1] as f64 - w[0] as f64) / 1e3)
         .collect();
-    out.write_json(
-        "timing.json",
-        &serde_json::json!({
+    let timing = serde_json::json!({
             "samples": n,
             "rejected": report.rejected.total(),
             "rejected_by_reason": {
@@ -232,8 +231,8 @@ fn write(
             "period_us": quantiles(&periods),
             "round_trip_us": serde_json::Value::Null,
             "realtime": granted,
-        }),
-    )?;
+    });
+    out.write_json("timing.json", &timing)?;
     let (t_s, sample, value, limit) = match &report.stop {
         StopReason::Safety { trip, t_s, sample } => (
             Some(*t_s),
@@ -247,15 +246,14 @@ fn write(
         StopReason::Safety { trip, .. } => Some(trip.reason),
         _ => None,
     };
-    out.write_json(
-        "safety.json",
-        &serde_json::json!({
-            "reason": report.stop.describe(),
-            "limit_key": key,
-            "t_s": t_s,
-            "sample": sample,
-            "value": value,
-            "limit": limit,
-        }),
-    )
+    let safety = serde_json::json!({
+        "reason": report.stop.describe(),
+        "limit_key": key,
+        "t_s": t_s,
+        "sample": sample,
+        "value": value,
+        "limit": limit,
+    });
+    out.write_json("safety.json", &safety)?;
+    flexlink_report::rig::write(out, scenario, log, &timing, &safety)
 }
