@@ -145,6 +145,10 @@ def test_numpy_scalars_are_the_python_values_they_stand_for():
 
 INTERRUPT_CHILD = """
 import os, signal, sys, threading, time
+# Python installs its KeyboardInterrupt handler only when SIGINT is not ignored at
+# start-up; a child of a background job inherits it ignored. Ctrl-C at a terminal is
+# what is being tested: restore it.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import flexlink
 scn = flexlink.Scenario.from_toml({case!r}).set("duration_s", 3600.0)
 sent = []

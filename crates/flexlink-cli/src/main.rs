@@ -19,7 +19,7 @@ use clap::{Parser, Subcommand};
 
 use commands::{
     animate, bench as bench_cmd, check, compare, emulate, excite, fmu, identify, montecarlo, paper,
-    rig, run, sdk, simulate, sweep, validate,
+    rig, run, sdk, simulate, sweep, tune, validate,
 };
 use terminal::{Failure, invalid};
 
@@ -86,6 +86,11 @@ enum Command {
     /// and an identifiability check. Writes identified.toml, identify.json, figures and
     /// report.html.
     Identify(identify::Args),
+    /// Tune the scenario's controller to a specification: CMA-ES over numeric keys
+    /// (weights, gains) minimizing a weighted objective of metrics over conditions
+    /// (compare's, fragments, Monte Carlo draws) under constraints. Writes tuned.toml,
+    /// tune.json, figures and report.html.
+    Tune(tune::Args),
     /// How well a scenario's model reproduces a logged experiment: NRMSE fit per
     /// channel over windows, each from its estimated initial state (validate.json).
     Validate(validate::Args),
@@ -136,6 +141,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
         Command::Excite(a) => excite::run(a),
         Command::Identify(a) => identify::run(a),
         Command::Validate(a) => validate::run(a),
+        Command::Tune(a) => tune::run(a),
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Bench(a) => bench_cmd::run(a),

@@ -17,6 +17,7 @@ pub mod plot;
 pub mod rig;
 pub mod run;
 pub mod study;
+pub mod tune;
 
 pub use flexlink::output::{OutputDir, ReportError, printable};
 

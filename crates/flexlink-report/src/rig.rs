@@ -54,7 +54,7 @@ pub fn write(
     let metrics = match seen(scenario, log) {
         Some(traj) if !traj.is_empty() => {
             let m = Metrics::of(&traj, scenario.reference.theta_rad);
-            let mut v = serde_json::to_value(&m).map_err(|e| ReportError::Encode {
+            let mut v = serde_json::to_value(m).map_err(|e| ReportError::Encode {
                 path: "metrics.json".into(),
                 reason: e.to_string(),
             })?;

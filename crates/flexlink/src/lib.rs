@@ -38,3 +38,4 @@ pub mod scenario;
 pub mod sensors;
 pub mod sim;
 pub mod studies;
+pub mod tune;

@@ -20,7 +20,7 @@ const LAYERS: &[&[&str]] = &[
     &["metrics"],
     &["scenario"],
     &["studies", "identify"],
-    &["rig"],
+    &["rig", "tune"],
 ];
 
 /// A module path inside the crate, e.g. `["control", "mpc", "ampc"]`; `[]` is `lib.rs`.

@@ -16,6 +16,7 @@ pub mod run;
 pub mod sdk;
 pub mod simulate;
 pub mod sweep;
+pub mod tune;
 pub mod validate;
 
 use std::net::SocketAddr;

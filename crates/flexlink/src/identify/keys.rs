@@ -200,7 +200,7 @@ impl FitKey {
 }
 
 /// The value at a dotted path of a TOML table, if every part exists.
-pub(crate) fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
+pub fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
     let mut parts = path.split('.');
     let mut here = table.get(parts.next()?)?;
     for part in parts {

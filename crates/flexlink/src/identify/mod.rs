@@ -22,7 +22,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
-pub use keys::{FitKey, MAX_FIT_KEYS};
+pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};

@@ -113,6 +113,11 @@ pub struct Entry {
 }
 
 impl Entry {
+    /// Its table (without `name`): merged over a scenario.
+    pub fn table(&self) -> &toml::Table {
+        &self.table
+    }
+
     /// Parse `(file, text)`.
     pub fn parse(file: &str, text: &str) -> Result<Entry, CompareError> {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| CompareError::File {

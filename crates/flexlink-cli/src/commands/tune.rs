@@ -1,0 +1,124 @@
+//! `flexlink tune`: find the scenario's parameters (controller weights, gains) that meet
+//! a specification across a set of conditions, with CMA-ES; writes tuned.toml,
+//! tune.json, figures and report.html.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use flexlink::output::OutputDir;
+use flexlink::scenario::{Scenario, read_scenario_text};
+use flexlink::tune::{Problem, TuneSpec, tune};
+
+use crate::say;
+use crate::terminal::{Failure, failed, invalid, progress_bar};
+
+/// Flags of `flexlink tune`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The specification (TOML): `scenario`, `[[param]]`, `[[objective]]`,
+    /// `[[constraint]]`, `[conditions]` (see docs/tune.md).
+    spec: PathBuf,
+    /// Output directory.
+    #[arg(long, default_value = "flexlink-tune")]
+    out: PathBuf,
+    /// Candidate evaluations (each runs every condition).
+    #[arg(long, default_value_t = 200)]
+    budget: usize,
+    /// Seed of CMA-ES.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Threads evaluating a generation's candidates (every core by default); the
+    /// result does not depend on it.
+    #[arg(long)]
+    workers: Option<usize>,
+    /// Skip the figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+/// A path of the spec: relative to the spec's folder, or else to the working folder.
+fn beside(spec: &Path, path: &str) -> PathBuf {
+    let near = spec.parent().unwrap_or(Path::new(".")).join(path);
+    if near.exists() {
+        near
+    } else {
+        PathBuf::from(path)
+    }
+}
+
+/// Read and resolve a TUNE.toml.
+pub fn read_spec(path: &Path) -> Result<TuneSpec, Failure> {
+    let text = read_scenario_text(path).map_err(invalid)?;
+    let mut spec: TuneSpec = toml::from_str(&text)
+        .map_err(|e| invalid(format!("{}: {}", path.display(), e.to_string().trim())))?;
+    spec.scenario_table = match &spec.scenario {
+        toml::Value::String(p) => {
+            let file = beside(path, p);
+            let text = read_scenario_text(&file).map_err(invalid)?;
+            Scenario::parse_table(&text).map_err(invalid)?
+        }
+        toml::Value::Table(t) => t.clone(),
+        _ => {
+            return Err(invalid(
+                "scenario: a path to a scenario file, or an inline [scenario] table",
+            ));
+        }
+    };
+    for f in spec.conditions.files.clone() {
+        let file = beside(path, &f);
+        let text = read_scenario_text(&file).map_err(invalid)?;
+        let name = file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or(f);
+        spec.conditions.file_texts.push((name, text));
+    }
+    Ok(spec)
+}
+
+/// Run the command.
+pub fn run(args: Args) -> Result<(), Failure> {
+    let spec = read_spec(&args.spec)?;
+    let problem = Problem::new(spec).map_err(invalid)?;
+    if args.workers == Some(0) {
+        return Err(invalid("--workers must be at least 1"));
+    }
+    let dir = OutputDir::create(&args.out).map_err(invalid)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.workers.unwrap_or(0))
+        .build()
+        .map_err(failed)?;
+    let bar = progress_bar(args.budget as u64, "candidates");
+    let started = Instant::now();
+    let tuned = pool
+        .install(|| tune(&problem, args.budget, args.seed, &|| bar.inc(1)))
+        .map_err(invalid)?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    flexlink_report::tune::write(&dir, &problem, &tuned, seconds, !args.no_plots)
+        .map_err(invalid)?;
+    let path = dir.commit().map_err(invalid)?;
+    let mut text = format!(
+        "{} evaluations in {seconds:.1} s; best objective {:.6} ({}), start {:.6}:\n",
+        tuned.history.len(),
+        tuned.best.evaluation.objective,
+        if tuned.best.evaluation.feasible {
+            "feasible"
+        } else {
+            "INFEASIBLE"
+        },
+        tuned.start.evaluation.objective
+    );
+    for ((k, v), (_, v0)) in tuned
+        .best
+        .evaluation
+        .params
+        .iter()
+        .zip(&tuned.start.evaluation.params)
+    {
+        text.push_str(&format!("  {k:<28} {v:>14.6e}   (start {v0:.6e})\n"));
+    }
+    text.push_str(&format!("wrote {}", path.display()));
+    say!("{text}")?;
+    Ok(())
+}

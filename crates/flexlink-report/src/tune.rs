@@ -1,0 +1,186 @@
+//! The files of `flexlink tune`: `tuned.toml`, `tune.json`, the objective against the
+//! evaluations, the best candidate's θ, tip deflection and input under every condition
+//! against the starting point's, and `report.html`.
+
+use flexlink::tune::{Evaluation, Judged, Problem, Tuned};
+
+use crate::html::{escape, figures, key_values, page, section};
+use crate::plot::{self, Figure, line};
+use crate::{OutputDir, ReportError};
+
+fn params(e: &Evaluation) -> serde_json::Value {
+    serde_json::Value::Object(
+        e.params
+            .iter()
+            .map(|(k, v)| (k.clone(), serde_json::json!(v)))
+            .collect(),
+    )
+}
+
+fn judged(j: &Judged) -> serde_json::Value {
+    let metrics: serde_json::Map<String, serde_json::Value> = j
+        .metrics
+        .iter()
+        .map(|(label, m)| {
+            (
+                label.clone(),
+                m.as_ref()
+                    .and_then(|m| serde_json::to_value(m).ok())
+                    .unwrap_or(serde_json::Value::Null),
+            )
+        })
+        .collect();
+    serde_json::json!({
+        "params": params(&j.evaluation),
+        "objective": j.evaluation.objective,
+        "feasible": j.evaluation.feasible,
+        "metrics": metrics,
+    })
+}
+
+/// `tune.json`.
+pub fn json(tuned: &Tuned, seconds: f64) -> serde_json::Value {
+    serde_json::json!({
+        "best": judged(&tuned.best),
+        "start": judged(&tuned.start),
+        "history": tuned.history.iter().map(|e| serde_json::json!({
+            "params": params(e),
+            "objective": e.objective,
+            "feasible": e.feasible,
+        })).collect::<Vec<_>>(),
+        "evaluations": tuned.history.len(),
+        "seconds": seconds,
+        "conditions": tuned.labels,
+    })
+}
+
+/// Every file of a tuning into `out`.
+pub fn write(
+    out: &OutputDir,
+    problem: &Problem,
+    tuned: &Tuned,
+    seconds: f64,
+    plots: bool,
+) -> Result<(), ReportError> {
+    let toml = toml::to_string(&tuned.table).map_err(|e| ReportError::Encode {
+        path: "tuned.toml".into(),
+        reason: e.to_string(),
+    })?;
+    let mut head = String::from("# Tuned by `flexlink tune`:\n");
+    for (k, v) in &tuned.best.evaluation.params {
+        head.push_str(&format!("#   {k} = {v:.6e}\n"));
+    }
+    head.push_str(&format!(
+        "# objective {:.6} ({}), start {:.6}\n\n",
+        tuned.best.evaluation.objective,
+        if tuned.best.evaluation.feasible {
+            "feasible"
+        } else {
+            "INFEASIBLE"
+        },
+        tuned.start.evaluation.objective
+    ));
+    out.write("tuned.toml", format!("{head}{toml}").as_bytes())?;
+    let json = json(tuned, seconds);
+    out.write_json("tune.json", &json)?;
+    if plots {
+        let n: Vec<f64> = (1..=tuned.history.len()).map(|i| i as f64).collect();
+        let f: Vec<f64> = tuned.history.iter().map(|e| e.objective).collect();
+        let mut best_so_far = Vec::with_capacity(f.len());
+        let mut b = f64::INFINITY;
+        for v in &f {
+            b = b.min(*v);
+            best_so_far.push(b);
+        }
+        let (lf, lb): (Vec<f64>, Vec<f64>) = (
+            f.iter().map(|v| v.max(1e-300).log10()).collect(),
+            best_so_far.iter().map(|v| v.max(1e-300).log10()).collect(),
+        );
+        plot::save(
+            out,
+            "objective",
+            &Figure {
+                title: "Objective of each evaluation (the horizontal axis counts evaluations)"
+                    .into(),
+                y_label: "objective".into(),
+                y_log10: true,
+                series: vec![
+                    line("evaluation", &n, &lf, 4, false),
+                    line("best so far", &n, &lb, 0, false),
+                ],
+            },
+        )?;
+        let best: Vec<f64> = tuned.best.evaluation.params.iter().map(|p| p.1).collect();
+        let start: Vec<f64> = tuned.start.evaluation.params.iter().map(|p| p.1).collect();
+        for (i, label) in tuned.labels.iter().enumerate() {
+            if label.starts_with("montecarlo") {
+                continue;
+            }
+            let (Some(sb), Some(ss)) = (
+                problem.scenario_at(i, &best),
+                problem.scenario_at(i, &start),
+            ) else {
+                continue;
+            };
+            let (Ok(tb), Ok(ts)) = (sb.run(&mut |_| {}), ss.run(&mut |_| {})) else {
+                continue;
+            };
+            let stem: String = label
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            let unit = sb.input_unit();
+            for (what, y_label, pick) in [
+                ("theta", "θ (rad)".to_string(), 0usize),
+                ("tip", "w(L) (m)".to_string(), 1),
+                ("input", format!("u ({unit})"), 2),
+            ] {
+                let get = |t: &flexlink::sim::Trajectory| match pick {
+                    0 => t.theta(),
+                    1 => t.tip_deflection.clone(),
+                    _ => t.u.clone(),
+                };
+                let (yb, ys) = (get(&tb), get(&ts));
+                plot::save(
+                    out,
+                    &format!("{what}_{stem}"),
+                    &Figure {
+                        title: format!("{label}: the tuned controller against the start"),
+                        y_label: y_label.clone(),
+                        y_log10: false,
+                        series: vec![
+                            line("tuned", &tb.t, &yb, 0, false),
+                            line("start", &ts.t, &ys, 1, true),
+                        ],
+                    },
+                )?;
+            }
+        }
+    }
+    let mut table = String::from("<table><tr><th>key</th><th>start</th><th>tuned</th></tr>");
+    for ((k, v), (_, v0)) in tuned
+        .best
+        .evaluation
+        .params
+        .iter()
+        .zip(&tuned.start.evaluation.params)
+    {
+        table.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{v0:.6e}</td><td>{v:.6e}</td></tr>",
+            escape(k)
+        ));
+    }
+    table.push_str("</table>");
+    let body = [
+        section("params", "Parameters", &table),
+        section(
+            "best",
+            "The best candidate (tune.json: best)",
+            &key_values(&json["best"]),
+        ),
+        section("start", "The starting point", &key_values(&json["start"])),
+        section("figures", "Figures", &figures(out)?),
+    ]
+    .concat();
+    out.write("report.html", page("flexlink tune", &body).as_bytes())
+}
