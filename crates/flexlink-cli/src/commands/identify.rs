@@ -1,20 +1,17 @@
 //! `flexlink identify`: fit a scenario's parameters to a logged experiment (output error,
 //! Levenberg–Marquardt), with standard errors, and write the identified scenario.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use flexlink::identify::{
-    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_column_map, parse_range,
+    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_range,
 };
 use flexlink::output::OutputDir;
-use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text, read_text_file};
+use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
 
 use crate::say;
 use crate::terminal::{Failure, failed, invalid};
-
-/// Largest log file read (1 GiB).
-const MAX_LOG_BYTES: u64 = 1 << 30;
 
 /// Flags of `flexlink identify`.
 #[derive(clap::Args)]
@@ -66,14 +63,6 @@ pub struct Args {
     no_plots: bool,
 }
 
-fn read_log(path: &Path, channels: &[&str], columns: &str) -> Result<ExperimentLog, Failure> {
-    let text = read_text_file(path, MAX_LOG_BYTES)
-        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
-    let map = parse_column_map(columns).map_err(invalid)?;
-    ExperimentLog::from_csv(&text, channels, &map)
-        .map_err(|e| invalid(format!("{}: {e}", path.display())))
-}
-
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
     let (text, source) = match &args.scenario {
@@ -90,7 +79,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let table = Scenario::parse_table(&text).map_err(invalid)?;
     let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
     let channels = channel_names(&scenario).map_err(invalid)?;
-    let log = read_log(&args.log, &channels, &args.columns)?;
+    let log = super::read_log(&args.log, &channels, &args.columns)?;
     let spec = IdentifySpec {
         fit: args.fit.clone(),
         range_s: args
@@ -105,7 +94,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         solver: Default::default(),
     };
     let validation_log = match &args.validate {
-        Some(p) => Some(read_log(p, &channels, &args.columns)?),
+        Some(p) => Some(super::read_log(p, &channels, &args.columns)?),
         None => None,
     };
     let validate_range = args

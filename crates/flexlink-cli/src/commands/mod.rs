@@ -109,3 +109,20 @@ pub fn socket_addr(text: &str) -> Result<SocketAddr, String> {
         .copied()
         .ok_or_else(|| format!("`{text}` resolves to no address"))
 }
+
+/// Largest experiment log read (1 GiB; an hour at 1 kHz is about 100 MB).
+const MAX_LOG_BYTES: u64 = 1 << 30;
+
+/// An experiment's log for `identify` and `validate`: `t`, `u` and `channels`, other
+/// names mapped by `columns` (`encoder=theta,strain=alpha`); errors name the file.
+pub fn read_log(
+    path: &std::path::Path,
+    channels: &[&str],
+    columns: &str,
+) -> Result<flexlink::identify::ExperimentLog, Failure> {
+    let text = flexlink::scenario::read_text_file(path, MAX_LOG_BYTES)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
+    let map = flexlink::identify::parse_column_map(columns).map_err(invalid)?;
+    flexlink::identify::ExperimentLog::from_csv(&text, channels, &map)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))
+}

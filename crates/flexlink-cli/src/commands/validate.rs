@@ -4,17 +4,12 @@
 
 use std::path::PathBuf;
 
-use flexlink::identify::{
-    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_column_map, parse_range,
-};
+use flexlink::identify::{self, IdentifySpec, InitialState, channel_names, parse_range};
 use flexlink::output::OutputDir;
-use flexlink::scenario::{Scenario, read_scenario_text, read_text_file};
+use flexlink::scenario::{Scenario, read_scenario_text};
 
 use crate::say;
 use crate::terminal::{Failure, invalid};
-
-/// Largest log file read (1 GiB).
-const MAX_LOG_BYTES: u64 = 1 << 30;
 
 /// Flags of `flexlink validate`.
 #[derive(clap::Args)]
@@ -50,11 +45,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let table = Scenario::parse_table(&text).map_err(invalid)?;
     let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
     let channels = channel_names(&scenario).map_err(invalid)?;
-    let log_text = read_text_file(&args.log, MAX_LOG_BYTES)
-        .map_err(|e| invalid(format!("{}: {e}", args.log.display())))?;
-    let map = parse_column_map(&args.columns).map_err(invalid)?;
-    let log = ExperimentLog::from_csv(&log_text, &channels, &map)
-        .map_err(|e| invalid(format!("{}: {e}", args.log.display())))?;
+    let log = super::read_log(&args.log, &channels, &args.columns)?;
     let spec = IdentifySpec {
         range_s: args
             .range
