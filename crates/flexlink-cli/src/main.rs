@@ -53,7 +53,8 @@ enum Command {
     /// Serve the scenario's controller to a rig over UDP (docs/rig-protocol.md): answer
     /// each measurement packet with its command, through the scenario's [safety] limits
     /// (clip, fences, watchdog, ramp or zero stop); or --play an experiment's profile.
-    /// Writes trajectory.csv, log.csv, timing.json and safety.json. Exit 0 when the rig
+    /// Writes trajectory.csv, log.csv, timing.json, safety.json, metrics.json (of the
+    /// controller's estimate) and report.html. Exit 0 when the rig
     /// ends or the duration is reached, 3 on a safety stop ([safety] limit, watchdog,
     /// controller failure), 1 when no rig came (--wait-s), 130/143 on SIGINT/SIGTERM.
     Rig(rig::Args),
