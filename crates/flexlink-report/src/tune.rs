@@ -4,7 +4,7 @@
 
 use flexlink::tune::{Evaluation, Judged, Problem, Tuned};
 
-use crate::html::{escape, figures, key_values, page, section};
+use crate::html::{escape, figures, page, section};
 use crate::plot::{self, Figure, line};
 use crate::{OutputDir, ReportError};
 
@@ -171,14 +171,57 @@ pub fn write(
         ));
     }
     table.push_str("</table>");
+    // Per condition, the metrics the spec names: start → tuned.
+    let mut names: Vec<&str> = problem
+        .spec()
+        .objective
+        .iter()
+        .map(|o| o.metric.as_str())
+        .collect();
+    for c in &problem.spec().constraint {
+        if !names.contains(&c.metric.as_str()) {
+            names.push(&c.metric);
+        }
+    }
+    let mut by_condition = String::from("<table><tr><th>condition</th>");
+    for n in &names {
+        by_condition.push_str(&format!(
+            "<th><code>{}</code> start → tuned</th>",
+            escape(n)
+        ));
+    }
+    by_condition.push_str("</tr>");
+    for label in &tuned.labels {
+        by_condition.push_str(&format!("<tr><td>{}</td>", escape(label)));
+        for n in &names {
+            let v = |j: &serde_json::Value| {
+                j["metrics"][label][*n]
+                    .as_f64()
+                    .map_or("—".to_string(), |x| format!("{x:.4}"))
+            };
+            by_condition.push_str(&format!(
+                "<td>{} → {}</td>",
+                v(&json["start"]),
+                v(&json["best"])
+            ));
+        }
+        by_condition.push_str("</tr>");
+    }
+    by_condition.push_str("</table>");
+    let summary = format!(
+        "<p>{} evaluations in {seconds:.1} s; objective {:.6} → {:.6} ({}).</p>",
+        tuned.history.len(),
+        tuned.start.evaluation.objective,
+        tuned.best.evaluation.objective,
+        if tuned.best.evaluation.feasible {
+            "feasible"
+        } else {
+            "infeasible"
+        }
+    );
     let body = [
-        section("params", "Parameters", &table),
-        section(
-            "best",
-            "The best candidate (tune.json: best)",
-            &key_values(&json["best"]),
-        ),
-        section("start", "The starting point", &key_values(&json["start"])),
+        section("params", "Parameters", &format!("{summary}{table}")),
+        section("conditions", "Metrics per condition", &by_condition),
         section("figures", "Figures", &figures(out)?),
     ]
     .concat();

@@ -224,6 +224,8 @@ pub struct Tuned {
 /// The problem, resolved: parameters, conditions' tables, objective.
 pub struct Problem {
     spec: TuneSpec,
+    /// The scenario as given, for the keys' resolved values.
+    scenario: Scenario,
     keys: Vec<FitKey>,
     integer: Vec<bool>,
     conditions: Vec<(String, toml::Table)>,
@@ -394,6 +396,7 @@ impl Problem {
         }
         Ok(Problem {
             spec,
+            scenario,
             keys,
             integer,
             conditions,
@@ -446,20 +449,13 @@ impl Problem {
 
     /// The unit-cube point of the scenario's own values (clamped into the ranges).
     pub fn start(&self) -> Result<Vec<f64>, TuneError> {
-        let scenario =
-            Scenario::from_table(self.spec.scenario_table.clone()).map_err(|source| {
-                TuneError::Scenario {
-                    condition: "none".into(),
-                    source,
-                }
-            })?;
         self.keys
             .iter()
             .zip(&self.spec.param)
             .enumerate()
             .map(|(i, (k, p))| {
                 let v = k
-                    .start_value(&self.spec.scenario_table, &scenario)
+                    .start_value(&self.spec.scenario_table, &self.scenario)
                     .map_err(|e| spec_error(format!("param[{i}].key"), e.to_string()))?;
                 let [lo, hi] = p.range;
                 let v = v.clamp(lo, hi);
@@ -473,14 +469,13 @@ impl Problem {
 
     /// The scenario table with parameter values `v`.
     pub fn table_with(&self, base: &toml::Table, v: &[f64]) -> Result<toml::Table, String> {
-        let scenario =
-            Scenario::from_table(self.spec.scenario_table.clone()).map_err(|e| e.to_string())?;
         let mut t = base.clone();
         for ((k, v), int) in self.keys.iter().zip(v).zip(&self.integer) {
             if *int && k.index.is_none() {
                 set_dotted(&mut t, &k.path, toml::Value::Integer(*v as i64))?;
             } else {
-                k.write(&mut t, *v, &scenario).map_err(|e| e.to_string())?;
+                k.write(&mut t, *v, &self.scenario)
+                    .map_err(|e| e.to_string())?;
             }
         }
         Ok(t)

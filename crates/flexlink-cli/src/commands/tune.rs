@@ -48,7 +48,13 @@ fn beside(spec: &Path, path: &str) -> PathBuf {
 
 /// Read and resolve a TUNE.toml.
 pub fn read_spec(path: &Path) -> Result<TuneSpec, Failure> {
-    let text = read_scenario_text(path).map_err(invalid)?;
+    let text = flexlink::scenario::read_text_file(path, flexlink::scenario::MAX_SCENARIO_BYTES)
+        .map_err(|e| {
+            invalid(format!(
+                "cannot read the tune spec `{}`: {e}",
+                path.display()
+            ))
+        })?;
     let mut spec: TuneSpec = toml::from_str(&text)
         .map_err(|e| invalid(format!("{}: {}", path.display(), e.to_string().trim())))?;
     spec.scenario_table = match &spec.scenario {

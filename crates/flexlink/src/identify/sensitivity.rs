@@ -27,10 +27,16 @@ pub struct Arm {
 impl Arm {
     /// The channels' noise-free reading of state `x`.
     pub fn measure(&self, x: &[f64], y: &mut [f64]) {
-        let n = self.channels.n_states;
-        for (yi, ch) in y.iter_mut().zip(&self.channels.channels) {
-            *yi = ch.offset + ch.row[..n].iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        for (c, yi) in y.iter_mut().enumerate().take(self.channels.len()) {
+            *yi = self.reading(c, x);
         }
+    }
+
+    /// Channel `c`'s noise-free reading of state `x`.
+    pub fn reading(&self, c: usize, x: &[f64]) -> f64 {
+        let n = self.channels.n_states;
+        let ch = &self.channels.channels[c];
+        ch.offset + ch.row[..n].iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
     }
 
     /// The largest delay of any channel (samples).
@@ -119,8 +125,6 @@ fn run(
         }
     }
     let mut stepper = Stepper::new(n, cols);
-    let mut hp = vec![0.0; m];
-    let mut hm = vec![0.0; m];
     for k in 0..rows {
         let slot = k % ring;
         xs[slot * n..(slot + 1) * n].copy_from_slice(&x);
@@ -136,7 +140,7 @@ fn run(
             let src = (k - back) % ring;
             let xd = &xs[src * n..(src + 1) * n];
             let row = &ch.row[..n];
-            y[k * m + c] = ch.offset + row.iter().zip(xd).map(|(a, b)| a * b).sum::<f64>();
+            y[k * m + c] = arm.reading(c, xd);
             if let Some(jac) = jac.as_deref_mut() {
                 let sd = &ss[src * n * cols..(src + 1) * n * cols];
                 let out = &mut jac[(k * m + c) * cols..(k * m + c + 1) * cols];
@@ -145,15 +149,8 @@ fn run(
                 }
                 let nominal = y[k * m + c];
                 for (j, p) in params.iter().enumerate() {
-                    p.plus.measure(xd, &mut hp);
-                    let low = match &p.minus {
-                        Some(minus) => {
-                            minus.measure(xd, &mut hm);
-                            hm[c]
-                        }
-                        None => nominal,
-                    };
-                    out[j] += (hp[c] - low) / p.delta;
+                    let low = p.minus.as_ref().map_or(nominal, |m| m.reading(c, xd));
+                    out[j] += (p.plus.reading(c, xd) - low) / p.delta;
                 }
             }
         }
