@@ -19,6 +19,7 @@ from ._core import montecarlo_csv as _montecarlo_csv
 from ._core import sweep_csv as _sweep_csv
 from . import rig
 from .identification import excite, identify
+from .tuning import Tuned, tune
 
 __all__ = [
     "Controller",
@@ -34,6 +35,8 @@ __all__ = [
     "montecarlo",
     "rig",
     "sweep",
+    "tune",
+    "Tuned",
     "__version__",
 ]
 

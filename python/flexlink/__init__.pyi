@@ -1,7 +1,7 @@
 """Type stubs of flexlink (the Rust core's Python bindings)."""
 
 import os
-from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from . import rig as rig
@@ -225,3 +225,24 @@ def excite(
 ) -> Any:
     """An identification experiment simulated on the scenario's arm: a DataFrame (dict
     without pandas) with `t`, `excitation`, `u` and the channels."""
+
+class Tuned:
+    """The outcome of `tune`: the best candidate, the start and the history."""
+    scenario: Scenario
+    params: Dict[str, float]
+    objective: float
+    feasible: bool
+    metrics: Dict[str, Optional[Dict[str, Any]]]
+    start_params: Dict[str, float]
+    start_objective: float
+    history: Any
+    def to_toml(self) -> str: ...
+
+def tune(
+    spec: Union[str, os.PathLike],
+    budget: int = 200,
+    seed: int = 1,
+    client: Any = None,
+) -> Tuned:
+    """Search the spec's [[param]] keys with CMA-ES (`flexlink tune`), locally or on a
+    dask.distributed client; the same result either way for the same seed."""

@@ -15,6 +15,7 @@ mod result;
 mod rig;
 mod scenario;
 mod study;
+mod tune;
 
 use flexlink::numerics::kernel::Kernel;
 use pyo3::prelude::*;
@@ -46,6 +47,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify::excite, m)?)?;
     m.add_function(wrap_pyfunction!(identify::default_identify_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(rig::emulate_rig, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_spec, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_run, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -98,7 +98,7 @@ pub struct BenchReport {
     /// The C ABI's step minus the Rust step on the same controller and inputs (µs per
     /// call, difference of medians in the same run; 1 mode).
     pub c_api_step_overhead_us: f64,
-    /// Median wall time of `flexlink compare`'s default matrix (5 controllers × 6
+    /// Median wall time of `flexlink compare`'s default matrix (6 controllers × 6
     /// conditions, 10 s each, in parallel on every core; tuning and runs, no files) (s).
     pub compare_default_matrix_s: f64,
     /// The grey-box fit of the paper preset's six coefficients from a 20 s log at 1 kHz
@@ -107,6 +107,12 @@ pub struct BenchReport {
     /// The documented identification of the real Quanser link from record A (40 s at
     /// 1 kHz, 40 windows, 6 parameters), median wall time (s); null without the data.
     pub identify_quanser_record_a_s: Option<f64>,
+    /// `flexlink tune`: the paper's 10 s closed loop at Np = 2000 judged per second of
+    /// wall time, a generation's candidates on every core (median of 3 searches).
+    pub tune_evaluations_per_s: Option<f64>,
+    /// The shipped `scenarios/tune/ampc_vs_baselines.toml` search at its documented
+    /// budget (one generation with --quick): evaluations, closed loops, seconds.
+    pub tune_ampc_vs_baselines: Option<crate::bench_tune::TuneRun>,
     /// `flexlink rig` against the paced emulator over loopback (paper case 3, 1 kHz),
     /// 60 s (3 s with --quick), keys "default" and "realtime" (what the system grants).
     pub rig_loopback: BTreeMap<String, Option<crate::bench_rig::RigLoopback>>,
@@ -539,6 +545,16 @@ pub fn run(quick: bool) -> BenchReport {
             if quick { 1 } else { 3 },
             median,
         ),
+        tune_evaluations_per_s: crate::bench_tune::tune_evaluations_per_s(
+            if quick { 12 } else { 60 },
+            if quick { 1 } else { 3 },
+            median,
+        ),
+        tune_ampc_vs_baselines: crate::bench_tune::ampc_vs_baselines(if quick {
+            9
+        } else {
+            crate::bench_tune::AMPC_VS_BASELINES_BUDGET
+        }),
         rig_loopback: [("default", false), ("realtime", true)]
             .into_iter()
             .map(|(k, rt)| {
@@ -669,13 +685,25 @@ impl BenchReport {
             self.c_api_step_overhead_us
         ));
         s.push_str(&format!(
-            "compare, default matrix (5 controllers × 6 conditions, {} threads): {:.3} s\n",
+            "compare, default matrix (6 controllers × 6 conditions, {} threads): {:.3} s\n",
             rayon::current_num_threads(),
             self.compare_default_matrix_s
         ));
         if let Some(s_a) = self.identify_quanser_record_a_s {
             s.push_str(&format!(
                 "identify, the real Quanser record A (40 s at 1 kHz, 40 windows, 6 parameters): {s_a:.2} s\n"
+            ));
+        }
+        if let Some(rate) = self.tune_evaluations_per_s {
+            s.push_str(&format!(
+                "tune, 10 s closed loops at Np = 2000 judged per second ({} threads): {rate:.0}\n",
+                rayon::current_num_threads()
+            ));
+        }
+        if let Some(r) = &self.tune_ampc_vs_baselines {
+            s.push_str(&format!(
+                "tune, scenarios/tune/ampc_vs_baselines.toml: {} candidates ({} closed loops) in {:.1} s\n",
+                r.evaluations, r.closed_loops, r.seconds
             ));
         }
         for (k, r) in &self.rig_loopback {

@@ -8,6 +8,7 @@ mod bench;
 mod bench_identify;
 mod bench_measured;
 mod bench_rig;
+mod bench_tune;
 mod commands;
 mod signals;
 mod terminal;

@@ -324,6 +324,12 @@ fn bench_json_has_the_documented_shape() {
     }
     assert!(v["closed_loop_10s_np2000_s"].as_f64().unwrap() > 0.0);
     assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
+    assert!(v["tune_evaluations_per_s"].as_f64().unwrap() > 0.0);
+    // --quick: one generation (9 candidates for 6 parameters) under the 6 conditions.
+    let search = &v["tune_ampc_vs_baselines"];
+    assert_eq!(search["evaluations"], 9);
+    assert_eq!(search["closed_loops"], 54);
+    assert!(search["seconds"].as_f64().unwrap() > 0.0);
     for modes in ["1", "5"] {
         let p = &v["ampc_step_phases"][modes];
         for phase in ["jacobian", "zoh", "horizon", "solve"] {

@@ -45,7 +45,7 @@ fn the_default_matrix_writes_every_row_the_same_way_twice() {
     let rows: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("compare.json")).unwrap()).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 5 * 6, "5 controllers × 6 conditions");
+    assert_eq!(rows.len(), 6 * 6, "6 controllers × 6 conditions");
     let kinds: std::collections::BTreeSet<&str> = rows
         .iter()
         .map(|r| r["controller"].as_str().unwrap())
@@ -75,7 +75,7 @@ fn the_default_matrix_writes_every_row_the_same_way_twice() {
         assert!(r["max_abs_u"].as_f64().unwrap() <= 1.0, "{r}");
     }
     let csv = std::fs::read_to_string(a.join("compare.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 30);
+    assert_eq!(csv.lines().count(), 1 + 36);
     let md = std::fs::read_to_string(a.join("compare.md")).unwrap();
     assert!(md.contains("How each controller was tuned"), "{md}");
 }

@@ -103,6 +103,29 @@ fn a_search_improves_on_the_start_and_does_not_depend_on_the_workers() {
         m["max_abs_tip_m"],
         a["best"]["metrics"]["nominal"]["max_abs_tip_m"]
     );
+    assert!(m["overshoot_pct"].as_f64().unwrap() <= 1.0);
+    // And under the sine disturbance, rerun from its own condition file's table.
+    let sine = std::fs::read_to_string(scenario("compare/conditions/sine-disturbance.toml"))
+        .unwrap()
+        .replace("name = \"sine disturbance\"\n", "");
+    let with_sine = tmp.path().join("tuned_sine.toml");
+    let text = std::fs::read_to_string(&tuned).unwrap();
+    std::fs::write(&with_sine, format!("{text}\n{sine}")).unwrap();
+    let sine_dir = tmp.path().join("run_sine");
+    let o = flexlink(&[
+        "run",
+        with_sine.to_str().unwrap(),
+        "--no-plots",
+        "--out",
+        sine_dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = json(&sine_dir.join("metrics.json"));
+    assert!(m["overshoot_pct"].as_f64().unwrap() <= 1.0);
+    assert_eq!(
+        m["max_abs_tip_m"],
+        a["best"]["metrics"]["sine disturbance"]["max_abs_tip_m"]
+    );
     for f in [
         "report.html",
         "objective.svg",
@@ -135,6 +158,17 @@ fn bad_specs_are_refused_naming_the_field() {
             "param[1].key",
         ),
         (SPEC.replace("max = 1.0", ""), "constraint[0]"),
+        (
+            SPEC.replace("max = 1.0", "max = 1.0\nconditions = [\"windy\"]"),
+            "constraint[0].conditions",
+        ),
+        (
+            SPEC.replace(
+                "builtin = [\"nominal\", \"sine-disturbance\"]",
+                "builtin = []",
+            ),
+            "no condition",
+        ),
     ];
     for (i, (spec, needle)) in bad.iter().enumerate() {
         let p = tmp.path().join(format!("bad{i}.toml"));
@@ -161,7 +195,11 @@ fn bad_specs_are_refused_naming_the_field() {
         assert!(!out.exists());
     }
     let spec = write_spec(tmp.path(), "");
-    for (flag, value) in [("--budget", "0"), ("--workers", "0")] {
+    for (flag, value) in [
+        ("--budget", "0"),
+        ("--budget", "100001"),
+        ("--workers", "0"),
+    ] {
         let o = flexlink(&[
             "tune",
             &spec,

@@ -34,6 +34,7 @@ fn judged(j: &Judged) -> serde_json::Value {
         "params": params(&j.evaluation),
         "objective": j.evaluation.objective,
         "feasible": j.evaluation.feasible,
+        "reason": j.evaluation.reason,
         "metrics": metrics,
     })
 }
@@ -47,6 +48,7 @@ pub fn json(tuned: &Tuned, seconds: f64) -> serde_json::Value {
             "params": params(e),
             "objective": e.objective,
             "feasible": e.feasible,
+            "reason": e.reason,
         })).collect::<Vec<_>>(),
         "evaluations": tuned.history.len(),
         "seconds": seconds,

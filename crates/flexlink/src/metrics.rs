@@ -1,6 +1,6 @@
 //! Performance metrics of a run, as the paper's Table 3 defines them, and more.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::control::OutputConstraint;
 use crate::model::FlexibleLink;
@@ -10,7 +10,7 @@ use crate::sim::Trajectory;
 pub const SETTLING_BAND: f64 = 0.05;
 
 /// Metrics of one closed-loop run. Angles in rad, torques in N m, times in s.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Standard overshoot: the excursion past `theta_ref` in the direction of the move,
     /// relative to the move `|theta_ref - theta(0)|`, in % (0 if none; `None` for a

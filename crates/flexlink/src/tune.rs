@@ -15,6 +15,7 @@
 //! depends on the seed only, not on the number of workers.
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use rand::{RngExt, SeedableRng};
@@ -23,7 +24,9 @@ use thiserror::Error;
 
 use crate::identify::{FitKey, lookup};
 use crate::metrics::Metrics;
-use crate::scenario::{Scenario, ScenarioError, set_dotted};
+use crate::scenario::{
+    MAX_SCENARIO_BYTES, Scenario, ScenarioError, read_scenario_text, read_text_file, set_dotted,
+};
 use crate::studies::compare::{CONDITIONS, Entry, merge};
 use crate::studies::sweep::RandomAxis;
 
@@ -57,6 +60,9 @@ pub enum TuneError {
         /// Why.
         source: ScenarioError,
     },
+    /// A batch of runs handed to a runner (a cluster) did not come back.
+    #[error("evaluating candidates: {0}")]
+    Evaluation(String),
 }
 
 fn spec_error(field: impl Into<String>, reason: impl Into<String>) -> TuneError {
@@ -129,6 +135,10 @@ pub struct Constraint {
     pub max: Option<f64>,
     /// Lower bound.
     pub min: Option<f64>,
+    /// The conditions it applies to, by built-in name, file name or label (every
+    /// condition when empty).
+    #[serde(default)]
+    pub conditions: Vec<String>,
 }
 
 /// `[conditions] montecarlo`.
@@ -163,6 +173,18 @@ pub struct Conditions {
     pub files: Vec<String>,
     /// Monte Carlo draws of the plant.
     pub montecarlo: Option<MonteCarlo>,
+    /// The spec has no `[conditions]` table (then the nominal condition alone).
+    #[serde(skip)]
+    pub absent: bool,
+}
+
+impl Conditions {
+    fn absent() -> Conditions {
+        Conditions {
+            absent: true,
+            ..Conditions::default()
+        }
+    }
 }
 
 /// A TUNE.toml.
@@ -181,9 +203,80 @@ pub struct TuneSpec {
     /// The constraints.
     #[serde(default)]
     pub constraint: Vec<Constraint>,
-    /// Where candidates are judged; `nominal` alone by default.
-    #[serde(default)]
+    /// Where candidates are judged; `nominal` alone without the table.
+    #[serde(default = "Conditions::absent")]
     pub conditions: Conditions,
+}
+
+impl TuneSpec {
+    /// Read a TUNE.toml and resolve it: the scenario (a path relative to the spec's
+    /// folder, else to the working folder, or an inline table) and the condition files.
+    pub fn read(path: &Path) -> Result<TuneSpec, TuneError> {
+        let shown = path.display().to_string();
+        let text = read_text_file(path, MAX_SCENARIO_BYTES)
+            .map_err(|e| spec_error(&shown, format!("cannot read the tune spec: {e}")))?;
+        Self::parse(&text, path.parent(), &shown)
+    }
+
+    /// A TUNE.toml's `text`, resolved: its paths relative to `folder` where a file is
+    /// there, else to the working folder; `shown` names the text in errors.
+    pub fn parse(text: &str, folder: Option<&Path>, shown: &str) -> Result<TuneSpec, TuneError> {
+        let mut spec: TuneSpec =
+            toml::from_str(text).map_err(|e| spec_error(shown, e.to_string().trim()))?;
+        let beside = |p: &str| match folder.map(|f| f.join(p)) {
+            Some(near) if near.exists() => near,
+            _ => PathBuf::from(p),
+        };
+        let scenario_error = |source| TuneError::Scenario {
+            condition: "none".into(),
+            source,
+        };
+        let read = |p: &str| {
+            let text = read_scenario_text(&beside(p)).map_err(scenario_error)?;
+            Scenario::parse_table(&text).map_err(scenario_error)
+        };
+        let shape = || {
+            spec_error(
+                "scenario",
+                "a path to a scenario file, a list of them (merged in order, as compare \
+                 merges a controller over its base), or an inline [scenario] table",
+            )
+        };
+        spec.scenario_table = match &spec.scenario {
+            toml::Value::String(p) => read(p)?,
+            toml::Value::Array(paths) if !paths.is_empty() && paths.len() <= MAX_CONDITIONS => {
+                let mut t = toml::Table::new();
+                for p in paths {
+                    merge(&mut t, &read(p.as_str().ok_or_else(shape)?)?);
+                }
+                t
+            }
+            toml::Value::Table(t) => t.clone(),
+            _ => return Err(shape()),
+        };
+        // The tuned scenario says so in its name, as an identified one does.
+        let name = spec
+            .scenario_table
+            .get("name")
+            .and_then(|n| n.as_str())
+            .unwrap_or("scenario");
+        let tuned = format!("{name} (tuned)");
+        spec.scenario_table
+            .insert("name".into(), toml::Value::String(tuned));
+        for f in spec.conditions.files.clone() {
+            let file = beside(&f);
+            let text = read_scenario_text(&file).map_err(|source| TuneError::Scenario {
+                condition: f.clone(),
+                source,
+            })?;
+            let name = file
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or(f);
+            spec.conditions.file_texts.push((name, text));
+        }
+        Ok(spec)
+    }
 }
 
 /// One judged candidate.
@@ -195,6 +288,9 @@ pub struct Evaluation {
     pub objective: f64,
     /// Whether every condition ran and met every constraint.
     pub feasible: bool,
+    /// Why not, when it is not: the first failed run, missing metric or violated
+    /// constraint, with its condition.
+    pub reason: Option<String>,
 }
 
 /// A candidate judged in detail: its metrics per condition.
@@ -229,6 +325,8 @@ pub struct Problem {
     keys: Vec<FitKey>,
     integer: Vec<bool>,
     conditions: Vec<(String, toml::Table)>,
+    /// Per constraint, per condition: whether it applies there.
+    applies: Vec<Vec<bool>>,
 }
 
 impl Problem {
@@ -312,10 +410,19 @@ impl Problem {
             keys.push(key);
         }
         let mut conditions = Vec::new();
-        let builtin = if spec.conditions.builtin.is_empty()
+        // Each condition's names a constraint may use: built-in or file name, label.
+        let mut names: Vec<Vec<String>> = Vec::new();
+        let none_given = spec.conditions.builtin.is_empty()
             && spec.conditions.file_texts.is_empty()
-            && spec.conditions.montecarlo.is_none()
-        {
+            && spec.conditions.montecarlo.is_none();
+        if none_given && !spec.conditions.absent {
+            return Err(spec_error(
+                "conditions",
+                "no condition to judge candidates under: give builtin, files or montecarlo \
+                 (or leave [conditions] out for the nominal one)",
+            ));
+        }
+        let builtin = if none_given {
             vec!["nominal".to_string()]
         } else {
             spec.conditions.builtin.clone()
@@ -339,6 +446,7 @@ impl Problem {
                 .map_err(|e| spec_error("conditions.builtin", e.to_string()))?;
             let mut t = spec.scenario_table.clone();
             merge(&mut t, entry.table());
+            names.push(vec![name.clone(), file.clone(), entry.label.clone()]);
             conditions.push((entry.label.clone(), t));
         }
         for (file, text) in &spec.conditions.file_texts {
@@ -346,6 +454,8 @@ impl Problem {
                 .map_err(|e| spec_error("conditions.files", e.to_string()))?;
             let mut t = spec.scenario_table.clone();
             merge(&mut t, entry.table());
+            let stem = file.trim_end_matches(".toml").to_string();
+            names.push(vec![stem, file.clone(), entry.label.clone()]);
             conditions.push((entry.label.clone(), t));
         }
         if let Some(mc) = &spec.conditions.montecarlo {
@@ -379,6 +489,7 @@ impl Problem {
                     )
                     .map_err(|e| spec_error("conditions.montecarlo.vary", e))?;
                 }
+                names.push(vec!["montecarlo".into(), format!("montecarlo #{d}")]);
                 conditions.push((format!("montecarlo #{d}"), t));
             }
         }
@@ -394,12 +505,37 @@ impl Problem {
                 source,
             })?;
         }
+        let mut applies = Vec::new();
+        for (i, c) in spec.constraint.iter().enumerate() {
+            for want in &c.conditions {
+                if !names.iter().any(|n| n.contains(want)) {
+                    return Err(spec_error(
+                        format!("constraint[{i}].conditions"),
+                        format!(
+                            "`{want}` is none of the conditions ({})",
+                            names
+                                .iter()
+                                .filter_map(|n| n.first().cloned())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+            }
+            applies.push(
+                names
+                    .iter()
+                    .map(|n| c.conditions.is_empty() || c.conditions.iter().any(|w| n.contains(w)))
+                    .collect(),
+            );
+        }
         Ok(Problem {
             spec,
             scenario,
             keys,
             integer,
             conditions,
+            applies,
         })
     }
 
@@ -481,28 +617,35 @@ impl Problem {
         Ok(t)
     }
 
-    /// Judge unit-cube point `u`: run every condition.
-    pub fn judge(&self, u: &[f64], f0: f64) -> Judged {
+    /// The conditions' scenario tables at unit-cube point `u` (or why the parameters
+    /// cannot be written into one).
+    pub fn tables(&self, u: &[f64]) -> Vec<Result<toml::Table, String>> {
+        let v = self.values(u);
+        self.conditions
+            .iter()
+            .map(|(_, base)| self.table_with(base, &v))
+            .collect()
+    }
+
+    /// Judge unit-cube point `u` from its conditions' metrics (`None`: the run failed).
+    pub fn assess(&self, u: &[f64], runs: Vec<Run>, f0: f64) -> Judged {
         let v = self.values(u);
         let outside: f64 = u.iter().map(|x| (x - x.clamp(0.0, 1.0)).abs()).sum();
-        let metrics: Vec<(String, Option<Metrics>)> = self
-            .conditions
+        let labels = self.labels();
+        let mut reason: Option<String> = None;
+        let mut note = |why: String| {
+            if reason.is_none() {
+                reason = Some(why);
+            }
+        };
+        for (label, r) in labels.iter().zip(&runs) {
+            if let Err(e) = r {
+                note(format!("{label}: the run failed: {e}"));
+            }
+        }
+        let values: Vec<Option<serde_json::Value>> = runs
             .iter()
-            .map(|(label, base)| {
-                let m = self
-                    .table_with(base, &v)
-                    .ok()
-                    .and_then(|t| Scenario::from_table(t).ok())
-                    .and_then(|s| {
-                        let traj = s.run(&mut |_| {}).ok()?;
-                        Some(Metrics::of(&traj, s.reference.theta_rad))
-                    });
-                (label.clone(), m)
-            })
-            .collect();
-        let values: Vec<Option<serde_json::Value>> = metrics
-            .iter()
-            .map(|(_, m)| m.as_ref().and_then(|m| serde_json::to_value(m).ok()))
+            .map(|m| m.as_ref().ok().and_then(|m| serde_json::to_value(m).ok()))
             .collect();
         let metric = |v: &Option<serde_json::Value>, name: &str| {
             v.as_ref()
@@ -514,8 +657,12 @@ impl Problem {
         for o in &self.spec.objective {
             let per: Vec<f64> = values
                 .iter()
-                .map(|v| {
+                .zip(&labels)
+                .map(|(v, label)| {
                     metric(v, &o.metric).unwrap_or_else(|| {
+                        if v.is_some() {
+                            note(format!("{label}: no {} (never reached)", o.metric));
+                        }
                         failed = true;
                         f64::NAN
                     })
@@ -528,20 +675,38 @@ impl Problem {
             objective += o.weight * agg;
         }
         let mut violation = outside;
-        for c in &self.spec.constraint {
-            for v in &values {
+        for (c, applies) in self.spec.constraint.iter().zip(&self.applies) {
+            for ((v, _), label) in values
+                .iter()
+                .zip(applies)
+                .zip(&labels)
+                .filter(|((_, a), _)| **a)
+            {
                 match metric(v, &c.metric) {
-                    None => failed = true,
-                    Some(x) => {
-                        if let Some(max) = c.max {
-                            violation += ((x - max) / max.abs().max(1e-9)).max(0.0);
+                    None => {
+                        if v.is_some() {
+                            note(format!("{label}: no {} (never reached)", c.metric));
                         }
-                        if let Some(min) = c.min {
-                            violation += ((min - x) / min.abs().max(1e-9)).max(0.0);
+                        failed = true
+                    }
+                    Some(x) => {
+                        if let Some(max) = c.max.filter(|m| x > *m) {
+                            violation += (x - max) / max.abs().max(1e-9);
+                            note(format!("{label}: {} = {x:.6} > {max}", c.metric));
+                        }
+                        if let Some(min) = c.min.filter(|m| x < *m) {
+                            violation += (min - x) / min.abs().max(1e-9);
+                            note(format!("{label}: {} = {x:.6} < {min}", c.metric));
                         }
                     }
                 }
             }
+        }
+        if outside > 0.0 {
+            note("outside the parameters' ranges (clamped)".into());
+        }
+        if !failed && !objective.is_finite() {
+            note(format!("the objective is {objective}"));
         }
         let (objective, feasible) = if failed || !objective.is_finite() {
             (FAILED, false)
@@ -556,11 +721,77 @@ impl Problem {
                 params: self.keys.iter().map(|k| k.name.clone()).zip(v).collect(),
                 objective,
                 feasible,
+                reason: if feasible { None } else { reason },
             },
-            metrics,
+            metrics: labels
+                .into_iter()
+                .zip(runs.into_iter().map(Result::ok))
+                .collect(),
         }
     }
+
+    /// Judge unit-cube point `u`: run every condition, here, one after the other.
+    pub fn judge(&self, u: &[f64], f0: f64) -> Judged {
+        let metrics = self
+            .tables(u)
+            .iter()
+            .map(|t| t.as_ref().map_err(Clone::clone).and_then(run_condition))
+            .collect();
+        self.assess(u, metrics, f0)
+    }
+
+    /// The runs of the points `us`' conditions, with one call of `runner` for all.
+    fn runs_all(&self, us: &[Vec<f64>], runner: &Runner<'_>) -> Result<Vec<Vec<Run>>, TuneError> {
+        let tables: Vec<Vec<Result<toml::Table, String>>> =
+            us.iter().map(|u| self.tables(u)).collect();
+        let runnable: Vec<toml::Table> = tables.iter().flatten().flatten().cloned().collect();
+        let results = runner(&runnable).map_err(TuneError::Evaluation)?;
+        if results.len() != runnable.len() {
+            return Err(TuneError::Evaluation(format!(
+                "the runner returned {} results for {} runs",
+                results.len(),
+                runnable.len()
+            )));
+        }
+        let mut results = results.into_iter();
+        Ok(tables
+            .into_iter()
+            .map(|ts| {
+                ts.into_iter()
+                    .map(|t| t.and_then(|_| results.next().unwrap_or(Err("lost".into()))))
+                    .collect()
+            })
+            .collect())
+    }
+
+    /// Judge the points `us` with one call of `runner` for all their conditions.
+    fn judge_all(
+        &self,
+        us: &[Vec<f64>],
+        f0: f64,
+        runner: &Runner<'_>,
+    ) -> Result<Vec<Judged>, TuneError> {
+        Ok(us
+            .iter()
+            .zip(self.runs_all(us, runner)?)
+            .map(|(u, runs)| self.assess(u, runs, f0))
+            .collect())
+    }
 }
+
+/// Run one condition's scenario table: its metrics, or why it is invalid or failed.
+pub fn run_condition(table: &toml::Table) -> Run {
+    let s = Scenario::from_table(table.clone()).map_err(|e| e.to_string())?;
+    let traj = s.run(&mut |_| {}).map_err(|e| e.to_string())?;
+    Ok(Metrics::of(&traj, s.reference.theta_rad))
+}
+
+/// One condition's run: its metrics, or why it produced none.
+pub type Run = Result<Metrics, String>;
+
+/// Runs a batch of condition tables somewhere (a cluster) and returns, in order, each
+/// one's [`Run`], or why the batch could not run.
+pub type Runner<'a> = dyn Fn(&[toml::Table]) -> Result<Vec<Run>, String> + Sync + 'a;
 
 fn integer_key(path: &str) -> bool {
     matches!(path, "ampc.np" | "ampc.nc" | "controller.delay_samples")
@@ -594,83 +825,211 @@ pub fn metric_names() -> Vec<String> {
     }
 }
 
-/// Search with CMA-ES for `budget` evaluations from `seed`, `tick` after each.
+fn check_budget(budget: usize) -> Result<(), TuneError> {
+    if budget == 0 || budget > MAX_BUDGET {
+        return Err(spec_error("--budget", format!("must be 1 to {MAX_BUDGET}")));
+    }
+    Ok(())
+}
+
+/// CMA-ES's default population for `d` parameters, `4 + floor(3 ln d)`.
+fn population(d: usize) -> usize {
+    4 + (3.0 * (d as f64).ln()).floor() as usize
+}
+
+/// The CMA-ES of a search: step 0.3 of the unit cube from `u0`.
+fn search<F: cmaes::ObjectiveFunction>(
+    u0: &[f64],
+    budget: usize,
+    seed: u64,
+    f: F,
+) -> Result<cmaes::CMAES<F>, TuneError> {
+    cmaes::CMAESOptions::new(u0.to_vec(), 0.3)
+        .population_size(population(u0.len()))
+        .max_function_evals(budget)
+        .seed(seed)
+        .build(f)
+        .map_err(|e| spec_error("cma-es", format!("{e:?}")))
+}
+
+/// The search's bookkeeping: the start, the penalty's scale, the history in a fixed
+/// order and the best candidate so far.
+struct Ledger {
+    u0: Vec<f64>,
+    f0: f64,
+    start: Judged,
+    best: Judged,
+    history: Vec<Evaluation>,
+    /// The budget in whole generations of CMA-ES's default population (at least one):
+    /// the evaluations never exceed the budget unless it is smaller than one generation.
+    budget: usize,
+}
+
+impl Ledger {
+    /// Judge the start from its conditions' metrics: once without the penalty (the raw
+    /// objective sets the penalty's scale), once with it.
+    fn new(
+        problem: &Problem,
+        u0: Vec<f64>,
+        runs: Vec<Run>,
+        budget: usize,
+    ) -> Result<Ledger, TuneError> {
+        let raw = problem.assess(&u0, runs.clone(), 0.0);
+        let f0 = if raw.evaluation.objective < FAILED {
+            raw.evaluation.objective
+        } else {
+            1.0
+        };
+        let start = problem.assess(&u0, runs, f0);
+        let lambda = population(u0.len());
+        Ok(Ledger {
+            u0,
+            f0,
+            best: start.clone(),
+            start,
+            history: Vec::new(),
+            budget: (budget / lambda).max(1) * lambda,
+        })
+    }
+
+    /// Take a generation's judged points, in the order of their points (whatever order
+    /// threads or a cluster finished them in); the best is the first lowest objective,
+    /// the start winning ties.
+    fn absorb(&mut self, mut generation: Vec<(Vec<f64>, Judged)>) {
+        generation.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        for (_, j) in generation {
+            if j.evaluation.objective < self.best.evaluation.objective {
+                self.best = j.clone();
+            }
+            self.history.push(j.evaluation);
+        }
+    }
+
+    fn finish(self, problem: &Problem) -> Result<Tuned, TuneError> {
+        let v: Vec<f64> = self.best.evaluation.params.iter().map(|p| p.1).collect();
+        let table = problem
+            .table_with(&problem.spec.scenario_table, &v)
+            .map_err(|e| spec_error("param", e))?;
+        Ok(Tuned {
+            best: self.best,
+            start: self.start,
+            history: self.history,
+            table,
+            labels: problem.labels(),
+        })
+    }
+}
+
+/// Search with CMA-ES for `budget` evaluations from `seed`, `tick` after each; a
+/// generation's candidates run in parallel on the current rayon pool.
 pub fn tune(
     problem: &Problem,
     budget: usize,
     seed: u64,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Tuned, TuneError> {
-    if budget == 0 || budget > MAX_BUDGET {
-        return Err(spec_error("--budget", format!("must be 1 to {MAX_BUDGET}")));
-    }
+    check_budget(budget)?;
     let u0 = problem.start()?;
-    // The start's objective without the penalty sets the penalty's scale.
-    let raw = problem.judge(&u0, 0.0);
-    let f0 = if raw.evaluation.objective < FAILED {
-        raw.evaluation.objective
-    } else {
-        1.0
-    };
-    let start = problem.judge(&u0, f0);
-    let history = Mutex::new(Vec::new());
+    let start = problem
+        .tables(&u0)
+        .into_iter()
+        .map(|t| t.and_then(|t| run_condition(&t)))
+        .collect();
+    let mut ledger = Ledger::new(problem, u0, start, budget)?;
+    let f0 = ledger.f0;
+    let generation = Mutex::new(Vec::new());
     let objective = |x: &cmaes::DVector<f64>| {
-        let j = problem.judge(x.as_slice(), f0);
+        let u = x.as_slice().to_vec();
+        let j = problem.judge(&u, f0);
         tick();
         let f = j.evaluation.objective;
-        if let Ok(mut h) = history.lock() {
-            h.push(j.evaluation);
+        if let Ok(mut g) = generation.lock() {
+            g.push((u, j));
         }
         f
     };
-    // CMA-ES's default population, 4 + floor(3 ln d), and the budget in whole
-    // generations of it (at least one): the evaluations never exceed the budget unless
-    // it is smaller than one generation.
-    let lambda = 4 + (3.0 * (u0.len() as f64).ln()).floor() as usize;
-    let budget = (budget / lambda).max(1) * lambda;
-    let mut cma = cmaes::CMAESOptions::new(u0.clone(), 0.3)
-        .population_size(lambda)
-        .max_function_evals(budget)
-        .seed(seed)
-        .build(objective)
-        .map_err(|e| spec_error("cma-es", format!("{e:?}")))?;
-    let mut ordered: Vec<Evaluation> = Vec::new();
+    let mut cma = search(&ledger.u0, ledger.budget, seed, objective)?;
     loop {
         let done = cma.next_parallel();
-        // A generation's evaluations in a fixed order, whatever the threads did.
-        let mut generation: Vec<Evaluation> = history
+        let judged = generation
             .lock()
-            .map(|mut h| std::mem::take(&mut *h))
+            .map(|mut g| std::mem::take(&mut *g))
             .unwrap_or_default();
-        generation.sort_by(|a, b| {
-            a.params
-                .iter()
-                .map(|p| p.1)
-                .partial_cmp(b.params.iter().map(|p| p.1))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        ordered.extend(generation);
-        if done.is_some() || ordered.len() >= budget {
+        ledger.absorb(judged);
+        if done.is_some() || ledger.history.len() >= ledger.budget {
             break;
         }
     }
-    let best_u = cma
-        .overall_best_individual()
-        .map(|i| i.point.as_slice().to_vec())
-        .unwrap_or_else(|| u0.clone());
-    let mut best = problem.judge(&best_u, f0);
-    if start.evaluation.objective <= best.evaluation.objective {
-        best = start.clone();
+    ledger.finish(problem)
+}
+
+/// [`tune`], with every generation's runs handed to `runner` in one batch (a cluster's
+/// map): the same search, history and best as [`tune`] for the same seed.
+///
+/// The `cmaes` crate asks for one point at a time, so a generation's points are found
+/// ahead by a probe — a second CMA-ES from the same seed replayed through the objective
+/// values already known — and the true search then reads them from a cache. The
+/// replay costs the driver `O(generations^2)` CMA-ES updates (microseconds each).
+pub fn tune_batched(
+    problem: &Problem,
+    budget: usize,
+    seed: u64,
+    runner: &Runner<'_>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Tuned, TuneError> {
+    use std::cell::RefCell;
+    use std::collections::HashMap;
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    check_budget(budget)?;
+    let u0 = problem.start()?;
+    let start = problem
+        .runs_all(std::slice::from_ref(&u0), runner)?
+        .pop()
+        .unwrap_or_default();
+    let mut ledger = Ledger::new(problem, u0, start, budget)?;
+    let cache: RefCell<HashMap<Vec<u64>, f64>> = RefCell::new(HashMap::new());
+    let mut cma = search(
+        &ledger.u0,
+        ledger.budget,
+        seed,
+        |x: &cmaes::DVector<f64>| {
+            cache
+                .borrow()
+                .get(&bits(x.as_slice()))
+                .copied()
+                .unwrap_or(f64::NAN)
+        },
+    )?;
+    for generation in 0.. {
+        let points: RefCell<Vec<Vec<f64>>> = RefCell::new(Vec::new());
+        {
+            let mut probe = search(
+                &ledger.u0,
+                ledger.budget,
+                seed,
+                |x: &cmaes::DVector<f64>| match cache.borrow().get(&bits(x.as_slice())) {
+                    Some(f) => *f,
+                    None => {
+                        points.borrow_mut().push(x.as_slice().to_vec());
+                        0.0
+                    }
+                },
+            )?;
+            for _ in 0..=generation {
+                let _ = probe.next();
+            }
+        }
+        let points = points.into_inner();
+        let judged = problem.judge_all(&points, ledger.f0, runner)?;
+        for (u, j) in points.iter().zip(&judged) {
+            cache.borrow_mut().insert(bits(u), j.evaluation.objective);
+            tick();
+        }
+        let done = cma.next();
+        ledger.absorb(points.into_iter().zip(judged).collect());
+        if done.is_some() || ledger.history.len() >= ledger.budget {
+            break;
+        }
     }
-    let v: Vec<f64> = best.evaluation.params.iter().map(|p| p.1).collect();
-    let table = problem
-        .table_with(&problem.spec.scenario_table, &v)
-        .map_err(|e| spec_error("param", e))?;
-    Ok(Tuned {
-        best,
-        start,
-        history: ordered,
-        table,
-        labels: problem.labels(),
-    })
+    ledger.finish(problem)
 }

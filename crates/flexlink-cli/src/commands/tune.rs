@@ -2,11 +2,10 @@
 //! a specification across a set of conditions, with CMA-ES; writes tuned.toml,
 //! tune.json, figures and report.html.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use flexlink::output::OutputDir;
-use flexlink::scenario::{Scenario, read_scenario_text};
 use flexlink::tune::{Problem, TuneSpec, tune};
 
 use crate::say;
@@ -36,55 +35,9 @@ pub struct Args {
     no_plots: bool,
 }
 
-/// A path of the spec: relative to the spec's folder, or else to the working folder.
-fn beside(spec: &Path, path: &str) -> PathBuf {
-    let near = spec.parent().unwrap_or(Path::new(".")).join(path);
-    if near.exists() {
-        near
-    } else {
-        PathBuf::from(path)
-    }
-}
-
-/// Read and resolve a TUNE.toml.
-pub fn read_spec(path: &Path) -> Result<TuneSpec, Failure> {
-    let text = flexlink::scenario::read_text_file(path, flexlink::scenario::MAX_SCENARIO_BYTES)
-        .map_err(|e| {
-            invalid(format!(
-                "cannot read the tune spec `{}`: {e}",
-                path.display()
-            ))
-        })?;
-    let mut spec: TuneSpec = toml::from_str(&text)
-        .map_err(|e| invalid(format!("{}: {}", path.display(), e.to_string().trim())))?;
-    spec.scenario_table = match &spec.scenario {
-        toml::Value::String(p) => {
-            let file = beside(path, p);
-            let text = read_scenario_text(&file).map_err(invalid)?;
-            Scenario::parse_table(&text).map_err(invalid)?
-        }
-        toml::Value::Table(t) => t.clone(),
-        _ => {
-            return Err(invalid(
-                "scenario: a path to a scenario file, or an inline [scenario] table",
-            ));
-        }
-    };
-    for f in spec.conditions.files.clone() {
-        let file = beside(path, &f);
-        let text = read_scenario_text(&file).map_err(invalid)?;
-        let name = file
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or(f);
-        spec.conditions.file_texts.push((name, text));
-    }
-    Ok(spec)
-}
-
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
-    let spec = read_spec(&args.spec)?;
+    let spec = TuneSpec::read(&args.spec).map_err(invalid)?;
     let problem = Problem::new(spec).map_err(invalid)?;
     if args.workers == Some(0) {
         return Err(invalid("--workers must be at least 1"));

@@ -21,10 +21,14 @@ pub const MAX_CELLS: usize = 2_000;
 pub const BASE: &str = include_str!("../../../../../scenarios/compare/base.toml");
 
 /// The built-in controllers: `(file name, TOML)`.
-pub const CONTROLLERS: [(&str, &str); 5] = [
+pub const CONTROLLERS: [(&str, &str); 6] = [
     (
         "ampc-stismc.toml",
         include_str!("../../../../../scenarios/compare/controllers/ampc-stismc.toml"),
+    ),
+    (
+        "ampc-tuned.toml",
+        include_str!("../../../../../scenarios/compare/controllers/ampc-tuned.toml"),
     ),
     (
         "ampc.toml",
