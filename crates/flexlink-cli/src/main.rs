@@ -36,6 +36,18 @@ use terminal::{Failure, invalid};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// How figures are drawn: `screen` (960 × 540 px, titled) or `paper` (a journal
+    /// column, 3.5 in — 7.16 in with more than four curves —, fonts of 8 pt and more, no
+    /// titles: the captions go to figures.md). Every figure is written as SVG, PNG and PDF.
+    #[arg(long, global = true, value_enum, default_value_t = FigureStyle::Screen)]
+    figure_style: FigureStyle,
+}
+
+/// `--figure-style`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum FigureStyle {
+    Screen,
+    Paper,
 }
 
 #[derive(Subcommand)]
@@ -107,6 +119,10 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    flexlink_report::plot::set_style(match cli.figure_style {
+        FigureStyle::Screen => flexlink_report::plot::Style::Screen,
+        FigureStyle::Paper => flexlink_report::plot::Style::Paper,
+    });
     // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
     // fastest kernel, which is not what someone pinning `portable` wants).
     let result = flexlink::numerics::kernel::Kernel::activate_from_env()

@@ -51,6 +51,7 @@ fn a_chattering_series_stays_inside_the_frame() {
         title: "chattering".to_string(),
         y_label: "s".to_string(),
         y_log10: false,
+        x_label: None,
         series: vec![line("s", &t, &y, 0, false)],
     };
     let (svg, frame) = plot::render_svg(&fig).unwrap();
@@ -62,7 +63,8 @@ fn a_chattering_series_stays_inside_the_frame() {
     // The check can fail: a colour drawn outside the frame is found.
     let marked = svg.replacen(
         "</svg>",
-        "<rect x=\"2\" y=\"2\" width=\"20\" height=\"20\" fill=\"#0072B2\"/></svg>",
+        // In the SVG's drawing units (a tenth of a pixel): 20 px square at (2, 2).
+        "<rect x=\"20\" y=\"20\" width=\"200\" height=\"200\" fill=\"#0072B2\"/></svg>",
         1,
     );
     assert!(strays(&marked, frame, &[0], 3) > 100);
@@ -80,7 +82,7 @@ fn the_png_is_the_svg_rasterized_and_fig3_stays_in_its_axes() {
         .unwrap()
         .encode_png()
         .unwrap();
-    assert_eq!(png, again, "the PNG is not the SVG's rasterization");
+    assert!(png == again, "the PNG is not the SVG's rasterization");
     let decoded = resvg::tiny_skia::Pixmap::decode_png(&png).unwrap();
     assert!(decoded.width() >= 1920, "print size");
     // Fig. 3's layout (four legend entries, one row) is that of any four-series figure.
@@ -90,6 +92,7 @@ fn the_png_is_the_svg_rasterized_and_fig3_stays_in_its_axes() {
         title: "Fig. 3".to_string(),
         y_label: "θ (rad)".to_string(),
         y_log10: false,
+        x_label: None,
         series: (0..4).map(|i| line("x", &t, &y, i, false)).collect(),
     };
     let (_, frame) = plot::render_svg(&same_layout).unwrap();

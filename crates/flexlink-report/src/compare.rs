@@ -171,7 +171,7 @@ pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
             .map(|(i, r)| line(&r.label, &r.t, &r.theta, plot::curve_color(i), false))
             .collect();
         if let Some(r) = rows.first() {
-            theta.push(line("θ_ref", &r.t, &reference, 4, true));
+            theta.push(line("θ reference", &r.t, &reference, 4, true));
         }
         let tip_mm: Vec<Vec<f64>> = rows
             .iter()
@@ -200,6 +200,7 @@ pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
                     title: format!("{condition}: {what}"),
                     y_label: y_label.into(),
                     y_log10: false,
+                    x_label: None,
                     series,
                 },
             )?;

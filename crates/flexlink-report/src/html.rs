@@ -71,8 +71,29 @@ pub fn key_values(value: &serde_json::Value) -> String {
     format!("<table class=\"kv\">\n{rows}</table>")
 }
 
-/// Escaped `text` with `**bold**` spans as `<strong>`.
+/// Escaped `text` with `` `code` `` spans as `<code>` and `**bold**` spans as
+/// `<strong>`.
 fn inline(text: &str) -> String {
+    let spans: Vec<&str> = text.split('`').collect();
+    if spans.len().is_multiple_of(2) {
+        // An unpaired backtick: no code spans.
+        return bold(text);
+    }
+    spans
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if i % 2 == 1 {
+                format!("<code>{}</code>", escape(p))
+            } else {
+                bold(p)
+            }
+        })
+        .collect()
+}
+
+/// Escaped `text` with `**bold**` spans as `<strong>`.
+fn bold(text: &str) -> String {
     let parts: Vec<&str> = text.split("**").collect();
     if parts.len().is_multiple_of(2) {
         // An unpaired `**`: show the text as written.
@@ -154,6 +175,19 @@ pub fn markdown(md: &str) -> String {
 /// Every SVG this run wrote into `out`, inline, in name order.
 pub fn figures(out: &OutputDir) -> Result<String, ReportError> {
     let mut html = String::new();
+    // Captions from figures.md (`- `stem` (.svg, .png, .pdf): caption`).
+    let captions = out
+        .read("figures.md")
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
+        .unwrap_or_default();
+    let caption = |stem: &str| {
+        let head = format!("- `{stem}` ");
+        captions
+            .lines()
+            .find_map(|l| l.strip_prefix(&head))
+            .and_then(|rest| rest.split_once(": "))
+            .map(|(_, c)| c.to_string())
+    };
     for name in out.written().iter().filter(|n| n.ends_with(".svg")) {
         let svg = String::from_utf8_lossy(&out.read(name)?).into_owned();
         // Inline SVG needs no XML prolog.
@@ -162,10 +196,13 @@ pub fn figures(out: &OutputDir) -> Result<String, ReportError> {
             None => continue,
         };
         let stem = name.trim_end_matches(".svg");
+        let text = caption(stem)
+            .map(|c| format!("{}. ", escape(&c)))
+            .unwrap_or_default();
         let _ = writeln!(
             html,
-            "<figure id=\"fig-{stem}\">{svg}<figcaption><code>{stem}.svg</code> \
-             (and <code>{stem}.png</code>)</figcaption></figure>",
+            "<figure id=\"fig-{stem}\">{svg}<figcaption>{text}<code>{stem}.svg</code>, \
+             <code>.png</code>, <code>.pdf</code></figcaption></figure>",
             stem = escape(stem)
         );
     }
@@ -327,7 +364,7 @@ section{background:#fff;border:1px solid #ddd;border-radius:6px;padding:6px 20px
 h2{font-size:1.2em;color:#0b3d5c}table{border-collapse:collapse;margin:8px 0;font-size:.92em}
 th,td{border:1px solid #ccc;padding:4px 9px;text-align:left}table.kv td{overflow-wrap:anywhere}th{background:#eef3f7}
 table.kv th{font-weight:normal;font-family:monospace}pre{background:#f4f4f4;padding:10px;overflow-x:auto;font-size:.85em}
-figure{margin:14px 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
+figure{margin:14px 0}figure svg{width:100%;max-width:960px;height:auto;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
 .animation{display:flex;flex-wrap:wrap;gap:20px;align-items:flex-start}
 #link{width:420px;height:420px;background:#fff;border:1px solid #ddd;transform:scaleY(-1)}
 .ring{fill:none;stroke:#eee;stroke-width:.01}.ref{stroke:#999;stroke-width:.01;stroke-dasharray:.04 .03}

@@ -109,6 +109,7 @@ pub fn prediction_figures(
                 ),
                 y_label: format!("{name} ({})", pred.units[c]),
                 y_log10: false,
+                x_label: None,
                 series: vec![
                     line("measured", &t, &measured, 4, false),
                     line("model", &t, &simulated, 0, true),
@@ -158,6 +159,7 @@ pub fn write(
                     title: format!("{name}: residual, measured − model"),
                     y_label: format!("residual ({})", pred.units[c]),
                     y_log10: false,
+                    x_label: None,
                     series: vec![line("residual", &t, &shown, 0, false)],
                 },
             )?;
@@ -174,6 +176,7 @@ pub fn write(
                     ),
                     y_label: "autocorrelation".to_string(),
                     y_log10: false,
+                    x_label: None,
                     series: vec![
                         line("autocorrelation", &lags, &ac, 0, false),
                         line("+1.96/√N", &lags, &hi, 4, true),

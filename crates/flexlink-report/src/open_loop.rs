@@ -24,6 +24,7 @@ pub fn write(
                 title: title.to_string(),
                 y_label: "w(L) (m)".to_string(),
                 y_log10: false,
+                x_label: None,
                 series: vec![Series {
                     label: format!("{} mode(s)", plant.n_modes()),
                     t: &traj.t,

@@ -170,7 +170,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
     let mut theta_series = series(results, &thetas);
     if let Some(r) = results.first() {
         theta_series.push(Series {
-            label: "θ_ref".to_string(),
+            label: "θ reference".to_string(),
             t: &r.trajectory.t,
             y: &reference,
             color: PALETTE[4],
@@ -184,6 +184,7 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
             title: "Fig. 3: angular position for different prediction horizons".to_string(),
             y_label: "θ (rad)".to_string(),
             y_log10: false,
+            x_label: None,
             series: theta_series,
         },
     )?;
@@ -192,8 +193,9 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         "fig4_q",
         &Figure {
             title: "Fig. 4: modal coordinate for different prediction horizons".to_string(),
-            y_label: "q₁ (first modal coordinate)".to_string(),
+            y_label: "q₁, first modal coordinate (m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: series(results, &qs),
         },
     )?;
@@ -203,8 +205,9 @@ pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), Re
         "fig5_torque",
         &Figure {
             title: "Fig. 5: nominal control torque for different prediction horizons".to_string(),
-            y_label: "τ_nom = u_nom (N m)".to_string(),
+            y_label: "nominal torque (N m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: series(results, &torques),
         },
     )?;
@@ -268,6 +271,11 @@ pub fn reproduce(
         .iter()
         .map(|(f, t)| load(f, t).map_err(PaperError::from).and_then(with_xi))
         .collect::<Result<_, _>>()?;
+    // Each run's folder of trajectories: its scenario file's stem.
+    let mut folders: Vec<String> = ROBUST_SCENARIOS
+        .iter()
+        .map(|(f, _)| f.trim_end_matches(".toml").to_string())
+        .collect();
     let eq35 = robust[2].clone();
     let check = GainCheck::assess(
         &eq35.ism.as_ref().expect("eq35 scenario has ism").law,
@@ -284,8 +292,20 @@ pub fn reproduce(
         };
         proposed.ism = Some(cfg);
         robust.insert(3, proposed);
+        folders.insert(3, "robust_stismc_eq35_proposed".to_string());
     }
     let runs = run_all(robust, tick)?;
+    // Every case's trajectory and metrics, so that any figure can be re-plotted.
+    let named = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (format!("case{}", i + 1), c))
+        .chain(folders.into_iter().zip(&runs));
+    for (folder, c) in named {
+        let csv = crate::closed_loop_csv(&c.trajectory, &c.scenario.plant)?;
+        out.write(&format!("{folder}/trajectory.csv"), &csv)?;
+        out.write_json(&format!("{folder}/metrics.json"), &c.metrics)?;
+    }
     let mut rows = vec![robust_row(nominal, nominal)];
     rows.extend(runs.iter().map(|r| robust_row(r, nominal)));
     let robustness = robustness_markdown(&rows);
@@ -415,13 +435,14 @@ fn deviation_figures(
         .iter()
         .filter(|r| !r.scenario.name.contains("mismatch"))
         .collect();
-    for (stem, what, get) in [
+    for (stem, what, unit, get) in [
         (
             "fig8b_theta_deviation",
             "θ",
+            "rad",
             Trajectory::theta as fn(&Trajectory) -> Vec<f64>,
         ),
-        ("fig9b_q_deviation", "q₁", Trajectory::q),
+        ("fig9b_q_deviation", "q₁", "m", Trajectory::q),
     ] {
         let reference = get(&nominal.trajectory);
         let curves: Vec<(Vec<f64>, Vec<f64>)> = cases
@@ -442,8 +463,9 @@ fn deviation_figures(
                     "Fig. {}b: deviation of {what} from the nominal run (50 ms envelope)",
                     if stem.starts_with("fig8") { 8 } else { 9 }
                 ),
-                y_label: format!("max |{what} − {what}_nom| (log scale)"),
+                y_label: format!("|{what} − nominal {what}|, 50 ms peak ({unit})"),
                 y_log10: true,
+                x_label: None,
                 series,
             },
         )?;
@@ -476,23 +498,30 @@ fn robustness_figures(
             title: "Fig. 6: nominal and disturbed control, STISMC Eq. (34) run".to_string(),
             y_label: "τ (N m)".to_string(),
             y_log10: false,
+            x_label: None,
             // The AMPC re-linearizes at the measured state, which carries the layer's
             // high-frequency correction: that is the sample-to-sample jitter of u_nom.
             series: vec![
                 line(
-                    "u_nom (jitter: the ISM's correction seen in the measured state)",
+                    "nominal torque (jitter: the ISM's correction seen in the measured state)",
                     t,
                     &stismc.trajectory.u_nom,
                     0,
                     false,
                 ),
-                line("u_nom + v", t, &disturbed_torque, 1, false),
+                line(
+                    "nominal torque + disturbance v",
+                    t,
+                    &disturbed_torque,
+                    1,
+                    false,
+                ),
             ],
         },
     )?;
     let minus_v: Vec<f64> = stismc.trajectory.disturbance.iter().map(|v| -v).collect();
     let mut fig7 = vec![line(
-        "u_ism, Eq. (34), paper gains",
+        "ISM torque, Eq. (34), paper gains",
         t,
         &stismc.trajectory.u_ism,
         0,
@@ -500,7 +529,7 @@ fn robustness_figures(
     )];
     if let Some(r) = by_file("Eq. (35), paper gains") {
         fig7.push(line(
-            "u_ism, Eq. (35), paper gains",
+            "ISM torque, Eq. (35), paper gains",
             t,
             &r.trajectory.u_ism,
             1,
@@ -509,14 +538,14 @@ fn robustness_figures(
     }
     if let Some(r) = by_file("Eq. (35), proposed gains") {
         fig7.push(line(
-            "u_ism, Eq. (35), proposed gains",
+            "ISM torque, Eq. (35), proposed gains",
             t,
             &r.trajectory.u_ism,
             2,
             false,
         ));
     }
-    fig7.push(line("-v", t, &minus_v, 4, true));
+    fig7.push(line("−v (the disturbance, negated)", t, &minus_v, 4, true));
     plot::save(
         out,
         "fig7_ism_vs_disturbance",
@@ -524,6 +553,7 @@ fn robustness_figures(
             title: "Fig. 7: ISM control and equivalent disturbance".to_string(),
             y_label: "τ (N m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: fig7,
         },
     )?;
@@ -555,9 +585,10 @@ fn robustness_figures(
         out,
         "fig7b_ism_residual",
         &Figure {
-            title: "Fig. 7b: what the ISM leaves uncompensated, u_ism + v".to_string(),
-            y_label: "u_ism + v (N m)".to_string(),
+            title: "Fig. 7b: what the ISM leaves uncompensated (ISM torque + v)".to_string(),
+            y_label: "ISM torque + v (N m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: variants
                 .iter()
                 .zip(&residuals)
@@ -576,7 +607,7 @@ fn robustness_figures(
         (
             "fig9_q_disturbed",
             "Fig. 9: nominal and disturbed modal coordinates",
-            "q₁",
+            "q₁ (m)",
             Trajectory::q,
         ),
     ] {
@@ -594,9 +625,9 @@ fn robustness_figures(
         let setpoint = vec![nominal.scenario.ampc.reference[stem.contains("q_") as usize]; t.len()];
         series.push(line(
             if stem.contains("theta") {
-                "θ_ref"
+                "θ reference"
             } else {
-                "q_ref"
+                "q₁ reference"
             },
             t,
             &setpoint,
@@ -613,6 +644,7 @@ fn robustness_figures(
                 ),
                 y_label: y_label.to_string(),
                 y_log10: false,
+                x_label: None,
                 series,
             },
         )?;

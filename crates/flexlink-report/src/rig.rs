@@ -83,6 +83,7 @@ pub fn write(
                     title: format!("What the rig measured: {name}"),
                     y_label: name.clone(),
                     y_log10: false,
+                    x_label: None,
                     series: vec![line(name, &log.t, &y, 0, false)],
                 },
             )?;
@@ -94,6 +95,7 @@ pub fn write(
                 title: "The command the rig applied".to_string(),
                 y_label: format!("u ({})", scenario.input_unit()),
                 y_log10: false,
+                x_label: None,
                 series: vec![line("u", &log.t, &log.applied, 0, false)],
             },
         )?;
@@ -104,6 +106,7 @@ pub fn write(
                 title: "The controller's step in the loop".to_string(),
                 y_label: "compute (µs)".to_string(),
                 y_log10: false,
+                x_label: None,
                 series: vec![line("compute", &log.t, &log.compute_us, 0, false)],
             },
         )?;

@@ -37,7 +37,7 @@ pub fn run_figures(
     if !q_hat.is_empty() {
         q_series.push(line("q̂₁, EKF estimate", t, &q_hat, 2, false));
     }
-    theta_series.push(line("θ_ref", t, &reference, 4, true));
+    theta_series.push(line("θ reference", t, &reference, 4, true));
     plot::save(
         out,
         "theta",
@@ -45,6 +45,7 @@ pub fn run_figures(
             title: format!("{}: angular position", scenario.name),
             y_label: "θ (rad)".to_string(),
             y_log10: false,
+            x_label: None,
             series: theta_series,
         },
     )?;
@@ -53,8 +54,9 @@ pub fn run_figures(
         "q",
         &Figure {
             title: format!("{}: modal coordinates", scenario.name),
-            y_label: "q (modal coordinates)".to_string(),
+            y_label: "modal coordinates q (m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: q_series,
         },
     )?;
@@ -65,28 +67,44 @@ pub fn run_figures(
             title: format!("{}: tip deflection w(L) = Σ φᵢ(L) qᵢ", scenario.name),
             y_label: "w(L) (m)".to_string(),
             y_log10: false,
+            x_label: None,
             series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
         },
     )?;
     let unit = scenario.input_unit();
     let volts = unit == "V";
-    let nominal = if volts { "u_nom" } else { "τ_nom = u_nom" };
+    let nominal = if volts {
+        "nominal voltage"
+    } else {
+        "nominal torque"
+    };
     let mut torque = vec![line(nominal, t, &traj.u_nom, 0, false)];
     if scenario.ism.is_some() {
-        torque.push(line("u_ism", t, &traj.u_ism, 1, false));
-        torque.push(line("u = u_nom + u_ism", t, &traj.u, 2, false));
+        torque.push(line("ISM torque", t, &traj.u_ism, 1, false));
+        torque.push(line(
+            "applied torque u (nominal + ISM)",
+            t,
+            &traj.u,
+            2,
+            false,
+        ));
     }
     if !scenario.disturbances.is_empty() {
         torque.push(line("disturbance v", t, &traj.disturbance, 3, true));
     }
     let limits = &scenario.ampc.constraints;
-    let limit_lines: Vec<(String, Vec<f64>)> =
-        [("u_min", limits.u_min_nm), ("u_max", limits.u_max_nm)]
-            .into_iter()
-            .filter_map(|(name, v)| {
-                v.map(|v| (format!("{name} = {v} {unit}"), vec![v; traj.len()]))
-            })
-            .collect();
+    let limit_lines: Vec<(String, Vec<f64>)> = [
+        ("lower limit", limits.u_min_nm),
+        ("upper limit", limits.u_max_nm),
+    ]
+    .into_iter()
+    .filter_map(|(name, v)| {
+        v.map(|v| {
+            let shown = format!("{name} {v} {unit}").replace('-', "\u{2212}");
+            (shown, vec![v; traj.len()])
+        })
+    })
+    .collect();
     for (label, v) in &limit_lines {
         torque.push(line(label, t, v, 4, true));
     }
@@ -101,6 +119,7 @@ pub fn run_figures(
             },
             y_label: if volts { "u (V)" } else { "τ (N m)" }.to_string(),
             y_log10: false,
+            x_label: None,
             series: torque,
         },
     )?;
@@ -111,8 +130,9 @@ pub fn run_figures(
             "sliding_variable",
             &Figure {
                 title: format!("{}: integral sliding variable", scenario.name),
-                y_label: "s (integral sliding variable)".to_string(),
+                y_label: "integral sliding variable s".to_string(),
                 y_log10: false,
+                x_label: None,
                 series: vec![line("s", t, &traj.s, 0, false)],
             },
         )?;
@@ -151,6 +171,7 @@ fn constraint_figures(
                 ),
                 y_label: format!("{} ({})", c.output, c.output.unit()),
                 y_log10: false,
+                x_label: None,
                 series,
             },
         )?;

@@ -102,10 +102,10 @@ pub fn write(
             out,
             "objective",
             &Figure {
-                title: "Objective of each evaluation (the horizontal axis counts evaluations)"
-                    .into(),
-                y_label: "objective".into(),
+                title: "Objective of each evaluation, and the best so far".into(),
+                y_label: "penalized objective".into(),
                 y_log10: true,
+                x_label: Some("evaluation".into()),
                 series: vec![
                     line("evaluation", &n, &lf, 4, false),
                     line("best so far", &n, &lb, 0, false),
@@ -150,6 +150,7 @@ pub fn write(
                         title: format!("{label}: the tuned controller against the start"),
                         y_label: y_label.clone(),
                         y_log10: false,
+                        x_label: None,
                         series: vec![
                             line("tuned", &tb.t, &yb, 0, false),
                             line("start", &ts.t, &ys, 1, true),

@@ -116,20 +116,33 @@ pub struct OutputDir {
 
 /// `name` must be a plain file name: outputs never escape their directory.
 fn check_name(name: &str) -> Result<(), ReportError> {
-    let plain = !name.is_empty()
-        && name != "."
-        && name != ".."
-        && name != MANIFEST
-        && !name.contains('/')
-        && !name.contains('\0');
-    if plain {
+    let plain = |part: &str| {
+        !part.is_empty()
+            && part != "."
+            && part != ".."
+            && part != MANIFEST
+            && !part.contains('/')
+            && !part.contains('\\')
+            && !part.contains('\0')
+    };
+    // A file, or a file in one folder of the run's own (`case1/trajectory.csv`).
+    let ok = match name.split_once('/') {
+        None => plain(name),
+        Some((dir, file)) => plain(dir) && plain(file),
+    };
+    if ok {
         Ok(())
     } else {
         Err(ReportError::Encode {
             path: name.to_string(),
-            reason: "not a plain output file name".to_string(),
+            reason: "not a plain output file name (a file, or folder/file)".to_string(),
         })
     }
+}
+
+/// The top-level entry an output name lives in (`case1` for `case1/trajectory.csv`).
+fn top_entry(name: &str) -> &str {
+    name.split_once('/').map_or(name, |(dir, _)| dir)
 }
 
 /// The names a committed directory's manifest lists (empty without a manifest).
@@ -229,6 +242,14 @@ impl OutputDir {
     /// private staging directory); the name is recorded as one of this run's outputs.
     pub fn file(&self, name: &str) -> Result<PathBuf, ReportError> {
         check_name(name)?;
+        if let Some((dir, _)) = name.split_once('/') {
+            match fs::create_dir(self.staging.path().join(dir)) {
+                Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => {
+                    return Err(io_error(&self.target.join(name), e));
+                }
+                _ => {}
+            }
+        }
         self.written
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -302,7 +323,10 @@ impl OutputDir {
 
     /// Every entry of the existing target is listed in its manifest (or it is empty).
     fn only_flexlink_files(&self) -> Result<bool, ReportError> {
-        let listed = read_manifest(&self.target);
+        let listed: BTreeSet<String> = read_manifest(&self.target)
+            .iter()
+            .map(|n| top_entry(n).to_string())
+            .collect();
         let entries = fs::read_dir(&self.target).map_err(|e| io_error(&self.target, e))?;
         for entry in entries {
             let entry = entry.map_err(|e| io_error(&self.target, e))?;
@@ -350,6 +374,22 @@ impl OutputDir {
         let previous = read_manifest(&self.target);
         for name in names {
             let to = self.target.join(name);
+            if let Some((dir, _)) = name.split_once('/') {
+                // The run's own folder: made here, never followed through a link.
+                let dir = self.target.join(dir);
+                match fs::symlink_metadata(&dir) {
+                    Ok(m) if m.is_dir() => {}
+                    Ok(_) => {
+                        return Err(io_error(
+                            &dir,
+                            std::io::Error::other(
+                                "a file or link stands where an output folder goes",
+                            ),
+                        ));
+                    }
+                    Err(_) => fs::create_dir(&dir).map_err(|e| io_error(&dir, e))?,
+                }
+            }
             if fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir()) {
                 return Err(io_error(
                     &to,
@@ -363,6 +403,10 @@ impl OutputDir {
             // remove_file never follows a link; a directory is not ours to remove.
             if fs::symlink_metadata(&path).is_ok_and(|m| !m.is_dir()) {
                 let _ = fs::remove_file(&path);
+            }
+            // An emptied folder of the old run goes too (remove_dir refuses a full one).
+            if let Some((dir, _)) = stale.split_once('/') {
+                let _ = fs::remove_dir(self.target.join(dir));
             }
         }
         let to = self.target.join(MANIFEST);

@@ -104,6 +104,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 title: format!("Excitation ({:?}) and the applied input", spec.signal),
                 y_label: format!("u ({unit})"),
                 y_log10: false,
+                x_label: None,
                 series: vec![
                     line("applied input u", &log.t, &log.u, 0, false),
                     line("excitation", &t, &u, 1, true),
@@ -119,6 +120,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                     title: format!("Simulated {name} during the experiment"),
                     y_label: name.clone(),
                     y_log10: false,
+                    x_label: None,
                     series: vec![line(name, &log.t, &log.channels[c], 0, false)],
                 },
             )
