@@ -152,8 +152,8 @@ def compare(controllers=(), conditions=(), only=False):
     the metrics, ``error``).
 
     `controllers` and `conditions` add scenario files (paths or TOML text) to the
-    built-in matrix (the paper's AMPC + STISMC, the AMPC, LQR, PD + strain and a shaped
-    PD; six conditions); ``only=True`` keeps just the given ones on each side that has
+    built-in matrix (the paper's AMPC + STISMC, the same retuned by ``flexlink tune``,
+    the AMPC, LQR, PD + strain and a shaped PD; six conditions); ``only=True`` keeps just the given ones on each side that has
     some. Every cell is ``scenarios/compare/base.toml`` with the condition merged over
     it, then the controller.
     """

@@ -85,7 +85,8 @@ enum Command {
     /// uniformly, in parallel, with the distribution of every metric.
     Montecarlo(montecarlo::Args),
     /// Compare controllers on equal terms: every controller under every condition
-    /// (built in: the paper's AMPC + STISMC, the AMPC alone, LQR, PD + strain feedback
+    /// (built in: the paper's AMPC + STISMC, the same retuned by `flexlink tune`, the
+    /// AMPC alone, LQR, PD + strain feedback
     /// and an input-shaped PD, each tuned by a stated rule; nominal, the paper's sine
     /// disturbance, 20 % inertia mismatch, an unmodelled tip payload, a ±1 N m torque
     /// limit, noisy sensors with the EKF). Writes compare.md, compare.json,

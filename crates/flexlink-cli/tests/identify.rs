@@ -404,3 +404,43 @@ fn rig_play_reproduces_the_designed_experiment_bit_for_bit() {
         "the played experiment differs from the designed one"
     );
 }
+
+#[test]
+fn validate_reports_the_fit_of_the_true_model_with_its_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let truth = scenario("quanser_rfl.toml");
+    let log = excite(tmp.path(), "exp", &truth, "4");
+    let out = tmp.path().join("val");
+    let o = flexlink(&[
+        "validate",
+        log.to_str().unwrap(),
+        "--scenario",
+        &truth,
+        "--windows",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&out.join("validate.json"));
+    // The model that made the log, up to the sensors' noise and quantization.
+    for c in ["encoder", "strain"] {
+        let fit = v["window_fit_percent"][c].as_f64().unwrap();
+        assert!(fit > 90.0, "{c}: {fit}");
+    }
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("Reproduce") && report.contains("quanser_rfl.toml"));
+    for stem in [
+        "validation_encoder",
+        "validation_residuals_strain",
+        "validation_autocorrelation_encoder",
+    ] {
+        for ext in ["svg", "png", "pdf"] {
+            assert!(out.join(format!("{stem}.{ext}")).is_file(), "{stem}.{ext}");
+        }
+        assert!(
+            report.contains(&format!("fig-{stem}")),
+            "{stem} not in the report"
+        );
+    }
+}

@@ -54,6 +54,9 @@ fn window_fit(
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("validate.json")).unwrap()).unwrap();
+    // The report says what was checked and how to reproduce it.
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("Reproduce") && report.contains(scenario.rsplit('/').next().unwrap()));
     std::fs::remove_dir_all(out).unwrap();
     let f = |c: &str| v["window_fit_percent"][c].as_f64().unwrap();
     (f("encoder"), f("strain"))

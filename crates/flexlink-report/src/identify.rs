@@ -138,53 +138,7 @@ pub fn write(
     let pred = &id.prediction;
     if plots {
         prediction_figures(out, pred, "fit")?;
-        let step = stride(pred.t.len());
-        let t = every(&pred.t, step);
-        let dt = if pred.t.len() > 1 {
-            pred.t[1] - pred.t[0]
-        } else {
-            1.0
-        };
-        for (c, name) in pred.names.iter().enumerate() {
-            let r: Vec<f64> = pred.measured[c]
-                .iter()
-                .zip(&pred.simulated[c])
-                .map(|(a, b)| a - b)
-                .collect();
-            let shown = every(&r, step);
-            plot::save(
-                out,
-                &format!("residuals_{name}"),
-                &Figure {
-                    title: format!("{name}: residual, measured − model"),
-                    y_label: format!("residual ({})", pred.units[c]),
-                    y_log10: false,
-                    x_label: None,
-                    series: vec![line("residual", &t, &shown, 0, false)],
-                },
-            )?;
-            let ac = autocorrelation(&r, LAGS);
-            let lags: Vec<f64> = (0..ac.len()).map(|l| l as f64 * dt).collect();
-            let band = 1.96 / (r.len() as f64).sqrt();
-            let (hi, lo) = (vec![band; ac.len()], vec![-band; ac.len()]);
-            plot::save(
-                out,
-                &format!("autocorrelation_{name}"),
-                &Figure {
-                    title: format!(
-                        "{name}: residual autocorrelation; the horizontal axis is the lag (s)"
-                    ),
-                    y_label: "autocorrelation".to_string(),
-                    y_log10: false,
-                    x_label: None,
-                    series: vec![
-                        line("autocorrelation", &lags, &ac, 0, false),
-                        line("+1.96/√N", &lags, &hi, 4, true),
-                        line("−1.96/√N", &lags, &lo, 5, true),
-                    ],
-                },
-            )?;
-        }
+        residual_figures(out, pred, "")?;
         if let Some(v) = validation {
             prediction_figures(out, v, "validation")?;
         }
@@ -233,6 +187,107 @@ pub fn write(
     out.write(
         "report.html",
         html::page("flexlink identify", &body).as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// Per channel: the residual (measured − model) and its autocorrelation with the 95 %
+/// band of white noise, as `{prefix}residuals_<ch>` and `{prefix}autocorrelation_<ch>`.
+fn residual_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<(), ReportError> {
+    let step = stride(pred.t.len());
+    let t = every(&pred.t, step);
+    let dt = if pred.t.len() > 1 {
+        pred.t[1] - pred.t[0]
+    } else {
+        1.0
+    };
+    for (c, name) in pred.names.iter().enumerate() {
+        let r: Vec<f64> = pred.measured[c]
+            .iter()
+            .zip(&pred.simulated[c])
+            .map(|(a, b)| a - b)
+            .collect();
+        let shown = every(&r, step);
+        plot::save(
+            out,
+            &format!("{prefix}residuals_{name}"),
+            &Figure {
+                title: format!("{name}: residual, measured − model"),
+                y_label: format!("residual ({})", pred.units[c]),
+                y_log10: false,
+                x_label: None,
+                series: vec![line("residual", &t, &shown, 0, false)],
+            },
+        )?;
+        let ac = autocorrelation(&r, LAGS);
+        let lags: Vec<f64> = (0..ac.len()).map(|l| l as f64 * dt).collect();
+        let band = 1.96 / (r.len() as f64).sqrt();
+        let (hi, lo) = (vec![band; ac.len()], vec![-band; ac.len()]);
+        plot::save(
+            out,
+            &format!("{prefix}autocorrelation_{name}"),
+            &Figure {
+                title: format!("{name}: autocorrelation of the residual"),
+                y_label: "autocorrelation".to_string(),
+                y_log10: false,
+                x_label: Some("lag (s)".to_string()),
+                series: vec![
+                    line("autocorrelation", &lags, &ac, 0, false),
+                    line("+1.96/√N", &lags, &hi, 4, true),
+                    line("−1.96/√N", &lags, &lo, 5, true),
+                ],
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// `flexlink validate`'s files: `validate.json`, the figures (measured against the
+/// model, residuals, their autocorrelation) and `report.html`, which says what was
+/// checked against what and the command that reproduces it.
+pub fn write_validation(
+    out: &OutputDir,
+    pred: &Prediction,
+    windows: usize,
+    source: &str,
+    command: &str,
+    plots: bool,
+) -> Result<(), ReportError> {
+    let json = validation_json(pred, windows, source);
+    out.write_json("validate.json", &json)?;
+    if plots {
+        prediction_figures(out, pred, "validation")?;
+        residual_figures(out, pred, "validation_")?;
+    }
+    let mut table = String::from(
+        "<table><tr><th>channel</th><th>fit, windows together (%)</th><th>fit, window by window (%)</th><th>residual RMS</th></tr>",
+    );
+    for (c, name) in pred.names.iter().enumerate() {
+        let _ = write!(
+            table,
+            "<tr><td><code>{}</code></td><td>{:.1}</td><td>{:.1}</td><td>{:.3e} {}</td></tr>",
+            html::escape(name),
+            pred.fit_percent[c],
+            pred.window_fit_percent[c],
+            pred.residual_rms[c],
+            html::escape(&pred.units[c])
+        );
+    }
+    table.push_str("</table>");
+    let inputs = format!(
+        "<p>The model <code>{}</code> on {} samples in {windows} window(s), each from its \
+         own estimated initial state; fit is MATLAB's NRMSE, 100 (1 − ‖y − ŷ‖ / ‖y − mean y‖).</p>\
+         <p>Reproduce: <code>{}</code></p>",
+        html::escape(source),
+        pred.t.len(),
+        html::escape(command)
+    );
+    let mut body = html::section("inputs", "What was checked", &inputs);
+    body.push_str(&html::section("fit", "Fit per channel", &table));
+    body.push_str(&html::section("figures", "Figures", &html::figures(out)?));
+    out.write(
+        "report.html",
+        html::page("flexlink validate", &body).as_bytes(),
     )?;
     Ok(())
 }

@@ -60,15 +60,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let pred = identify::validate(&table, &log, &spec).map_err(invalid)?;
     let source = args.scenario.display().to_string();
-    dir.write_json(
-        "validate.json",
-        &flexlink_report::identify::validation_json(&pred, spec.windows, &source),
+    let command: Vec<String> = std::env::args().collect();
+    flexlink_report::identify::write_validation(
+        &dir,
+        &pred,
+        spec.windows,
+        &source,
+        &command.join(" "),
+        !args.no_plots,
     )
     .map_err(invalid)?;
-    if !args.no_plots {
-        flexlink_report::identify::prediction_figures(&dir, &pred, "validation")
-            .map_err(invalid)?;
-    }
     let path = dir.commit().map_err(invalid)?;
     let mut text = format!(
         "{source} on {} ({} samples, {} window(s)):\n",
