@@ -270,7 +270,7 @@ pub fn write_validation(
             pred.fit_percent[c],
             pred.window_fit_percent[c],
             pred.residual_rms[c],
-            html::escape(&pred.units[c])
+            html::escape(pred.units[c])
         );
     }
     table.push_str("</table>");
