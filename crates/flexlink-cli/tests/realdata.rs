@@ -88,6 +88,15 @@ fn beats_the_manual(identified: &str, data: &Path, tmp: &Path) {
             i.1,
             m.1
         );
+        // The README's headline is these numbers (the shipped model's).
+        if what == "A, 1-s windows" && identified.ends_with("quanser_rfl_identified.toml") {
+            let readme = std::fs::read_to_string(repo("README.md")).unwrap();
+            let claim = format!(
+                "at {:.0} % (θ) and {:.0} % (strain) against the manual's\n  parameters' {:.0} % and {:.0} %",
+                i.0, i.1, m.0, m.1
+            );
+            assert!(readme.contains(&claim), "README lacks {claim:?}");
+        }
     }
 }
 
