@@ -118,8 +118,27 @@ enum Command {
     Bench(bench_cmd::Args),
 }
 
+/// The command line as the reports show it: the program as a user types it, and
+/// without `--out DIR`, so that a run's files do not depend on where they were written.
+fn invocation(args: Vec<String>) -> String {
+    let mut kept = vec!["flexlink".to_string()];
+    let mut skip = false;
+    for a in args.into_iter().skip(1) {
+        if std::mem::take(&mut skip) {
+            continue;
+        }
+        if a == "--out" {
+            skip = true;
+        } else if !a.starts_with("--out=") {
+            kept.push(a);
+        }
+    }
+    flexlink_report::html::shell_line(&kept)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    flexlink_report::html::set_invocation(&invocation(std::env::args().collect()));
     flexlink_report::plot::set_style(match cli.figure_style {
         FigureStyle::Screen => flexlink_report::plot::Style::Screen,
         FigureStyle::Paper => flexlink_report::plot::Style::Paper,

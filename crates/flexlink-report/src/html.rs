@@ -26,7 +26,44 @@ pub fn escape(s: &str) -> String {
 }
 
 /// The whole page around `body`.
+static INVOCATION: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+
+/// Record the command line that makes this process's reports (the CLI's own), so that
+/// every report says how to reproduce it. Later calls are ignored.
+pub fn set_invocation(command: &str) {
+    let _ = INVOCATION.set(command.to_string());
+}
+
+/// The command line, each argument shell-quoted where it needs it.
+pub fn shell_line(args: &[String]) -> String {
+    args.iter()
+        .map(|a| {
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=,:+%@".contains(c));
+            if plain {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A report page: `body` under the title, and how it was made (the command line, when
+/// recorded, and flexlink's version).
 pub fn page(title: &str, body: &str) -> String {
+    let made = match INVOCATION.get() {
+        Some(cmd) => format!(
+            "<section id=\"made\">\n<h2>How this was made</h2>\n<p>Reproduce with \
+             <code>{} --out DIR</code> (flexlink {}).</p>\n</section>\n",
+            escape(cmd),
+            env!("CARGO_PKG_VERSION")
+        ),
+        None => String::new(),
+    };
+    let body = format!("{body}{made}");
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; \
@@ -332,7 +369,19 @@ fn histogram(values: &[f64]) -> String {
         counts[b.min(bins - 1)] += 1;
     }
     let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
-    let (x0, y0, pw, ph) = (10.0, 10.0, w - 20.0, h - 40.0);
+    // Room on the left for the count axis.
+    let (x0, y0, pw, ph) = (34.0, 10.0, w - 44.0, h - 40.0);
+    let _ = write!(
+        svg,
+        "<line x1=\"{x0}\" y1=\"{y0}\" x2=\"{x0}\" y2=\"{yb}\" class=\"axis\"/>\
+         <text x=\"{tx}\" y=\"{ty0}\" text-anchor=\"end\">{top}</text>\
+         <text x=\"{tx}\" y=\"{yb}\" text-anchor=\"end\">0</text>\
+         <text x=\"8\" y=\"{ym}\" transform=\"rotate(-90 8 {ym})\" text-anchor=\"middle\">count</text>",
+        yb = y0 + ph,
+        tx = x0 - 4.0,
+        ty0 = y0 + 8.0,
+        ym = y0 + ph / 2.0,
+    );
     for (i, &c) in counts.iter().enumerate() {
         let bh = ph * c as f64 / top;
         let _ = write!(
@@ -563,8 +612,17 @@ pub fn study_page(
     points: &[flexlink::studies::sweep::SweepPoint],
     with_histograms: bool,
     scenarios: &[(String, String)],
+    inputs: &[String],
 ) -> String {
-    let mut body = section("table", "Results", &markdown(table_md));
+    let mut list = String::from("<ul>\n");
+    for i in inputs {
+        let _ = writeln!(list, "<li>{}</li>", inline(i));
+    }
+    let names: Vec<String> = scenarios.iter().map(|(n, _)| format!("`{n}`")).collect();
+    let _ = writeln!(list, "<li>scenarios: {}</li>", inline(&names.join(", ")));
+    list.push_str("</ul>\n");
+    let mut body = section("inputs", "Inputs", &list);
+    body.push_str(&section("table", "Results", &markdown(table_md)));
     if with_histograms {
         let ok: Vec<&flexlink::metrics::Metrics> = points
             .iter()

@@ -244,13 +244,12 @@ fn residual_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<
 
 /// `flexlink validate`'s files: `validate.json`, the figures (measured against the
 /// model, residuals, their autocorrelation) and `report.html`, which says what was
-/// checked against what and the command that reproduces it.
+/// checked against what.
 pub fn write_validation(
     out: &OutputDir,
     pred: &Prediction,
     windows: usize,
     source: &str,
-    command: &str,
     plots: bool,
 ) -> Result<(), ReportError> {
     let json = validation_json(pred, windows, source);
@@ -276,11 +275,9 @@ pub fn write_validation(
     table.push_str("</table>");
     let inputs = format!(
         "<p>The model <code>{}</code> on {} samples in {windows} window(s), each from its \
-         own estimated initial state; fit is MATLAB's NRMSE, 100 (1 − ‖y − ŷ‖ / ‖y − mean y‖).</p>\
-         <p>Reproduce: <code>{}</code></p>",
+         own estimated initial state; fit is MATLAB's NRMSE, 100 (1 − ‖y − ŷ‖ / ‖y − mean y‖).</p>",
         html::escape(source),
         pred.t.len(),
-        html::escape(command)
     );
     let mut body = html::section("inputs", "What was checked", &inputs);
     body.push_str(&html::section("fit", "Fit per channel", &table));

@@ -25,12 +25,14 @@ impl Study {
 }
 
 /// Write `STEM.md`, `STEM.csv` and `report.html` of `points`; `scenarios` are the
-/// `(name, text)` the study ran. Returns the Markdown table.
+/// `(name, text)` the study ran, `inputs` what it varied and how, in words (shown first
+/// in the report). Returns the Markdown table.
 pub fn write(
     out: &OutputDir,
     study: Study,
     points: &[SweepPoint],
     scenarios: &[(String, String)],
+    inputs: &[String],
 ) -> Result<String, ReportError> {
     let stem = study.file_stem();
     let md = match study {
@@ -49,6 +51,7 @@ pub fn write(
         points,
         study == Study::MonteCarlo,
         scenarios,
+        inputs,
     );
     out.write("report.html", html.as_bytes())?;
     Ok(md)

@@ -31,6 +31,12 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// A range end as a reader wants it: 0.10400000000000001 is 0.104.
+fn short(v: f64) -> String {
+    let s = format!("{v:.10}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
     let samples = args.samples;
@@ -45,7 +51,24 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let points = sweep::monte_carlo(&scenarios, &args.axes, samples, args.seed, &|| bar.inc(1))
         .map_err(invalid)?;
     bar.finish_and_clear();
-    let md = study::write(&dir, Study::MonteCarlo, &points, &scenarios).map_err(invalid)?;
+    let mut inputs: Vec<String> = args
+        .axes
+        .iter()
+        .map(|a| {
+            format!(
+                "`{}` drawn uniformly in [{}, {}] on the plant (the controller's model stays nominal)",
+                a.key,
+                short(a.lo),
+                short(a.hi)
+            )
+        })
+        .collect();
+    inputs.push(format!(
+        "{samples} draws per scenario, seed {} (ChaCha8; draw i from stream i)",
+        args.seed
+    ));
+    let md =
+        study::write(&dir, Study::MonteCarlo, &points, &scenarios, &inputs).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", args.out.display())

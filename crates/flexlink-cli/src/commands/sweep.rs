@@ -32,7 +32,18 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let bar = progress_bar(total as u64, "sweep");
     let points = sweep::run(&scenarios, &args.axes, &|| bar.inc(1)).map_err(invalid)?;
     bar.finish_and_clear();
-    let md = study::write(&dir, Study::Sweep, &points, &scenarios).map_err(invalid)?;
+    let inputs: Vec<String> = args
+        .axes
+        .iter()
+        .map(|a| {
+            let values: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
+            format!("`{}` set to {}", a.key, values.join(", "))
+        })
+        .chain(std::iter::once(format!(
+            "{total} runs (every scenario at every point of the grid)"
+        )))
+        .collect();
+    let md = study::write(&dir, Study::Sweep, &points, &scenarios, &inputs).map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", args.out.display())

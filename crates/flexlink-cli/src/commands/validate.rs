@@ -60,16 +60,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let pred = identify::validate(&table, &log, &spec).map_err(invalid)?;
     let source = args.scenario.display().to_string();
-    let command: Vec<String> = std::env::args().collect();
-    flexlink_report::identify::write_validation(
-        &dir,
-        &pred,
-        spec.windows,
-        &source,
-        &command.join(" "),
-        !args.no_plots,
-    )
-    .map_err(invalid)?;
+    flexlink_report::identify::write_validation(&dir, &pred, spec.windows, &source, !args.no_plots)
+        .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
     let mut text = format!(
         "{source} on {} ({} samples, {} window(s)):\n",
