@@ -86,6 +86,98 @@ pub fn section(id: &str, heading: &str, content: &str) -> String {
     )
 }
 
+/// The unit of a `metrics.json` key, from the naming convention of docs/vocabulary.md
+/// (`input` is the plant input's unit: N m, or V for a motor).
+fn metric_unit(key: &str, input: &str) -> String {
+    let unit = match key {
+        "max_abs_s" => "units of s",
+        "active_fraction" => "of samples",
+        "max_abs_u" | "u_total_variation_nm" => return input.to_string(),
+        k if k.ends_with("_pct") => "%",
+        k if k.ends_with("_per_s") && k.starts_with("ism") => "N m/s",
+        k if k.ends_with("_per_s") => return format!("{input}/s"),
+        k if k.ends_with("_s") => "s",
+        k if k.ends_with("_rad") || k.contains("theta") => "rad",
+        k if k.ends_with("_tip_m") || k.ends_with("_q") || k.contains("q_estimation") => "m",
+        k if k.ends_with("_n2m2s") => "N² m² s",
+        _ => "",
+    };
+    unit.to_string()
+}
+
+/// Four significant digits, without a trail of zeros or a "−0".
+fn rounded(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let magnitude = v.abs().log10().floor() as i32;
+    let text = if !(-3..5).contains(&magnitude) {
+        format!("{v:.3e}")
+    } else {
+        let decimals = (3 - magnitude).max(0) as usize;
+        let t = format!("{v:.decimals$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    };
+    text.replace('-', "\u{2212}")
+}
+
+/// `metrics.json` as a table: metric, value (four significant digits), unit; nested
+/// objects (the gain check) as their own rows, arrays element by element.
+pub fn metrics_table(value: &serde_json::Value, input_unit: &str) -> String {
+    fn cell(v: &serde_json::Value) -> String {
+        match v {
+            serde_json::Value::Null => "—".into(),
+            serde_json::Value::Number(n) => n.as_f64().map(rounded).unwrap_or_default(),
+            serde_json::Value::Array(a) if a.is_empty() => "none".into(),
+            serde_json::Value::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(", "),
+            serde_json::Value::String(s) => escape(s),
+            serde_json::Value::Bool(b) => if *b { "yes" } else { "no" }.into(),
+            serde_json::Value::Object(_) => escape(&v.to_string()),
+        }
+    }
+    fn rows_of(prefix: &str, v: &serde_json::Value, input_unit: &str, rows: &mut String) {
+        match v.as_object() {
+            Some(map) => {
+                for (k, v) in map {
+                    let name = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    rows_of(&name, v, input_unit, rows);
+                }
+            }
+            None => {
+                let last = prefix.rsplit('.').next().unwrap_or(prefix);
+                let unit = if prefix.contains('.') {
+                    String::new()
+                } else {
+                    metric_unit(last, input_unit)
+                };
+                let _ = writeln!(
+                    rows,
+                    "<tr><th>{}</th><td>{}</td><td>{}</td></tr>",
+                    escape(prefix),
+                    cell(v),
+                    escape(&unit)
+                );
+            }
+        }
+    }
+    if !value.is_object() {
+        return key_values(value);
+    }
+    let mut rows = String::new();
+    rows_of("", value, input_unit, &mut rows);
+    format!(
+        "<table class=\"kv\">\n<tr><th>metric</th><th>value</th><th>unit</th></tr>\n{rows}</table>"
+    )
+}
+
 /// A two-column table of a JSON object (nested values shown as JSON).
 pub fn key_values(value: &serde_json::Value) -> String {
     let mut rows = String::new();
@@ -421,7 +513,7 @@ figure{margin:14px 0}figure svg{width:100%;max-width:960px;height:auto;border:1p
 .beam{fill:none;stroke:#d55e00;stroke-width:.03;stroke-linecap:round;stroke-linejoin:round}
 .tipdot{fill:#d55e00}.hub{fill:#333}.side{flex:1;min-width:320px}.trace{width:100%;max-width:520px;height:auto;background:#fff;border:1px solid #ddd;margin-top:8px}
 .trace polyline{fill:none;stroke:#0072b2;stroke-width:1.5}.trace .cursor{stroke:#d55e00;stroke-width:1.5}
-.trace text{font-size:11px;fill:#333}.readout{font-family:monospace;font-size:1.05em}.note{color:#555;font-size:.9em}
+.trace text{font-size:11px;fill:#333}.trace .tick{stroke:#333}.readout{font-family:monospace;font-size:1.05em}.note{color:#555;font-size:.9em}
 button{font-size:1em;padding:4px 14px}#slider{width:60%;vertical-align:middle}
 .histograms{display:flex;flex-wrap:wrap;gap:12px}.hist{width:340px}.hist svg{border:none}
 .bar{fill:#0072b2}.axis{stroke:#333}.hist text{font-size:11px}
@@ -511,7 +603,12 @@ const SCRIPT: &str = r##"
     el("text", { x: 4, y: 12 }, label);
     el("text", { x: 4, y: H - 20 }, lo.toPrecision(3));
     el("text", { x: 4, y: 26 }, hi.toPrecision(3));
-    el("text", { x: W - 40, y: H - 4 }, "t (s)");
+    // Time ticks: the start, the middle and the end of the run.
+    [t0, 0.5 * (t0 + t1), t1].forEach(function (v, j) {
+      el("line", { "class": "tick", x1: X(v), x2: X(v), y1: H - 18, y2: H - 14 });
+      el("text", { x: X(v), y: H - 4, "text-anchor": ["start", "middle", "end"][j] }, String(Math.round(v * 100) / 100));
+    });
+    el("text", { x: W - 6, y: H - 22, "text-anchor": "end" }, "t (s)");
     var cursor = el("line", { "class": "cursor", x1: X(t0), x2: X(t0), y1: 6, y2: H - 18 });
     return function (now) { var x = X(now).toFixed(1); cursor.setAttribute("x1", x); cursor.setAttribute("x2", x); };
   }
@@ -553,7 +650,11 @@ pub fn run_page(
         reason: e.to_string(),
     })?;
     let body = [
-        section("metrics", "Metrics (metrics.json)", &key_values(&metrics)),
+        section(
+            "metrics",
+            "Metrics (metrics.json)",
+            &metrics_table(&metrics, scenario.input_unit()),
+        ),
         section(
             "animation",
             "The link in motion",
@@ -664,7 +765,33 @@ pub fn study_page(
 
 #[cfg(test)]
 mod tests {
-    use super::markdown;
+    use super::{markdown, metrics_table};
+
+    #[test]
+    fn the_metrics_table_rounds_names_units_and_flattens() {
+        let m = serde_json::json!({
+            "settling_time_s": 2.204425064724917,
+            "max_abs_u": -0.000012345,
+            "max_abs_s": 6.9e-5,
+            "gain_check": {"proposed": {"alpha": 5.046204955101405}},
+            "rmse_q_estimation_error": null
+        });
+        let t = metrics_table(&m, "V");
+        assert!(t.contains("<td>2.204</td><td>s</td>"), "{t}");
+        assert!(
+            t.contains("<td>\u{2212}1.234e\u{2212}5</td><td>V</td>"),
+            "{t}"
+        );
+        assert!(
+            t.contains("<td>6.900e\u{2212}5</td><td>units of s</td>"),
+            "{t}"
+        );
+        assert!(
+            t.contains("<th>gain_check.proposed.alpha</th><td>5.046</td>"),
+            "{t}"
+        );
+        assert!(t.contains("<td>—</td>"), "{t}");
+    }
 
     #[test]
     fn markdown_has_bold_lists_and_escapes() {
