@@ -140,3 +140,68 @@ fn electrical_power_is_mechanical_plus_copper_plus_gear_losses_over_a_run() {
     // the fastest time scale T ~ 0.05 s, far below 1e-6.
     assert!((hub - link).abs() < 1e-6 * electrical, "{hub} vs {link}");
 }
+
+/// The Quanser link on the SRV02 with an amplifier dead zone of `dz` volts.
+fn with_dead_zone(dz: f64) -> Scenario {
+    Scenario::from_toml_str(&format!(
+        "[plant]\npreset = \"quanser-rfl\"\n[actuator]\nkind = \"dc-motor\"\ndead_zone_v = {dz:?}\n"
+    ))
+    .unwrap()
+}
+
+/// The hub angle after 0.5 s of the constant voltage `v` from rest.
+fn hub_after(plant: &FlexibleLink, v: f64) -> f64 {
+    let mut s = PlantStepper::new(plant.clone(), &vec![0.0; plant.n_states()], 1e3).unwrap();
+    let dt = 1e-3;
+    for k in 0..500 {
+        s.step(v, dt, k as f64 * dt, (k + 1) as f64 * dt).unwrap();
+    }
+    s.state()[0]
+}
+
+#[test]
+fn a_dead_zone_swallows_small_commands_and_shifts_large_ones() {
+    let dz = with_dead_zone(0.5);
+    let none = with_dead_zone(0.0);
+    // Inside the dead zone nothing moves; exactly as if no voltage were applied.
+    assert_eq!(hub_after(&dz.plant, 0.49), 0.0);
+    assert_eq!(hub_after(&dz.plant, -0.5), 0.0);
+    // Outside it the arm feels V - 0.5 (to the rounding of that subtraction).
+    for v in [0.75, -2.0, 4.0] {
+        let shifted = hub_after(&none.plant, v - 0.5f64.copysign(v));
+        let got = hub_after(&dz.plant, v);
+        assert!(
+            (got - shifted).abs() <= 1e-12 * shifted.abs(),
+            "{v}: {got} vs {shifted}"
+        );
+        assert!(got != 0.0);
+    }
+    // The controller's model does not carry it: its AMPC keeps its input gain at rest.
+    assert_eq!(dz.plant.coefficients().actuator.dead_zone, 0.5);
+    assert_eq!(dz.model.coefficients().actuator.dead_zone, 0.0);
+    assert_eq!(none.model, none.plant);
+}
+
+#[test]
+fn a_bad_dead_zone_names_its_key() {
+    for (text, why) in [
+        (
+            "[actuator]\nkind = \"dc-motor\"\ndead_zone_v = -0.1\n",
+            "dead_zone_v",
+        ),
+        (
+            "[actuator]\nkind = \"dc-motor\"\ndead_zone_v = 10.0\n",
+            "below voltage_limit_v",
+        ),
+        (
+            "[actuator]\nkind = \"torque\"\ndead_zone_v = 0.2\n",
+            "dc-motor",
+        ),
+    ] {
+        let e = Scenario::from_toml_str(text).unwrap_err().to_string();
+        assert!(
+            e.contains("actuator.dead_zone_v") && e.contains(why),
+            "{text}: {e}"
+        );
+    }
+}

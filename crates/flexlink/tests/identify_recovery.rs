@@ -26,6 +26,13 @@ fn scenario(
 
 /// The noise-free measurements of scenario `text` under a sum of three sines.
 fn clean_log(text: &str, seconds: f64) -> ExperimentLog {
+    clean_log_under(text, seconds, |t| {
+        0.3 * (2.0 * t).sin() + 0.2 * (9.0 * t).sin() + 0.15 * (23.0 * t).sin()
+    })
+}
+
+/// The noise-free measurements of scenario `text` under the input `input(t)`.
+fn clean_log_under(text: &str, seconds: f64, input: impl Fn(f64) -> f64) -> ExperimentLog {
     let s = Scenario::from_toml_str(text).unwrap();
     let channels = MeasurementModel::new(s.sensors().unwrap(), &s.plant);
     let arm = Arm {
@@ -35,10 +42,7 @@ fn clean_log(text: &str, seconds: f64) -> ExperimentLog {
     let dt = 1e-3;
     let n = (seconds / dt).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
-    let u: Vec<f64> = t
-        .iter()
-        .map(|t| 0.3 * (2.0 * t).sin() + 0.2 * (9.0 * t).sin() + 0.15 * (23.0 * t).sin())
-        .collect();
+    let u: Vec<f64> = t.iter().map(|&t| input(t)).collect();
     let m = arm.channels.len();
     let mut y = vec![0.0; n * m];
     let x0 = s.initial_state.clone();
@@ -369,4 +373,47 @@ fn the_block_arrow_solver_agrees_with_the_dense_one() {
         );
     }
     assert_eq!(dense.windows.len(), 3);
+}
+
+/// The Quanser link in volts with an amplifier dead zone of `dz`, encoder and gauge.
+fn quanser_with_dead_zone(dz: f64, encoder_noise: f64, strain_noise: f64) -> String {
+    format!(
+        "[plant]\npreset = \"quanser-rfl\"\n[actuator]\nkind = \"dc-motor\"\ndead_zone_v = {dz:?}\n\
+         [sensors]\nchannels = [\"encoder\", \"strain\"]\n\
+         [sensors.encoder]\ncounts_per_rev = 1000000000\nnoise_rad = {encoder_noise:e}\n\
+         [sensors.strain]\nnoise = {strain_noise:e}\n\
+         [estimator]\nkind = \"differentiator\"\n"
+    )
+}
+
+#[test]
+fn an_amplifier_dead_zone_is_recovered_as_a_key() {
+    // Two volts of three sines: the dead zone eats the small part of every swing.
+    let input = |t: f64| 1.2 * (3.0 * t).sin() + 0.6 * (11.0 * t).sin() + 0.3 * (29.0 * t).sin();
+    let clean = clean_log_under(&quanser_with_dead_zone(0.4, 0.0, 0.0), 4.0, input);
+    let std = [
+        rms_dev(&clean.channels[0]) / 100.0,
+        rms_dev(&clean.channels[1]) / 100.0,
+    ];
+    let log = noisy(&clean, std, 3);
+    let keys = ["actuator.dead_zone_v", "plant.beam.ei"];
+    let mut start = quanser_with_dead_zone(0.1, std[0], std[1]);
+    start = start.replace(
+        "preset = \"quanser-rfl\"\n",
+        "preset = \"quanser-rfl\"\n[plant.beam]\nei = 0.15\n",
+    );
+    let id = fit(&start, &log, &keys);
+    assert!(id.converged, "{}", id.termination);
+    let se = id.std_errors.clone().expect("identifiable");
+    for (i, truth) in [0.4, 0.1864].iter().enumerate() {
+        let e = id.estimates[i];
+        // Within 1 % at 40 dB, and within 3 standard errors.
+        assert!((e - truth).abs() < 0.01 * truth, "{}: {e}", keys[i]);
+        assert!(
+            (e - truth).abs() < 3.0 * se[i],
+            "{}: {e} ± {}",
+            keys[i],
+            se[i]
+        );
+    }
 }

@@ -132,6 +132,7 @@ impl FitKey {
                     "gear_efficiency" => m.gear_efficiency,
                     "motor_efficiency" => m.motor_efficiency,
                     "rotor_inertia_kg_m2" => m.rotor_inertia_kg_m2,
+                    "dead_zone_v" => m.dead_zone_v,
                     _ => return None,
                 })
             }

@@ -15,6 +15,9 @@ pub struct ActuatorModel {
     pub back_emf_damping: f64,
     /// The input's unit, `"N m"` or `"V"`.
     pub unit: &'static str,
+    /// Dead zone of the input (its unit; 0: none): the plant feels
+    /// `sign(u) max(|u| - dead_zone, 0)`.
+    pub dead_zone: f64,
 }
 
 impl ActuatorModel {
@@ -23,7 +26,18 @@ impl ActuatorModel {
         torque_per_input: 1.0,
         back_emf_damping: 0.0,
         unit: "N m",
+        dead_zone: 0.0,
     };
+
+    /// The input the plant feels once through the dead zone.
+    #[inline]
+    pub fn effective_input(&self, u: f64) -> f64 {
+        if self.dead_zone > 0.0 {
+            u.signum() * (u.abs() - self.dead_zone).max(0.0)
+        } else {
+            u
+        }
+    }
 
     /// Whether the input is a voltage.
     pub fn is_voltage(&self) -> bool {
@@ -37,6 +51,7 @@ impl ActuatorModel {
 
     pub(super) fn validate(&self) -> Result<(), ModelError> {
         require_positive("actuator.torque_per_input", self.torque_per_input)?;
-        require_non_negative("actuator.back_emf_damping", self.back_emf_damping)
+        require_non_negative("actuator.back_emf_damping", self.back_emf_damping)?;
+        require_non_negative("actuator.dead_zone", self.dead_zone)
     }
 }

@@ -568,7 +568,7 @@ impl FlexibleLink {
         let schur = self.schur(&x[1..p])?;
         let mut acc = [0.0; MAX_COORDS];
         self.passive_forces(x, &mut acc);
-        acc[0] += self.coeffs.actuator.torque_per_input * u;
+        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
         self.solve_mass(schur, &mut acc[..p]);
         xdot[..p].copy_from_slice(&x[p..]);
         xdot[p..2 * p].copy_from_slice(&acc[..p]);
@@ -609,7 +609,7 @@ impl FlexibleLink {
         // Accelerations, needed for the derivative of M(q).
         let mut acc = [0.0; MAX_COORDS];
         self.passive_forces(x, &mut acc);
-        acc[0] += self.coeffs.actuator.torque_per_input * u;
+        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
         self.solve_mass(schur, &mut acc[..p]);
 
         let mut gq = [0.0; MAX_MODES]; // G q
@@ -762,7 +762,7 @@ impl FlexibleLink {
     /// (N m): `k_u u - b_emf theta_dot`; `u` itself for a torque input.
     pub fn actuator_torque(&self, x: &[f64], u: f64) -> f64 {
         let a = &self.coeffs.actuator;
-        a.torque_per_input * u - a.back_emf_damping * x[self.n_coords()]
+        a.torque_per_input * a.effective_input(u) - a.back_emf_damping * x[self.n_coords()]
     }
 
     /// Tip deflection `w(L) = sum phi_i(L) q_i` (m).

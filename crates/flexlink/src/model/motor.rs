@@ -33,6 +33,9 @@ pub struct DcMotor {
     pub rotor_inertia_kg_m2: f64,
     /// Largest voltage the amplifier gives (V).
     pub voltage_limit_v: f64,
+    /// The amplifier's dead zone (V): commands within `±dead_zone_v` move nothing, larger
+    /// ones lose it, `sign(V) max(|V| - d, 0)` (0: none).
+    pub dead_zone_v: f64,
 }
 
 /// Where the electrical power goes at one instant (W): `electrical = mechanical +
@@ -63,6 +66,7 @@ impl DcMotor {
         motor_efficiency: 0.69,
         rotor_inertia_kg_m2: 0.0,
         voltage_limit_v: 10.0,
+        dead_zone_v: 0.0,
     };
 
     /// Check every parameter; the error names the `[actuator]` key.
@@ -85,7 +89,18 @@ impl DcMotor {
                 return Err(invalid(key, format!("an efficiency is at most 1, got {v}")));
             }
         }
-        require_non_negative("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)
+        require_non_negative("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)?;
+        require_non_negative("dead_zone_v", self.dead_zone_v)?;
+        if self.dead_zone_v >= self.voltage_limit_v {
+            return Err(invalid(
+                "dead_zone_v",
+                format!(
+                    "must be below voltage_limit_v ({}), or no command would move the arm",
+                    self.voltage_limit_v
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Hub torque per volt at stall, `k_u = eta_g K_g eta_m k_t / R_m` (N m/V).
@@ -104,6 +119,7 @@ impl DcMotor {
             torque_per_input: k_u,
             back_emf_damping: k_u * self.gear_ratio * self.back_emf_v_s_per_rad,
             unit: "V",
+            dead_zone: self.dead_zone_v,
         }
     }
 

@@ -30,6 +30,7 @@ pub(super) struct ActuatorSpec {
     motor_efficiency: Option<f64>,
     rotor_inertia_kg_m2: Option<f64>,
     voltage_limit_v: Option<f64>,
+    dead_zone_v: Option<f64>,
 }
 
 /// What the table resolves to.
@@ -84,6 +85,7 @@ impl ActuatorSpec {
                     motor_efficiency: a.motor_efficiency.unwrap_or(d.motor_efficiency),
                     rotor_inertia_kg_m2: a.rotor_inertia_kg_m2.unwrap_or(d.rotor_inertia_kg_m2),
                     voltage_limit_v: a.voltage_limit_v.unwrap_or(d.voltage_limit_v),
+                    dead_zone_v: a.dead_zone_v.unwrap_or(d.dead_zone_v),
                 };
                 m.validate().map_err(|e| model_error("actuator", e))?;
                 Ok(Actuator::DcMotor(m))
@@ -91,7 +93,7 @@ impl ActuatorSpec {
         }
     }
 
-    fn motor_keys(&self) -> [(&'static str, bool); 8] {
+    fn motor_keys(&self) -> [(&'static str, bool); 9] {
         [
             ("resistance_ohm", self.resistance_ohm.is_some()),
             (
@@ -104,6 +106,7 @@ impl ActuatorSpec {
             ("motor_efficiency", self.motor_efficiency.is_some()),
             ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2.is_some()),
             ("voltage_limit_v", self.voltage_limit_v.is_some()),
+            ("dead_zone_v", self.dead_zone_v.is_some()),
         ]
     }
 }
@@ -118,7 +121,9 @@ impl Actuator {
     }
 
     /// `link` driven by this actuator: a motor's reflected rotor joins the hub inertia
-    /// and its voltage becomes the input.
+    /// and its voltage becomes the input. The amplifier's dead zone is the plant's
+    /// (`table = "plant"`) only: the controller's model does not carry it, since an MPC
+    /// linearized inside a dead zone would see no input gain at rest.
     pub(super) fn drive(
         &self,
         link: FlexibleLink,
@@ -130,6 +135,9 @@ impl Actuator {
                 let mut c = link.coefficients().clone();
                 c.rigid_inertia += m.reflected_inertia();
                 c.actuator = m.actuator_model();
+                if table != "plant" {
+                    c.actuator.dead_zone = 0.0;
+                }
                 FlexibleLink::new(c).map_err(|e| model_error(table, e))
             }
         }

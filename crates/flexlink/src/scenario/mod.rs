@@ -156,7 +156,8 @@ impl Scenario {
         let actuator = actuator::ActuatorSpec::build(file.actuator.as_ref())?;
         let plant = actuator.drive(file.plant.build("plant")?, "plant")?;
         let model = match &file.model {
-            None => plant.clone(),
+            // The plant as the controller knows it (without the amplifier's dead zone).
+            None => actuator.drive(file.plant.build("plant")?, "model")?,
             Some(spec) => {
                 actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?
             }
