@@ -168,6 +168,10 @@ class Identification:
     """The result of `identify`: estimates with standard errors, or the reason the data
     do not determine them."""
     @property
+    def delay_samples(self) -> Optional[int]:
+        """The input delay chosen when `controller.delay_samples` was fitted (profiled
+        over 0..=10 samples), else None."""
+    @property
     def keys(self) -> list[str]: ...
     @property
     def estimates(self) -> dict[str, float]: ...

@@ -31,6 +31,12 @@ fn per_key<'py>(py: Python<'py>, keys: &[String], v: &[f64]) -> PyResult<Bound<'
 
 #[pymethods]
 impl PyIdentification {
+    /// The input delay chosen when `controller.delay_samples` was among the keys
+    /// (profiled over 0..=10 samples), else None.
+    #[getter]
+    fn delay_samples(&self) -> Option<usize> {
+        self.id.delay.as_ref().map(|(d, _)| *d)
+    }
     /// The fitted keys, in order (the order of `correlation`).
     #[getter]
     fn keys(&self) -> Vec<String> {

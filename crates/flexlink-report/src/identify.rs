@@ -73,6 +73,10 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
             "t_start_s": a, "t_end_s": b, "initial_state": x0,
         })).collect::<Vec<_>>(),
         "validation": validation.map(channels),
+        "delay_samples": id.delay.as_ref().map(|(d, _)| d),
+        "delay_profile": id.delay.as_ref().map(|(_, p)| p.iter().map(|(d, cost)| serde_json::json!({
+            "delay_samples": d, "cost": cost,
+        })).collect::<Vec<_>>()),
     })
 }
 

@@ -417,3 +417,63 @@ fn an_amplifier_dead_zone_is_recovered_as_a_key() {
         );
     }
 }
+
+#[test]
+fn an_input_delay_is_found_by_its_profile() {
+    // The rig logs each command three samples before it reaches the arm.
+    let d = 3;
+    let input = |t: f64| 1.2 * (3.0 * t).sin() + 0.6 * (11.0 * t).sin() + 0.3 * (29.0 * t).sin();
+    let mut log = clean_log_under(&quanser_with_dead_zone(0.0, 0.0, 0.0), 3.0, input);
+    let felt = log.u.clone();
+    log.u = (0..felt.len())
+        .map(|k| felt[(k + d).min(felt.len() - 1)])
+        .collect();
+    let std = [
+        rms_dev(&log.channels[0]) / 100.0,
+        rms_dev(&log.channels[1]) / 100.0,
+    ];
+    let log = noisy(&log, std, 11);
+    let start = quanser_with_dead_zone(0.0, std[0], std[1]).replace(
+        "preset = \"quanser-rfl\"\n",
+        "preset = \"quanser-rfl\"\n[plant.beam]\nei = 0.15\n",
+    );
+    let id = fit(&start, &log, &["controller.delay_samples", "plant.beam.ei"]);
+    let (delay, profile) = id.delay.clone().expect("the delay was profiled");
+    assert_eq!(delay, d, "{profile:?}");
+    assert_eq!(profile.len(), identify::MAX_FIT_DELAY + 1);
+    // The profile's minimum is sharp: one sample off costs more.
+    assert!(profile[d - 1].1 > profile[d].1 && profile[d + 1].1 > profile[d].1);
+    assert!(
+        (id.estimates[0] - 0.1864).abs() < 0.01 * 0.1864,
+        "{}",
+        id.estimates[0]
+    );
+    // The identified scenario carries it, and validates with it.
+    assert_eq!(
+        id.table["controller"]["delay_samples"].as_integer(),
+        Some(d as i64)
+    );
+    let spec = IdentifySpec::default();
+    let with = identify::validate(&id.table, &log, &spec).unwrap();
+    let mut without = id.table.clone();
+    without.remove("controller");
+    let worse = identify::validate(&without, &log, &spec).unwrap();
+    assert!(
+        with.fit_percent[1] > worse.fit_percent[1],
+        "{:?} vs {:?}",
+        with.fit_percent,
+        worse.fit_percent
+    );
+    // Alone it has nothing to profile with.
+    let table: toml::Table = toml::from_str(&start).unwrap();
+    let only = IdentifySpec {
+        fit: vec!["controller.delay_samples".into()],
+        ..IdentifySpec::default()
+    };
+    assert!(
+        identify::identify(&table, &log, &only)
+            .unwrap_err()
+            .to_string()
+            .contains("other key")
+    );
+}

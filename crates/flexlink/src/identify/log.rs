@@ -19,6 +19,18 @@ pub struct ExperimentLog {
     pub channels: Vec<Vec<f64>>,
 }
 
+impl ExperimentLog {
+    /// This log with its input delayed by `d` samples: what the plant received at
+    /// `t_k` is the command logged at `t_{k-d}` (the first command before the log began).
+    pub fn delayed(&self, d: usize) -> ExperimentLog {
+        let first = self.u.first().copied().unwrap_or(0.0);
+        let u = (0..self.u.len())
+            .map(|k| if k >= d { self.u[k - d] } else { first })
+            .collect();
+        ExperimentLog { u, ..self.clone() }
+    }
+}
+
 /// `name=column` pairs: which log column holds which of flexlink's names.
 pub type ColumnMap = Vec<(String, String)>;
 

@@ -27,7 +27,7 @@ pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
 
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError, set_dotted};
 use problem::{Problem, Segment, Setup};
 
 /// Most windows one log may be split into.
@@ -209,6 +209,9 @@ pub struct Identification {
     pub prediction: Prediction,
     /// The scenario's TOML with the estimates written in.
     pub table: toml::Table,
+    /// With `controller.delay_samples` among the keys: the input delay chosen (samples),
+    /// and the cost `1/2 sum r^2` of the best fit at every delay tried, in order.
+    pub delay: Option<(usize, Vec<(usize, f64)>)>,
 }
 
 impl Identification {
@@ -249,6 +252,12 @@ impl Identification {
                 );
             }
         }
+        if let Some((d, _)) = &self.delay {
+            let _ = writeln!(
+                head,
+                "#   {DELAY_KEY} = {d} (profiled over 0..={MAX_FIT_DELAY}: the lowest cost)"
+            );
+        }
         if !self.converged {
             let _ = writeln!(
                 head,
@@ -278,12 +287,77 @@ pub fn channel_names(scenario: &Scenario) -> Result<Vec<&'static str>, IdentifyE
 }
 
 /// Fit `spec.fit` of the scenario `table` to `log`.
+/// The key of an input delay, profiled rather than fitted: the command logged at `t_k`
+/// reaches the plant at `t_{k+d}` (the same meaning as in a closed loop).
+pub const DELAY_KEY: &str = "controller.delay_samples";
+
+/// The delays `identify` tries for [`DELAY_KEY`]: 0 to this many samples.
+pub const MAX_FIT_DELAY: usize = 10;
+
+/// Fit `spec.fit` to `log`: the grey-box output-error fit. The scenario's `[controller]
+/// delay_samples` delays the logged commands on their way to the plant; an integer
+/// input delay ([`DELAY_KEY`]) among the keys is profiled: the other keys are fitted at
+/// every delay from 0 to [`MAX_FIT_DELAY`] samples and the delay with the smallest cost
+/// kept (the standard errors are then those given that delay).
 pub fn identify(
     table: &toml::Table,
     log: &ExperimentLog,
     spec: &IdentifySpec,
 ) -> Result<Identification, IdentifyError> {
+    if !spec.fit.iter().any(|k| k == DELAY_KEY) {
+        return identify_continuous(table, log, spec);
+    }
+    let rest: Vec<String> = spec
+        .fit
+        .iter()
+        .filter(|k| *k != DELAY_KEY)
+        .cloned()
+        .collect();
+    if rest.is_empty() {
+        return Err(IdentifyError::Key {
+            key: DELAY_KEY.to_string(),
+            reason: format!(
+                "is profiled over 0..={MAX_FIT_DELAY} samples with the other keys fitted at \
+                 each: name at least one other key"
+            ),
+        });
+    }
+    let sub = IdentifySpec {
+        fit: rest,
+        ..spec.clone()
+    };
+    let mut profile = Vec::with_capacity(MAX_FIT_DELAY + 1);
+    let mut best: Option<(usize, Identification)> = None;
+    for d in 0..=MAX_FIT_DELAY {
+        let mut at = table.clone();
+        set_dotted(&mut at, DELAY_KEY, toml::Value::Integer(d as i64)).map_err(|reason| {
+            IdentifyError::Key {
+                key: DELAY_KEY.to_string(),
+                reason,
+            }
+        })?;
+        let id = identify_continuous(&at, log, &sub)?;
+        profile.push((d, id.cost));
+        if best.as_ref().is_none_or(|(_, b)| id.cost < b.cost) {
+            best = Some((d, id));
+        }
+    }
+    let Some((d, mut id)) = best else {
+        unreachable!("at least one delay is tried")
+    };
+    id.delay = Some((d, profile));
+    Ok(id)
+}
+
+fn identify_continuous(
+    table: &toml::Table,
+    log: &ExperimentLog,
+    spec: &IdentifySpec,
+) -> Result<Identification, IdentifyError> {
     let scenario = Scenario::from_table(table.clone()).map_err(IdentifyError::Scenario)?;
+    // The logged commands reach the plant `[controller] delay_samples` later.
+    let delayed = log.delayed(scenario.delay_samples);
+    let log = &delayed;
     channel_names(&scenario)?;
     if spec.fit.is_empty() {
         return Err(IdentifyError::Spec {
@@ -436,6 +510,7 @@ pub fn identify(
         sigma: setup.weights.iter().map(|w| 1.0 / w).collect(),
         prediction,
         table: out_table,
+        delay: None,
     })
 }
 
@@ -449,6 +524,8 @@ pub fn validate(
 ) -> Result<Prediction, IdentifyError> {
     let scenario = Scenario::from_table(table.clone()).map_err(IdentifyError::Scenario)?;
     channel_names(&scenario)?;
+    let delayed = log.delayed(scenario.delay_samples);
+    let log = &delayed;
     let setup = setup(table, &scenario, &[], &[], log, spec)?;
     let arm = setup.arm(&[])?;
     let mut z = setup.start(&[]);
