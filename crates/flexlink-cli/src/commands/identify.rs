@@ -155,6 +155,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
             id.estimates[i], id.start[i]
         ));
     }
+    if let Some((d, profile)) = &id.delay {
+        let costs: Vec<String> = profile.iter().map(|(_, c)| format!("{c:.3e}")).collect();
+        text.push_str(&format!(
+            "  {:<28} {d:>14}   (profiled over 0..={}; cost at each: {})\n",
+            flexlink::identify::DELAY_KEY,
+            flexlink::identify::MAX_FIT_DELAY,
+            costs.join(" ")
+        ));
+    }
     for (c, name) in id.prediction.names.iter().enumerate() {
         text.push_str(&format!(
             "  fit {name}: {:.1} %",
