@@ -1,7 +1,7 @@
 //! Numbers that cannot go stale. Every table of the guide between
-//! `<!-- generated: COMMAND FILE N -->` and `<!-- end generated -->` is the N-th table of
-//! FILE as `flexlink COMMAND --no-plots` writes it, and the README's headline numbers
-//! are the ones those runs print. Regenerate the tables after a change that moves them:
+//! `<!-- generated: COMMAND FILE N -->` (or `COMMAND --flags ; FILE N`) and
+//! `<!-- end generated -->` is the N-th table of FILE as `flexlink COMMAND` writes it,
+//! and the README's headline numbers are the ones those runs print. Regenerate the tables after a change that moves them:
 //!
 //!     FLEXLINK_BLESS=1 cargo test --release --test docs_numbers
 //!
@@ -35,11 +35,21 @@ fn table(text: &str, n: usize) -> Option<String> {
     tables.get(n.checked_sub(1)?).map(|t| t.join("\n"))
 }
 
-/// Run `flexlink COMMAND --no-plots` once into `dir`.
+/// Run `flexlink COMMAND` (a command and its flags) once into a folder of `dir`,
+/// `--no-plots` added where the command draws.
 fn output_of(command: &str, dir: &Path) -> PathBuf {
-    let out = dir.join(command);
+    let name: String = command
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let out = dir.join(name);
     if !out.exists() {
-        let o = flexlink(&[command, "--no-plots", "--out", out.to_str().unwrap()]);
+        let mut args: Vec<&str> = command.split_whitespace().collect();
+        if matches!(args[0], "paper" | "compare") {
+            args.push("--no-plots");
+        }
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = flexlink(&args);
         assert!(o.status.success(), "{command}: {}", stderr(&o));
     }
     out
@@ -55,11 +65,14 @@ fn regenerate(text: &str, dir: &Path) -> (String, usize) {
     let mut regions = 0;
     while let Some(i) = rest.find(START) {
         let head_end = i + rest[i..].find("-->").expect("a closed marker") + 3;
-        let spec: Vec<&str> = rest[i + START.len()..head_end - 3]
-            .split_whitespace()
-            .collect();
-        let [command, file, n] = spec[..] else {
-            panic!("marker {:?}: expected COMMAND FILE N", &rest[i..head_end]);
+        // `COMMAND FILE N`, or `COMMAND WITH FLAGS ; FILE N`.
+        let marker = rest[i + START.len()..head_end - 3].trim();
+        let (command, place) = match marker.split_once(" ; ") {
+            Some((c, p)) => (c.trim(), p.trim()),
+            None => marker.split_once(' ').expect("COMMAND FILE N"),
+        };
+        let [file, n] = place.split_whitespace().collect::<Vec<_>>()[..] else {
+            panic!("marker {marker:?}: expected COMMAND FILE N");
         };
         let body_end = head_end + rest[head_end..].find(END).expect("an end marker");
         let written = std::fs::read_to_string(output_of(command, dir).join(file)).unwrap();
