@@ -156,8 +156,13 @@ impl Scenario {
         let actuator = actuator::ActuatorSpec::build(file.actuator.as_ref())?;
         let plant = actuator.drive(file.plant.build("plant")?, "plant")?;
         let model = match &file.model {
-            // The plant as the controller knows it (without the amplifier's dead zone).
-            None => actuator.drive(file.plant.build("plant")?, "model")?,
+            // The plant as the controller knows it: without the amplifier's dead zone.
+            None if plant.coefficients().actuator.dead_zone == 0.0 => plant.clone(),
+            None => {
+                let mut c = plant.coefficients().clone();
+                c.actuator.dead_zone = 0.0;
+                FlexibleLink::new(c).map_err(|e| model_error("model", e))?
+            }
             Some(spec) => {
                 actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?
             }
