@@ -168,6 +168,12 @@ class Identification:
     """The result of `identify`: estimates with standard errors, or the reason the data
     do not determine them."""
     @property
+    def criterion(self) -> str:
+        """What was minimized: "output-error" or "prediction-error"."""
+    @property
+    def horizon(self) -> Optional[int]:
+        """The prediction-error criterion's horizon (samples), None for output error."""
+    @property
     def delay_samples(self) -> Optional[int]:
         """The input delay chosen when `controller.delay_samples` was fitted (profiled
         over 0..=10 samples), else None."""
@@ -214,9 +220,12 @@ def identify(
     windows: int = 1,
     initial_state: str = "auto",
     max_evaluations: int = 200,
+    criterion: str = "output-error",
+    horizon: Optional[int] = None,
 ) -> Identification:
     """Fit the keys `fit` of `scenario` to `log` (a path, DataFrame or dict of columns
-    `t`, `u` and the channels) by output error; see `flexlink identify`."""
+    `t`, `u` and the channels) by output error, or with `criterion="prediction-error"`
+    by `horizon`-step-ahead predictions through the EKF; see `flexlink identify`."""
 
 def excite(
     scenario: Union[Scenario, str, os.PathLike, None],

@@ -45,15 +45,18 @@ def _scenario(scenario):
 
 
 def identify(log, scenario=None, fit=(), validate=None, columns=None, range=None,
-             validate_range=None, windows=1, initial_state="auto", max_evaluations=200):
+             validate_range=None, windows=1, initial_state="auto", max_evaluations=200,
+             criterion="output-error", horizon=None):
     """Fit the keys ``fit`` of ``scenario`` (a ``Scenario``, a path or TOML text; the
     shipped Quanser scenario by default) to ``log`` (a path, a DataFrame or a dict with
     columns ``t``, ``u`` and the scenario's channels; ``columns`` maps other names, e.g.
     ``{"encoder": "theta", "strain": "alpha"}``). Returns an ``Identification`` with
     ``estimates``, ``std_errors``, ``ci95``, ``correlation``, ``fit_percent``,
     ``validation_fit_percent`` (with ``validate``, a second log), ``identifiable``,
-    ``converged``, ``scenario`` and ``to_toml()``. Raises ``ValueError`` naming the
-    column, row or key of bad input."""
+    ``converged``, ``scenario`` and ``to_toml()``. ``criterion="prediction-error"``
+    fits ``horizon``-step-ahead predictions through the EKF (1 sample by default; for
+    closed-loop data) instead of simulations. Raises ``ValueError`` naming the column,
+    row or key of bad input."""
     text, source = _csv_text(log, "log")
     vtext = _csv_text(validate, "validate")[0] if validate is not None else None
     if isinstance(fit, str):
@@ -62,7 +65,7 @@ def identify(log, scenario=None, fit=(), validate=None, columns=None, range=None
         columns = ",".join(f"{k}={v}" for k, v in columns.items())
     return _identify_csv(text, _scenario(scenario), list(fit), vtext, columns or "",
                          range, validate_range, windows, initial_state, max_evaluations,
-                         source)
+                         source, criterion, horizon)
 
 
 def excite(scenario, signal="prbs", duration_s=20.0, amplitude=None, band_hz=None,

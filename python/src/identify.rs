@@ -3,8 +3,8 @@
 //! (a path's contents, or a DataFrame written as CSV).
 
 use flexlink::identify::{
-    self, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction, Signal,
-    channel_names, parse_column_map,
+    self, Criterion, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
+    Signal, channel_names, parse_column_map,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -36,6 +36,16 @@ impl PyIdentification {
     #[getter]
     fn delay_samples(&self) -> Option<usize> {
         self.id.delay.as_ref().map(|(d, _)| *d)
+    }
+    /// What was minimized: "output-error" or "prediction-error".
+    #[getter]
+    fn criterion(&self) -> &'static str {
+        self.id.criterion.name()
+    }
+    /// The prediction-error criterion's horizon (samples), None for output error.
+    #[getter]
+    fn horizon(&self) -> Option<usize> {
+        self.id.criterion.horizon()
     }
     /// The fitted keys, in order (the order of `correlation`).
     #[getter]
@@ -162,7 +172,7 @@ fn range(r: Option<(f64, f64)>, what: &str) -> PyResult<Option<(f64, f64)>> {
 /// The fit behind `flexlink.identify` (the Python wrapper turns paths and DataFrames
 /// into CSV text).
 #[pyfunction]
-#[pyo3(signature = (log_csv, scenario, fit, validate_csv = None, columns = "", fit_range = None, validate_range = None, windows = 1, initial_state = "auto", max_evaluations = identify::DEFAULT_MAX_EVALUATIONS, source = "a Python call"))]
+#[pyo3(signature = (log_csv, scenario, fit, validate_csv = None, columns = "", fit_range = None, validate_range = None, windows = 1, initial_state = "auto", max_evaluations = identify::DEFAULT_MAX_EVALUATIONS, source = "a Python call", criterion = "output-error", horizon = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn identify_csv(
     py: Python<'_>,
@@ -177,6 +187,8 @@ pub fn identify_csv(
     initial_state: &str,
     max_evaluations: usize,
     source: &str,
+    criterion: &str,
+    horizon: Option<usize>,
 ) -> PyResult<PyIdentification> {
     let channels = channel_names(&scenario.inner).map_err(invalid)?;
     let log = log_of(log_csv, &channels, columns, "log")?;
@@ -190,6 +202,7 @@ pub fn identify_csv(
         initial_state: initial_state.parse().map_err(invalid)?,
         max_evaluations,
         solver: Default::default(),
+        criterion: Criterion::parse(criterion, horizon).map_err(invalid)?,
     };
     let validate_spec = IdentifySpec {
         range_s: range(validate_range, "validate_range")?,

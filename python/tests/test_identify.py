@@ -53,3 +53,22 @@ def test_bad_input_is_a_value_error_naming_it(tmp_path):
         flexlink.excite(scn, amplitude=50.0)
     with pytest.raises(TypeError):
         flexlink.identify(42, scenario=scn, fit=["plant.damping_ratio"])
+    with pytest.raises(ValueError, match="--criterion"):
+        flexlink.identify(log, scenario=scn, fit=["plant.damping_ratio"], criterion="pem")
+    with pytest.raises(ValueError, match="--horizon"):
+        flexlink.identify(log, scenario=scn, fit=["plant.damping_ratio"], horizon=5)
+
+
+def test_prediction_error_fits_through_the_filter():
+    # A closed-loop experiment (the loop on the encoder feeds the noise back into u).
+    scn = flexlink.Scenario.from_toml(QUANSER)
+    log = flexlink.excite(scn, signal="prbs", duration_s=6, closed_loop_kp=5, band_hz=(0.1, 10))
+    start = scn.set("plant.beam.ei", 0.16)
+    res = flexlink.identify(log, scenario=start, fit=["plant.beam.ei"],
+                            criterion="prediction-error", horizon=5)
+    assert (res.criterion, res.horizon) == ("prediction-error", 5)
+    assert res.converged
+    assert abs(res.estimates["plant.beam.ei"] - 0.1864) < 3 * res.std_errors["plant.beam.ei"]
+    assert "prediction error, 5 sample(s) ahead" in res.to_toml()
+    plain = flexlink.identify(log, scenario=start, fit=["plant.beam.ei"])
+    assert (plain.criterion, plain.horizon) == ("output-error", None)

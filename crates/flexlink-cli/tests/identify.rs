@@ -267,6 +267,35 @@ fn bad_logs_and_keys_are_refused_naming_what_is_wrong() {
         assert!(!stderr(&o).contains("panicked"));
         assert!(!out.exists(), "no output directory for refused input");
     }
+    let log = write("good4.csv", good);
+    for (flags, needle) in [
+        (
+            vec!["--horizon", "3"],
+            "--horizon: applies to --criterion prediction-error",
+        ),
+        (vec!["--criterion", "pem"], "--criterion `pem`"),
+        (
+            vec!["--criterion", "prediction-error", "--horizon", "0"],
+            "--horizon 0",
+        ),
+    ] {
+        let out = tmp.path().join("o");
+        let mut args = vec![
+            "identify",
+            &log,
+            "--scenario",
+            &s,
+            "--fit",
+            "plant.damping_ratio",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(flags);
+        let o = flexlink(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{needle:?} in {}", stderr(&o));
+        assert!(!out.exists());
+    }
 }
 
 #[test]
@@ -443,4 +472,28 @@ fn validate_reports_the_fit_of_the_true_model_with_its_figures() {
             "{stem} not in the report"
         );
     }
+    // One sample ahead through the filter: the true model predicts as well as it
+    // simulates (the same bound), and the report says which was compared.
+    let ahead = tmp.path().join("ahead");
+    let o = flexlink(&[
+        "validate",
+        log.to_str().unwrap(),
+        "--scenario",
+        &truth,
+        "--criterion",
+        "prediction-error",
+        "--no-plots",
+        "--out",
+        ahead.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p = json(&ahead.join("validate.json"));
+    assert_eq!(p["criterion"], "prediction-error");
+    assert_eq!(p["horizon"], 1);
+    for c in ["encoder", "strain"] {
+        let one = p["fit_percent"][c].as_f64().unwrap();
+        assert!(one > 90.0, "{c}: {one}");
+    }
+    let report = std::fs::read_to_string(ahead.join("report.html")).unwrap();
+    assert!(report.contains("predicted 1 sample(s) ahead"));
 }

@@ -73,11 +73,21 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
             "t_start_s": a, "t_end_s": b, "initial_state": x0,
         })).collect::<Vec<_>>(),
         "validation": validation.map(channels),
+        "criterion": id.criterion.name(),
+        "horizon": id.criterion.horizon(),
         "delay_samples": id.delay.as_ref().map(|(d, _)| d),
         "delay_profile": id.delay.as_ref().map(|(_, p)| p.iter().map(|(d, cost)| serde_json::json!({
             "delay_samples": d, "cost": cost,
         })).collect::<Vec<_>>()),
     })
+}
+
+/// What the model's curve is: a simulation, or predictions some samples ahead.
+fn model_kind(pred: &Prediction) -> String {
+    match pred.horizon {
+        None => "simulated".to_string(),
+        Some(h) => format!("{h}-step-ahead predicted"),
+    }
 }
 
 fn finite_or_null(v: f64) -> Option<f64> {
@@ -108,7 +118,8 @@ pub fn prediction_figures(
             &format!("{prefix}_{name}"),
             &Figure {
                 title: format!(
-                    "{name}: measured and simulated ({prefix}, fit {:.1} %)",
+                    "{name}: measured and {} ({prefix}, fit {:.1} %)",
+                    model_kind(pred),
                     pred.fit_percent[c]
                 ),
                 y_label: format!("{name} ({})", pred.units[c]),
@@ -277,9 +288,16 @@ pub fn write_validation(
         );
     }
     table.push_str("</table>");
+    let how = match pred.horizon {
+        None => "each simulated from its own estimated initial state".to_string(),
+        Some(h) => format!(
+            "each measurement predicted {h} sample(s) ahead through the EKF on the \
+             scenario's channels"
+        ),
+    };
     let inputs = format!(
-        "<p>The model <code>{}</code> on {} samples in {windows} window(s), each from its \
-         own estimated initial state; fit is MATLAB's NRMSE, 100 (1 − ‖y − ŷ‖ / ‖y − mean y‖).</p>",
+        "<p>The model <code>{}</code> on {} samples in {windows} window(s), {how}; fit is \
+         MATLAB's NRMSE, 100 (1 − ‖y − ŷ‖ / ‖y − mean y‖).</p>",
         html::escape(source),
         pred.t.len(),
     );
@@ -302,5 +320,7 @@ pub fn validation_json(pred: &Prediction, windows: usize, source: &str) -> serde
         "residual_rms": per_key(&pred.names, &pred.residual_rms),
         "samples": pred.t.len(),
         "windows": windows,
+        "criterion": if pred.horizon.is_some() { "prediction-error" } else { "output-error" },
+        "horizon": pred.horizon,
     })
 }

@@ -38,6 +38,7 @@ fn clean_log_under(text: &str, seconds: f64, input: impl Fn(f64) -> f64) -> Expe
     let arm = Arm {
         plant: s.plant.clone(),
         channels,
+        torque_noise_nm: 0.1,
     };
     let dt = 1e-3;
     let n = (seconds / dt).round() as usize + 1;
@@ -256,6 +257,7 @@ fn forward_sensitivities_match_finite_differences_of_the_simulation() {
         Arm {
             plant: s.plant,
             channels,
+            torque_noise_nm: 0.1,
         }
     };
     let log = clean_log(&text, 1.0);

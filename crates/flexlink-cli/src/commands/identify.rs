@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use flexlink::identify::{
-    self, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_range,
+    self, Criterion, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_range,
 };
 use flexlink::output::OutputDir;
 use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
@@ -52,6 +52,14 @@ pub struct Args {
     /// window from the log's start, else estimated), `scenario`, `estimate`.
     #[arg(long, default_value = "auto")]
     initial_state: InitialState,
+    /// What is minimized: `output-error` (each window simulated from its initial
+    /// state) or `prediction-error` (each measurement predicted --horizon samples ahead
+    /// through the EKF on the scenario's channels; for closed-loop data).
+    #[arg(long, default_value = "output-error")]
+    criterion: String,
+    /// Samples ahead of the prediction-error criterion (1 by default).
+    #[arg(long)]
+    horizon: Option<usize>,
     /// Limit on model simulations of Levenberg–Marquardt.
     #[arg(long, default_value_t = identify::DEFAULT_MAX_EVALUATIONS)]
     max_evaluations: usize,
@@ -92,6 +100,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         initial_state: args.initial_state,
         max_evaluations: args.max_evaluations,
         solver: Default::default(),
+        criterion: Criterion::parse(&args.criterion, args.horizon).map_err(invalid)?,
     };
     let validation_log = match &args.validate {
         Some(p) => Some(super::read_log(p, &channels, &args.columns)?),

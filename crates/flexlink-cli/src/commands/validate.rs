@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use flexlink::identify::{self, IdentifySpec, InitialState, channel_names, parse_range};
+use flexlink::identify::{self, Criterion, IdentifySpec, InitialState, channel_names, parse_range};
 use flexlink::output::OutputDir;
 use flexlink::scenario::{Scenario, read_scenario_text};
 
@@ -28,9 +28,18 @@ pub struct Args {
     /// Split the span into this many windows, each from its own estimated initial state.
     #[arg(long, default_value_t = 1)]
     windows: usize,
-    /// Where each window's initial state comes from: `auto`, `scenario`, `estimate`.
-    #[arg(long, default_value = "estimate")]
-    initial_state: InitialState,
+    /// Where each window's initial state comes from: `auto`, `scenario`, `estimate`
+    /// (the default for output error; the prediction-error filter estimates its own).
+    #[arg(long)]
+    initial_state: Option<InitialState>,
+    /// What is compared: `output-error` (each window simulated from its initial
+    /// state) or `prediction-error` (each measurement predicted --horizon samples ahead
+    /// through the EKF on the scenario's channels; for closed-loop data).
+    #[arg(long, default_value = "output-error")]
+    criterion: String,
+    /// Samples ahead of the prediction-error criterion (1 by default).
+    #[arg(long)]
+    horizon: Option<usize>,
     /// Output directory.
     #[arg(long, default_value = "flexlink-validate")]
     out: PathBuf,
@@ -46,6 +55,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
     let channels = channel_names(&scenario).map_err(invalid)?;
     let log = super::read_log(&args.log, &channels, &args.columns)?;
+    let criterion = Criterion::parse(&args.criterion, args.horizon).map_err(invalid)?;
     let spec = IdentifySpec {
         range_s: args
             .range
@@ -54,7 +64,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .transpose()
             .map_err(invalid)?,
         windows: args.windows,
-        initial_state: args.initial_state,
+        initial_state: args.initial_state.unwrap_or(match criterion {
+            Criterion::OutputError => InitialState::Estimate,
+            Criterion::PredictionError { .. } => InitialState::Auto,
+        }),
+        criterion,
         ..IdentifySpec::default()
     };
     let dir = OutputDir::create(&args.out).map_err(invalid)?;

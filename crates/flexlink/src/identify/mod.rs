@@ -12,6 +12,7 @@ mod arrow;
 mod excitation;
 mod keys;
 mod log;
+mod predictor;
 mod problem;
 mod sensitivity;
 mod statistics;
@@ -24,6 +25,7 @@ use thiserror::Error;
 pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
 pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
+pub use predictor::MAX_HORIZON;
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
 
@@ -108,6 +110,64 @@ impl std::str::FromStr for InitialState {
     }
 }
 
+/// What a fit minimizes, and what a validation reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// The model simulated over each window from its initial state, the measurements'
+    /// differences from the simulation.
+    #[default]
+    OutputError,
+    /// Each measurement predicted `horizon` samples ahead through the EKF on the
+    /// scenario's channels (the filter's noise: `[estimator] torque_noise_nm`).
+    PredictionError {
+        /// Samples ahead (1 to [`MAX_HORIZON`]).
+        horizon: usize,
+    },
+}
+
+impl Criterion {
+    /// The name `--criterion` takes and `identify.json` writes.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::OutputError => "output-error",
+            Criterion::PredictionError { .. } => "prediction-error",
+        }
+    }
+
+    /// The prediction horizon (samples), `None` for output error.
+    pub fn horizon(&self) -> Option<usize> {
+        match self {
+            Criterion::OutputError => None,
+            Criterion::PredictionError { horizon } => Some(*horizon),
+        }
+    }
+
+    /// From `--criterion NAME` and `--horizon K` (which only prediction error takes;
+    /// 1 sample when not given).
+    pub fn parse(name: &str, horizon: Option<usize>) -> Result<Criterion, String> {
+        match (name, horizon) {
+            ("output-error", None) => Ok(Criterion::OutputError),
+            ("output-error", Some(_)) => Err(
+                "--horizon: applies to --criterion prediction-error only (output error \
+                 simulates each window whole)"
+                    .to_string(),
+            ),
+            ("prediction-error", h) => {
+                let horizon = h.unwrap_or(1);
+                if horizon == 0 || horizon > MAX_HORIZON {
+                    return Err(format!(
+                        "--horizon {horizon}: must be 1 to {MAX_HORIZON} samples"
+                    ));
+                }
+                Ok(Criterion::PredictionError { horizon })
+            }
+            (other, _) => Err(format!(
+                "--criterion `{other}`: expected output-error or prediction-error"
+            )),
+        }
+    }
+}
+
 /// What to fit, over which part of the log.
 #[derive(Debug, Clone)]
 pub struct IdentifySpec {
@@ -123,6 +183,8 @@ pub struct IdentifySpec {
     pub max_evaluations: usize,
     /// Which solver; [`Solver::Auto`] chooses.
     pub solver: Solver,
+    /// What is minimized (and, in a validation, what is compared).
+    pub criterion: Criterion,
 }
 
 /// The least-squares solver.
@@ -147,6 +209,7 @@ impl Default for IdentifySpec {
             initial_state: InitialState::Auto,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
             solver: Solver::Auto,
+            criterion: Criterion::OutputError,
         }
     }
 }
@@ -172,6 +235,9 @@ pub struct Prediction {
     pub window_fit_percent: Vec<f64>,
     /// Per channel, RMS of `measured - simulated` (channel unit).
     pub residual_rms: Vec<f64>,
+    /// `Some(H)`: `simulated` holds `H`-step-ahead predictions through the EKF, not a
+    /// simulation (the prediction-error criterion).
+    pub horizon: Option<usize>,
 }
 
 /// The result of a fit.
@@ -212,6 +278,8 @@ pub struct Identification {
     /// With `controller.delay_samples` among the keys: the input delay chosen (samples),
     /// and the cost `1/2 sum r^2` of the best fit at every delay tried, in order.
     pub delay: Option<(usize, Vec<(usize, f64)>)>,
+    /// What was minimized.
+    pub criterion: Criterion,
 }
 
 impl Identification {
@@ -251,6 +319,12 @@ impl Identification {
                     self.unidentifiable.as_deref().unwrap_or("")
                 );
             }
+        }
+        if let Criterion::PredictionError { horizon } = self.criterion {
+            let _ = writeln!(
+                head,
+                "# Criterion: prediction error, {horizon} sample(s) ahead through the EKF."
+            );
         }
         if let Some((d, _)) = &self.delay {
             let _ = writeln!(
@@ -505,12 +579,21 @@ fn identify_continuous(
             .segments
             .iter()
             .zip(x0)
-            .map(|(s, x0)| (log.t[s.first], log.t[s.last - 1], x0))
+            .map(|(s, x0)| {
+                // A prediction-error fit's filter estimates the states: none to report.
+                let x0 = if spec.criterion == Criterion::OutputError {
+                    x0
+                } else {
+                    Vec::new()
+                };
+                (log.t[s.first], log.t[s.last - 1], x0)
+            })
             .collect(),
         sigma: setup.weights.iter().map(|w| 1.0 / w).collect(),
         prediction,
         table: out_table,
         delay: None,
+        criterion: spec.criterion,
     })
 }
 
@@ -630,7 +713,16 @@ fn setup<'a>(
             ),
         });
     }
+    let predicted = spec.criterion != Criterion::OutputError;
+    if predicted && spec.initial_state != InitialState::Auto {
+        return Err(IdentifyError::Spec {
+            reason: "--initial-state: the prediction-error criterion's filter estimates every \
+                     window's state from its measurements; leave it at auto"
+                .to_string(),
+        });
+    }
     let estimated = match spec.initial_state {
+        _ if predicted => false,
         InitialState::Estimate => true,
         InitialState::Scenario => {
             if spec.windows > 1 || first > 0 {
@@ -705,6 +797,7 @@ fn setup<'a>(
         segments,
         weights,
         n,
+        criterion: spec.criterion,
     };
     let (mr, nu) = (setup.n_residuals(), setup.n_unknowns());
     if mr <= nu {
@@ -800,6 +893,7 @@ impl Setup<'_> {
             fit_percent: fit,
             window_fit_percent: window_fit,
             residual_rms: res,
+            horizon: self.criterion.horizon(),
         }
     }
 }

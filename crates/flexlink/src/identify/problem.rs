@@ -7,10 +7,11 @@ use std::cell::Cell;
 use levenberg_marquardt::LeastSquaresProblem;
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
-use super::IdentifyError;
 use super::keys::FitKey;
 use super::log::ExperimentLog;
+use super::predictor::{Observed, predict_ahead};
 use super::sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+use super::{Criterion, IdentifyError};
 use crate::scenario::Scenario;
 use crate::sensors::MeasurementModel;
 
@@ -22,6 +23,20 @@ const REJECTED_RESIDUAL: f64 = 1e10;
 /// square root of the machine epsilon, where truncation (`~step`) and rounding
 /// (`~eps / step`) errors balance; the derivatives are then good to about `1e-7`.
 const RELATIVE_STEP: f64 = 1e-7;
+
+/// Step of the forward differences of whole predictions in the scaled parameters
+/// (order one): the square root of the machine epsilon times the few hundred ulps a
+/// 40 000-step filter run loses, balancing truncation against that rounding.
+const DIFFERENCE_STEP: f64 = 1e-6;
+
+/// The process noise the prediction-error filter assumes: the scenario's EKF's, or the
+/// `[estimator]` default when the scenario's estimator is not an EKF.
+fn torque_noise_nm(s: &Scenario) -> f64 {
+    match s.estimator.as_ref().map(|e| &e.kind) {
+        Some(crate::control::EstimatorKind::Ekf { torque_noise_nm }) => *torque_noise_nm,
+        _ => crate::control::DEFAULT_TORQUE_NOISE_NM,
+    }
+}
 
 /// One window of the log: its rows, and its initial state (fixed or estimated).
 #[derive(Debug, Clone)]
@@ -54,6 +69,8 @@ pub struct Setup<'a> {
     pub weights: Vec<f64>,
     /// The state dimension.
     pub n: usize,
+    /// What is minimized.
+    pub criterion: Criterion,
 }
 
 impl Setup<'_> {
@@ -80,6 +97,7 @@ impl Setup<'_> {
         })?;
         let channels = MeasurementModel::new(sensors, &s.plant);
         Ok(Arm {
+            torque_noise_nm: torque_noise_nm(&s),
             plant: s.plant,
             channels,
         })
@@ -114,22 +132,61 @@ impl Setup<'_> {
         z
     }
 
-    /// Simulated measurements of every segment, concatenated (rows × channels).
+    /// The model's measurements of every segment, concatenated (rows × channels):
+    /// simulated from the initial states `x0` (output error), or predicted through the
+    /// filter (prediction error; `x0` unused).
     pub fn predict(&self, arm: &Arm, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
         let m = self.weights.len();
         let mut y = vec![0.0; self.n_residuals()];
         let mut at = 0;
         for (s, x0) in self.segments.iter().zip(x0) {
             let rows = s.last - s.first;
-            let w = Window {
-                t: &self.log.t[s.first..s.last],
-                u: &self.log.u[s.first..s.last],
-                x0,
-            };
-            simulate(arm, &w, &mut y[at..at + rows * m]).map_err(model_failed)?;
+            let out = &mut y[at..at + rows * m];
+            let (t, u) = (&self.log.t[s.first..s.last], &self.log.u[s.first..s.last]);
+            match self.criterion {
+                Criterion::OutputError => {
+                    simulate(arm, &Window { t, u, x0 }, out).map_err(model_failed)?
+                }
+                Criterion::PredictionError { horizon } => {
+                    let measured = Observed {
+                        t,
+                        u,
+                        y: (0..m)
+                            .map(|c| &self.log.channels[c][s.first..s.last])
+                            .collect(),
+                    };
+                    predict_ahead(arm, horizon, &measured, out)?
+                }
+            }
             at += rows * m;
         }
         Ok(y)
+    }
+
+    /// The prediction-error Jacobian by forward differences of whole predictions in
+    /// the scaled parameters (the filter's gain depends on them too, and has no
+    /// sensitivity equations here), the columns in parallel.
+    fn difference_jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+        use rayon::prelude::*;
+        let (theta, x0) = self.unpack(z);
+        let base = self.residuals_of(&self.predict(&self.arm(&theta)?, &x0)?);
+        let columns: Vec<Vec<f64>> = (0..theta.len())
+            .into_par_iter()
+            .map(|j| {
+                // Upward, or downward for a parameter at an upper bound.
+                let at = |h: f64| -> Result<Vec<f64>, IdentifyError> {
+                    let mut moved = theta.clone();
+                    moved[j] += h * self.scales[j];
+                    let r = self.residuals_of(&self.predict(&self.arm(&moved)?, &x0)?);
+                    Ok(r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect())
+                };
+                let h = DIFFERENCE_STEP * z[j].abs().max(1.0);
+                at(h).or_else(|_| at(-h))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(DMatrix::from_fn(base.len(), theta.len(), |r, j| {
+            columns[j][r]
+        }))
     }
 
     /// Weighted residuals of predictions `y_hat`.
@@ -200,6 +257,9 @@ impl Setup<'_> {
 
     /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense.
     pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+        if let Criterion::PredictionError { .. } = self.criterion {
+            return self.difference_jacobian(z);
+        }
         let blocks = self.blocks(z)?;
         let (p, n) = (self.keys.len(), self.n);
         let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());

@@ -22,6 +22,9 @@ pub struct Arm {
     /// Its channels, noise-free and continuous (no quantization: the model predicts the
     /// quantity the encoder rounds).
     pub channels: MeasurementModel,
+    /// The process noise on the hub torque (N m) the prediction-error criterion's
+    /// filter assumes: the scenario's `[estimator] torque_noise_nm`.
+    pub torque_noise_nm: f64,
 }
 
 impl Arm {

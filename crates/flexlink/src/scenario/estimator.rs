@@ -5,7 +5,7 @@
 use serde::Deserialize;
 
 use super::error::{ScenarioError, control_error, invalid};
-use crate::control::{EstimatorConfig, EstimatorKind};
+use crate::control::{DEFAULT_TORQUE_NOISE_NM, EstimatorConfig, EstimatorKind};
 use crate::model::FlexibleLink;
 use crate::sensors::SensorConfig;
 
@@ -52,7 +52,7 @@ impl EstimatorSpec {
                     }
                 }
                 EstimatorKind::Ekf {
-                    torque_noise_nm: self.torque_noise_nm.unwrap_or(0.1),
+                    torque_noise_nm: self.torque_noise_nm.unwrap_or(DEFAULT_TORQUE_NOISE_NM),
                 }
             }
             KindSpec::Differentiator => {

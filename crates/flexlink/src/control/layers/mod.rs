@@ -10,7 +10,9 @@ mod measured;
 mod saturation;
 
 pub use delayed::{Delayed, MAX_DELAY_SAMPLES};
-pub use estimator::{Differentiator, Ekf, Estimator, EstimatorConfig, EstimatorKind};
+pub use estimator::{
+    DEFAULT_TORQUE_NOISE_NM, Differentiator, Ekf, Estimator, EstimatorConfig, EstimatorKind,
+};
 pub use gains::{GainCheck, PerturbationBounds, SuperTwistingGains, levant_k1_squared};
 pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain};
 pub use measured::{Measured, Observed};

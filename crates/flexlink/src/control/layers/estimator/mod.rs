@@ -33,6 +33,9 @@ pub enum EstimatorKind {
     FullState,
 }
 
+/// The EKF's process noise on the hub torque when a scenario gives none (N m).
+pub const DEFAULT_TORQUE_NOISE_NM: f64 = 0.1;
+
 /// An estimator and the channels it reads.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimatorConfig {
