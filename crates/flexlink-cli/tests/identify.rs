@@ -459,6 +459,14 @@ fn validate_reports_the_fit_of_the_true_model_with_its_figures() {
     }
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(report.contains("Reproduce") && report.contains("quanser_rfl.toml"));
+    // The series behind the figures, for a user's own analysis (a residual spectrum).
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,encoder,encoder_model,strain,strain_model")
+    );
+    assert_eq!(lines.count() as u64, v["samples"].as_u64().unwrap());
     for stem in [
         "validation_encoder",
         "validation_residuals_strain",

@@ -82,6 +82,28 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
     })
 }
 
+/// A prediction as CSV: `t`, then per channel the log's `<channel>` and the model's
+/// `<channel>_model` (simulated, or predicted ahead), every sample of every window.
+pub fn prediction_csv(pred: &Prediction) -> Result<Vec<u8>, ReportError> {
+    let mut header = vec!["t".to_string()];
+    for name in &pred.names {
+        header.push(name.clone());
+        header.push(format!("{name}_model"));
+    }
+    crate::to_csv(
+        &header,
+        (0..pred.t.len()).map(|k| {
+            let mut row = Vec::with_capacity(header.len());
+            row.push(pred.t[k]);
+            for c in 0..pred.names.len() {
+                row.push(pred.measured[c][k]);
+                row.push(pred.simulated[c][k]);
+            }
+            row
+        }),
+    )
+}
+
 /// What the model's curve is: a simulation, or predictions some samples ahead.
 fn model_kind(pred: &Prediction) -> String {
     match pred.horizon {
@@ -151,6 +173,10 @@ pub fn write(
     let json = json(id, validation);
     out.write_json("identify.json", &json)?;
     let pred = &id.prediction;
+    out.write("fit.csv", &prediction_csv(pred)?)?;
+    if let Some(v) = validation {
+        out.write("validation.csv", &prediction_csv(v)?)?;
+    }
     if plots {
         prediction_figures(out, pred, "fit")?;
         residual_figures(out, pred, "")?;
@@ -269,6 +295,7 @@ pub fn write_validation(
 ) -> Result<(), ReportError> {
     let json = validation_json(pred, windows, source);
     out.write_json("validate.json", &json)?;
+    out.write("validation.csv", &prediction_csv(pred)?)?;
     if plots {
         prediction_figures(out, pred, "validation")?;
         residual_figures(out, pred, "validation_")?;
