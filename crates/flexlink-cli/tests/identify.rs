@@ -467,10 +467,35 @@ fn validate_reports_the_fit_of_the_true_model_with_its_figures() {
         Some("t,encoder,encoder_model,strain,strain_model")
     );
     assert_eq!(lines.count() as u64, v["samples"].as_u64().unwrap());
+    // Where the residual's power lies: the bands hold all of it, and the spectra's CSV
+    // runs from 0 to the Nyquist frequency in steps of one over a window's length.
+    for c in ["encoder", "strain"] {
+        let bands = v["residual_bands"][c].as_array().unwrap();
+        for key in ["residual_percent", "measured_percent"] {
+            let total: f64 = bands.iter().map(|b| b[key].as_f64().unwrap()).sum();
+            assert!((total - 100.0).abs() < 1e-9, "{c} {key}: {total}");
+        }
+    }
+    let spectrum = std::fs::read_to_string(out.join("validation_spectrum.csv")).unwrap();
+    let mut rows = spectrum.lines();
+    assert_eq!(
+        rows.next(),
+        Some("frequency_hz,encoder_residual,encoder_measured,strain_residual,strain_measured")
+    );
+    let freqs: Vec<f64> = rows
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let samples = v["samples"].as_f64().unwrap();
+    let dt = 1.0 / 500.0; // the Quanser scenario's step
+    let window = (samples / 2.0).floor();
+    assert_eq!(freqs.len() as f64, (window / 2.0).floor() + 1.0);
+    assert!((freqs[1] - 1.0 / (window * dt)).abs() < 1e-6 * freqs[1]);
+    assert!(report.contains("Where the residual is"));
     for stem in [
         "validation_encoder",
         "validation_residuals_strain",
         "validation_autocorrelation_encoder",
+        "validation_spectrum_strain",
     ] {
         for ext in ["svg", "png", "pdf"] {
             assert!(out.join(format!("{stem}.{ext}")).is_file(), "{stem}.{ext}");

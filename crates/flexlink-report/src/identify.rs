@@ -170,9 +170,11 @@ pub fn write(
         reason: e.to_string(),
     })?;
     out.write("identified.toml", toml.as_bytes())?;
-    let json = json(id, validation);
-    out.write_json("identify.json", &json)?;
     let pred = &id.prediction;
+    let shares = spectra(out, pred, "", plots)?;
+    let mut json = json(id, validation);
+    json["residual_bands"] = bands_json(pred, shares.as_deref());
+    out.write_json("identify.json", &json)?;
     out.write("fit.csv", &prediction_csv(pred)?)?;
     if let Some(v) = validation {
         out.write("validation.csv", &prediction_csv(v)?)?;
@@ -219,6 +221,7 @@ pub fn write(
     }
     table.push_str("</table>");
     body.push_str(&html::section("estimates", "Estimates", &table));
+    body.push_str(&spectrum_section(pred, shares.as_deref()));
     body.push_str(&html::section(
         "numbers",
         "identify.json",
@@ -230,6 +233,192 @@ pub fn write(
         html::page("flexlink identify", &body).as_bytes(),
     )?;
     Ok(())
+}
+
+/// The bands (Hz) in which the reports split a residual's power.
+const BANDS_HZ: [(f64, f64); 5] = [
+    (0.0, 2.0),
+    (2.0, 5.0),
+    (5.0, 20.0),
+    (20.0, 100.0),
+    (100.0, f64::INFINITY),
+];
+
+/// The figures show the spectra up to this frequency (Hz): a flexible link's modes
+/// and a hub loop's band lie below it; the CSV has them to the Nyquist frequency.
+const SPECTRUM_SHOWN_HZ: f64 = 100.0;
+
+/// Per channel, the residual's and the measurement's power spectral densities averaged
+/// over the windows: the figure `{prefix}spectrum_<ch>`, the CSV `{prefix}spectrum.csv`
+/// (`frequency_hz`, then `<ch>_residual` and `<ch>_measured` per channel), and the
+/// share of each one's power in [`BANDS_HZ`] (`None` for windows too short).
+pub fn spectra(
+    out: &OutputDir,
+    pred: &Prediction,
+    prefix: &str,
+    plots: bool,
+) -> Result<Option<Vec<BandShares>>, ReportError> {
+    let mut all = Vec::new();
+    for c in 0..pred.names.len() {
+        match (pred.residual_spectrum(c), pred.measured_spectrum(c)) {
+            (Some(r), Some(m)) => all.push((r, m)),
+            _ => return Ok(None),
+        }
+    }
+    let Some((first, _)) = all.first() else {
+        return Ok(None);
+    };
+    let freq = first.frequency_hz.clone();
+    let mut header = vec!["frequency_hz".to_string()];
+    for name in &pred.names {
+        header.push(format!("{name}_residual"));
+        header.push(format!("{name}_measured"));
+    }
+    let csv = crate::to_csv(
+        &header,
+        (0..freq.len()).map(|k| {
+            let mut row = vec![freq[k]];
+            for (r, m) in &all {
+                row.push(r.density[k]);
+                row.push(m.density[k]);
+            }
+            row
+        }),
+    )?;
+    out.write(&format!("{prefix}spectrum.csv"), &csv)?;
+    if plots {
+        // From the first bin above zero: the means were removed.
+        let shown: Vec<usize> = (1..freq.len())
+            .filter(|k| freq[*k] <= SPECTRUM_SHOWN_HZ)
+            .collect();
+        let f: Vec<f64> = shown.iter().map(|k| freq[*k]).collect();
+        let log = |d: &[f64]| -> Vec<f64> {
+            shown
+                .iter()
+                .map(|k| d[*k].max(f64::MIN_POSITIVE).log10())
+                .collect()
+        };
+        for (c, name) in pred.names.iter().enumerate() {
+            let (r, m) = (log(&all[c].0.density), log(&all[c].1.density));
+            plot::save(
+                out,
+                &format!("{prefix}spectrum_{name}"),
+                &Figure {
+                    title: format!(
+                        "{name}: power spectral density of the measurement and of the residual"
+                    ),
+                    y_label: format!("PSD ({}²/Hz)", pred.units[c]),
+                    y_log10: true,
+                    x_label: Some("frequency (Hz)".to_string()),
+                    series: vec![
+                        line("measured", &f, &m, 4, false),
+                        line("residual", &f, &r, 0, true),
+                    ],
+                },
+            )?;
+        }
+    }
+    Ok(Some(
+        all.iter()
+            .map(|(r, m)| {
+                let (rt, mt) = (
+                    r.power_in(0.0, f64::INFINITY),
+                    m.power_in(0.0, f64::INFINITY),
+                );
+                BANDS_HZ
+                    .iter()
+                    .map(|(lo, hi)| BandShare {
+                        lo_hz: *lo,
+                        hi_hz: *hi,
+                        residual_percent: 100.0 * r.power_in(*lo, *hi) / rt,
+                        measured_percent: 100.0 * m.power_in(*lo, *hi) / mt,
+                    })
+                    .collect()
+            })
+            .collect(),
+    ))
+}
+
+/// One band's share of a channel's power.
+#[derive(Debug, Clone, Serialize)]
+pub struct BandShare {
+    /// Its lower edge (Hz, included).
+    pub lo_hz: f64,
+    /// Its upper edge (Hz, excluded; infinite for the last).
+    #[serde(serialize_with = "finite_or_nyquist")]
+    pub hi_hz: f64,
+    /// The share of the residual's power in it (%).
+    pub residual_percent: f64,
+    /// The share of the measurement's power in it (%).
+    pub measured_percent: f64,
+}
+
+/// A channel's [`BandShare`]s, in the order of [`BANDS_HZ`].
+pub type BandShares = Vec<BandShare>;
+
+fn finite_or_nyquist<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    match v.is_finite() {
+        true => s.serialize_f64(*v),
+        false => s.serialize_none(),
+    }
+}
+
+/// The band shares by channel name (`null` when the windows are too short).
+fn bands_json(pred: &Prediction, shares: Option<&[BandShares]>) -> serde_json::Value {
+    match shares {
+        Some(s) => serde_json::Value::Object(
+            pred.names
+                .iter()
+                .zip(s)
+                .map(|(n, b)| (n.clone(), serde_json::json!(b)))
+                .collect(),
+        ),
+        None => serde_json::Value::Null,
+    }
+}
+
+/// The band shares as an HTML table: a row per channel, a column per band, each cell
+/// "residual % (measured %)".
+fn band_table(pred: &Prediction, shares: &[BandShares]) -> String {
+    let mut t = String::from("<table><tr><th>channel</th>");
+    for (lo, hi) in BANDS_HZ {
+        let _ = if hi.is_finite() {
+            write!(t, "<th>{lo}–{hi} Hz</th>")
+        } else {
+            write!(t, "<th>≥ {lo} Hz</th>")
+        };
+    }
+    t.push_str("</tr>");
+    for (name, bands) in pred.names.iter().zip(shares) {
+        let _ = write!(t, "<tr><td><code>{}</code></td>", html::escape(name));
+        for b in bands {
+            let _ = write!(
+                t,
+                "<td>{:.0} % ({:.0} %)</td>",
+                b.residual_percent, b.measured_percent
+            );
+        }
+        t.push_str("</tr>");
+    }
+    t.push_str("</table>");
+    t
+}
+
+/// The report's section on where the residual's power lies, if the windows allow it.
+fn spectrum_section(pred: &Prediction, shares: Option<&[BandShares]>) -> String {
+    match shares {
+        Some(s) => html::section(
+            "spectrum",
+            "Where the residual is",
+            &format!(
+                "<p>The share of each channel's residual power (of its measured power, in \
+                 brackets) by frequency band: Welch's estimate, one Hann-windowed segment \
+                 per window, averaged.</p>{}",
+                band_table(pred, s)
+            ),
+        ),
+        None => String::new(),
+    }
 }
 
 /// Per channel: the residual (measured − model) and its autocorrelation with the 95 %
@@ -293,7 +482,9 @@ pub fn write_validation(
     source: &str,
     plots: bool,
 ) -> Result<(), ReportError> {
-    let json = validation_json(pred, windows, source);
+    let shares = spectra(out, pred, "validation_", plots)?;
+    let mut json = validation_json(pred, windows, source);
+    json["residual_bands"] = bands_json(pred, shares.as_deref());
     out.write_json("validate.json", &json)?;
     out.write("validation.csv", &prediction_csv(pred)?)?;
     if plots {
@@ -330,6 +521,7 @@ pub fn write_validation(
     );
     let mut body = html::section("inputs", "What was checked", &inputs);
     body.push_str(&html::section("fit", "Fit per channel", &table));
+    body.push_str(&spectrum_section(pred, shares.as_deref()));
     body.push_str(&html::section("figures", "Figures", &html::figures(out)?));
     out.write(
         "report.html",

@@ -15,6 +15,7 @@ mod log;
 mod predictor;
 mod problem;
 mod sensitivity;
+mod spectrum;
 mod statistics;
 
 use levenberg_marquardt::LevenbergMarquardt;
@@ -27,6 +28,7 @@ pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use predictor::MAX_HORIZON;
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+pub use spectrum::{Spectrum, welch};
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
 
 use crate::scenario::{Scenario, ScenarioError, set_dotted};
@@ -238,6 +240,49 @@ pub struct Prediction {
     /// `Some(H)`: `simulated` holds `H`-step-ahead predictions through the EKF, not a
     /// simulation (the prediction-error criterion).
     pub horizon: Option<usize>,
+    /// The number of samples of each window, in order (they sum to `t.len()`).
+    pub window_rows: Vec<usize>,
+}
+
+impl Prediction {
+    /// Channel `c`'s windows, each a slice of `series` (`measured[c]`, `simulated[c]`
+    /// or a residual of the same layout).
+    fn windows_of<'a>(&self, series: &'a [f64]) -> Vec<&'a [f64]> {
+        let mut at = 0;
+        self.window_rows
+            .iter()
+            .map(|rows| {
+                at += rows;
+                &series[at - rows..at]
+            })
+            .collect()
+    }
+
+    /// The sample interval (s), from the first window.
+    fn interval(&self) -> f64 {
+        let rows = self.window_rows.first().copied().unwrap_or(0);
+        if rows < 2 {
+            return 0.0;
+        }
+        (self.t[rows - 1] - self.t[0]) / (rows - 1) as f64
+    }
+
+    /// The power spectral density of channel `c`'s residual `measured - simulated`,
+    /// averaged over the windows (Welch, a segment per window, cut to the shortest);
+    /// `None` for windows under 4 samples.
+    pub fn residual_spectrum(&self, c: usize) -> Option<Spectrum> {
+        let r: Vec<f64> = self.measured[c]
+            .iter()
+            .zip(&self.simulated[c])
+            .map(|(a, b)| a - b)
+            .collect();
+        welch(&self.windows_of(&r), self.interval())
+    }
+
+    /// The power spectral density of channel `c`'s measurement, the same way.
+    pub fn measured_spectrum(&self, c: usize) -> Option<Spectrum> {
+        welch(&self.windows_of(&self.measured[c]), self.interval())
+    }
 }
 
 /// The result of a fit.
@@ -851,7 +896,9 @@ impl Setup<'_> {
         let mut simulated = vec![Vec::new(); m];
         let mut at = 0;
         let mut window_fit = vec![0.0; m];
+        let mut window_rows = Vec::with_capacity(self.segments.len());
         for s in &self.segments {
+            window_rows.push(s.last - s.first);
             let start = measured[0].len();
             for k in s.first..s.last {
                 t.push(self.log.t[k]);
@@ -894,6 +941,7 @@ impl Setup<'_> {
             window_fit_percent: window_fit,
             residual_rms: res,
             horizon: self.criterion.horizon(),
+            window_rows,
         }
     }
 }
