@@ -173,6 +173,10 @@ class Identification:
     @property
     def horizon(self) -> Optional[int]:
         """The prediction-error criterion's horizon (samples), None for output error."""
+    def to_pandas(self, validation: bool = False) -> Any:
+        """The log and the model per sample (the columns of `fit.csv`: `t`, then per
+        channel `<channel>` and `<channel>_model`), over the fitted windows or, with
+        `validation=True`, the validation's. Needs pandas."""
     @property
     def delay_samples(self) -> Optional[int]:
         """The input delay chosen when `controller.delay_samples` was fitted (profiled

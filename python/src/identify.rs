@@ -6,6 +6,7 @@ use flexlink::identify::{
     self, Criterion, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
     Signal, channel_names, parse_column_map,
 };
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -103,6 +104,36 @@ impl PyIdentification {
     fn residual_rms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.id.prediction;
         per_key(py, &p.names, &p.residual_rms)
+    }
+    /// The log and the model per sample over the fitted windows (or, with
+    /// `validation=True`, the validation's): a pandas DataFrame with the columns of
+    /// `fit.csv` — `t`, then per channel `<channel>` and `<channel>_model`. Needs pandas.
+    #[pyo3(signature = (validation = false))]
+    fn to_pandas<'py>(&self, py: Python<'py>, validation: bool) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|_| {
+            pyo3::exceptions::PyImportError::new_err(
+                "Identification.to_pandas needs pandas: pip install pandas",
+            )
+        })?;
+        let p = match (validation, &self.validation) {
+            (false, _) => &self.id.prediction,
+            (true, Some(v)) => v,
+            (true, None) => {
+                return Err(invalid(
+                    "validation=True: this fit had no validate log (identify(..., validate=LOG))",
+                ));
+            }
+        };
+        let columns = PyDict::new(py);
+        columns.set_item("t", PyArray1::from_slice(py, &p.t))?;
+        for (c, name) in p.names.iter().enumerate() {
+            columns.set_item(name, PyArray1::from_slice(py, &p.measured[c]))?;
+            columns.set_item(
+                format!("{name}_model"),
+                PyArray1::from_slice(py, &p.simulated[c]),
+            )?;
+        }
+        pandas.call_method1("DataFrame", (columns,))
     }
     /// Whether the data determine every parameter.
     #[getter]

@@ -70,5 +70,12 @@ def test_prediction_error_fits_through_the_filter():
     assert res.converged
     assert abs(res.estimates["plant.beam.ei"] - 0.1864) < 3 * res.std_errors["plant.beam.ei"]
     assert "prediction error, 5 sample(s) ahead" in res.to_toml()
-    plain = flexlink.identify(log, scenario=start, fit=["plant.beam.ei"])
+    plain = flexlink.identify(log, scenario=start, fit=["plant.beam.ei"], validate=log)
     assert (plain.criterion, plain.horizon) == ("output-error", None)
+    # The series behind the fit, as fit.csv has them.
+    df = plain.to_pandas()
+    assert list(df.columns) == ["t", "encoder", "encoder_model", "strain", "strain_model"]
+    assert len(df) == len(log)
+    assert list(plain.to_pandas(validation=True).columns) == list(df.columns)
+    with pytest.raises(ValueError, match="validation=True"):
+        res.to_pandas(validation=True)

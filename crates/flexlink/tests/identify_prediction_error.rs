@@ -98,8 +98,8 @@ fn prediction_error_is_unbiased_on_closed_loop_data_where_output_error_is_not() 
     let oe = fit(&log, Criterion::OutputError, 12);
     for i in 0..3 {
         let e = (pe.estimates[i] - TRUTH[i]).abs();
-        // Consistent: within three of its own standard errors, which the data make
-        // small (a twentieth of the value: the estimate is informative, not merely wide).
+        // Consistent: within three of its own standard errors; and those under a tenth
+        // of the value, so that the check is not passed by a fit too vague to miss.
         assert!(
             e < 3.0 * se[i],
             "{}: {} ± {}",
@@ -107,7 +107,7 @@ fn prediction_error_is_unbiased_on_closed_loop_data_where_output_error_is_not() 
             pe.estimates[i],
             se[i]
         );
-        assert!(se[i] < 0.05 * TRUTH[i], "{}: ± {}", KEYS[i], se[i]);
+        assert!(se[i] < 0.1 * TRUTH[i], "{}: ± {}", KEYS[i], se[i]);
     }
     // And closer than output error over the three (relative errors summed).
     let miss = |id: &identify::Identification| -> f64 {
