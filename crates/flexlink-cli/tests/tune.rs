@@ -212,3 +212,86 @@ fn bad_specs_are_refused_naming_the_field() {
         assert!(stderr(&o).contains(flag), "{flag}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn the_shipped_quanser_tuning_meets_the_session_limits_at_nearby_gains() {
+    // scenarios/quanser_rfl_identified_tuned.toml is the tuned.toml of
+    // scenarios/tune/quanser_identified.toml. That spec's bounds are tighter than the
+    // session's limits by the scatter that friction, quantization and the sliding mode
+    // put between runs whose gains differ in the ninth digit (0.3 % of overshoot, 2 mrad
+    // of final hub error; measured, docs/identification.md). Judged by the spec at the
+    // session's limits (the tip's, smooth in the gains, 1 % over the spec's for other
+    // machines' floating point), the tuning must be feasible at its own gains and at
+    // gains a few parts in a billion away: a search's lucky run would not be.
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = std::fs::read_to_string(scenario("tune/quanser_identified.toml")).unwrap();
+    let line = "scenario = \"../quanser_rfl_identified.toml\"";
+    assert!(
+        spec.contains(line),
+        "the spec tunes the identified scenario"
+    );
+    let mut session = spec.clone();
+    for (from, to) in [
+        ("max = 0.7\n", "max = 1.0\n"),
+        ("max = 0.006 ", "max = 0.008 "),
+        ("max = 0.022 ", "max = 0.02222 "),
+    ] {
+        assert!(session.contains(from), "the spec's bound {from:?}");
+        session = session.replace(from, to);
+    }
+    let tuned_text =
+        std::fs::read_to_string(scenario("quanser_rfl_identified_tuned.toml")).unwrap();
+    let recorded: f64 = tuned_text
+        .lines()
+        .find_map(|l| l.strip_prefix("# objective "))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .expect("the header records the objective");
+    let mut table: toml::Table = toml::from_str(&tuned_text).unwrap();
+    let r = table["ampc"]["r_weight"].as_float().unwrap();
+    for k in 0..4 {
+        let nearby = r * (1.0 + k as f64 * 1e-9);
+        table["ampc"]
+            .as_table_mut()
+            .unwrap()
+            .insert("r_weight".into(), toml::Value::Float(nearby));
+        let file = tmp.path().join(format!("tuned{k}.toml"));
+        std::fs::write(&file, toml::to_string(&table).unwrap()).unwrap();
+        let spec_path = tmp.path().join(format!("spec{k}.toml"));
+        std::fs::write(
+            &spec_path,
+            session.replace(line, &format!("scenario = {:?}", file.to_str().unwrap())),
+        )
+        .unwrap();
+        let out = tmp.path().join(format!("t{k}"));
+        let o = flexlink(&[
+            "tune",
+            spec_path.to_str().unwrap(),
+            "--budget",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let j = json(&out.join("tune.json"));
+        assert_eq!(
+            j["start"]["feasible"], true,
+            "r_weight {nearby}: {}",
+            j["start"]
+        );
+        // The objective is the worst settling time: one 2-ms sample is 0.12 % of it, so
+        // 1 % allows a few samples between nearby gains and machines.
+        let now = j["start"]["objective"].as_f64().unwrap();
+        assert!(
+            (now - recorded).abs() < 0.01 * recorded,
+            "{now} vs {recorded}"
+        );
+    }
+    // And the arm is the identified one: the same plant, actuator and sensors.
+    let identified: toml::Table =
+        toml::from_str(&std::fs::read_to_string(scenario("quanser_rfl_identified.toml")).unwrap())
+            .unwrap();
+    for key in ["plant", "actuator", "sensors", "estimator", "step_s"] {
+        assert_eq!(table.get(key), identified.get(key), "{key}");
+    }
+}

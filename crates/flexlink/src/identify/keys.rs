@@ -57,7 +57,8 @@ impl FitKey {
 
     /// The value the scenario gives this key: written in its TOML, or else the default
     /// the scenario resolved it to (a preset's coefficient, the beam's preset value, the
-    /// motor's SRV02 default, a channel's gain 1 and offset 0).
+    /// motor's SRV02 default, a channel's gain 1 and offset 0, the super-twisting
+    /// gains' defaults).
     pub fn start_value(
         &self,
         table: &toml::Table,
@@ -136,6 +137,14 @@ impl FitKey {
                     _ => return None,
                 })
             }
+            ["ism", key] => match scenario.ism.as_ref()?.law {
+                crate::control::IsmLaw::SuperTwisting { alpha, lambda, .. } => match *key {
+                    "alpha" => Some(alpha),
+                    "lambda" => Some(lambda),
+                    _ => None,
+                },
+                _ => None,
+            },
             ["sensors", channel, key] => {
                 let kind = ChannelKind::from_name(channel)?;
                 let sensors = scenario.sensors()?;
@@ -249,6 +258,16 @@ mod tests {
         );
         assert!(v("plant.beam.ei").is_err(), "the paper preset has no beam");
         assert!(v("actuator.resistance_ohm").is_err(), "a torque actuator");
+        // The super-twisting gains resolve to their defaults, as the scenario uses them.
+        let text = "[ism]\nkind = \"super-twisting\"\n";
+        let (table, s) = (
+            toml::from_str(text).unwrap(),
+            Scenario::from_toml_str(text).unwrap(),
+        );
+        let v = |k: &str| FitKey::parse(k).unwrap().start_value(&table, &s);
+        assert_eq!(v("ism.alpha").unwrap(), 5.0);
+        assert_eq!(v("ism.lambda").unwrap(), 2.0);
+        assert!(v("ism.form").is_err());
     }
 
     #[test]
