@@ -479,3 +479,36 @@ fn an_input_delay_is_found_by_its_profile() {
             .contains("other key")
     );
 }
+
+#[test]
+fn a_fit_stuck_at_a_bound_from_its_start_says_it_did_not_converge() {
+    // The arm has less hub friction than the model's fixed viscous part: the data want a
+    // negative Coulomb friction, which the scenario refuses, so from a start at 0 every
+    // step is refused. That is not a minimum: the fit must say so, not "converged".
+    let input = |t: f64| 1.2 * (3.0 * t).sin() + 0.6 * (11.0 * t).sin();
+    let truth = quanser_with_dead_zone(0.0, 0.0, 0.0).replace(
+        "preset = \"quanser-rfl\"\n",
+        "preset = \"quanser-rfl\"\nviscous_friction = 0.005\n",
+    );
+    let log = clean_log_under(&truth, 2.0, input);
+    let model = quanser_with_dead_zone(0.0, 1e-4, 1e-4).replace(
+        "preset = \"quanser-rfl\"\n",
+        "preset = \"quanser-rfl\"\nviscous_friction = 0.03\ncoulomb_friction_nm = 0.0\n",
+    );
+    let table: toml::Table = toml::from_str(&model).unwrap();
+    let spec = IdentifySpec {
+        fit: vec!["plant.coulomb_friction_nm".into(), "plant.beam.ei".into()],
+        windows: 4,
+        ..IdentifySpec::default()
+    };
+    let id = identify::identify(&table, &log, &spec).unwrap();
+    assert!(!id.converged, "{}", id.termination);
+    assert!(id.termination.starts_with("Stalled"), "{}", id.termination);
+    assert_eq!(id.estimates[0], 0.0, "the start is kept");
+    // Started inside, the same fit moves (to the bound's neighbourhood) and converges.
+    let inside = model.replace("coulomb_friction_nm = 0.0", "coulomb_friction_nm = 0.01");
+    let table: toml::Table = toml::from_str(&inside).unwrap();
+    let moved = identify::identify(&table, &log, &spec).unwrap();
+    assert!(moved.iterations > 1, "{}", moved.termination);
+    assert!(moved.estimates[0] < 0.01, "{:?}", moved.estimates);
+}

@@ -145,6 +145,19 @@ pub fn minimize(
                     break;
                 }
                 _ => {
+                    if step_norm <= TOLERANCE * (z_norm + TOLERANCE) && iterations == 1 {
+                        // Not one step from the start was taken: with a gradient this
+                        // far from zero, every trial was refused (outside the scenario's
+                        // bounds) or worse, which is not a minimum found.
+                        return Ok(report(
+                            z,
+                            false,
+                            STALLED_AT_START,
+                            iterations,
+                            evaluations,
+                            blocks,
+                        ));
+                    }
                     if step_norm <= TOLERANCE * (z_norm + TOLERANCE) {
                         // No smaller step can improve: at the minimum to the precision
                         // the cost is known.
@@ -173,6 +186,11 @@ pub fn minimize(
         }
     }
 }
+
+/// How a fit that never left its start stops.
+const STALLED_AT_START: &str = "Stalled: no step from the start lowered the cost; every trial \
+     was refused by the scenario or raised the cost (a parameter at a bound it may not \
+     cross, e.g. a friction at 0 the data would make negative: fix it, or start it inside)";
 
 fn report(
     z: Vec<f64>,
