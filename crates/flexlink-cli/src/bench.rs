@@ -107,6 +107,9 @@ pub struct BenchReport {
     /// The documented identification of the real Quanser link from record A (40 s at
     /// 1 kHz, 40 windows, 6 parameters), median wall time (s); null without the data.
     pub identify_quanser_record_a_s: Option<f64>,
+    /// The same six keys from the same 40 s by the one-step prediction error (one
+    /// window, through the EKF), median wall time (s); null without the data.
+    pub identify_quanser_prediction_error_s: Option<f64>,
     /// `flexlink tune`: the paper's 10 s closed loop at Np = 2000 judged per second of
     /// wall time, a generation's candidates on every core (median of 3 searches).
     pub tune_evaluations_per_s: Option<f64>,
@@ -545,6 +548,11 @@ pub fn run(quick: bool) -> BenchReport {
             if quick { 1 } else { 3 },
             median,
         ),
+        identify_quanser_prediction_error_s:
+            crate::bench_identify::identify_quanser_prediction_error(
+                if quick { 1 } else { 3 },
+                median,
+            ),
         tune_evaluations_per_s: crate::bench_tune::tune_evaluations_per_s(
             if quick { 12 } else { 60 },
             if quick { 1 } else { 3 },
@@ -692,6 +700,11 @@ impl BenchReport {
         if let Some(s_a) = self.identify_quanser_record_a_s {
             s.push_str(&format!(
                 "identify, the real Quanser record A (40 s at 1 kHz, 40 windows, 6 parameters): {s_a:.2} s\n"
+            ));
+        }
+        if let Some(s_p) = self.identify_quanser_prediction_error_s {
+            s.push_str(&format!(
+                "identify, the same by one-step prediction error (one window, through the EKF): {s_p:.2} s\n"
             ));
         }
         if let Some(rate) = self.tune_evaluations_per_s {

@@ -1,7 +1,9 @@
 //! `identify_20s_6params_s`: the grey-box fit of the paper preset's six coefficients
 //! from a 20 s, 1 kHz log (20 000 samples of encoder + strain), started 30 % off.
 
-use flexlink::identify::{self, ExcitationSpec, IdentifySpec, Signal, simulate_experiment};
+use flexlink::identify::{
+    self, Criterion, ExcitationSpec, IdentifySpec, Signal, simulate_experiment,
+};
 use flexlink::scenario::Scenario;
 use serde::Serialize;
 
@@ -95,6 +97,30 @@ const RECORD_A: &str = concat!(
 /// at 1 kHz, 40 windows with estimated initial states, 6 parameters): median wall
 /// time (s), or `None` when the data are not on this machine.
 pub fn identify_quanser_record_a(repeats: usize, median: fn(Vec<f64>) -> f64) -> Option<f64> {
+    time_record_a(40, Criterion::OutputError, repeats, median)
+}
+
+/// `identify_quanser_prediction_error_s`: the same six keys on the same 40 s by the
+/// one-step prediction error (one window, the EKF along it; the Jacobian by differences
+/// of whole predictions): median wall time (s), or `None` without the data.
+pub fn identify_quanser_prediction_error(
+    repeats: usize,
+    median: fn(Vec<f64>) -> f64,
+) -> Option<f64> {
+    time_record_a(
+        1,
+        Criterion::PredictionError { horizon: 1 },
+        repeats,
+        median,
+    )
+}
+
+fn time_record_a(
+    windows: usize,
+    criterion: Criterion,
+    repeats: usize,
+    median: fn(Vec<f64>) -> f64,
+) -> Option<f64> {
     let text = std::fs::read_to_string(RECORD_A).ok()?;
     let table: toml::Table = toml::from_str(flexlink::identify::DEFAULT_SCENARIO_TOML).ok()?;
     let map = vec![
@@ -115,7 +141,8 @@ pub fn identify_quanser_record_a(repeats: usize, median: fn(Vec<f64>) -> f64) ->
         .map(String::from)
         .to_vec(),
         range_s: Some((0.0, 40.0)),
-        windows: 40,
+        windows,
+        criterion,
         ..IdentifySpec::default()
     };
     let mut times = Vec::new();

@@ -325,6 +325,13 @@ fn bench_json_has_the_documented_shape() {
     assert!(v["closed_loop_10s_np2000_s"].as_f64().unwrap() > 0.0);
     assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
     assert!(v["tune_evaluations_per_s"].as_f64().unwrap() > 0.0);
+    // The real-data fits: numbers beside ../shared, null without it.
+    for key in [
+        "identify_quanser_record_a_s",
+        "identify_quanser_prediction_error_s",
+    ] {
+        assert!(v[key].is_null() || v[key].as_f64().unwrap() > 0.0, "{key}");
+    }
     // --quick: one generation (9 candidates for 6 parameters) under the 6 conditions.
     let search = &v["tune_ampc_vs_baselines"];
     assert_eq!(search["evaluations"], 9);
