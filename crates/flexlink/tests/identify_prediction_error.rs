@@ -189,6 +189,19 @@ fn bad_criteria_are_refused_by_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("--initial-state"), "{e}");
+    // A delayed channel is not what the filter reads.
+    let delayed: toml::Table = toml::from_str(
+        &scenario(TRUTH).replace("noise = 2e-4\n", "noise = 2e-4\ndelay_samples = 2\n"),
+    )
+    .unwrap();
+    let spec = IdentifySpec {
+        criterion: Criterion::PredictionError { horizon: 1 },
+        ..IdentifySpec::default()
+    };
+    let e = identify::validate(&delayed, &log, &spec)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sensors.strain.delay_samples"), "{e}");
     // Unevenly sampled logs cannot be filtered at one interval.
     let mut uneven = log.clone();
     uneven.t[100] += 0.0005;

@@ -786,6 +786,18 @@ fn setup<'a>(
         reason: "the scenario has no [sensors]".to_string(),
     })?;
     let channels = crate::sensors::MeasurementModel::new(sensors, &scenario.plant);
+    if predicted {
+        let names = sensors.names();
+        if let Some(c) = channels.channels.iter().position(|c| c.delay_samples > 0) {
+            return Err(IdentifyError::Spec {
+                reason: format!(
+                    "--criterion prediction-error: sensors.{}.delay_samples: the filter reads \
+                     every channel undelayed; fit a delayed channel by output error",
+                    names[c]
+                ),
+            });
+        }
+    }
     let n = scenario.plant.n_states();
     let m = channels.len();
     if log.channels.len() != m {
