@@ -253,6 +253,7 @@ class Tuned:
     start_params: Dict[str, float]
     start_objective: float
     history: Any
+    nearby: Dict[str, Any]
     def to_toml(self) -> str: ...
 
 def tune(

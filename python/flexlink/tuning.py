@@ -43,6 +43,11 @@ class Tuned:
     #: failed run, missing metric or violated constraint, with its condition; None when
     #: feasible) — a DataFrame; a dict of columns without pandas.
     history: Any
+    #: The best re-judged at points a few parts in a billion of each range beside it:
+    #: ``points``, ``feasible`` (how many), ``objective_min``, ``objective_max``,
+    #: ``reasons`` (why the infeasible ones are). Fewer feasible than points: the best's
+    #: feasibility was partly a lucky run (metrics that scatter; docs/tune.md).
+    nearby: Dict[str, Any]
 
     def to_toml(self) -> str:
         """The tuned scenario as TOML text (``tuned.toml``)."""
@@ -110,7 +115,7 @@ def tune(spec, budget=200, seed=1, client=None) -> Tuned:
     if not isinstance(spec, (str, os.PathLike)):
         raise TypeError(f"`spec` must be a path or TOML text, not {type(spec).__name__}")
     run_batch = None if client is None else _batch_on(client)
-    table, best, start, history = _tune_spec(spec, budget, seed, run_batch)
+    table, best, start, history, nearby = _tune_spec(spec, budget, seed, run_batch)
     keys = [k for k, _ in best[0]]
     # CMA-ES's default population, 4 + floor(3 ln d): the history's generations.
     import math
@@ -124,4 +129,6 @@ def tune(spec, budget=200, seed=1, client=None) -> Tuned:
         start_params=dict(start[0]),
         start_objective=start[1],
         history=_history(history, keys, generation_size),
+        nearby=dict(zip(("points", "feasible", "objective_min", "objective_max", "reasons"),
+                        nearby)),
     )

@@ -52,7 +52,8 @@ pub fn tune_run(py: Python<'_>, scenario_text: &str) -> (Option<String>, Option<
 }
 
 /// `flexlink tune` on a spec (a path or TOML text): `(tuned scenario TOML, best, start,
-/// history)`. With `run_batch`, every generation's runs go to it as a list of scenario
+/// history, nearby)`, nearby = `(points, feasible, objective_min, objective_max,
+/// reasons)`. With `run_batch`, every generation's runs go to it as a list of scenario
 /// texts, and it returns their `tune_run` results in order.
 #[pyfunction]
 #[pyo3(signature = (spec, budget, seed, run_batch=None))]
@@ -62,7 +63,7 @@ pub fn tune_spec(
     budget: usize,
     seed: u64,
     run_batch: Option<Py<PyAny>>,
-) -> PyResult<(String, PyJudged, PyJudged, Vec<PyEvaluation>)> {
+) -> PyResult<(String, PyJudged, PyJudged, Vec<PyEvaluation>, PyNearby)> {
     let (name, text) = toml_source(spec, "tune")?;
     let folder = std::path::Path::new(&name)
         .parent()
@@ -120,5 +121,22 @@ pub fn tune_spec(
         .iter()
         .map(|e| (e.params.clone(), e.objective, e.feasible, e.reason.clone()))
         .collect();
-    Ok((table, judged(&tuned.best), judged(&tuned.start), history))
+    let n = &tuned.nearby;
+    let nearby = (
+        n.points,
+        n.feasible,
+        n.objective_min,
+        n.objective_max,
+        n.reasons.clone(),
+    );
+    Ok((
+        table,
+        judged(&tuned.best),
+        judged(&tuned.start),
+        history,
+        nearby,
+    ))
 }
+
+/// The best re-judged beside it: points, feasible, objective min and max, reasons.
+type PyNearby = (usize, usize, f64, f64, Vec<String>);

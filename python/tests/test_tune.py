@@ -47,6 +47,9 @@ def test_a_search_improves_and_its_best_meets_the_constraint_when_rerun(tmp_path
     assert rerun["overshoot_pct"] <= 1.0
     assert rerun["max_abs_tip_m"] == t.metrics["nominal"]["max_abs_tip_m"]
     assert "ampc" in t.to_toml()
+    # The best re-judged beside it: a smooth problem, so as feasible there.
+    assert t.nearby["points"] == 4 and t.nearby["feasible"] == 4, t.nearby
+    assert t.nearby["objective_min"] == pytest.approx(t.objective, rel=1e-6)
     # The same text gives the same search; another seed another one.
     again = flexlink.tune(SPEC, budget=12, seed=3)
     assert again.history.equals(t.history)
@@ -66,6 +69,7 @@ def test_a_dask_cluster_gives_the_identical_search():
     assert remote.params == local.params and remote.objective == local.objective
     assert remote.metrics == local.metrics
     assert remote.to_toml() == local.to_toml()
+    assert remote.nearby == local.nearby
 
 
 class _Future:

@@ -53,7 +53,43 @@ pub fn json(tuned: &Tuned, seconds: f64) -> serde_json::Value {
         "evaluations": tuned.history.len(),
         "seconds": seconds,
         "conditions": tuned.labels,
+        "nearby": {
+            "points": tuned.nearby.points,
+            "step": flexlink::tune::NEARBY_STEP,
+            "feasible": tuned.nearby.feasible,
+            "objective_min": tuned.nearby.objective_min,
+            "objective_max": tuned.nearby.objective_max,
+            "reasons": tuned.nearby.reasons,
+        },
     })
+}
+
+/// What the points beside the best say, in a sentence (and a warning when the best's
+/// feasibility does not hold there).
+pub fn nearby_sentence(tuned: &Tuned) -> String {
+    let n = &tuned.nearby;
+    let mut text = format!(
+        "beside the best ({} points, each parameter up to {} x {:.0e} of its range away): feasible at {} of {}, \
+         objective {:.6} to {:.6}",
+        n.points,
+        n.points,
+        flexlink::tune::NEARBY_STEP,
+        n.feasible,
+        n.points,
+        n.objective_min,
+        n.objective_max
+    );
+    if tuned.best.evaluation.feasible && n.feasible < n.points {
+        text.push_str(
+            ". WARNING: the best's feasibility is partly luck — its metrics scatter between \
+             runs whose parameters differ in their last digits; tighten the bounds by that \
+             scatter (docs/tune.md)",
+        );
+        if let Some(r) = n.reasons.first() {
+            text.push_str(&format!(" (e.g. {r})"));
+        }
+    }
+    text
 }
 
 /// Every file of a tuning into `out`.
@@ -212,7 +248,7 @@ pub fn write(
     }
     by_condition.push_str("</table>");
     let summary = format!(
-        "<p>{} evaluations in {seconds:.1} s; objective {:.6} → {:.6} ({}).</p>",
+        "<p>{} evaluations in {seconds:.1} s; objective {:.6} → {:.6} ({}).</p><p>{}.</p>",
         tuned.history.len(),
         tuned.start.evaluation.objective,
         tuned.best.evaluation.objective,
@@ -220,7 +256,8 @@ pub fn write(
             "feasible"
         } else {
             "infeasible"
-        }
+        },
+        escape(&nearby_sentence(tuned))
     );
     let body = [
         section("params", "Parameters", &format!("{summary}{table}")),

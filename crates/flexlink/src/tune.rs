@@ -302,9 +302,36 @@ pub struct Judged {
     pub metrics: Vec<(String, Option<Metrics>)>,
 }
 
+/// How many points beside the best a search judges after it ends.
+pub const NEARBY_POINTS: usize = 4;
+
+/// How far (in the unit cube, per coordinate and per point) those points lie from the
+/// best: parameters a part in a billion or so away, which a smooth metric cannot tell
+/// apart; friction, quantization and sliding modes can.
+pub const NEARBY_STEP: f64 = 1e-9;
+
+/// The best re-judged at [`NEARBY_POINTS`] points a few [`NEARBY_STEP`]s away: whether its
+/// feasibility and objective belong to the parameters, or to one lucky run (a metric
+/// that scatters between runs whose parameters differ in their last digits).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nearby {
+    /// Points judged.
+    pub points: usize,
+    /// Of them, feasible.
+    pub feasible: usize,
+    /// Their smallest penalized objective.
+    pub objective_min: f64,
+    /// Their largest.
+    pub objective_max: f64,
+    /// Why the infeasible ones are.
+    pub reasons: Vec<String>,
+}
+
 /// The tuning's outcome.
 #[derive(Debug, Clone)]
 pub struct Tuned {
+    /// The best re-judged at points beside it.
+    pub nearby: Nearby,
     /// The best candidate found.
     pub best: Judged,
     /// The starting point (the scenario's own values, clamped into the ranges).
@@ -859,6 +886,8 @@ struct Ledger {
     f0: f64,
     start: Judged,
     best: Judged,
+    /// The best's point in the unit cube.
+    best_u: Vec<f64>,
     history: Vec<Evaluation>,
     /// The budget in whole generations of CMA-ES's default population (at least one):
     /// the evaluations never exceed the budget unless it is smaller than one generation.
@@ -883,6 +912,7 @@ impl Ledger {
         let start = problem.assess(&u0, runs, f0);
         let lambda = population(u0.len());
         Ok(Ledger {
+            best_u: u0.clone(),
             u0,
             f0,
             best: start.clone(),
@@ -897,20 +927,48 @@ impl Ledger {
     /// the start winning ties.
     fn absorb(&mut self, mut generation: Vec<(Vec<f64>, Judged)>) {
         generation.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-        for (_, j) in generation {
+        for (u, j) in generation {
             if j.evaluation.objective < self.best.evaluation.objective {
                 self.best = j.clone();
+                self.best_u = u;
             }
             self.history.push(j.evaluation);
         }
     }
 
-    fn finish(self, problem: &Problem) -> Result<Tuned, TuneError> {
+    /// The points [`NEARBY_POINTS`] beside the best, each coordinate moved by `k`
+    /// [`NEARBY_STEP`] in the unit cube (inward at its upper edge).
+    fn nearby_points(&self) -> Vec<Vec<f64>> {
+        (1..=NEARBY_POINTS)
+            .map(|k| {
+                self.best_u
+                    .iter()
+                    .map(|u| {
+                        let d = k as f64 * NEARBY_STEP;
+                        if u + d <= 1.0 { u + d } else { u - d }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn finish(self, problem: &Problem, nearby: Vec<Judged>) -> Result<Tuned, TuneError> {
         let v: Vec<f64> = self.best.evaluation.params.iter().map(|p| p.1).collect();
         let table = problem
             .table_with(&problem.spec.scenario_table, &v)
             .map_err(|e| spec_error("param", e))?;
+        let objectives = nearby.iter().map(|j| j.evaluation.objective);
         Ok(Tuned {
+            nearby: Nearby {
+                points: nearby.len(),
+                feasible: nearby.iter().filter(|j| j.evaluation.feasible).count(),
+                objective_min: objectives.clone().fold(f64::INFINITY, f64::min),
+                objective_max: objectives.fold(f64::NEG_INFINITY, f64::max),
+                reasons: nearby
+                    .iter()
+                    .filter_map(|j| j.evaluation.reason.clone())
+                    .collect(),
+            },
             best: self.best,
             start: self.start,
             history: self.history,
@@ -960,7 +1018,13 @@ pub fn tune(
             break;
         }
     }
-    ledger.finish(problem)
+    use rayon::prelude::*;
+    let nearby = ledger
+        .nearby_points()
+        .par_iter()
+        .map(|u| problem.judge(u, f0))
+        .collect();
+    ledger.finish(problem, nearby)
 }
 
 /// [`tune`], with every generation's runs handed to `runner` in one batch (a cluster's
@@ -1031,5 +1095,6 @@ pub fn tune_batched(
             break;
         }
     }
-    ledger.finish(problem)
+    let nearby = problem.judge_all(&ledger.nearby_points(), ledger.f0, runner)?;
+    ledger.finish(problem, nearby)
 }

@@ -59,12 +59,67 @@ fn batches_computed_backwards_give_the_local_search() {
     assert_eq!(key(&local.history), key(&batched.history));
     assert_eq!(local.best.evaluation.params, batched.best.evaluation.params);
     assert_eq!(local.table, batched.table);
+    assert_eq!(local.nearby, batched.nearby);
+    // A smooth problem: the points a part in a billion beside the best are as feasible
+    // and as good (the tip moves by ~1e-8 of itself there; 1e-6 leaves a hundredfold).
+    let n = &local.nearby;
+    assert_eq!(n.points, flexlink::tune::NEARBY_POINTS);
+    if local.best.evaluation.feasible {
+        assert_eq!(n.feasible, n.points, "{:?}", n.reasons);
+    }
+    let best = local.best.evaluation.objective;
+    for o in [n.objective_min, n.objective_max] {
+        assert!((o - best).abs() <= 1e-6 * best.abs(), "{o} vs {best}");
+    }
     // The search moved: not every candidate is the start.
     assert!(
         local
             .history
             .iter()
             .any(|e| e.params != local.start.evaluation.params)
+    );
+}
+
+/// A stand-in for a closed loop whose metrics scatter between runs a few ulps apart (a
+/// stuck hub, a quantized encoder): the overshoot and the tip are pseudo-random in the
+/// bits of the parameters, and one run in eight meets the overshoot bound.
+fn scattering_runner(ts: &[toml::Table]) -> Result<Vec<Run>, String> {
+    let base = run_condition(&ts[0])?;
+    Ok(ts
+        .iter()
+        .map(|t| {
+            let q = t["ampc"]["q_weights"][1].as_float().unwrap_or(0.0);
+            // SplitMix64 of the parameter's bits: neighbours get unrelated values.
+            let mut z = q.to_bits().wrapping_add(0x9e37_79b9_7f4a_7c15);
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^= z >> 31;
+            let uniform = |bits: u64| (bits >> 11) as f64 / (1u64 << 53) as f64;
+            let mut m = base;
+            m.overshoot_pct = Some(8.0 * uniform(z));
+            m.max_abs_tip_m = 0.01 + 0.01 * uniform(z.rotate_left(17));
+            Ok(m)
+        })
+        .collect())
+}
+
+#[test]
+fn a_lucky_best_is_told_apart_by_its_neighbours() {
+    let p = problem();
+    let tuned = tune_batched(&p, 60, 3, &scattering_runner, &|| {}).unwrap();
+    // Among 60 candidates some met the bound by luck, and the best is one of them...
+    assert!(
+        tuned.best.evaluation.feasible,
+        "{:?}",
+        tuned.best.evaluation
+    );
+    // ...which its neighbours, a few ulps away, do not share (each is feasible with
+    // probability 1/8: all four by chance once in 4096).
+    let n = &tuned.nearby;
+    assert!(n.feasible < n.points, "{n:?}");
+    assert!(
+        n.reasons.iter().all(|r| r.contains("overshoot_pct")),
+        "{n:?}"
     );
 }
 

@@ -77,7 +77,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     {
         text.push_str(&format!("  {k:<28} {v:>14.6e}   (start {v0:.6e})\n"));
     }
-    text.push_str(&format!("wrote {}", path.display()));
+    text.push_str(&flexlink_report::tune::nearby_sentence(&tuned));
+    text.push_str(&format!("\nwrote {}", path.display()));
     say!("{text}")?;
     Ok(())
 }
