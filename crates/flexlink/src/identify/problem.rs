@@ -25,8 +25,9 @@ const REJECTED_RESIDUAL: f64 = 1e10;
 const RELATIVE_STEP: f64 = 1e-7;
 
 /// Step of the forward differences of whole predictions in the scaled parameters
-/// (order one): the square root of the machine epsilon times the few hundred ulps a
-/// 40 000-step filter run loses, balancing truncation against that rounding.
+/// (order one): about the square root of a long filter run's relative rounding noise
+/// (a few hundred ulps, ~1e-13), where truncation (`~step`) and rounding
+/// (`~noise / step`) balance.
 const DIFFERENCE_STEP: f64 = 1e-6;
 
 /// The process noise the prediction-error filter assumes: the scenario's EKF's, or the
