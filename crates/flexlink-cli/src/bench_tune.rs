@@ -22,7 +22,8 @@ pub const AMPC_VS_BASELINES_BUDGET: usize = 900;
 pub struct TuneRun {
     /// Candidates judged.
     pub evaluations: usize,
-    /// Closed loops run (candidates × conditions).
+    /// Closed loops run: (candidates, the start and the points beside the best) ×
+    /// conditions.
     pub closed_loops: usize,
     /// Wall time (s).
     pub seconds: f64,
@@ -35,7 +36,7 @@ fn timed(spec: TuneSpec, budget: usize) -> Option<TuneRun> {
     let seconds = started.elapsed().as_secs_f64();
     Some(TuneRun {
         evaluations: tuned.history.len(),
-        closed_loops: tuned.history.len() * problem.n_conditions(),
+        closed_loops: (tuned.history.len() + 1 + tuned.nearby.points) * problem.n_conditions(),
         seconds,
     })
 }

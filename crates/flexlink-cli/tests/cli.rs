@@ -332,10 +332,11 @@ fn bench_json_has_the_documented_shape() {
     ] {
         assert!(v[key].is_null() || v[key].as_f64().unwrap() > 0.0, "{key}");
     }
-    // --quick: one generation (9 candidates for 6 parameters) under the 6 conditions.
+    // --quick: one generation (9 candidates for 6 parameters), the start and the 4
+    // points beside the best, under the 6 conditions.
     let search = &v["tune_ampc_vs_baselines"];
     assert_eq!(search["evaluations"], 9);
-    assert_eq!(search["closed_loops"], 54);
+    assert_eq!(search["closed_loops"], (9 + 1 + 4) * 6);
     assert!(search["seconds"].as_f64().unwrap() > 0.0);
     for modes in ["1", "5"] {
         let p = &v["ampc_step_phases"][modes];
