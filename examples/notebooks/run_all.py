@@ -19,6 +19,12 @@ def main():
         sys.exit("no notebooks found")
     for path in notebooks:
         nb = nbformat.read(path, as_version=4)
+        # A notebook on data that lives beside the checkout (never copied into it) is
+        # skipped, saying so, on a machine without that data.
+        needs = nb.metadata.get("flexlink", {}).get("needs")
+        if needs and not (HERE.parents[1] / needs).exists():
+            print(f"{path.name}: skipped ({needs} is not beside the checkout)")
+            continue
         for cell in nb.cells:
             if cell.cell_type == "code" and (cell.outputs or cell.execution_count):
                 sys.exit(f"{path.name}: committed with outputs (strip them)")

@@ -1,7 +1,7 @@
 """Type stubs of flexlink (the Rust core's Python bindings)."""
 
 import os
-from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from . import rig as rig
@@ -173,6 +173,13 @@ class Identification:
     @property
     def horizon(self) -> Optional[int]:
         """The prediction-error criterion's horizon (samples), None for output error."""
+    def residual_bands(self, validation: bool = False) -> Optional[Dict[str, List[Dict[str, Optional[float]]]]]:
+        """Where the residual's power lies, per channel: bands `lo_hz`, `hi_hz` (None: to
+        Nyquist), `residual_percent`, `measured_percent` (as `identify.json`'s
+        `residual_bands`), over the fit or the validation."""
+    def spectrum(self, channel: str, validation: bool = False) -> Optional[Dict[str, Any]]:
+        """Channel `channel`'s power spectral densities averaged over the windows: numpy
+        arrays `frequency_hz`, `residual`, `measured` (unit²/Hz), as `spectrum.csv`."""
     def to_pandas(self, validation: bool = False) -> Any:
         """The log and the model per sample (the columns of `fit.csv`: `t`, then per
         channel `<channel>` and `<channel>_model`), over the fitted windows or, with

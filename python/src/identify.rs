@@ -30,6 +30,19 @@ fn per_key<'py>(py: Python<'py>, keys: &[String], v: &[f64]) -> PyResult<Bound<'
     Ok(d)
 }
 
+impl PyIdentification {
+    /// The fit's prediction, or the validation's.
+    fn prediction(&self, validation: bool) -> PyResult<&Prediction> {
+        match (validation, &self.validation) {
+            (false, _) => Ok(&self.id.prediction),
+            (true, Some(v)) => Ok(v),
+            (true, None) => Err(invalid(
+                "validation=True: this fit had no validate log (identify(..., validate=LOG))",
+            )),
+        }
+    }
+}
+
 #[pymethods]
 impl PyIdentification {
     /// The input delay chosen when `controller.delay_samples` was among the keys
@@ -115,15 +128,7 @@ impl PyIdentification {
                 "Identification.to_pandas needs pandas: pip install pandas",
             )
         })?;
-        let p = match (validation, &self.validation) {
-            (false, _) => &self.id.prediction,
-            (true, Some(v)) => v,
-            (true, None) => {
-                return Err(invalid(
-                    "validation=True: this fit had no validate log (identify(..., validate=LOG))",
-                ));
-            }
-        };
+        let p = self.prediction(validation)?;
         let columns = PyDict::new(py);
         columns.set_item("t", PyArray1::from_slice(py, &p.t))?;
         for (c, name) in p.names.iter().enumerate() {
@@ -134,6 +139,62 @@ impl PyIdentification {
             )?;
         }
         pandas.call_method1("DataFrame", (columns,))
+    }
+    /// Where the residual's power lies, per channel: a list of bands (`lo_hz`, `hi_hz`
+    /// (None: to the Nyquist frequency), `residual_percent`, `measured_percent`), as
+    /// `identify.json`'s `residual_bands`; over the fit, or with `validation=True` the
+    /// validation. None for windows under 4 samples.
+    #[pyo3(signature = (validation = false))]
+    fn residual_bands<'py>(
+        &self,
+        py: Python<'py>,
+        validation: bool,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let p = self.prediction(validation)?;
+        let out = PyDict::new(py);
+        for (c, name) in p.names.iter().enumerate() {
+            let Some(bands) = p.band_shares(c) else {
+                return Ok(None);
+            };
+            let rows = pyo3::types::PyList::empty(py);
+            for b in bands {
+                let d = PyDict::new(py);
+                d.set_item("lo_hz", b.lo_hz)?;
+                d.set_item("hi_hz", b.hi_hz)?;
+                d.set_item("residual_percent", b.residual_percent)?;
+                d.set_item("measured_percent", b.measured_percent)?;
+                rows.append(d)?;
+            }
+            out.set_item(name, rows)?;
+        }
+        Ok(Some(out))
+    }
+    /// Channel `channel`'s power spectral densities averaged over the windows (Welch, a
+    /// Hann segment per window): a dict of numpy arrays `frequency_hz`, `residual`,
+    /// `measured` (unit² / Hz), as `spectrum.csv` has them; over the fit, or with
+    /// `validation=True` the validation. None for windows under 4 samples.
+    #[pyo3(signature = (channel, validation = false))]
+    fn spectrum<'py>(
+        &self,
+        py: Python<'py>,
+        channel: &str,
+        validation: bool,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let p = self.prediction(validation)?;
+        let c = p.names.iter().position(|n| n == channel).ok_or_else(|| {
+            invalid(format!(
+                "channel `{channel}`: the fit's channels are {}",
+                p.names.join(", ")
+            ))
+        })?;
+        let (Some(r), Some(m)) = (p.residual_spectrum(c), p.measured_spectrum(c)) else {
+            return Ok(None);
+        };
+        let out = PyDict::new(py);
+        out.set_item("frequency_hz", PyArray1::from_slice(py, &r.frequency_hz))?;
+        out.set_item("residual", PyArray1::from_slice(py, &r.density))?;
+        out.set_item("measured", PyArray1::from_slice(py, &m.density))?;
+        Ok(Some(out))
     }
     /// Whether the data determine every parameter.
     #[getter]
@@ -235,8 +296,12 @@ pub fn identify_csv(
         solver: Default::default(),
         criterion: Criterion::parse(criterion, horizon).map_err(invalid)?,
     };
+    let validate_range = range(validate_range, "validate_range")?;
     let validate_spec = IdentifySpec {
-        range_s: range(validate_range, "validate_range")?,
+        windows: validation_log.as_ref().map_or(1, |v| {
+            identify::matching_windows(&log, &spec, v, validate_range)
+        }),
+        range_s: validate_range,
         ..spec.clone()
     };
     let table = scenario.table.clone();

@@ -79,3 +79,13 @@ def test_prediction_error_fits_through_the_filter():
     assert list(plain.to_pandas(validation=True).columns) == list(df.columns)
     with pytest.raises(ValueError, match="validation=True"):
         res.to_pandas(validation=True)
+    # Where the residual's power lies, as identify.json has it: the bands hold all of it.
+    bands = plain.residual_bands(validation=True)
+    for ch in ("encoder", "strain"):
+        for key in ("residual_percent", "measured_percent"):
+            assert sum(b[key] for b in bands[ch]) == pytest.approx(100.0)
+    assert bands["strain"][-1]["hi_hz"] is None
+    spec = plain.spectrum("strain")
+    assert spec["frequency_hz"][0] == 0.0 and len(spec["residual"]) == len(spec["measured"])
+    with pytest.raises(ValueError, match="channel `tip`"):
+        plain.spectrum("tip")

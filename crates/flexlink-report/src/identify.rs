@@ -3,7 +3,9 @@
 
 use std::fmt::Write as _;
 
-use flexlink::identify::{Identification, Prediction, autocorrelation};
+use flexlink::identify::{
+    BANDS_HZ, BandShare, Identification, Prediction, autocorrelation, band_shares,
+};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
@@ -235,15 +237,6 @@ pub fn write(
     Ok(())
 }
 
-/// The bands (Hz) in which the reports split a residual's power.
-const BANDS_HZ: [(f64, f64); 5] = [
-    (0.0, 2.0),
-    (2.0, 5.0),
-    (5.0, 20.0),
-    (20.0, 100.0),
-    (100.0, f64::INFINITY),
-];
-
 /// The figures show the spectra up to this frequency (Hz): a flexible link's modes
 /// and a hub loop's band lie below it; the CSV has them to the Nyquist frequency.
 const SPECTRUM_SHOWN_HZ: f64 = 100.0;
@@ -251,7 +244,7 @@ const SPECTRUM_SHOWN_HZ: f64 = 100.0;
 /// Per channel, the residual's and the measurement's power spectral densities averaged
 /// over the windows: the figure `{prefix}spectrum_<ch>`, the CSV `{prefix}spectrum.csv`
 /// (`frequency_hz`, then `<ch>_residual` and `<ch>_measured` per channel), and the
-/// share of each one's power in [`BANDS_HZ`] (`None` for windows too short).
+/// share of each one's power in `BANDS_HZ` (`None` for windows too short).
 pub fn spectra(
     out: &OutputDir,
     pred: &Prediction,
@@ -318,50 +311,11 @@ pub fn spectra(
             )?;
         }
     }
-    Ok(Some(
-        all.iter()
-            .map(|(r, m)| {
-                let (rt, mt) = (
-                    r.power_in(0.0, f64::INFINITY),
-                    m.power_in(0.0, f64::INFINITY),
-                );
-                BANDS_HZ
-                    .iter()
-                    .map(|(lo, hi)| BandShare {
-                        lo_hz: *lo,
-                        hi_hz: *hi,
-                        residual_percent: 100.0 * r.power_in(*lo, *hi) / rt,
-                        measured_percent: 100.0 * m.power_in(*lo, *hi) / mt,
-                    })
-                    .collect()
-            })
-            .collect(),
-    ))
+    Ok(Some(all.iter().map(|(r, m)| band_shares(r, m)).collect()))
 }
 
-/// One band's share of a channel's power.
-#[derive(Debug, Clone, Serialize)]
-pub struct BandShare {
-    /// Its lower edge (Hz, included).
-    pub lo_hz: f64,
-    /// Its upper edge (Hz, excluded; infinite for the last).
-    #[serde(serialize_with = "finite_or_nyquist")]
-    pub hi_hz: f64,
-    /// The share of the residual's power in it (%).
-    pub residual_percent: f64,
-    /// The share of the measurement's power in it (%).
-    pub measured_percent: f64,
-}
-
-/// A channel's [`BandShare`]s, in the order of [`BANDS_HZ`].
+/// A channel's [`BandShare`]s, in the order of `flexlink::identify::BANDS_HZ`.
 pub type BandShares = Vec<BandShare>;
-
-fn finite_or_nyquist<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-    match v.is_finite() {
-        true => s.serialize_f64(*v),
-        false => s.serialize_none(),
-    }
-}
 
 /// The band shares by channel name (`null` when the windows are too short).
 fn bands_json(pred: &Prediction, shares: Option<&[BandShares]>) -> serde_json::Value {

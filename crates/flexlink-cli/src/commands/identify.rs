@@ -4,9 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use flexlink::identify::{
-    self, Criterion, ExperimentLog, IdentifySpec, InitialState, channel_names, parse_range,
-};
+use flexlink::identify::{self, Criterion, IdentifySpec, InitialState, channel_names, parse_range};
 use flexlink::output::OutputDir;
 use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
 
@@ -112,18 +110,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map(parse_range)
         .transpose()
         .map_err(invalid)?;
-    let span = |log: &ExperimentLog, range: Option<(f64, f64)>| {
-        let (lo, hi) = range.unwrap_or((log.t[0], log.t[log.len() - 1]));
-        let clip = |t: f64| t.clamp(log.t[0], log.t[log.len() - 1]);
-        (clip(hi) - clip(lo)).max(0.0)
-    };
     let validate_windows = match (&validation_log, args.validate_windows) {
         (_, Some(w)) => w,
-        (Some(v), None) if args.windows > 1 => {
-            let length = span(&log, spec.range_s) / args.windows as f64;
-            ((span(v, validate_range) / length).round() as usize).max(1)
-        }
-        _ => 1,
+        (Some(v), None) => identify::matching_windows(&log, &spec, v, validate_range),
+        (None, None) => 1,
     };
     let validate_spec = IdentifySpec {
         range_s: validate_range,

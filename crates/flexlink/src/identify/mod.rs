@@ -28,7 +28,7 @@ pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use predictor::MAX_HORIZON;
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
-pub use spectrum::{Spectrum, welch};
+pub use spectrum::{BANDS_HZ, BandShare, Spectrum, band_shares, welch};
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
 
 use crate::scenario::{Scenario, ScenarioError, set_dotted};
@@ -282,6 +282,15 @@ impl Prediction {
     /// The power spectral density of channel `c`'s measurement, the same way.
     pub fn measured_spectrum(&self, c: usize) -> Option<Spectrum> {
         welch(&self.windows_of(&self.measured[c]), self.interval())
+    }
+
+    /// Channel `c`'s residual and measured power by band ([`BANDS_HZ`]); `None` for
+    /// windows under 4 samples.
+    pub fn band_shares(&self, c: usize) -> Option<Vec<BandShare>> {
+        Some(band_shares(
+            &self.residual_spectrum(c)?,
+            &self.measured_spectrum(c)?,
+        ))
     }
 }
 
@@ -640,6 +649,33 @@ fn identify_continuous(
         delay: None,
         criterion: spec.criterion,
     })
+}
+
+/// The windows of a validation span that give it the fit's window length (at least
+/// one; one when the fit had one): the default of `--validate-windows`, so that a
+/// validation's window-by-window fit compares with the fit's.
+pub fn matching_windows(
+    fit_log: &ExperimentLog,
+    fit: &IdentifySpec,
+    validation_log: &ExperimentLog,
+    validate_range: Option<(f64, f64)>,
+) -> usize {
+    if fit.windows <= 1 {
+        return 1;
+    }
+    let span = |log: &ExperimentLog, range: Option<(f64, f64)>| {
+        if log.is_empty() {
+            return 0.0;
+        }
+        let (first, last) = (log.t[0], log.t[log.len() - 1]);
+        let (lo, hi) = range.unwrap_or((first, last));
+        (hi.clamp(first, last) - lo.clamp(first, last)).max(0.0)
+    };
+    let length = span(fit_log, fit.range_s) / fit.windows as f64;
+    if length <= 0.0 {
+        return 1;
+    }
+    ((span(validation_log, validate_range) / length).round() as usize).clamp(1, MAX_WINDOWS)
 }
 
 /// The model of scenario `table` on another log (or another span of the same one),

@@ -4,6 +4,47 @@
 
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
+use serde::Serialize;
+
+/// The bands (Hz) in which a residual's power is split in reports: a hub's drift, a
+/// flexible link's first mode, its higher modes, the rest.
+pub const BANDS_HZ: [(f64, f64); 5] = [
+    (0.0, 2.0),
+    (2.0, 5.0),
+    (5.0, 20.0),
+    (20.0, 100.0),
+    (100.0, f64::INFINITY),
+];
+
+/// One band's share of a channel's power.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BandShare {
+    /// Its lower edge (Hz, included).
+    pub lo_hz: f64,
+    /// Its upper edge (Hz, excluded; `None`: to the Nyquist frequency).
+    pub hi_hz: Option<f64>,
+    /// The share of the residual's power in it (%).
+    pub residual_percent: f64,
+    /// The share of the measurement's power in it (%).
+    pub measured_percent: f64,
+}
+
+/// The shares of `residual`'s and `measured`'s power in each of [`BANDS_HZ`].
+pub fn band_shares(residual: &Spectrum, measured: &Spectrum) -> Vec<BandShare> {
+    let (rt, mt) = (
+        residual.power_in(0.0, f64::INFINITY),
+        measured.power_in(0.0, f64::INFINITY),
+    );
+    BANDS_HZ
+        .iter()
+        .map(|(lo, hi)| BandShare {
+            lo_hz: *lo,
+            hi_hz: hi.is_finite().then_some(*hi),
+            residual_percent: 100.0 * residual.power_in(*lo, *hi) / rt,
+            measured_percent: 100.0 * measured.power_in(*lo, *hi) / mt,
+        })
+        .collect()
+}
 
 /// A one-sided power spectral density.
 #[derive(Debug, Clone, PartialEq)]
