@@ -493,7 +493,7 @@ pub fn validation_json(pred: &Prediction, windows: usize, source: &str) -> serde
         "residual_rms": per_key(&pred.names, &pred.residual_rms),
         "samples": pred.t.len(),
         "windows": windows,
-        "criterion": if pred.horizon.is_some() { "prediction-error" } else { "output-error" },
+        "criterion": pred.criterion().name(),
         "horizon": pred.horizon,
     })
 }

@@ -245,6 +245,14 @@ pub struct Prediction {
 }
 
 impl Prediction {
+    /// What the model's series is: a simulation, or predictions `horizon` ahead.
+    pub fn criterion(&self) -> Criterion {
+        match self.horizon {
+            None => Criterion::OutputError,
+            Some(horizon) => Criterion::PredictionError { horizon },
+        }
+    }
+
     /// Channel `c`'s windows, each a slice of `series` (`measured[c]`, `simulated[c]`
     /// or a residual of the same layout).
     fn windows_of<'a>(&self, series: &'a [f64]) -> Vec<&'a [f64]> {
