@@ -109,6 +109,9 @@ pub struct OutputDir {
     target: PathBuf,
     parent: PathBuf,
     base: String,
+    /// Whether an existing target is the caller's own (or there is none): only then is
+    /// it replaced whole; another's is written into, keeping its owner.
+    owned: bool,
     staging: tempfile::TempDir,
     written: Mutex<BTreeSet<String>>,
     _lock: TargetLock,
@@ -208,15 +211,19 @@ impl OutputDir {
 
     fn open(target: PathBuf, parent: PathBuf, base: String) -> Result<OutputDir, ReportError> {
         fs::create_dir_all(&parent).map_err(|e| io_error(&target, e))?;
-        match fs::symlink_metadata(&target) {
+        let owned = match fs::symlink_metadata(&target) {
             Ok(m) if !m.is_dir() => {
                 return Err(io_error(
                     &target,
                     std::io::Error::other("exists and is not a directory"),
                 ));
             }
-            _ => {}
-        }
+            // The swap that replaces a directory needs only the parent's permission: the
+            // target's own is checked here, or a directory the caller may not write
+            // would be replaced (and change owner).
+            Ok(m) => writable_by_caller(&target, &m)?,
+            Err(_) => true,
+        };
         let lock = TargetLock::acquire(parent.join(format!(".{base}.flexlink-lock")), &target)?;
         remove_debris(&parent, &base);
         let staging = tempfile::Builder::new()
@@ -227,6 +234,7 @@ impl OutputDir {
             target,
             parent,
             base,
+            owned,
             staging,
             written: Mutex::new(BTreeSet::new()),
             _lock: lock,
@@ -312,11 +320,17 @@ impl OutputDir {
         }
         let manifest_path = staging.join(MANIFEST);
         fs::write(&manifest_path, manifest).map_err(|e| io_error(&manifest_path, e))?;
-        match fs::symlink_metadata(&self.target) {
-            Err(_) => self.swap_into_absent(&staging)?,
-            Ok(_) if self.only_flexlink_files()? => self.swap_whole(&staging)?,
-            Ok(_) => self.merge_beside_foreign_files(&staging, &names)?,
+        let swapped = match fs::symlink_metadata(&self.target) {
+            Err(_) => self.swap_into_absent(&staging),
+            Ok(_) if self.owned && self.only_flexlink_files()? => self.swap_whole(&staging),
+            Ok(_) => self.merge_beside_foreign_files(&staging, &names),
+        };
+        if swapped.is_err() {
+            // The staging directory may carry the target's mode by now: make it the
+            // caller's again, so that dropping it removes it.
+            let _ = set_public_mode(&staging, 0o700);
         }
+        swapped?;
         sync_dir(&self.parent);
         Ok(self.target.clone())
     }
@@ -357,12 +371,15 @@ impl OutputDir {
             .tempdir_in(&self.parent)
             .map_err(|e| io_error(&self.target, e))?
             .keep();
-        fs::rename(&self.target, &aside).map_err(|e| io_error(&self.target, e))?;
-        let result = fs::rename(staging, &self.target).map_err(|e| io_error(&self.target, e));
-        if result.is_err() {
-            let _ = fs::rename(&aside, &self.target);
-        }
-        let _ = fs::remove_dir_all(&aside);
+        let result = fs::rename(&self.target, &aside)
+            .and_then(|()| {
+                fs::rename(staging, &self.target).inspect_err(|_| {
+                    let _ = fs::rename(&aside, &self.target);
+                })
+            })
+            .map_err(|e| io_error(&self.target, e));
+        // The set-aside directory is this run's to remove, whatever happened.
+        remove_tree(&aside);
         result
     }
 
@@ -474,6 +491,56 @@ fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
     Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
 }
 
+/// Remove a directory this process made, even one a failed swap left with a
+/// read-only mode (its owner may always make it writable again).
+fn remove_tree(dir: &Path) {
+    let _ = set_public_mode(dir, 0o700);
+    let _ = fs::remove_dir_all(dir);
+}
+
+/// Whether the caller may write into the existing directory `target`
+/// (`access(W_OK | X_OK)`, as the kernel would judge a write) and owns it; refused,
+/// naming its mode and owner, when it may not write it.
+#[cfg(unix)]
+fn writable_by_caller(target: &Path, meta: &fs::Metadata) -> Result<bool, ReportError> {
+    use std::os::unix::ffi::OsStrExt;
+    let path = std::ffi::CString::new(target.as_os_str().as_bytes())
+        .map_err(|e| io_error(target, e.into()))?;
+    // SAFETY: a valid NUL-terminated path; access only reads it.
+    let writable = unsafe { libc::access(path.as_ptr(), libc::W_OK | libc::X_OK) } == 0;
+    if !writable {
+        return Err(io_error(
+            target,
+            std::io::Error::new(
+                std::io::ErrorKind::PermissionDenied,
+                format!(
+                    "the output directory exists and you may not write it (mode {:o}, owner \
+                     uid {}): it is left as it is; choose another output directory",
+                    meta.permissions().mode() & 0o7777,
+                    meta.uid()
+                ),
+            ),
+        ));
+    }
+    // SAFETY: geteuid has no preconditions.
+    Ok(meta.uid() == unsafe { libc::geteuid() })
+}
+
+#[cfg(not(unix))]
+fn writable_by_caller(target: &Path, meta: &fs::Metadata) -> Result<bool, ReportError> {
+    if meta.permissions().readonly() {
+        return Err(io_error(
+            target,
+            std::io::Error::new(
+                std::io::ErrorKind::PermissionDenied,
+                "the output directory is read-only: it is left as it is; choose another \
+                 output directory",
+            ),
+        ));
+    }
+    Ok(true)
+}
+
 /// Staging and set-aside directories of killed runs into the same target (we hold the
 /// target's lock, so no live run owns them).
 fn remove_debris(parent: &Path, base: &str) {
@@ -491,7 +558,7 @@ fn remove_debris(parent: &Path, base: &str) {
             .iter()
             .any(|p| name.strip_prefix(p.as_str()).is_some_and(|r| r.len() == 6));
         if ours && entry.file_type().is_ok_and(|t| t.is_dir()) {
-            let _ = fs::remove_dir_all(entry.path());
+            remove_tree(&entry.path());
         }
     }
 }

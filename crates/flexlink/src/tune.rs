@@ -1007,7 +1007,9 @@ pub fn tune(
         f
     };
     let mut cma = search(&ledger.u0, ledger.budget, seed, objective)?;
-    loop {
+    // A generation judges at least one point, so `budget` generations are the most a
+    // search can take even if the ledger stopped growing.
+    for _ in 0..ledger.budget {
         let done = cma.next_parallel();
         let judged = generation
             .lock()
@@ -1064,7 +1066,8 @@ pub fn tune_batched(
                 .unwrap_or(f64::NAN)
         },
     )?;
-    for generation in 0.. {
+    // At most `budget` generations, as in `tune`.
+    for generation in 0..ledger.budget {
         let points: RefCell<Vec<Vec<f64>>> = RefCell::new(Vec::new());
         {
             let mut probe = search(

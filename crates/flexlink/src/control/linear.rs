@@ -6,7 +6,7 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
 use super::ControlError;
 use crate::model::{FlexibleLink, MAX_STATES};
-use crate::numerics::Balancing;
+use crate::numerics::{Balancing, checked_exp};
 
 /// `x+ = a x + b u`: the link at rest at any hub angle (its dynamics do not depend on
 /// `theta`), zero torque, sampled with a zero-order hold.
@@ -38,7 +38,7 @@ impl SampledLink {
             .copy_from(&(&a_c * sample_time_s));
         m.view_mut((0, n), (n, 1))
             .copy_from(&(&b_c * sample_time_s));
-        let e = m.exp();
+        let e = checked_exp(&m)?;
         Ok(SampledLink {
             a: e.view((0, 0), (n, n)).into_owned(),
             b: e.view((0, n), (n, 1)).column(0).into_owned(),

@@ -938,7 +938,7 @@ fn initial_guess(
     let h = DMatrix::from_fn(m, p, |c, i| channels.channels[c].row[i]);
     let y = DVector::from_fn(m, |c, _| log.channels[c][row] - channels.channels[c].offset);
     let mut x = vec![0.0; n];
-    if let Ok(pos) = h.svd(true, true).solve(&y, 1e-12) {
+    if let Some(Ok(pos)) = crate::numerics::svd(&h).map(|svd| svd.solve(&y, 1e-12)) {
         x[..p].copy_from_slice(pos.as_slice());
     }
     x

@@ -56,7 +56,17 @@ pub fn covariance(
     // The normal matrix of the column-normalized Jacobian: unit diagonal, its
     // eigenvalues the squared singular values.
     let normalized = DMatrix::from_fn(n, n, |a, b| normal[(a, b)] / (norms[a] * norms[b]));
-    let eig = normalized.symmetric_eigen();
+    let Some(eig) = crate::numerics::symmetric_eigen(&normalized) else {
+        return Covariance {
+            covariance: None,
+            condition_number: f64::INFINITY,
+            unidentifiable: Some(
+                "the normal matrix's eigenvalues could not be found (its iteration did not \
+                 converge): the sensitivities are numerically pathological"
+                    .into(),
+            ),
+        };
+    };
     let (mut lo, mut hi) = (0, 0);
     for i in 0..n {
         if eig.eigenvalues[i] < eig.eigenvalues[lo] {

@@ -86,6 +86,22 @@ pub(crate) fn require_positive(name: &str, value: f64) -> Result<(), ModelError>
     Ok(())
 }
 
+/// Of the factors `(name, value, power)` of a product `prod value^power` that overflowed
+/// or vanished, the one whose order of magnitude contributes most, `|power log10|value||`:
+/// the key to blame when no single input is out of range but their product is.
+/// Returns its name and value.
+pub(crate) fn blame<'a>(factors: &[(&'a str, f64, f64)]) -> (&'a str, f64) {
+    factors
+        .iter()
+        .filter(|(_, v, _)| *v != 0.0)
+        .max_by(|a, b| {
+            let weight = |(_, v, power): &(&str, f64, f64)| (power * v.abs().log10()).abs();
+            weight(a).total_cmp(&weight(b))
+        })
+        .or(factors.first())
+        .map_or(("", f64::NAN), |(name, v, _)| (*name, *v))
+}
+
 /// Check that `value` is finite and not negative.
 pub(crate) fn require_non_negative(name: &str, value: f64) -> Result<(), ModelError> {
     if !value.is_finite() {
@@ -331,13 +347,30 @@ impl FlexibleLink {
             require_positive(&field("modal_mass"), mode.modal_mass)?;
             require_positive(&field("stiffness"), mode.stiffness)?;
             require_non_negative(&field("damping_ratio"), mode.damping_ratio)?;
+            let (k, m, xi) = (mode.stiffness, mode.modal_mass, mode.damping_ratio);
+            let omega = mode.natural_frequency_rad_s();
+            if !(omega.is_finite() && omega > 0.0) {
+                let (key, v) = blame(&[("stiffness", k, 0.5), ("modal_mass", m, -0.5)]);
+                return Err(invalid(
+                    field(key),
+                    format!(
+                        "{v:e} makes the mode's frequency sqrt(stiffness / modal_mass) = sqrt({k:e} / \
+                         {m:e}) is {omega:e} rad/s: not a frequency a model can step"
+                    ),
+                ));
+            }
             damping[i] = mode.damping_coefficient();
             if !damping[i].is_finite() {
+                let (key, v) = blame(&[
+                    ("damping_ratio", xi, 1.0),
+                    ("stiffness", k, 0.5),
+                    ("modal_mass", m, 0.5),
+                ]);
                 return Err(invalid(
-                    field("damping_ratio"),
+                    field(key),
                     format!(
-                        "{:e} is too large: the modal damping 2 xi sqrt(k m) overflows",
-                        mode.damping_ratio
+                        "{v:e} makes the modal damping 2 xi sqrt(k m) = 2 ({xi:e}) sqrt({k:e} {m:e}) \
+                         overflows"
                     ),
                 ));
             }
@@ -489,11 +522,12 @@ impl FlexibleLink {
             .map(|m| m.stiffness.sqrt())
             .collect();
         let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| k[i] * self.modal_inverse[i][j] * k[j]);
-        let mut w: Vec<f64> = sym
-            .symmetric_eigenvalues()
-            .iter()
-            .map(|l| l.max(0.0).sqrt())
-            .collect();
+        // NaN frequencies if the (bounded) iteration fails, which a validated model's
+        // finite matrix does not make it do.
+        let mut w: Vec<f64> = crate::numerics::symmetric_eigen(&sym).map_or_else(
+            || vec![f64::NAN; n],
+            |e| e.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect(),
+        );
         w.sort_by(f64::total_cmp);
         w
     }

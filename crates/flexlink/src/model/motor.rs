@@ -12,7 +12,7 @@
 
 use serde::Serialize;
 
-use super::{ActuatorModel, ModelError, invalid, require_non_negative, require_positive};
+use super::{ActuatorModel, ModelError, blame, invalid, require_non_negative, require_positive};
 
 /// The motor's parameters, named as the scenario's `[actuator]` keys.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -91,6 +91,7 @@ impl DcMotor {
         }
         require_non_negative("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)?;
         require_non_negative("dead_zone_v", self.dead_zone_v)?;
+        self.validate_products()?;
         if self.dead_zone_v >= self.voltage_limit_v {
             return Err(invalid(
                 "dead_zone_v",
@@ -98,6 +99,56 @@ impl DcMotor {
                     "must be below voltage_limit_v ({}), or no command would move the arm",
                     self.voltage_limit_v
                 ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Each key is in range; their products (the torque per volt, the back-EMF damping,
+    /// the reflected inertia) must be too: a finite, positive number, or the key whose
+    /// magnitude broke it is named.
+    fn validate_products(&self) -> Result<(), ModelError> {
+        let (eg, kg, em) = (self.gear_efficiency, self.gear_ratio, self.motor_efficiency);
+        let (kt, km, r) = (
+            self.torque_constant_nm_per_a,
+            self.back_emf_v_s_per_rad,
+            self.resistance_ohm,
+        );
+        let drive = [
+            ("gear_efficiency", eg, 1.0),
+            ("gear_ratio", kg, 1.0),
+            ("motor_efficiency", em, 1.0),
+            ("torque_constant_nm_per_a", kt, 1.0),
+            ("resistance_ohm", r, -1.0),
+        ];
+        let mut emf = drive.to_vec();
+        emf.push(("back_emf_v_s_per_rad", km, 1.0));
+        emf[1].2 = 2.0; // K_g twice: once in k_u, once in the back-EMF.
+        let m = self.actuator_model();
+        for (what, value, factors) in [
+            ("hub torque per volt", m.torque_per_input, &drive[..]),
+            ("back-EMF damping at the hub", m.back_emf_damping, &emf[..]),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                let (key, v) = blame(factors);
+                return Err(invalid(
+                    key,
+                    format!(
+                        "{v:e} makes the motor's {what} {value:e}: the product of the \
+                         [actuator] keys must be a finite, positive number"
+                    ),
+                ));
+            }
+        }
+        let reflected = self.reflected_inertia();
+        if !reflected.is_finite() {
+            let (key, v) = blame(&[
+                ("gear_ratio", kg, 2.0),
+                ("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2, 1.0),
+            ]);
+            return Err(invalid(
+                key,
+                format!("{v:e} makes the reflected rotor inertia K_g^2 J_m {reflected:e} kg m^2"),
             ));
         }
         Ok(())
@@ -125,6 +176,9 @@ impl DcMotor {
 
     /// The rotor's inertia seen at the hub, `K_g^2 J_m` (kg m^2).
     pub fn reflected_inertia(&self) -> f64 {
+        if self.rotor_inertia_kg_m2 == 0.0 {
+            return 0.0; // none, whatever the gear (not inf * 0)
+        }
         self.gear_ratio * self.gear_ratio * self.rotor_inertia_kg_m2
     }
 

@@ -6,6 +6,7 @@
 
 pub(crate) mod cholesky;
 pub(crate) mod discretize;
+mod expm;
 pub mod kernel;
 mod qp;
 mod riccati;
@@ -15,7 +16,8 @@ mod spectral;
 pub use discretize::{
     Balancing, Discretization, DiscretizeError, ZohPlan, discretize, discretize_balanced,
 };
+pub use expm::checked_exp;
 pub use qp::{ActiveSetQp, QpError};
 pub use riccati::{RiccatiError, lqr_gain, relative_residual, solve_dare};
 pub use rk4::Rk4;
-pub use spectral::{eigenvalues, spectral_radius};
+pub use spectral::{eigenvalues, singular_values, spectral_radius, svd, symmetric_eigen};

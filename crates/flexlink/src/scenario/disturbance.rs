@@ -27,8 +27,31 @@ pub(super) enum DisturbanceSpec {
 }
 
 impl DisturbanceSpec {
-    pub(super) fn build(&self, i: usize, step_s: f64) -> Result<Disturbance, ScenarioError> {
+    /// Disturbance `i` of a scenario sampled every `step_s`. `max_torque_nm` is the
+    /// torque that in one sample turns the hub faster than the divergence bound: a
+    /// disturbance of that size (its amplitude, size, or one standard deviation) could
+    /// only make the run fail at its first samples, so it is refused here.
+    pub(super) fn build(
+        &self,
+        i: usize,
+        step_s: f64,
+        max_torque_nm: f64,
+    ) -> Result<Disturbance, ScenarioError> {
         let field = |k: &str| format!("disturbance[{i}].{k}");
+        let bounded = |key: &str, v: f64| {
+            if v.abs() > max_torque_nm {
+                Err(invalid(
+                    field(key),
+                    format!(
+                        "{v:e} N m would turn the hub faster than divergence_bound within one \
+                         sample (at most {max_torque_nm:e} N m: divergence_bound x hub inertia \
+                         / step_s): the run could only fail"
+                    ),
+                ))
+            } else {
+                Ok(v)
+            }
+        };
         // Above the Nyquist frequency of the sample step a sine or a noise band is only
         // aliasing (and at absurd frequencies its phase overflows).
         let nyquist_hz = 0.5 / step_s;
@@ -48,7 +71,10 @@ impl DisturbanceSpec {
                 frequency_hz,
                 phase_rad,
             } => Disturbance::Sine {
-                amplitude_nm: finite(&field("amplitude_nm"), amplitude_nm)?,
+                amplitude_nm: bounded(
+                    "amplitude_nm",
+                    finite(&field("amplitude_nm"), amplitude_nm)?,
+                )?,
                 frequency_hz: below_nyquist(
                     "frequency_hz",
                     non_negative(&field("frequency_hz"), frequency_hz)?,
@@ -57,7 +83,7 @@ impl DisturbanceSpec {
             },
             DisturbanceSpec::Step { time_s, size_nm } => Disturbance::Step {
                 time_s: non_negative(&field("time_s"), time_s)?,
-                size_nm: finite(&field("size_nm"), size_nm)?,
+                size_nm: bounded("size_nm", finite(&field("size_nm"), size_nm)?)?,
             },
             DisturbanceSpec::Noise {
                 std_nm,
@@ -69,7 +95,7 @@ impl DisturbanceSpec {
                 }
                 below_nyquist("bandwidth_hz", bandwidth_hz)?;
                 Disturbance::Noise {
-                    std_nm: non_negative(&field("std_nm"), std_nm)?,
+                    std_nm: bounded("std_nm", non_negative(&field("std_nm"), std_nm)?)?,
                     bandwidth_hz,
                     seed,
                 }

@@ -16,6 +16,7 @@ mod reference;
 mod safety;
 mod sensors;
 
+mod blame;
 mod error;
 mod gain_bounds;
 mod one_or_many;
@@ -111,7 +112,10 @@ impl Scenario {
     /// Parse and validate a scenario from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text).map_err(parse_error)?;
-        Scenario::from_file_spec(file)
+        Scenario::from_file_spec(file).map_err(|e| match Scenario::parse_table(text) {
+            Ok(table) => blame::attribute(&table, e),
+            Err(_) => e,
+        })
     }
 
     /// Parse TOML text into a table (not yet validated), with the errors of
@@ -122,6 +126,11 @@ impl Scenario {
 
     /// Validate a scenario given as a parsed TOML table (used by sweeps).
     pub fn from_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
+        Scenario::validate_table(table.clone()).map_err(|e| blame::attribute(&table, e))
+    }
+
+    /// [`Scenario::from_table`] without looking for the key a refusal is about.
+    fn validate_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = table
             .try_into()
             .map_err(|e: toml::de::Error| parse_error(e))?;
@@ -239,11 +248,12 @@ impl Scenario {
         };
         let volts = plant.coefficients().actuator.is_voltage();
         let safety = file.safety.as_ref().map(|s| s.build(volts)).transpose()?;
+        let max_torque_nm = settings.divergence_bound * plant.hub_inertia() / step_s;
         let disturbances = file
             .disturbance
             .iter()
             .enumerate()
-            .map(|(i, d)| d.build(i, step_s))
+            .map(|(i, d)| d.build(i, step_s, max_torque_nm))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Scenario {
             name,

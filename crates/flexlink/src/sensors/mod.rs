@@ -9,7 +9,7 @@ mod observability;
 mod sensor_set;
 
 pub use channel::{CHANNEL_NAMES, ChannelConfig, ChannelKind, MAX_CHANNELS, StrainUnits};
-pub use observability::unobservable_reason;
+pub use observability::{MAX_RATE_PER_SAMPLE, Unobservable, check_observable};
 pub use sensor_set::SensorSet;
 
 use crate::model::{FlexibleLink, MAX_STATES};

@@ -6,8 +6,9 @@
 
 use nalgebra::{Matrix3, Vector2};
 
-use crate::control::ControlError;
+use crate::control::{ControlError, config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
+use crate::numerics::checked_exp;
 use crate::sensors::{ChannelKind, MeasurementModel};
 
 /// A second-order filtered differentiator of one signal: state `[z, z_dot]`, `z` the
@@ -20,7 +21,9 @@ struct FilteredDerivative {
 }
 
 impl FilteredDerivative {
-    fn new(cutoff_hz: f64, damping: f64, dt: f64) -> Self {
+    /// Refused (naming `damping`, the one factor without an upper bound of its own)
+    /// when the filter's matrix is beyond what the exponential can sample.
+    fn new(cutoff_hz: f64, damping: f64, dt: f64) -> Result<Self, ControlError> {
         let w = std::f64::consts::TAU * cutoff_hz;
         // exp([[A, B], [0, 0]] dt) holds Ad and Bd of the ZOH.
         #[rustfmt::skip]
@@ -29,12 +32,19 @@ impl FilteredDerivative {
             -w * w, -2.0 * damping * w, w * w,
             0.0, 0.0, 0.0,
         ) * dt;
-        let e = aug.exp();
-        FilteredDerivative {
+        let e = checked_exp(&aug).map_err(|e| {
+            config_error(
+                "damping",
+                format!(
+                    "the differentiator (corner {cutoff_hz} Hz, damping {damping:e}) cannot                      be sampled every {dt} s: {e}"
+                ),
+            )
+        })?;
+        Ok(FilteredDerivative {
             ad: e.fixed_view::<2, 2>(0, 0).into_owned(),
             bd: e.fixed_view::<2, 1>(0, 2).into_owned(),
             z: Vector2::zeros(),
-        }
+        })
     }
 
     fn start(&mut self, v: f64) {
@@ -89,8 +99,8 @@ impl Differentiator {
             encoder,
             deflection,
             tachometer: channels.position(ChannelKind::Tachometer),
-            angle_rate: FilteredDerivative::new(cutoff_hz, damping, dt),
-            mode_rate: FilteredDerivative::new(cutoff_hz, damping, dt),
+            angle_rate: FilteredDerivative::new(cutoff_hz, damping, dt)?,
+            mode_rate: FilteredDerivative::new(cutoff_hz, damping, dt)?,
             x: [0.0; MAX_STATES],
             started: false,
         })
@@ -138,7 +148,7 @@ mod tests {
         let (f, zeta, dt): (f64, f64, f64) = (20.0, 0.7, 1e-3);
         let w = std::f64::consts::TAU * f;
         let wd = w * (1.0 - zeta * zeta).sqrt();
-        let mut d = FilteredDerivative::new(f, zeta, dt);
+        let mut d = FilteredDerivative::new(f, zeta, dt).unwrap();
         d.start(0.0);
         for k in 0..500 {
             let t = k as f64 * dt;

@@ -12,7 +12,7 @@ pub use ekf::Ekf;
 
 use crate::control::{ControlError, config_error, scenario_config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
-use crate::sensors::{ChannelKind, MeasurementModel, SensorConfig, unobservable_reason};
+use crate::sensors::{ChannelKind, MeasurementModel, SensorConfig, check_observable};
 
 /// Which estimator, with its own settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,9 +70,8 @@ impl EstimatorConfig {
                         ));
                     }
                 }
-                if let Some(reason) = unobservable_reason(&channels, model, self.sample_time_s) {
-                    return Err(scenario_config_error("sensors.channels", reason));
-                }
+                check_observable(&channels, model, self.sample_time_s)
+                    .map_err(|e| scenario_config_error("sensors.channels", e.to_string()))?;
             }
             EstimatorKind::Differentiator { cutoff_hz, damping } => {
                 positive("cutoff_hz", cutoff_hz)?;
@@ -101,6 +100,9 @@ impl EstimatorConfig {
                          from a \"strain\" or \"tip\" channel",
                     ));
                 }
+                // The filters are sampled here once: a refusal then comes at validation.
+                let channels = MeasurementModel::new(&self.sensors, model);
+                Differentiator::new(model, &channels, cutoff_hz, damping, self.sample_time_s)?;
             }
             EstimatorKind::FullState => {}
         }
