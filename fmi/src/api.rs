@@ -300,10 +300,17 @@ pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
     })
 }
 
-/// `fmi2Terminate`.
+/// `fmi2Terminate`: after initialization only, as the FMI Reference FMUs allow it (from
+/// stepping, or from an error reached while stepping); an error before initialization
+/// ends with `fmi2Reset` or `fmi2FreeInstance`.
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2Terminate(c: Component) -> Status {
     with_instance(c, "fmi2Terminate", |i| {
+        if i.phase == Phase::Failed && !i.initialized() {
+            return Err("fmi2Terminate: the unit failed before its initialization \
+                        completed; only fmi2Reset or fmi2FreeInstance may follow"
+                .to_string());
+        }
         require(i, &[Phase::Stepping, Phase::Failed], "fmi2Terminate")?;
         i.phase = Phase::Terminated;
         Ok(())

@@ -97,6 +97,12 @@ impl Instance {
         crate::description::unit_guid(self.unit, &self.scenario)
     }
 
+    /// Whether initialization completed (a plant or controller was built): the error
+    /// state reached after it may still be terminated, the one before it not.
+    pub fn initialized(&self) -> bool {
+        !matches!(self.run, Run::None)
+    }
+
     /// Back to the state after instantiation (`fmi2Reset`).
     pub fn reset(&mut self) {
         self.values = self.vars.iter().map(|v| v.start).collect();
@@ -238,7 +244,7 @@ impl Instance {
                 flexlink::scenario::MAX_STEP_S
             ));
         }
-        let link = FlexibleLink::new(c).map_err(|e| format!("plant parameters: {e}"))?;
+        let link = FlexibleLink::new(c).map_err(|e| self.plant_refusal(e))?;
         let sensors = self
             .scenario
             .sensors()
@@ -279,8 +285,7 @@ impl Instance {
                 toml::Value::Array(weights.iter().map(|w| toml::Value::Float(*w)).collect()),
             )?;
         }
-        let scenario =
-            Scenario::from_table(table).map_err(|e| format!("controller parameters: {e}"))?;
+        let scenario = Scenario::from_table(table).map_err(|e| self.controller_refusal(e))?;
         let measured = scenario
             .measured_controller()
             .map_err(|e| format!("controller parameters: {e}"))?;
@@ -291,6 +296,45 @@ impl Instance {
             computed_at: None,
             inputs_set: false,
         })
+    }
+
+    /// The model's refusal of the plant's coefficients, naming the parameter as this
+    /// unit calls it (`modal_mass_2` for the model's `modes[1].modal_mass`).
+    fn plant_refusal(&self, e: flexlink::model::ModelError) -> Refusal {
+        let flexlink::model::ModelError::InvalidParameter { name, reason } = &e else {
+            return format!("plant parameters: {e}");
+        };
+        let (mode, key) = match name.strip_prefix("modes[").and_then(|r| r.split_once("].")) {
+            Some((i, key)) => (i.parse().unwrap_or(0), key),
+            None => (0, name.as_str()),
+        };
+        let var = self.vars.iter().find(
+            |v| matches!(v.role, Role::Coefficient(k, m) if k.info().key == key && m == mode),
+        );
+        match var {
+            Some(v) => format!("plant parameter `{}`: {reason}", v.name),
+            None => format!("plant parameters: {e}"),
+        }
+    }
+
+    /// The scenario's refusal of the controller's tuning, naming the parameter as this
+    /// unit calls it (`q_theta` for the scenario's `ampc.q_weights[0]`).
+    fn controller_refusal(&self, e: flexlink::scenario::ScenarioError) -> Refusal {
+        let flexlink::scenario::ScenarioError::Invalid { field, reason } = &e else {
+            return format!("controller parameters: {e}");
+        };
+        let var = self.vars.iter().find(|v| match &v.role {
+            Role::Tuning { key, entry: None } => field == key,
+            Role::Tuning {
+                key,
+                entry: Some(i),
+            } => *field == format!("{key}[{i}]"),
+            _ => false,
+        });
+        match var {
+            Some(v) => format!("controller parameter `{}` (`{field}`): {reason}", v.name),
+            None => format!("controller parameters: {e}"),
+        }
     }
 
     /// `fmi2DoStep(t, h)`.

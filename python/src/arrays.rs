@@ -44,6 +44,23 @@ pub fn vector(arg: &str, value: &Bound<'_, PyAny>, n: usize, what: &str) -> PyRe
     Ok(v)
 }
 
+/// A finite real-number argument from any Python number (a `TypeError` naming the
+/// argument for anything else: PyO3's own conversion does not name it).
+pub fn real(arg: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
+    reject_complex(arg, value)?;
+    let v = value.extract::<f64>().map_err(|_| {
+        let type_name = value
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default();
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "`{arg}` must be a real number, got {type_name}"
+        ))
+    })?;
+    finite(arg, v)
+}
+
 /// A finite float argument.
 pub fn finite(arg: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {

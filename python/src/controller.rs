@@ -9,7 +9,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{finite, vector};
+use crate::arrays::{real, vector};
 use crate::errors::invalid;
 use crate::scenario::PyScenario;
 
@@ -113,8 +113,8 @@ impl PyController {
     /// scenario's sensors measure). Call once per sample, `t = k step_s`. A step that
     /// fails raises `flexlink.RunError`, and every later step raises it too until
     /// `reset()` (a failed step leaves the stack's state undefined).
-    fn step(&self, t: f64, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let t = finite("t", t)?;
+    fn step(&self, t: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let t = real("t", t)?;
         let x = vector("x", x, self.n_states, "the plant's state")?;
         self.step_with(t, "step", |s| s.controller.control(t, &x))
     }
@@ -124,8 +124,8 @@ impl PyController {
     /// channel of `measurement_names`, in that order (the plant's full state when the
     /// scenario has no `[sensors]`). This is the door of a real rig: the estimator runs
     /// here. Call once per sample. Errors as `step`.
-    fn step_measured(&self, t: f64, y: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let t = finite("t", t)?;
+    fn step_measured(&self, t: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let t = real("t", t)?;
         let what = if self.scenario.sensors_declared {
             "the measurement: one value per channel of measurement_names"
         } else {

@@ -228,8 +228,8 @@ impl PyIdentification {
     }
     /// The identified scenario (a `Scenario`), ready for `run`, `compare`, `rig`.
     #[getter]
-    fn scenario(&self) -> PyResult<PyScenario> {
-        PyScenario::from_table(self.id.table.clone())
+    fn scenario(&self, py: Python<'_>) -> PyResult<PyScenario> {
+        PyScenario::from_table(py, self.id.table.clone())
     }
     /// The identified scenario as TOML text (as `identified.toml`).
     fn to_toml(&self) -> PyResult<String> {

@@ -19,8 +19,12 @@ pub struct PyScenario {
 }
 
 impl PyScenario {
-    pub(crate) fn from_table(table: toml::Table) -> PyResult<Self> {
-        let inner = Scenario::from_table(table.clone()).map_err(invalid)?;
+    /// Validate `table`, the GIL released and Ctrl-C raising `KeyboardInterrupt`
+    /// (validation ends by construction; a refusal may validate once per number of the
+    /// scenario to name its key).
+    pub(crate) fn from_table(py: Python<'_>, table: toml::Table) -> PyResult<Self> {
+        let inner =
+            interruptible(py, false, || Scenario::from_table(table.clone()))?.map_err(invalid)?;
         Ok(PyScenario { table, inner })
     }
 
@@ -107,21 +111,21 @@ impl PyScenario {
     /// A scenario from a TOML file (a path, `str` or `os.PathLike`) or from TOML text.
     /// Raises `ValueError` naming the field, as `flexlink check` does.
     #[staticmethod]
-    fn from_toml(path_or_toml_text: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_toml(py: Python<'_>, path_or_toml_text: &Bound<'_, PyAny>) -> PyResult<Self> {
         let (_, text) = toml_source(path_or_toml_text, "from_toml")?;
         let table = Scenario::parse_table(&text).map_err(invalid)?;
-        Self::from_table(table)
+        Self::from_table(py, table)
     }
 
     /// A new scenario with the dotted `key` (as in `--set`, e.g. `"ampc.np"`) set to
     /// `value`, validated.
-    fn set(&self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn set(&self, py: Python<'_>, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Self> {
         let shown = clipped(key);
         let value = toml_value(&shown, value)?;
         let mut table = self.table.clone();
         set_dotted(&mut table, key, value)
             .map_err(|reason| PyValueError::new_err(format!("`{shown}`: {reason}")))?;
-        Self::from_table(table)
+        Self::from_table(py, table)
     }
 
     /// The value of the dotted `key` as written in the scenario (`"ampc.np"`, an entry
@@ -269,9 +273,17 @@ pub fn toml_source(value: &Bound<'_, PyAny>, what: &str) -> PyResult<(String, St
         })?;
         return Ok((path.display().to_string(), text));
     }
-    let text = value
-        .extract()
-        .map_err(|_| PyValueError::new_err(format!("{what} takes a path or TOML text (str)")))?;
+    let text = match value.cast::<PyString>() {
+        // A str that is not valid Unicode (a lone surrogate): say where.
+        Ok(s) => s.extract::<String>().map_err(|e| {
+            PyValueError::new_err(format!("{what}: the TOML text is not valid Unicode: {e}"))
+        })?,
+        Err(_) => {
+            return Err(PyValueError::new_err(format!(
+                "{what} takes a path or TOML text (str)"
+            )));
+        }
+    };
     Ok(("<text>".to_string(), text))
 }
 

@@ -36,15 +36,30 @@ const MANIFEST_HEADER: &str = "# files written by one flexlink run";
 
 fn io_error(path: &Path, source: std::io::Error) -> ReportError {
     ReportError::Io {
-        path: path.display().to_string(),
+        path: shown_path(path),
         source,
     }
 }
 
 fn busy(target: &Path) -> ReportError {
     ReportError::Busy {
-        path: target.display().to_string(),
+        path: shown_path(target),
     }
+}
+
+/// A path as a message shows it: one longer than 160 characters loses its middle (its
+/// start and its file name stay), so that the reason written after it is never cut off.
+pub fn shown_path(path: &Path) -> String {
+    const HEAD: usize = 60;
+    const TAIL: usize = 80;
+    let text = path.display().to_string();
+    let n = text.chars().count();
+    if n <= HEAD + TAIL + 20 {
+        return text;
+    }
+    let head: String = text.chars().take(HEAD).collect();
+    let tail: String = text.chars().skip(n - TAIL).collect();
+    format!("{head}…({} characters)…{tail}", n - HEAD - TAIL)
 }
 
 /// An exclusive lock on one target directory, released when dropped.
@@ -599,14 +614,19 @@ pub enum ReportError {
 }
 
 /// `text` safe to print on a terminal: control characters (escape sequences, bells,
-/// carriage returns) are shown escaped instead of acting, and a very long text is cut.
+/// carriage returns) are shown escaped instead of acting, and a very long text loses its
+/// middle — not its end, where a message says why.
 pub fn printable(text: &str) -> String {
-    const MAX_CHARS: usize = 2000;
-    let mut out = String::with_capacity(text.len().min(4 * MAX_CHARS));
+    const HEAD: usize = 1200;
+    const TAIL: usize = 800;
+    let n = text.chars().count();
+    let mut out = String::with_capacity(text.len().min(4 * (HEAD + TAIL)));
     for (i, c) in text.chars().enumerate() {
-        if i == MAX_CHARS {
-            out.push_str(&format!("… ({} bytes in all)", text.len()));
-            break;
+        if n > HEAD + TAIL && (HEAD..n - TAIL).contains(&i) {
+            if i == HEAD {
+                out.push_str(&format!(" …({} characters cut)… ", n - HEAD - TAIL));
+            }
+            continue;
         }
         if c.is_control() && c != '\n' {
             out.extend(c.escape_default());

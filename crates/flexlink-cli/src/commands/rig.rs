@@ -230,6 +230,7 @@ fn write(
             "compute_us": quantiles(&log.compute_us),
             "period_us": quantiles(&periods),
             "round_trip_us": serde_json::Value::Null,
+            "receive_buffer_bytes": report.receive_buffer_bytes,
             "realtime": granted,
     });
     out.write_json("timing.json", &timing)?;

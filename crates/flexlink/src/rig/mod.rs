@@ -11,6 +11,7 @@ mod play;
 pub mod protocol;
 mod realtime;
 mod serve;
+mod socket;
 
 pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
@@ -19,6 +20,7 @@ pub use paced::{PacedConfig, PacedTiming, emulate_paced};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};
+pub use socket::RECEIVE_BUFFER_S;
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke
 /// the call): the loop goes on.

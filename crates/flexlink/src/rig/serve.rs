@@ -168,6 +168,9 @@ pub struct ServeReport {
     pub foreign: u64,
     /// Samples missing from the peer's sequence (gaps).
     pub lost: u64,
+    /// The socket's receive buffer as the kernel granted it (bytes; `None` where it
+    /// cannot be asked), sized for [`super::RECEIVE_BUFFER_S`] of the rig's samples.
+    pub receive_buffer_bytes: Option<u64>,
 }
 
 /// A bound server, ready to run (bind first, so that a caller can learn the port).
@@ -217,6 +220,8 @@ impl Server {
         cfg: &ServeConfig,
         log: &mut RigLog,
     ) -> Result<ServeReport, RigError> {
+        let receive_buffer_bytes =
+            super::socket::size_receive_buffer(&self.socket, scenario.settings.step_s);
         let m = controller.measurement_len();
         let mut decoder = MeasurementDecoder::new(m)
             .ok_or_else(|| RigError::Setup(format!("{m} channels exceed {MAX_CHANNELS}")))?;
@@ -418,6 +423,7 @@ impl Server {
             rejected: decoder.rejected,
             foreign,
             lost,
+            receive_buffer_bytes,
         })
     }
 }

@@ -4,7 +4,8 @@
 //! is often the work of one number far out of scale (`actuator.resistance_ohm = 1e-300`);
 //! the key is found by taming each number the scenario sets — its magnitude brought to 1,
 //! its sign kept — and validating again: the key whose taming makes the scenario valid is
-//! the one named. Only a refusal pays for this (one validation per number, at most).
+//! the one named. Only a refusal pays for this (one validation per number, at most; a
+//! validation takes well under a millisecond for the shipped scenarios).
 
 use super::{Scenario, ScenarioError};
 
@@ -16,18 +17,24 @@ pub(super) fn attribute(table: &toml::Table, error: ScenarioError) -> ScenarioEr
     };
     let mut numbers = Vec::new();
     numbers_in(table, "", &mut numbers);
-    if numbers.iter().any(|n| n.path == *field) {
-        return error; // it names a key the user wrote
-    }
-    numbers.sort_by(|a, b| extremity(b.value).total_cmp(&extremity(a.value)));
-    for n in numbers.iter().filter(|n| extremity(n.value) > 0.0) {
+    // A field the user wrote may still be refused for another's number (`ism.f` for a
+    // hub inertia of 1e300): it is named unless its own taming is what makes the
+    // scenario valid, or no other number's is.
+    let (own, mut others): (Vec<Number>, Vec<Number>) = numbers
+        .into_iter()
+        .partition(|n| n.path == *field || n.name() == *field);
+    let valid_tamed = |n: &Number| {
         let mut tamed = table.clone();
-        if !n.set(&mut tamed, n.value.signum()) {
-            continue;
-        }
-        if Scenario::validate_table(tamed).is_ok() {
+        n.set(&mut tamed, n.value.signum()) && Scenario::validate_table(tamed).is_ok()
+    };
+    if own.iter().any(valid_tamed) {
+        return error;
+    }
+    others.sort_by(|a, b| extremity(b.value).total_cmp(&extremity(a.value)));
+    for n in others.iter().filter(|n| extremity(n.value) > 0.0) {
+        if valid_tamed(n) {
             return ScenarioError::Invalid {
-                field: n.path.clone(),
+                field: n.name(),
                 reason: format!(
                     "{:e} is out of this scenario's scale: with it, `{field}`: {reason}",
                     n.value
@@ -55,6 +62,14 @@ struct Number {
 }
 
 impl Number {
+    /// As a refusal names it: `initial_state[0]` for an entry of an array.
+    fn name(&self) -> String {
+        match self.index {
+            Some(i) => format!("{}[{i}]", self.path),
+            None => self.path.clone(),
+        }
+    }
+
     /// Set this number to `v` in `table`; false if the table no longer has it.
     fn set(&self, table: &mut toml::Table, v: f64) -> bool {
         let mut parts = self.path.split('.').peekable();

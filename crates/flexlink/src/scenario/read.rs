@@ -12,7 +12,7 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// at most [`MAX_SCENARIO_BYTES`].
 pub fn read_scenario_text(path: &Path) -> Result<String, ScenarioError> {
     read_text_file(path, MAX_SCENARIO_BYTES).map_err(|source| ScenarioError::Io {
-        path: path.display().to_string(),
+        path: crate::output::shown_path(path),
         source,
     })
 }
