@@ -1,8 +1,10 @@
 """Random legal and illegal orders of the FMI entry points, with wrong arguments, called
 through ctypes as a careless importer would: every call returns a defined status, an
 fmi2Error comes with a logged reason, and the host process never crashes. Seeded; each
-batch runs in a child process so that a crash fails the test instead of pytest."""
+batch runs in a child process so that a crash fails the test instead of pytest.
+`FLEXLINK_FUZZ_SEED=N` shifts every seed by N, for a fresh run beside CI's fixed one."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -12,6 +14,7 @@ import pytest
 from fmpy import read_model_description
 
 BATCHES = 6
+SEED_OFFSET = int(os.environ.get("FLEXLINK_FUZZ_SEED", "0"))
 CALLS = 400
 
 CHILD = r"""
@@ -137,9 +140,9 @@ def test_random_call_orders_never_crash_the_host(units, tmp_path):
         directory = tmp_path / f"u{b}"
         shutil.unpack_archive(fmu, directory, "zip")
         md = read_model_description(fmu)
-        code = CHILD.format(seed=b, directory=str(directory), guid=md.guid,
+        code = CHILD.format(seed=SEED_OFFSET + b, directory=str(directory), guid=md.guid,
                             n_vars=len(md.modelVariables), calls=CALLS)
         p = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
                            text=True, timeout=120)
         assert p.returncode == 0 and "done" in p.stdout, \
-            f"batch {b}: exit {p.returncode}\n{p.stdout[-1500:]}\n{p.stderr[-1500:]}"
+            f"batch {b} (seed {SEED_OFFSET + b}): exit {p.returncode}\n{p.stdout[-1500:]}\n{p.stderr[-1500:]}"

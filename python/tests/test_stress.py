@@ -3,8 +3,10 @@ shapes, nesting and values, seeded so that a failure reproduces. They run in chi
 processes in batches; a batch must end by itself (no hang beyond its bound), with no
 signal death, no Rust panic surfacing as `PanicException`, and no non-finite number
 returned without an exception. The probe index is printed before each call, so that
-a crash names the call that caused it."""
+a crash names the call that caused it. `FLEXLINK_FUZZ_SEED=N` shifts every seed by N, for
+a fresh run beside CI's fixed one."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -15,6 +17,7 @@ from conftest import REPO
 
 CASE3 = REPO / "scenarios" / "paper_case3.toml"
 BATCHES = 8
+SEED_OFFSET = int(os.environ.get("FLEXLINK_FUZZ_SEED", "0"))
 PROBES = 60
 # A probe is at most a short run (0.05 s simulated, ~10 ms) or a refused input; a batch
 # of 60 takes a second or two. 120 s is a hang, on any machine.
@@ -120,7 +123,7 @@ print("all done", flush=True)
 """
 
 
-@pytest.mark.parametrize("seed", range(BATCHES))
+@pytest.mark.parametrize("seed", range(SEED_OFFSET, SEED_OFFSET + BATCHES))
 def test_random_probes_never_crash_hang_or_answer_non_finite(seed):
     code = CHILD.format(seed=seed, case=str(CASE3), probes=PROBES)
     try:
