@@ -26,17 +26,17 @@ fn address(arg: &str, text: &str) -> PyResult<SocketAddr> {
 /// Serve `scenario`'s controller to a rig on `listen` (loopback by default) until the
 /// rig ends, `duration_s` is reached, the watchdog or a `[safety]` limit stops it, or
 /// Ctrl-C. Returns a dict: `stop` (why, in words), `safety_stop` (bool), `samples`,
-/// `rejected`, `foreign`, `lost`, `local` (the address bound), and per answered sample
+/// `rejected`, `foreign`, `lost`, `repeated`, `local` (the address bound), and per answered sample
 /// `t`, `u`, `compute_us` (lists).
 #[pyfunction]
-#[pyo3(signature = (scenario, listen = "127.0.0.1:9870", peer = None, duration_s = None, watchdog_ms = 500, wait_s = flexlink::rig::DEFAULT_FIRST_PACKET_S))]
+#[pyo3(signature = (scenario, listen = "127.0.0.1:9870", peer = None, duration_s = None, watchdog_ms = None, wait_s = flexlink::rig::DEFAULT_FIRST_PACKET_S))]
 pub fn serve<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     listen: &str,
     peer: Option<&str>,
     duration_s: Option<f64>,
-    watchdog_ms: u64,
+    watchdog_ms: Option<u64>,
     wait_s: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let listen = address("listen", listen)?;
@@ -46,7 +46,7 @@ pub fn serve<'py>(
             "`duration_s` must be positive and finite",
         ));
     }
-    if !(1..=60_000).contains(&watchdog_ms) {
+    if watchdog_ms.is_some_and(|w| !(1..=60_000).contains(&w)) {
         return Err(PyValueError::new_err("`watchdog_ms` must be in 1..=60000"));
     }
     let s = scenario.inner.clone();
@@ -54,7 +54,7 @@ pub fn serve<'py>(
         listen,
         peer,
         duration_s,
-        watchdog: Duration::from_millis(watchdog_ms),
+        watchdog: watchdog_ms.map(Duration::from_millis),
         first_packet: (wait_s > 0).then(|| Duration::from_secs(wait_s)),
     };
     let server = Server::bind(listen).map_err(|e| RunError::new_err(e.to_string()))?;
@@ -70,6 +70,7 @@ pub fn serve<'py>(
     d.set_item("rejected", report.rejected.total())?;
     d.set_item("foreign", report.foreign)?;
     d.set_item("lost", report.lost)?;
+    d.set_item("repeated", report.repeated)?;
     d.set_item("local", report.local.to_string())?;
     d.set_item("t", log.t)?;
     d.set_item("u", log.applied)?;

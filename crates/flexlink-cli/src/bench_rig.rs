@@ -48,7 +48,7 @@ pub fn rig_loopback(seconds: f64, realtime: bool) -> Option<RigLoopback> {
         listen: local,
         peer: None,
         duration_s: None,
-        watchdog: Duration::from_secs(2),
+        watchdog: Some(Duration::from_secs(2)),
         first_packet: Some(Duration::from_secs(10)),
     };
     let s = scenario.clone();

@@ -30,7 +30,9 @@ use terminal::{Failure, invalid};
     version,
     about = "Robust adaptive MPC of a one-link flexible manipulator (AMPC + super-twisting ISM)",
     after_help = "Exit codes: 0 success; 1 a run failed (diverged, singular controller); \
-                  2 invalid input (scenario, flags, unwritable output directory).\n\
+                  2 invalid input (scenario, flags, unwritable output directory); \
+                  3 a safety stop (rig); 4 the controller stopped the experiment \
+                  (emulate); 130/143 SIGINT/SIGTERM.\n\
                   Scenario format: docs/scenario.md"
 )]
 struct Cli {
@@ -68,11 +70,13 @@ enum Command {
     /// (clip, fences, watchdog, ramp or zero stop); or --play an experiment's profile.
     /// Writes trajectory.csv, log.csv, timing.json, safety.json, metrics.json (of the
     /// controller's estimate) and report.html. Exit 0 when the rig
-    /// ends or the duration is reached, 3 on a safety stop ([safety] limit, watchdog,
-    /// controller failure), 1 when no rig came (--wait-s), 130/143 on SIGINT/SIGTERM.
+    /// ends or the duration is reached, 3 on a safety stop ([safety] limit, the rig's
+    /// sample period, watchdog, controller failure), 1 when no rig came (--wait-s),
+    /// 130/143 on SIGINT/SIGTERM.
     Rig(rig::Args),
     /// Play the scenario's plant as a rig against `flexlink rig` (--lockstep: equal to
-    /// `flexlink run` bit for bit).
+    /// `flexlink run` bit for bit). Exit 0 at the end of its duration, 4 when the
+    /// controller answers "stopped" first (status 2), 1 when it fails or is not there.
     Emulate(emulate::Args),
     /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
     Animate(animate::Args),

@@ -2,43 +2,14 @@
 //! the emulated rig's trajectory equals `flexlink run`'s; the watchdog, SIGINT and a
 //! refused mode end with their documented exit codes and a whole output directory.
 
-use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
 
 mod common;
+use common::rig::{PATIENT, start_rig, wait};
 use common::{flexlink, stderr};
-
-fn bin() -> String {
-    env!("CARGO_BIN_EXE_flexlink").to_string()
-}
 
 fn scenario(name: &str) -> String {
     format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Start `flexlink rig` on an ephemeral port; the child and the address it printed.
-fn start_rig(scenario: &str, out: &std::path::Path, extra: &[&str]) -> (Child, String) {
-    let mut child = Command::new(bin())
-        .args(["rig", scenario, "--listen", "127.0.0.1:0", "--out"])
-        .arg(out)
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
-    stdout.read_line(&mut line).unwrap();
-    // Keep reading, so that the rig's last words do not meet a closed pipe.
-    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
-    let addr = line
-        .split_whitespace()
-        .find(|w| w.starts_with("127.0.0.1:"))
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
-    (child, addr)
 }
 
 /// `flexlink emulate SCENARIO --controller ADDR --out OUT EXTRA..`.
@@ -58,21 +29,6 @@ fn emulate(
     ];
     args.extend_from_slice(extra);
     flexlink(&args)
-}
-
-/// Wait for `child` at most 30 s (the loops stop by themselves well before).
-fn wait(child: &mut Child) -> i32 {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status.code().unwrap_or(-1);
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "the rig did not stop"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
 }
 
 fn csv_columns(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -100,7 +56,7 @@ fn lockstep_emulation_of_the_identified_quanser_link_equals_run() {
 fn lockstep_equals_run(name: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario(name);
-    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
+    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), PATIENT);
     let emu = tmp.path().join("emu");
     let o = emulate(&s, &addr, &emu, &["--lockstep"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -226,13 +182,13 @@ fn a_safety_limit_stops_the_arm_with_a_ramp_and_names_the_limit() {
                 torque_limit_nm = 0.4\nstop = \"ramp\"\nramp_s = 0.05\n";
     let s = &scenario_file(tmp.path(), "fenced.toml", text);
     let out = tmp.path().join("rig");
-    let (mut rig, addr) = start_rig(s, &out, &[]);
+    let (mut rig, addr) = start_rig(s, &out, PATIENT);
     let emu = tmp.path().join("emu");
     let o = emulate(s, &addr, &emu, &["--lockstep"]);
     assert_eq!(
         o.status.code(),
-        Some(1),
-        "the rig stopped the emulation: {}",
+        Some(4),
+        "the controller stopped the emulation: {}",
         stderr(&o)
     );
     assert!(stderr(&o).contains("stopped"), "{}", stderr(&o));
@@ -306,7 +262,7 @@ fn real_time_emulation_on_loopback_tracks_run() {
     // 2 ms (two samples) and max |q| within 1 %.
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario("paper_case3.toml");
-    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), &[]);
+    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), PATIENT);
     let emu = tmp.path().join("emu");
     let o = emulate(&s, &addr, &emu, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -391,7 +347,7 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
     // A stuck encoder reads the same count from the fault on; the loop runs to the end.
     let q = scenario("quanser_rfl.toml");
     let out = tmp.path().join("stuck");
-    let (mut rig, addr) = start_rig(&q, &out, &[]);
+    let (mut rig, addr) = start_rig(&q, &out, PATIENT);
     let emu = tmp.path().join("emu-stuck");
     let o = emulate(
         &q,

@@ -252,10 +252,10 @@ fn the_rig_protocol_allocates_nothing_per_sample() {
         for k in 0..1000u64 {
             let n = encode_measurement(k as f64, k as f64 * 1e-3, &[0.1, 0.2], &mut buf).unwrap();
             let _ = decoder.decode(&buf[..n], &mut y).unwrap();
-            let _ = decoder.decode(&buf[..n], &mut y); // a replay, rejected and counted
+            let _ = decoder.decode(&buf[..n], &mut y); // a repeat, counted
             std::hint::black_box(encode_command(k, &Command::default(), Status::Running));
         }
     });
     assert_eq!(allocs, 0);
-    assert_eq!(decoder.rejected.stale, 1000);
+    assert_eq!(decoder.repeated, 1000);
 }

@@ -24,7 +24,7 @@ fn lockstep(scenario: &Scenario) -> (Trajectory, RigLog, flexlink::rig::ServeRep
         listen: addr,
         peer: None,
         duration_s: None,
-        watchdog: Duration::from_secs(5),
+        watchdog: Some(Duration::from_secs(5)),
         first_packet: Some(Duration::from_secs(30)),
     };
     let s = scenario.clone();
@@ -113,7 +113,7 @@ fn foreign_senders_and_garbage_are_dropped_while_the_peer_is_answered() {
         listen: addr,
         peer: Some(peer),
         duration_s: None,
-        watchdog: Duration::from_secs(5),
+        watchdog: Some(Duration::from_secs(5)),
         first_packet: Some(Duration::from_secs(30)),
     };
     let s = scenario.clone();

@@ -48,7 +48,7 @@ fn server_allocations(samples: usize) -> usize {
         listen: addr,
         peer: None,
         duration_s: None,
-        watchdog: Duration::from_secs(5),
+        watchdog: Some(Duration::from_secs(5)),
         first_packet: Some(Duration::from_secs(30)),
     };
     let s = scenario.clone();

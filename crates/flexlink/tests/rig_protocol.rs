@@ -4,7 +4,7 @@
 use flexlink::control::Command;
 use flexlink::rig::protocol::{
     COMMAND_BYTES, MAX_SEQ, Measurement, MeasurementDecoder, Rejection, Status, decode_command,
-    encode_command, encode_measurement,
+    encode_command, encode_end_answer, encode_measurement,
 };
 use proptest::prelude::*;
 
@@ -23,6 +23,17 @@ fn samples_are_accepted_in_order_and_everything_else_is_counted() {
         Ok(Measurement::Sample { seq: 0, t_s: 0.0 })
     );
     assert_eq!(y, [0.1, -0.2]);
+    // The same sample again is a repeat: answered again, counted apart, not a rejection.
+    assert_eq!(
+        d.decode(&packet(0.0, 0.0, &[9.0, 9.0]), &mut y),
+        Ok(Measurement::Repeat { seq: 0 })
+    );
+    assert_eq!((d.repeated, d.rejected.total()), (1, 0));
+    assert_eq!(y, [0.1, -0.2], "a repeat does not overwrite the sample");
+    assert!(matches!(
+        d.decode(&packet(2.0, 0.002, &[0.1, -0.2]), &mut y),
+        Ok(Measurement::Sample { seq: 2, .. })
+    ));
     let before = y;
     let cases: [(Vec<u8>, Rejection); 8] = [
         (packet(1.0, 0.001, &[1.0]), Rejection::WrongLength),
@@ -35,7 +46,7 @@ fn samples_are_accepted_in_order_and_everything_else_is_counted() {
         ),
         (packet(1.5, 0.001, &[1.0, 2.0]), Rejection::NonFinite),
         (packet(MAX_SEQ, 0.001, &[1.0, 2.0]), Rejection::NonFinite),
-        (packet(0.0, 0.001, &[1.0, 2.0]), Rejection::Stale), // a replay of seq 0
+        (packet(1.0, 0.001, &[1.0, 2.0]), Rejection::Stale), // older than seq 2
     ];
     for (datagram, why) in &cases {
         assert_eq!(d.decode(datagram, &mut y), Err(*why));
@@ -53,7 +64,7 @@ fn samples_are_accepted_in_order_and_everything_else_is_counted() {
     // The rig ends the experiment with a negative seq, whatever else the packet holds.
     assert_eq!(
         d.decode(&packet(-1.0, f64::NAN, &[0.0, 0.0]), &mut y),
-        Ok(Measurement::End)
+        Ok(Measurement::End { seq: -1.0 })
     );
     assert!(MeasurementDecoder::new(0).is_none());
     assert!(MeasurementDecoder::new(65).is_none());
@@ -80,6 +91,15 @@ fn a_command_packet_carries_the_command_parts_and_the_status() {
     assert!(decode_command(&bad).is_none(), "status 7 is no status");
 }
 
+#[test]
+fn the_end_packet_is_answered_with_its_own_seq_and_status_stopped() {
+    let bytes = encode_end_answer(-1.0);
+    assert_eq!(&bytes[..8], &(-1.0f64).to_le_bytes());
+    assert_eq!(&bytes[40..48], &2.0f64.to_le_bytes());
+    let (_, values, status) = decode_command(&bytes).expect("a rig can read it");
+    assert_eq!((values, status), ([0.0; 4], Status::Stopped));
+}
+
 proptest! {
     #[test]
     fn any_datagram_is_decoded_or_rejected_never_more(bytes in prop::collection::vec(any::<u8>(), 0..80)) {
@@ -90,7 +110,11 @@ proptest! {
                 prop_assert_eq!(bytes.len(), 40);
                 prop_assert!(y.iter().all(|v| v.is_finite()));
             }
-            Ok(Measurement::End) => prop_assert_eq!(bytes.len(), 40),
+            Ok(Measurement::End { seq }) => {
+                prop_assert_eq!(bytes.len(), 40);
+                prop_assert!(seq < 0.0);
+            }
+            Ok(Measurement::Repeat { .. }) => prop_assert!(false, "nothing was accepted before"),
             Err(_) => prop_assert_eq!(d.rejected.total(), 1),
         }
     }

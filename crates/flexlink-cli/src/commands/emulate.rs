@@ -123,15 +123,28 @@ pub fn run(args: Args) -> Result<(), Failure> {
             code: crate::signals::exit_code(),
             message: format!("interrupted; wrote {}", dir.display()),
         }),
+        // The controller ended the experiment (status 2: its duration, a safety stop,
+        // SIGINT): a clean end of the rehearsal, with its own code.
+        Err(RigError::Stopped { t_s }) => Err(Failure {
+            code: CONTROLLER_STOPPED,
+            message: format!(
+                "the controller stopped the experiment at t = {t_s} s (status 2); wrote {}",
+                dir.display()
+            ),
+        }),
         Err(e) => Err(failed(format!("{e}; wrote {} up to it", dir.display()))),
     }
 }
+
+/// The exit code when the controller answers "stopped" before the emulation's end.
+pub const CONTROLLER_STOPPED: u8 = 4;
 
 /// `timing.json` of a paced emulation.
 fn timing_json(t: &PacedTiming, granted: &flexlink::rig::Granted) -> serde_json::Value {
     serde_json::json!({
         "samples": t.samples,
         "late": t.late,
+        "rig_stop_s": t.rig_stop_s,
         "lost": t.dropped,
         "round_trip_us": crate::commands::rig::quantiles(&t.round_trip_us),
         "period_us": crate::commands::rig::quantiles(&t.period_us),

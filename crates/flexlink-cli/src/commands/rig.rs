@@ -33,9 +33,10 @@ pub struct Args {
     #[arg(long)]
     duration: Option<f64>,
     /// Stop when no valid measurement arrives for this long (ms) once the first has
-    /// (`[safety] watchdog_samples` overrides it).
-    #[arg(long, default_value_t = 500)]
-    watchdog_ms: u64,
+    /// [default: `[safety] watchdog_samples`, else 20 ms in whole samples, at least
+    /// `hold_samples` + 1]
+    #[arg(long)]
+    watchdog_ms: Option<u64>,
     /// Give up when the rig's first measurement has not arrived after this long (s);
     /// 0: wait for ever.
     #[arg(long, default_value_t = flexlink::rig::DEFAULT_FIRST_PACKET_S)]
@@ -72,7 +73,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     {
         return Err(invalid(format!("--duration must be positive, got {d}")));
     }
-    if !(1..=60_000).contains(&args.watchdog_ms) {
+    if args.watchdog_ms.is_some_and(|w| !(1..=60_000).contains(&w)) {
         return Err(invalid("--watchdog-ms must be in 1..=60000"));
     }
     let mut player = match &args.play {
@@ -94,7 +95,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         listen: args.listen,
         peer: args.peer,
         duration_s: args.duration,
-        watchdog: Duration::from_millis(args.watchdog_ms),
+        watchdog: args.watchdog_ms.map(Duration::from_millis),
         first_packet: (args.wait_s > 0).then(|| Duration::from_secs(args.wait_s)),
     };
     let mut log = RigLog::default();
@@ -129,7 +130,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
 }
 
-/// `{p50, p99, p999, max}` of `v`.
+/// `{min, p50, p99, p999, max}` of `v`.
 pub fn quantiles(v: &[f64]) -> serde_json::Value {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
@@ -140,7 +141,7 @@ pub fn quantiles(v: &[f64]) -> serde_json::Value {
             serde_json::json!(s[((s.len() - 1) as f64 * p).round() as usize])
         }
     };
-    serde_json::json!({"p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": q(1.0)})
+    serde_json::json!({"min": q(0.0), "p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": q(1.0)})
 }
 
 fn write(
@@ -216,6 +217,12 @@ fn write(
         .windows(2)
         .map(|w| (w[1] as f64 - w[0] as f64) / 1e3)
         .collect();
+    // The rig's own clock: each sample's t_s step per seq step (a lost packet is not a
+    // slow clock), beside the arrival periods above.
+    let sample_periods: Vec<f64> = (1..n)
+        .filter(|&k| log.seq[k] > log.seq[k - 1])
+        .map(|k| (log.t[k] - log.t[k - 1]) / (log.seq[k] - log.seq[k - 1]) as f64 * 1e6)
+        .collect();
     let timing = serde_json::json!({
             "samples": n,
             "rejected": report.rejected.total(),
@@ -226,9 +233,12 @@ fn write(
             },
             "foreign": report.foreign,
             "lost": report.lost,
+            "repeated": report.repeated,
             "late": serde_json::Value::Null,
             "compute_us": quantiles(&log.compute_us),
             "period_us": quantiles(&periods),
+            "sample_period_us": quantiles(&sample_periods),
+            "scenario_period_us": scenario.settings.step_s * 1e6,
             "round_trip_us": serde_json::Value::Null,
             "receive_buffer_bytes": report.receive_buffer_bytes,
             "realtime": granted,

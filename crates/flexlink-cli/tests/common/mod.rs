@@ -1,6 +1,8 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)] // each test file uses a part
 
+pub mod rig;
+
 use std::path::Path;
 use std::process::{Command, Output};
 

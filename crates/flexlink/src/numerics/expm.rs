@@ -22,7 +22,8 @@ where
         .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let max = 0.5 * 2f64.powi(MAX_SQUARINGS as i32);
-    if !(norm <= max) {
+    // f64::max skips NaN, so a NaN entry is looked for itself.
+    if norm > max || m.iter().any(|v| !v.is_finite()) {
         return Err(DiscretizeError::TooStiff { norm, max });
     }
     Ok(m.exp())

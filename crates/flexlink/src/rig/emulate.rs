@@ -4,6 +4,7 @@
 //! each answer, so its log equals `flexlink run`'s bit for bit (the loop is
 //! `simulate`'s, with the controller across a socket).
 
+use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 
@@ -143,6 +144,12 @@ impl<'a> EmulatedRig<'a> {
         }
     }
 
+    /// The controller's socket refused (it is gone, or it stopped and closed): the
+    /// stopped answer it sent before closing, if one is still queued, else the refusal.
+    pub(super) fn gone(&mut self, t_s: f64) -> RigError {
+        gone(&self.socket, &mut self.answer, t_s)
+    }
+
     /// Tell the controller the experiment is over (a negative `seq`).
     pub(super) fn end(&mut self) {
         let t = self.steps as f64 * self.dt;
@@ -168,15 +175,23 @@ pub fn emulate(
         rig.measure();
         let n = rig.encode(k as f64, t);
         let mut answer = rig.answer;
-        let (u, cmd) = ask(
+        let d = rig.disturbance.sample(k);
+        let (u, cmd) = match ask(
             &rig.socket,
             &rig.packet[..n],
             k as u64,
             cfg.answer_timeout,
             &mut answer,
             t,
-        )?;
-        let d = rig.disturbance.sample(k);
+        ) {
+            Ok(answered) => answered,
+            Err(e @ RigError::Stopped { .. }) => {
+                // Stopped means the safe command from now on: the log shows it.
+                rig.log(log, t, &Command::default(), 0.0, d);
+                return Err(e);
+            }
+            Err(e) => return Err(e),
+        };
         rig.log(log, t, &cmd, u, d);
         if k == steps {
             break;
@@ -202,10 +217,11 @@ fn ask(
     buf: &mut [u8],
     t_s: f64,
 ) -> Result<(f64, Command), RigError> {
-    let send = || {
-        socket
-            .send(packet)
-            .map_err(|e| RigError::Io(format!("send to the controller: {e}")))
+    let mut spare = [0u8; 2 * COMMAND_BYTES];
+    let mut send = || match socket.send(packet) {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == ErrorKind::ConnectionRefused => Err(gone(socket, &mut spare, t_s)),
+        Err(e) => Err(RigError::Io(format!("send to the controller: {e}"))),
     };
     send()?;
     let start = std::time::Instant::now();
@@ -238,10 +254,32 @@ fn ask(
                 }
             }
             Err(e) if super::nothing_yet(&e) => {}
+            Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                return Err(gone(socket, buf, t_s));
+            }
             Err(e) => return Err(RigError::Io(format!("receive from the controller: {e}"))),
         }
         if start.elapsed() > timeout {
             return Err(RigError::NoAnswer { seq, t_s });
         }
     }
+}
+
+/// After a refusal (the kernel's answer to a datagram sent to a closed port): the
+/// stopped answer the controller sent before it closed, if it is still queued (Linux
+/// reports the refusal before queued datagrams), else the refusal as an error.
+fn gone(socket: &UdpSocket, buf: &mut [u8], t_s: f64) -> RigError {
+    // A few reads: each returns a queued datagram, another refusal, or times out.
+    for _ in 0..8 {
+        match socket.recv(buf) {
+            Ok(n) => {
+                if let Some((_, _, Status::Stopped)) = decode_command(&buf[..n]) {
+                    return RigError::Stopped { t_s };
+                }
+            }
+            Err(e) if e.kind() == ErrorKind::ConnectionRefused => {}
+            Err(_) => break,
+        }
+    }
+    RigError::Io("the controller is not listening (connection refused)".into())
 }

@@ -7,6 +7,7 @@ mod clock;
 mod emulate;
 mod faults;
 mod paced;
+mod period;
 mod play;
 pub mod protocol;
 mod realtime;
@@ -17,9 +18,13 @@ pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
 pub use faults::{FAULT_KINDS, Fault};
 pub use paced::{PacedConfig, PacedTiming, emulate_paced};
+pub use period::{PeriodWatch, SAMPLE_PERIOD};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
-pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};
+pub use serve::{
+    DEFAULT_FIRST_PACKET_S, DEFAULT_WATCHDOG_S, RigLog, ServeConfig, ServeReport, Server,
+    StopReason,
+};
 pub use socket::RECEIVE_BUFFER_S;
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke

@@ -2,9 +2,13 @@
 //! Every `step_s`, at an absolute deadline, it reads its sensors and sends the sample;
 //! the command that answers it is applied from the instant it arrives (the plant is
 //! integrated in two pieces over that sample); one that misses the sample is counted
-//! late and the previous command is held. Faults are injected on purpose: packet loss
-//! both ways (seeded), a one-way latency, a NaN sensor, silence, a stuck encoder.
+//! late and the previous command is held — at most `[safety] hold_samples` in a row,
+//! then the rig ramps the command to zero itself and keeps it there (a rig's own
+//! watchdog: a silent link must not leave the last command on the motor). Faults are
+//! injected on purpose: packet loss both ways (seeded), a one-way latency, a NaN
+//! sensor, silence, a stuck encoder.
 
+use std::io::ErrorKind;
 use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
@@ -16,7 +20,7 @@ use super::emulate::{EmulateConfig, EmulatedRig};
 use super::faults::Fault;
 use super::protocol::{Status, decode_command};
 use crate::control::Command;
-use crate::scenario::Scenario;
+use crate::scenario::{SafeStop, SafetyLimits, Scenario};
 use crate::sim::{Trajectory, interrupt};
 
 /// What a paced emulation adds to the lockstep one.
@@ -39,6 +43,9 @@ pub struct PacedTiming {
     pub samples: usize,
     /// Commands that missed their sample (the previous one was held).
     pub late: u64,
+    /// The rig time (s) at which the rig began its own stop: more than `hold_samples`
+    /// samples in a row without an answer.
+    pub rig_stop_s: Option<f64>,
     /// Measurements lost on purpose (`--loss`, `silence`).
     pub dropped: u64,
     /// Round trip of each answered sample (µs), from sending to the answer.
@@ -66,6 +73,11 @@ pub fn emulate_paced(
     let period = Duration::from_secs_f64(dt);
     let mut rng = ChaCha8Rng::seed_from_u64(paced.seed);
     let mut held = (0.0, Command::default());
+    let safety = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+    // Samples in a row without an answer, and the rig's own stop once there are too
+    // many: the command it ramps down from and when it began.
+    let mut missing = 0usize;
+    let mut rig_stop: Option<(f64, f64)> = None;
     let mut stuck: Option<f64> = None;
     let mut last_send: Option<Instant> = None;
     *timing = PacedTiming::default();
@@ -125,6 +137,9 @@ pub fn emulate_paced(
                         continue;
                     };
                     if status == Status::Stopped {
+                        // The safe command from now on, and the log shows it.
+                        rig.log(log, t, &Command::default(), 0.0, d);
+                        timing.samples += 1;
                         return Err(RigError::Stopped { t_s: t });
                     }
                     if seq != k as u64 || rng.random::<f64>() < paced.loss {
@@ -144,17 +159,38 @@ pub fn emulate_paced(
                     arrived = Some((frac, u, cmd));
                 }
                 Err(e) if super::nothing_yet(&e) => {}
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                    let e = rig.gone(t);
+                    if matches!(e, RigError::Stopped { .. }) {
+                        rig.log(log, t, &Command::default(), 0.0, d);
+                        timing.samples += 1;
+                    }
+                    return Err(e);
+                }
                 Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
             }
         }
-        let (frac, u_new, cmd) = match arrived {
-            Some(a) => a,
-            None => {
-                if k < steps {
-                    timing.late += 1;
-                }
-                (1.0, held.0, held.1)
+        if arrived.is_none() && k < steps {
+            timing.late += 1;
+            missing += 1;
+        } else if arrived.is_some() {
+            missing = 0;
+        }
+        if rig_stop.is_none() && missing > safety.hold_samples {
+            rig_stop = Some((held.0, t));
+            timing.rig_stop_s = Some(t);
+        }
+        let (frac, u_new, cmd) = match (rig_stop, arrived) {
+            // The rig's own stop holds whatever arrives after it: it does not resume.
+            (Some((from, began)), _) => {
+                let left = match safety.stop {
+                    SafeStop::Ramp(r) => (1.0 - (t - began) / r).max(0.0),
+                    SafeStop::Zero => 0.0,
+                };
+                (0.0, from * left, Command::default())
             }
+            (None, Some(a)) => a,
+            (None, None) => (1.0, held.0, held.1),
         };
         rig.log(log, t, &cmd, u_new, d);
         timing.samples += 1;

@@ -8,8 +8,8 @@
 //!   `status` 0 running, 1 stopping, 2 stopped.
 //!
 //! A datagram of the wrong length, with a non-finite value, a `seq` that is not a whole
-//! number, or one not newer than the last accepted, is rejected and counted: it never
-//! reaches the controller. Decoding and encoding allocate nothing (the real-time loop
+//! number, or one older than the last accepted, is rejected and counted: it never
+//! reaches the controller; the last accepted one sent again is a repeat, counted apart. Decoding and encoding allocate nothing (the real-time loop
 //! calls them every sample).
 
 use crate::control::Command;
@@ -51,8 +51,17 @@ pub enum Measurement {
         /// The rig's clock (s).
         t_s: f64,
     },
-    /// The rig has ended the experiment (a negative `seq`).
-    End,
+    /// The sample just accepted, sent again (the rig's copy of its answer was lost):
+    /// answered with the same command, not a second step, and counted as `repeated`.
+    Repeat {
+        /// Its sequence number.
+        seq: u64,
+    },
+    /// The rig has ended the experiment with this negative `seq` (echoed in the answer).
+    End {
+        /// The rig's `seq`.
+        seq: f64,
+    },
 }
 
 /// Why a datagram was not accepted.
@@ -62,7 +71,7 @@ pub enum Rejection {
     WrongLength,
     /// A NaN or infinite value, or a `seq` that is not a whole number below 2^53.
     NonFinite,
-    /// A `seq` not newer than the last accepted one (a replay or a reordering).
+    /// A `seq` older than the last accepted one (a replay or a reordering).
     Stale,
 }
 
@@ -73,7 +82,7 @@ pub struct Rejections {
     pub wrong_length: u64,
     /// Non-finite values or a malformed `seq`.
     pub non_finite: u64,
-    /// Sequence numbers not newer than the last.
+    /// Sequence numbers older than the last.
     pub stale: u64,
 }
 
@@ -92,6 +101,8 @@ pub struct MeasurementDecoder {
     last_seq: Option<u64>,
     /// What was rejected so far.
     pub rejected: Rejections,
+    /// Repeats of the last accepted sample (not rejections: the protocol asks for them).
+    pub repeated: u64,
 }
 
 impl MeasurementDecoder {
@@ -103,6 +114,7 @@ impl MeasurementDecoder {
                 channels,
                 last_seq: None,
                 rejected: Rejections::default(),
+                repeated: 0,
             })
     }
 
@@ -123,6 +135,9 @@ impl MeasurementDecoder {
             };
             *count += 1;
         }
+        if let Ok(Measurement::Repeat { .. }) = outcome {
+            self.repeated += 1;
+        }
         outcome
     }
 
@@ -133,15 +148,17 @@ impl MeasurementDecoder {
         let double = |i| double_at(datagram, i);
         let seq = double(0);
         if seq.is_finite() && seq < 0.0 {
-            return Ok(Measurement::End);
+            return Ok(Measurement::End { seq });
         }
         let seq = whole_seq(seq).ok_or(Rejection::NonFinite)?;
         let t_s = double(1);
         if !t_s.is_finite() || (0..self.channels).any(|i| !double(2 + i).is_finite()) {
             return Err(Rejection::NonFinite);
         }
-        if self.last_seq.is_some_and(|last| seq <= last) {
-            return Err(Rejection::Stale);
+        match self.last_seq {
+            Some(last) if seq == last => return Ok(Measurement::Repeat { seq }),
+            Some(last) if seq < last => return Err(Rejection::Stale),
+            _ => {}
         }
         self.last_seq = Some(seq);
         for (i, v) in y.iter_mut().enumerate() {
@@ -185,13 +202,25 @@ pub fn encode_applied(seq: u64, u: f64, command: &Command, status: Status) -> [u
     out
 }
 
+/// The answer to the rig's end packet: its own negative `seq` echoed, a zero command,
+/// status stopped.
+pub fn encode_end_answer(seq: f64) -> [u8; COMMAND_BYTES] {
+    let mut out = encode_command(0, &Command::default(), Status::Stopped);
+    out[..8].copy_from_slice(&seq.to_le_bytes());
+    out
+}
+
 /// A command packet read back: `(seq, u, u_nom, u_ism, s, status)` (the rig's side).
+/// The answer to an end packet (a negative `seq`, status stopped) reads as seq 0.
 pub fn decode_command(datagram: &[u8]) -> Option<(u64, [f64; 4], Status)> {
     if datagram.len() != COMMAND_BYTES {
         return None;
     }
     let d = |i| double_at(datagram, i);
-    let seq = whole_seq(d(0))?;
+    let seq = match d(0) {
+        s if s.is_finite() && s < 0.0 && d(5) == 2.0 => 0,
+        s => whole_seq(s)?,
+    };
     let status = match d(5) {
         0.0 => Status::Running,
         1.0 => Status::Stopping,

@@ -9,13 +9,14 @@
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
+use super::period::{self, PeriodWatch};
 use super::protocol::{
-    MAX_CHANNELS, Measurement, MeasurementDecoder, Rejection, Rejections, Status, encode_applied,
-    encode_command,
+    MAX_CHANNELS, Measurement, MeasurementDecoder, Rejections, Status, encode_applied,
+    encode_command, encode_end_answer,
 };
 use super::{RigController, RigError};
 use crate::control::Command;
-use crate::scenario::{SafeStop, Scenario, Trip};
+use crate::scenario::{SafeStop, SafetyLimits, Scenario, Trip};
 use crate::sim::interrupt;
 
 /// How the server runs.
@@ -27,8 +28,10 @@ pub struct ServeConfig {
     pub peer: Option<SocketAddr>,
     /// Stop after the sample at this rig time (s); the rig decides when `None`.
     pub duration_s: Option<f64>,
-    /// Stop when no valid measurement arrives for this long once the first has.
-    pub watchdog: Duration,
+    /// Stop when no valid measurement arrives for this long once the first has; `None`:
+    /// `[safety] watchdog_samples`, else [`DEFAULT_WATCHDOG_S`] (at least
+    /// `hold_samples + 1` samples).
+    pub watchdog: Option<Duration>,
     /// Give up when no valid measurement has arrived this long after the start (a rig
     /// that never comes: the loop must not wait forever); `None`: wait.
     pub first_packet: Option<Duration>,
@@ -36,6 +39,25 @@ pub struct ServeConfig {
 
 /// How long `flexlink rig` waits for its rig's first measurement by default.
 pub const DEFAULT_FIRST_PACKET_S: u64 = 600;
+
+/// How soon a silent rig (a pulled cable) is caught by default (s): at 500 Hz ten
+/// samples, in which the Quanser link's hub travels at most 0.02 s x its top rate.
+pub const DEFAULT_WATCHDOG_S: f64 = 0.020;
+
+impl ServeConfig {
+    /// The watchdog for `scenario`: the flag, else `[safety] watchdog_samples`, else
+    /// [`DEFAULT_WATCHDOG_S`] rounded up to whole samples, never fewer than
+    /// `hold_samples + 1` (a rig may hold that many without it being silence).
+    pub fn watchdog_for(&self, scenario: &Scenario) -> Duration {
+        let step = scenario.settings.step_s;
+        let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+        let samples = limits.watchdog_samples.unwrap_or_else(|| {
+            ((DEFAULT_WATCHDOG_S / step).ceil() as usize).max(limits.hold_samples + 1)
+        });
+        self.watchdog
+            .unwrap_or_else(|| Duration::from_secs_f64(samples as f64 * step))
+    }
+}
 
 /// Why the loop stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +95,13 @@ impl StopReason {
             StopReason::ControllerFailed(e) => format!("the controller failed: {e}"),
             StopReason::Interrupted => "interrupted".into(),
             StopReason::NoRig => "no rig: no valid measurement arrived in time".into(),
+            StopReason::Safety { trip, .. } if trip.reason == period::SAMPLE_PERIOD => {
+                format!(
+                    "safety: {}: {}",
+                    trip.reason,
+                    period::describe(trip.value, trip.limit)
+                )
+            }
             StopReason::Safety { trip, .. } => format!(
                 "safety: {} = {} crossed {}",
                 trip.reason, trip.value, trip.limit
@@ -108,7 +137,8 @@ pub struct RigLog {
     pub commands: Vec<Command>,
     /// The input sent to the rig (after the `[safety]` clip, or the stop ramp).
     pub applied: Vec<f64>,
-    /// Nanoseconds from the start of the loop to the packet's arrival and to the answer.
+    /// Nanoseconds from the arrival of the first valid sample to the packet's arrival
+    /// and to the answer (the first sample's `rx_ns` is 0).
     pub rx_ns: Vec<u64>,
     /// See `rx_ns`.
     pub tx_ns: Vec<u64>,
@@ -168,6 +198,8 @@ pub struct ServeReport {
     pub foreign: u64,
     /// Samples missing from the peer's sequence (gaps).
     pub lost: u64,
+    /// Repeats of the last sample (answered again, not stepped: not rejections).
+    pub repeated: u64,
     /// The socket's receive buffer as the kernel granted it (bytes; `None` where it
     /// cannot be asked), sized for [`super::RECEIVE_BUFFER_S`] of the rig's samples.
     pub receive_buffer_bytes: Option<u64>,
@@ -248,28 +280,32 @@ impl Server {
         log.tx_ns.reserve(samples);
         log.compute_us.reserve(samples);
 
-        let limits = scenario.safety;
-        let watchdog = match limits.and_then(|l| l.watchdog_samples) {
-            Some(n) => Duration::from_secs_f64(n as f64 * scenario.settings.step_s),
-            None => cfg.watchdog,
-        };
+        let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+        let watchdog = cfg.watchdog_for(scenario);
+        let mut clock = PeriodWatch::new(scenario.settings.step_s, limits.period);
         // A stop under way: the trip, the command it ramps down from, and when it began.
         let mut stopping: Option<(StopReason, f64, f64)> = None;
         let start = Instant::now();
-        let ns = || start.elapsed().as_nanos() as u64;
+        // The log's time origin: the first valid sample's arrival.
+        let mut origin: Option<Instant> = None;
+        let ns = |origin: Option<Instant>, at: Instant| {
+            origin.map_or(0, |o| at.saturating_duration_since(o).as_nanos() as u64)
+        };
         let mut peer = cfg.peer;
         let mut foreign = 0u64;
         let mut lost = 0u64;
         let mut last_seq: Option<u64> = None;
         let mut last_valid: Option<Instant> = None;
         let mut last_answer: Option<[u8; super::protocol::COMMAND_BYTES]> = None;
+        let mut end_seq: Option<f64> = None;
         let (mut buf, mut y) = ([0u8; 8 * (MAX_CHANNELS + 3)], [0.0; MAX_CHANNELS]);
         let stop = loop {
             if interrupt::requested() {
                 break StopReason::Interrupted;
             }
             if last_valid.is_some_and(|t| t.elapsed() > watchdog) {
-                break StopReason::Watchdog;
+                // A rig gone silent during a stop ramp: the stop's own reason stands.
+                break stopping.take().map_or(StopReason::Watchdog, |(r, _, _)| r);
             }
             if last_valid.is_none() && cfg.first_packet.is_some_and(|d| start.elapsed() > d) {
                 break StopReason::NoRig;
@@ -289,34 +325,36 @@ impl Server {
                 None => peer = Some(from),
                 _ => {}
             }
-            let rx = ns();
+            let arrived = Instant::now();
             let (seq, t_s) = match decoder.decode(&buf[..n], &mut y[..m]) {
-                Err(Rejection::Stale) => {
+                Ok(Measurement::Repeat { .. }) => {
                     // The rig asks again for the sample just answered (its copy of the
                     // answer was lost): the same answer, not a second step.
-                    if let Some(p) = &last_answer
-                        && n >= 8
-                        && f64::from_le_bytes(buf[..8].try_into().expect("8 bytes"))
-                            == last_seq.unwrap_or(u64::MAX) as f64
-                    {
+                    if let Some(p) = &last_answer {
                         let _ = self.socket.send_to(p, from);
                     }
                     continue;
                 }
                 Err(_) => continue, // counted by the decoder
-                Ok(Measurement::End) => break StopReason::RigEnded,
+                Ok(Measurement::End { seq }) => {
+                    end_seq = Some(seq);
+                    break StopReason::RigEnded;
+                }
                 Ok(Measurement::Sample { seq, t_s }) => (seq, t_s),
             };
-            last_valid = Some(Instant::now());
+            last_valid = Some(arrived);
+            let origin = *origin.get_or_insert(arrived);
+            let rx = ns(Some(origin), arrived);
+            let (_, wrong_rate) = clock.observe(seq, t_s);
             if let Some(last) = last_seq {
                 lost += seq.saturating_sub(last + 1);
             }
             last_seq = Some(seq);
             if let Some((reason, from_u, began)) = &stopping {
                 // The stop ramp: answered at the rig's clock, no controller step.
-                let ramp = match limits.map(|l| l.stop) {
-                    Some(SafeStop::Ramp(r)) => r,
-                    _ => 0.0,
+                let ramp = match limits.stop {
+                    SafeStop::Ramp(r) => r,
+                    SafeStop::Zero => 0.0,
                 };
                 let left = if ramp > 0.0 {
                     1.0 - (t_s - began) / ramp
@@ -339,7 +377,7 @@ impl Server {
                     command: Command::default(),
                     applied: ramped,
                     rx_ns: rx,
-                    tx_ns: ns(),
+                    tx_ns: ns(Some(origin), Instant::now()),
                     compute_us: 0.0,
                 });
                 continue;
@@ -357,19 +395,19 @@ impl Server {
                 }
                 Err(e) => break StopReason::ControllerFailed(e.to_string()),
             };
-            let u = limits.map_or(cmd.torque(), |l| l.clip(cmd.torque()));
-            // The limits on the state the controller acted on (the measurement itself
-            // when it is the full state).
-            let trip: Option<Trip> = limits.and_then(|l| match controller.estimate() {
-                Some(x) => l.check(x, &scenario.model),
-                None => l.check(&y[..m], &scenario.plant),
+            let u = limits.clip(cmd.torque());
+            // The rig's clock first, then the limits on the state the controller acted
+            // on (the measurement itself when it is the full state).
+            let trip: Option<Trip> = wrong_rate.or_else(|| match controller.estimate() {
+                Some(x) => limits.check(x, &scenario.model),
+                None => limits.check(&y[..m], &scenario.plant),
             });
             let status = if trip.is_some() {
                 Status::Stopping
             } else {
                 Status::Running
             };
-            let sent = if trip.is_some() && matches!(limits.map(|l| l.stop), Some(SafeStop::Zero)) {
+            let sent = if trip.is_some() && limits.stop == SafeStop::Zero {
                 0.0
             } else {
                 u
@@ -387,7 +425,7 @@ impl Server {
                 command: cmd,
                 applied: sent,
                 rx_ns: rx,
-                tx_ns: ns(),
+                tx_ns: ns(Some(origin), Instant::now()),
                 compute_us,
             });
             if let Some(trip) = trip {
@@ -396,7 +434,7 @@ impl Server {
                     t_s,
                     sample: log.t.len() - 1,
                 };
-                if matches!(limits.map(|l| l.stop), Some(SafeStop::Zero)) {
+                if limits.stop == SafeStop::Zero {
                     break reason;
                 }
                 stopping = Some((reason, u, t_s));
@@ -409,13 +447,14 @@ impl Server {
                 break StopReason::Duration;
             }
         };
-        // Say "stopped" to the peer, with the safe (zero) command.
+        // Say "stopped" to the peer, with the safe (zero) command: the end packet's
+        // answer echoes its own seq, any other stop the last sample's.
         if let Some(p) = peer {
-            let last = last_seq.unwrap_or(0);
-            let _ = self.socket.send_to(
-                &encode_command(last, &Command::default(), Status::Stopped),
-                p,
-            );
+            let packet = match end_seq {
+                Some(seq) => encode_end_answer(seq),
+                None => encode_command(last_seq.unwrap_or(0), &Command::default(), Status::Stopped),
+            };
+            let _ = self.socket.send_to(&packet, p);
         }
         Ok(ServeReport {
             stop,
@@ -423,6 +462,7 @@ impl Server {
             rejected: decoder.rejected,
             foreign,
             lost,
+            repeated: decoder.repeated,
             receive_buffer_bytes,
         })
     }

@@ -36,7 +36,10 @@ use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simula
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
 pub use error::{RunError, ScenarioError};
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
-pub use safety::{MAX_WATCHDOG_SAMPLES, SafeStop, SafetyLimits, Trip};
+pub use safety::{
+    DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, MAX_WATCHDOG_SAMPLES, PeriodCheck, SafeStop,
+    SafetyLimits, Trip,
+};
 pub use setting::{Setting, apply_settings, set_dotted};
 pub use shipped::PAPER_SCENARIOS;
 

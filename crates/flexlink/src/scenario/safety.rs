@@ -25,6 +25,9 @@ pub(super) struct SafetySpec {
     rate_limit_rad_s: Option<f64>,
     tip_limit_m: Option<f64>,
     watchdog_samples: Option<usize>,
+    hold_samples: Option<usize>,
+    period_tolerance: Option<f64>,
+    period_trip_samples: Option<usize>,
     #[serde(default)]
     stop: StopSpec,
     ramp_s: Option<f64>,
@@ -52,12 +55,61 @@ pub struct SafetyLimits {
     pub tip_limit_m: Option<f64>,
     /// Samples without a valid measurement before a stop.
     pub watchdog_samples: Option<usize>,
+    /// Sample times a rig may hold its last command without an answer before it
+    /// ramps it down itself (the emulator does; `docs/rig-protocol.md`).
+    pub hold_samples: usize,
+    /// How far the rig's sample period may stray from `step_s`.
+    pub period: PeriodCheck,
     /// How to stop.
     pub stop: SafeStop,
 }
 
+/// The rig's clock against the scenario's: a rig whose period differs from `step_s` by
+/// more than `tolerance` (a fraction) for `trip_samples` samples in a row is stopped,
+/// because the controller's model, estimator and horizon were built for `step_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodCheck {
+    /// The largest relative difference, `|period - step_s| / step_s`.
+    pub tolerance: f64,
+    /// Consecutive samples beyond it before the stop.
+    pub trip_samples: usize,
+}
+
+impl PeriodCheck {
+    /// 10 % for 5 samples: a rig at twice or half the rate is stopped within 10 ms at
+    /// 500 Hz, while a jitter of a tenth of a period passes.
+    pub const DEFAULT: PeriodCheck = PeriodCheck {
+        tolerance: 0.1,
+        trip_samples: 5,
+    };
+}
+
 /// Most samples the watchdog may wait.
 pub const MAX_WATCHDOG_SAMPLES: usize = 1_000_000;
+
+/// Sample times a rig holds its last command without an answer, by default: one lost
+/// answer is ridden through, a silent link is ramped down within three samples.
+pub const DEFAULT_HOLD_SAMPLES: usize = 2;
+
+/// The ramp's length (s) when `ramp_s` is not given.
+pub const DEFAULT_RAMP_S: f64 = 0.5;
+
+impl SafetyLimits {
+    /// What applies without a `[safety]` table: no limits on the command or the state,
+    /// the rig's clock checked, a stop that ramps.
+    pub fn unlimited() -> SafetyLimits {
+        SafetyLimits {
+            input_limit: None,
+            theta_range: (None, None),
+            rate_limit_rad_s: None,
+            tip_limit_m: None,
+            watchdog_samples: None,
+            hold_samples: DEFAULT_HOLD_SAMPLES,
+            period: PeriodCheck::DEFAULT,
+            stop: SafeStop::Ramp(DEFAULT_RAMP_S),
+        }
+    }
+}
 
 impl SafetySpec {
     /// The limits for a plant whose input is a voltage (`volts`) or a torque.
@@ -103,12 +155,26 @@ impl SafetySpec {
                 format!("must exceed theta_min_rad = {lo}, got {hi}"),
             ));
         }
-        if let Some(n) = self.watchdog_samples
-            && !(1..=MAX_WATCHDOG_SAMPLES).contains(&n)
+        for (key, v) in [
+            ("watchdog_samples", self.watchdog_samples),
+            ("hold_samples", self.hold_samples),
+            ("period_trip_samples", self.period_trip_samples),
+        ] {
+            if let Some(n) = v
+                && !(1..=MAX_WATCHDOG_SAMPLES).contains(&n)
+            {
+                return Err(invalid(
+                    format!("safety.{key}"),
+                    format!("must be in 1..={MAX_WATCHDOG_SAMPLES}, got {n}"),
+                ));
+            }
+        }
+        if let Some(t) = self.period_tolerance
+            && !(t.is_finite() && t > 0.0 && t < 1.0)
         {
             return Err(invalid(
-                "safety.watchdog_samples",
-                format!("must be in 1..={MAX_WATCHDOG_SAMPLES}, got {n}"),
+                "safety.period_tolerance",
+                format!("must be a fraction in (0, 1) of step_s, got {t:?}"),
             ));
         }
         let stop = match (self.stop, self.ramp_s) {
@@ -116,7 +182,7 @@ impl SafetySpec {
                 return Err(invalid("safety.ramp_s", "applies to stop = \"ramp\" only"));
             }
             (StopSpec::Zero, None) => SafeStop::Zero,
-            (StopSpec::Ramp, r) => SafeStop::Ramp(positive("ramp_s", r)?.unwrap_or(0.5)),
+            (StopSpec::Ramp, r) => SafeStop::Ramp(positive("ramp_s", r)?.unwrap_or(DEFAULT_RAMP_S)),
         };
         Ok(SafetyLimits {
             input_limit,
@@ -124,6 +190,15 @@ impl SafetySpec {
             rate_limit_rad_s: positive("rate_limit_rad_s", self.rate_limit_rad_s)?,
             tip_limit_m: positive("tip_limit_m", self.tip_limit_m)?,
             watchdog_samples: self.watchdog_samples,
+            hold_samples: self.hold_samples.unwrap_or(DEFAULT_HOLD_SAMPLES),
+            period: PeriodCheck {
+                tolerance: self
+                    .period_tolerance
+                    .unwrap_or(PeriodCheck::DEFAULT.tolerance),
+                trip_samples: self
+                    .period_trip_samples
+                    .unwrap_or(PeriodCheck::DEFAULT.trip_samples),
+            },
             stop,
         })
     }

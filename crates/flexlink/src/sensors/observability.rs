@@ -146,7 +146,7 @@ pub fn check_observable(
                 .fold(0.0, f64::max)
         });
     let per_sample = rate_per_s * step_s;
-    if !(per_sample <= MAX_RATE_PER_SAMPLE) {
+    if per_sample.is_nan() || per_sample > MAX_RATE_PER_SAMPLE {
         return Err(Unobservable::BeyondScale {
             rate_per_s,
             step_s,
