@@ -53,8 +53,10 @@ struct FlexlinkController *flexlink_controller_new(const char *toml,
 // The command for the measurement `y` (`ny` values: the scenario's channels in order,
 // or the plant's full state without `[sensors]`) read at `t` seconds, written to `*u`
 // in the plant's input unit (N m, or V for a motor). Call once per sample, `t = k
-// step_s`. `FLEXLINK_OK`, or a status (reason in `flexlink_controller_last_error`);
-// after `FLEXLINK_ERR_FAILED` every step is `FLEXLINK_ERR_POISONED` until reset.
+// step_s`; a `t` not after the last sample's is `FLEXLINK_ERR_INVALID` (both times in
+// the reason; the controller is untouched). `FLEXLINK_OK` (and `last_error` empty), or
+// a status (reason in `flexlink_controller_last_error`); after `FLEXLINK_ERR_FAILED`
+// every step is `FLEXLINK_ERR_POISONED` until reset.
 //
 // # Safety
 // `ctrl` is null or from `flexlink_controller_new`; `y` points to `ny` doubles; `u` to

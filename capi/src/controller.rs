@@ -24,6 +24,15 @@ impl FlexlinkController {
         self.last_error = c_string(msg);
         code
     }
+
+    /// A call that succeeded: `last_error` is empty again (as the header says), without
+    /// an allocation when it already was.
+    fn ok(&mut self) -> c_int {
+        if !self.last_error.is_empty() {
+            self.last_error = CString::default();
+        }
+        FLEXLINK_OK
+    }
 }
 
 /// A controller from a scenario's TOML text (`len` bytes at `toml`, no NUL needed).
@@ -69,8 +78,10 @@ pub unsafe extern "C" fn flexlink_controller_new(
 /// The command for the measurement `y` (`ny` values: the scenario's channels in order,
 /// or the plant's full state without `[sensors]`) read at `t` seconds, written to `*u`
 /// in the plant's input unit (N m, or V for a motor). Call once per sample, `t = k
-/// step_s`. `FLEXLINK_OK`, or a status (reason in `flexlink_controller_last_error`);
-/// after `FLEXLINK_ERR_FAILED` every step is `FLEXLINK_ERR_POISONED` until reset.
+/// step_s`; a `t` not after the last sample's is `FLEXLINK_ERR_INVALID` (both times in
+/// the reason; the controller is untouched). `FLEXLINK_OK` (and `last_error` empty), or
+/// a status (reason in `flexlink_controller_last_error`); after `FLEXLINK_ERR_FAILED`
+/// every step is `FLEXLINK_ERR_POISONED` until reset.
 ///
 /// # Safety
 /// `ctrl` is null or from `flexlink_controller_new`; `y` points to `ny` doubles; `u` to
@@ -97,8 +108,10 @@ pub unsafe extern "C" fn flexlink_controller_step(
                 "an earlier step failed: call flexlink_controller_reset".into(),
             );
         }
-        if !t.is_finite() {
-            return c.fail(FLEXLINK_ERR_INVALID, format!("`t` is not finite ({t})"));
+        if let Err(e) = c.measured.check_time(t) {
+            // Refused, not failed: the controller is untouched and the next sample may
+            // come.
+            return c.fail(FLEXLINK_ERR_INVALID, format!("`t`: {e}"));
         }
         let expected = c.measured.measurement_len();
         // SAFETY: the caller gives ny doubles at y.
@@ -111,7 +124,7 @@ pub unsafe extern "C" fn flexlink_controller_step(
                 c.last = cmd;
                 // SAFETY: u is a writable double, checked non-null above.
                 unsafe { *u = cmd.torque() };
-                FLEXLINK_OK
+                c.ok()
             }
             outcome => {
                 c.failed = true;

@@ -30,6 +30,15 @@ impl FlexlinkPlant {
         code
     }
 
+    /// A call that succeeded: `last_error` is empty again (as the header says), without
+    /// an allocation when it already was.
+    fn ok(&mut self) -> c_int {
+        if !self.last_error.is_empty() {
+            self.last_error = CString::default();
+        }
+        FLEXLINK_OK
+    }
+
     fn measurement_len(&self) -> usize {
         self.sensors
             .as_ref()
@@ -114,7 +123,7 @@ pub unsafe extern "C" fn flexlink_plant_measure(
             }
             None => out.copy_from_slice(p.stepper.state()),
         }
-        FLEXLINK_OK
+        p.ok()
     })
 }
 
@@ -142,7 +151,7 @@ pub unsafe extern "C" fn flexlink_plant_step(plant: *mut FlexlinkPlant, u: f64) 
         match p.stepper.step(held, dt, k as f64 * dt, (k + 1) as f64 * dt) {
             Ok(()) => {
                 p.k += 1;
-                FLEXLINK_OK
+                p.ok()
             }
             Err(e) => {
                 p.failed = true;
@@ -179,7 +188,7 @@ pub unsafe extern "C" fn flexlink_plant_state(
     }
     // SAFETY: nx writable doubles at x, by the contract.
     unsafe { std::slice::from_raw_parts_mut(x, nx) }.copy_from_slice(state);
-    FLEXLINK_OK
+    p.ok()
 }
 
 /// How many values `flexlink_plant_measure` writes; 0 for a null `plant`.

@@ -3,9 +3,9 @@
 
 use std::sync::Mutex;
 
-use flexlink::control::{Command, Controller, Measured};
+use flexlink::control::{Command, Controller, Measured, SampleClock};
 use flexlink::scenario::{Scenario, Stack as ControllerStack};
-use pyo3::exceptions::PyRuntimeError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -20,6 +20,8 @@ struct Stack {
     measured: Measured<ControllerStack>,
     /// Which of the two this instance has been stepped through, once it has.
     driven_by: Option<&'static str>,
+    /// The last sample's time: a `t` not after it is refused (`ValueError`).
+    clock: SampleClock,
     last: Command,
     /// Why the last step failed: the stack's state is then undefined (half a step
     /// taken), so every step is refused until `reset()`.
@@ -41,6 +43,7 @@ fn build(scenario: &Scenario) -> PyResult<Stack> {
         controller: scenario.controller().map_err(invalid)?,
         measured: scenario.measured_controller().map_err(invalid)?,
         driven_by: None,
+        clock: SampleClock::default(),
         last: Command::default(),
         failed: None,
     })
@@ -76,6 +79,11 @@ impl PyController {
             }
             _ => stack.driven_by = Some(how),
         }
+        // Refused, not failed: the stack is untouched and the next sample may come.
+        stack
+            .clock
+            .advance(t)
+            .map_err(|e| PyValueError::new_err(format!("`t`: {e}")))?;
         match step(&mut stack) {
             Ok(command) if command.torque().is_finite() => {
                 stack.last = command;
@@ -110,7 +118,8 @@ impl PyController {
 
     /// The input (N m, or V for a motor) to apply over the sample that starts at `t` (s), for the
     /// plant's state `x` measured at `t` (with an EKF: the true state, which the
-    /// scenario's sensors measure). Call once per sample, `t = k step_s`. A step that
+    /// scenario's sensors measure). Call once per sample, `t = k step_s`: a `t` not after
+    /// the last sample's raises `ValueError` (naming both; the stack is untouched). A step that
     /// fails raises `flexlink.RunError`, and every later step raises it too until
     /// `reset()` (a failed step leaves the stack's state undefined).
     fn step(&self, t: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<f64> {

@@ -70,3 +70,19 @@ def test_the_rig_loop_example_moves_the_arm_45_degrees():
                          check=True, capture_output=True, text=True).stdout
     hub, peak = map(float, re.search(r"hub at ([-\d.]+)°.*peak ([\d.]+) V", out).groups())
     assert abs(hub - 45.0) < 0.5 and 0.0 < peak <= 10.0, out
+
+
+@pytest.mark.parametrize("door", ["step", "step_measured"])
+def test_time_going_back_is_refused_naming_both_times_and_the_stack_steps_on(door):
+    scn = flexlink.Scenario.from_toml(QUANSER)
+    ctrl = flexlink.Controller.from_scenario(scn)
+    n = (len(ctrl.measurement_names) if door == "step_measured"
+         else flexlink.Plant.from_scenario(scn).n_states)
+    step = getattr(ctrl, door)
+    step(0.0, [0.0] * n)
+    step(0.2, [0.0] * n)
+    for t in (0.1, 0.2):
+        with pytest.raises(ValueError, match=rf"t = {t} s.*t = 0\.2 s"):
+            step(t, [0.0] * n)
+    # A refusal, not a failure: the next sample steps.
+    assert np.isfinite(step(0.202, [0.0] * n))

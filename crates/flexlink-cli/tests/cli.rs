@@ -578,3 +578,29 @@ fn fmu_delegates_to_the_packager() {
         ]
     );
 }
+
+/// A typo in `--set` is reported as the setting it is, not at a line of the scenario
+/// file (the parser saw an edited copy, whose lines the user never wrote).
+#[test]
+fn a_malformed_set_is_named_as_the_setting_not_a_file_line() {
+    let s = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/quanser_rfl.toml"
+    );
+    for (set, says) in [
+        ("ampc.nq=5", "`ampc.nq=5`"),
+        ("plant.rigid_inertia=abc", "`plant.rigid_inertia=\"abc\"`"),
+    ] {
+        for cmd in [&["check"][..], &["run", "--no-plots"]] {
+            let mut args = cmd.to_vec();
+            args.extend([s, "--set", set]);
+            let o = flexlink(&args);
+            assert_eq!(o.status.code(), Some(2), "{cmd:?} --set {set}");
+            let e = stderr(&o);
+            assert!(
+                e.contains(says) && !e.contains("line "),
+                "{cmd:?} --set {set}: {e}"
+            );
+        }
+    }
+}

@@ -165,6 +165,12 @@ pub enum ControlError {
         /// What the solver reported.
         status: QpError,
     },
+    #[error("time: {reason}")]
+    /// The sample's time is not after the last one (or not finite).
+    Time {
+        /// Why, with both times.
+        reason: String,
+    },
     #[error("measurement: {reason}")]
     /// The measurement handed to the controller is unusable (wrong length, not finite).
     Measurement {

@@ -156,8 +156,14 @@ impl Scenario {
             ScenarioError::Parse(msg) => ScenarioError::Parse(format!("{}: {msg}", path.display())),
             other => other,
         };
-        let text = apply_settings(&read_scenario_text(path)?, settings).map_err(in_file)?;
-        let scenario = Scenario::from_toml_str(&text).map_err(in_file)?;
+        let original = read_scenario_text(path)?;
+        let text = apply_settings(&original, settings).map_err(in_file)?;
+        let scenario = Scenario::from_toml_str(&text).map_err(|e| match e {
+            ScenarioError::Parse(_) => {
+                setting::malformed_setting(&original, settings).unwrap_or_else(|| in_file(e))
+            }
+            other => in_file(other),
+        })?;
         Ok((scenario, text))
     }
 

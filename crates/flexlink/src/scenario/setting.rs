@@ -99,6 +99,29 @@ pub fn apply_settings(text: &str, settings: &[Setting]) -> Result<String, Scenar
     toml::to_string(&table).map_err(parse_error)
 }
 
+/// When `text` is a well-formed scenario but `settings` applied to it are not, the
+/// first setting that breaks it, as a refusal naming that setting (`KEY=VALUE`) — the
+/// parser's line numbers would point into the edited text, where the user never looked.
+/// `None` when the file itself is malformed (its own error stands).
+pub(super) fn malformed_setting(text: &str, settings: &[Setting]) -> Option<ScenarioError> {
+    let shape = |t: &str| toml::from_str::<super::file::ScenarioFile>(t).map(|_| ());
+    shape(text).ok()?;
+    (1..=settings.len()).find_map(|n| {
+        let edited = apply_settings(text, &settings[..n]).ok()?;
+        let e = shape(&edited).err()?;
+        let s = &settings[n - 1];
+        Some(ScenarioError::Invalid {
+            field: s.key.clone(),
+            reason: format!(
+                "the setting `{}={}` (the file itself is well formed): {}",
+                s.key,
+                s.value,
+                e.message()
+            ),
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,6 +140,22 @@ mod tests {
         assert!("ampc.np".parse::<Setting>().is_err());
         assert!("=3".parse::<Setting>().is_err());
         assert!("a..b=3".parse::<Setting>().is_err());
+        let text = "[ampc]\nnp = 10\n";
+        let typo: Setting = "ampc.nq=5".parse().unwrap();
+        let fine: Setting = "ampc.np=20".parse().unwrap();
+        let e = malformed_setting(text, &[fine.clone(), typo])
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("`ampc.nq=5`") && e.contains("unknown field"),
+            "{e}"
+        );
+        assert!(!e.contains("line"), "{e}");
+        assert!(malformed_setting(text, &[fine.clone()]).is_none());
+        assert!(
+            malformed_setting("[ampc]\nnq = 1\n", &[fine]).is_none(),
+            "the file's own"
+        );
         assert!(
             "a=[1,"
                 .parse::<Setting>()

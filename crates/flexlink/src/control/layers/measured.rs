@@ -3,6 +3,7 @@
 //! Rust, Python, C or FMI); [`Observed`] puts simulated sensors in front of it, so that
 //! a simulation can hand it the true state.
 
+use super::SampleClock;
 use crate::control::{Command, ControlError, Controller, Estimator};
 use crate::model::FlexibleLink;
 use crate::sensors::{MAX_CHANNELS, SensorConfig, SensorSet};
@@ -14,6 +15,7 @@ pub struct Measured<C> {
     names: Vec<&'static str>,
     input_unit: &'static str,
     applied: Option<f64>,
+    clock: SampleClock,
 }
 
 impl<C: Controller> Measured<C> {
@@ -31,6 +33,7 @@ impl<C: Controller> Measured<C> {
             names,
             input_unit,
             applied: None,
+            clock: SampleClock::default(),
         }
     }
 
@@ -49,9 +52,17 @@ impl<C: Controller> Measured<C> {
         self.input_unit
     }
 
-    /// The command for the measurement `y` read at `t_s`. A `y` of the wrong length or
-    /// with a non-finite value is refused before it reaches the estimator.
+    /// Whether a sample at `t_s` may come next ([`SampleClock::check`]): a door checks
+    /// it to refuse the input without failing the controller.
+    pub fn check_time(&self, t_s: f64) -> Result<(), ControlError> {
+        self.clock.check(t_s)
+    }
+
+    /// The command for the measurement `y` read at `t_s`. A `t_s` not after the last
+    /// sample's, or a `y` of the wrong length or with a non-finite value, is refused
+    /// before it reaches the estimator.
     pub fn step_measured(&mut self, t_s: f64, y: &[f64]) -> Result<Command, ControlError> {
+        self.clock.check(t_s)?;
         let expected = self.measurement_len();
         if y.len() != expected {
             return Err(ControlError::Measurement {
@@ -63,6 +74,7 @@ impl<C: Controller> Measured<C> {
                 reason: format!("y[{i}] is not finite ({})", y[i]),
             });
         }
+        self.clock.advance(t_s)?;
         self.estimator.step(y, self.applied)?;
         let cmd = self.inner.control(t_s, self.estimator.estimate())?;
         self.applied = Some(cmd.torque());

@@ -7,6 +7,7 @@ mod estimator;
 mod gains;
 mod ism;
 mod measured;
+mod sample_clock;
 mod saturation;
 
 pub use delayed::{Delayed, MAX_DELAY_SAMPLES};
@@ -16,4 +17,5 @@ pub use estimator::{
 pub use gains::{GainCheck, PerturbationBounds, SuperTwistingGains, levant_k1_squared};
 pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain};
 pub use measured::{Measured, Observed};
+pub use sample_clock::SampleClock;
 pub use saturation::Saturated;
