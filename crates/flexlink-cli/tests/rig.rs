@@ -261,7 +261,15 @@ fn real_time_emulation_on_loopback_tracks_run() {
     // loop is not run's bit for bit — but it must be the same manoeuvre: settling within
     // 2 ms (two samples) and max |q| within 1 %.
     let tmp = tempfile::tempdir().unwrap();
-    let s = scenario("paper_case3.toml");
+    // The rig rides through a stall of the loaded machine instead of stopping itself
+    // after hold_samples late answers (that rule has its own test below).
+    let text = std::fs::read_to_string(scenario("paper_case3.toml")).unwrap();
+    assert!(!text.contains("[safety]"));
+    let s = scenario_file(
+        tmp.path(),
+        "case3.toml",
+        &format!("{text}\n[safety]\nhold_samples = 100000\n"),
+    );
     let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), PATIENT);
     let emu = tmp.path().join("emu");
     let o = emulate(&s, &addr, &emu, &[]);
@@ -384,4 +392,88 @@ fn a_rig_that_never_sends_ends_after_the_wait() {
     let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
     assert!(safety.contains("no rig"), "{safety}");
     assert!(out.join("timing.json").is_file() && out.join("trajectory.csv").is_file());
+}
+
+#[test]
+fn every_shipped_rig_scenario_shows_its_safety_table() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let mut shown = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !(name.starts_with("quanser_rfl") && name.ends_with(".toml")) {
+            continue;
+        }
+        let o = flexlink(&["check", path.to_str().unwrap()]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        for line in [
+            "safety ([safety], enforced by `flexlink rig`):",
+            "command clipped to ±10 V",
+            "watchdog: 10 samples (20 ms)",
+            "at most 2 samples without an answer",
+            "within 10 % of 2 ms",
+        ] {
+            assert!(out.contains(line), "{name}: no {line:?} in\n{out}");
+        }
+        shown += 1;
+    }
+    assert!(shown >= 4, "{shown} rig scenarios");
+    // Without a table, check says what that leaves.
+    let o = flexlink(&["check", &scenario("paper_case3.toml")]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("safety: none; on a rig only"));
+}
+
+/// A silent link (nothing reaches the controller from t = 1 s): the rig holds its last
+/// command `hold_samples` = 2 samples, then ramps it to zero over `ramp_s` = 0.1 s
+/// itself and keeps it there — the emulator's log shows it. The server's watchdog is
+/// made patient here, so that only the rig's own rule acts.
+#[test]
+fn silence_stops_the_command_within_hold_samples_and_the_ramp() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario("quanser_rfl.toml");
+    let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), PATIENT);
+    let emu = tmp.path().join("emu");
+    let o = emulate(
+        &s,
+        &addr,
+        &emu,
+        &["--duration", "1.5", "--fault", "silence@1.0"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 0, "the rig's end packet still arrives");
+    let (h, rows) = csv_columns(&emu.join("trajectory.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (it, iu) = (col("t"), col("u_v"));
+    let at = |r: &Vec<String>, i: usize| r[i].parse::<f64>().unwrap();
+    // step_s = 2 ms: samples at 1.000, 1.002 and 1.004 s go unanswered; the third is
+    // one more than hold_samples, and the ramp starts there.
+    let (hold_end, ramp_s) = (1.004, 0.1);
+    let timing: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(emu.join("timing.json")).unwrap()).unwrap();
+    let began = timing["rig_stop_s"]
+        .as_f64()
+        .expect("the rig stopped itself");
+    assert!(began <= hold_end + 1e-9, "{timing}");
+    let after: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (at(r, it), at(r, iu)))
+        .filter(|(t, _)| *t >= began)
+        .collect();
+    assert!(
+        after[0].1.abs() > 0.0,
+        "a command was on when the link fell silent"
+    );
+    for w in after.windows(2) {
+        assert!(
+            w[1].1.abs() <= w[0].1.abs() + 1e-12,
+            "the ramp rises at {}",
+            w[1].0
+        );
+    }
+    for (t, u) in &after {
+        if *t >= began + ramp_s - 1e-9 {
+            assert_eq!(*u, 0.0, "t = {t}: the command is off after the ramp");
+        }
+    }
 }

@@ -45,6 +45,27 @@ fn disturbance(d: &Disturbance) -> String {
     }
 }
 
+/// The link's flexible modes, linearized at rest with the actuator at zero input (a
+/// motor's back-EMF damps the hub), in Hz with their damping: what the strain gauge
+/// rings at.
+fn flexible_modes(link: &flexlink::model::FlexibleLink) -> Option<String> {
+    use flexlink::control::linear::{SampledLink, continuous_modes};
+    let at_rest = SampledLink::at_rest(link, 1e-3).ok()?;
+    let modes: Vec<String> = continuous_modes(&at_rest.a_c)
+        .ok()?
+        .iter()
+        .filter(|m| m.damped_frequency_rad_s > 0.0)
+        .map(|m| {
+            format!(
+                "{:.3} Hz (damping {:.3})",
+                m.natural_frequency_rad_s / std::f64::consts::TAU,
+                m.damping_ratio
+            )
+        })
+        .collect();
+    (!modes.is_empty()).then(|| modes.join(", "))
+}
+
 /// The scenario as resolved (every default filled in), one item per line.
 pub fn resolved(scenario: &Scenario) -> String {
     let mut out = String::new();
@@ -62,10 +83,16 @@ pub fn resolved(scenario: &Scenario) -> String {
         s.divergence_bound
     );
     line!("  plant: {}", scenario.plant.describe());
+    if let Some(m) = flexible_modes(&scenario.plant) {
+        line!("    flexible modes at rest (linearized, with the actuator at zero input): {m}");
+    }
     if scenario.model == scenario.plant {
         line!("  model: identical to the plant");
     } else {
         line!("  model: {}", scenario.model.describe());
+        if let Some(m) = flexible_modes(&scenario.model) {
+            line!("    flexible modes at rest (linearized, with the actuator at zero input): {m}");
+        }
     }
     let a = &scenario.ampc;
     let choice = &scenario.controller_choice;
@@ -167,6 +194,20 @@ pub fn resolved(scenario: &Scenario) -> String {
             "  command delay: {} sample(s) between a measurement and its command",
             scenario.delay_samples
         );
+    }
+    match &scenario.safety {
+        Some(limits) => {
+            line!("  safety ([safety], enforced by `flexlink rig`):");
+            for l in limits.describe(scenario.input_unit(), s.step_s) {
+                line!("    {l}");
+            }
+        }
+        None => line!(
+            "  safety: none; on a rig only the actuator's limit clips the command, the \
+             rig's clock is checked and a silent rig stops after {} samples (add a \
+             [safety] table: docs/scenario.md)",
+            flexlink::scenario::SafetyLimits::unlimited().watchdog_samples_at(s.step_s)
+        ),
     }
     if scenario.disturbances.is_empty() {
         line!("  disturbances: none");

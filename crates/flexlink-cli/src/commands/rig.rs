@@ -68,6 +68,13 @@ const MAX_PLAY_BYTES: u64 = 1 << 30;
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
     let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
+    if scenario.safety.is_none() {
+        eprintln!(
+            "warning: {} has no [safety] table: only the actuator's limit clips the command \
+             (no angle, rate or deflection trip); see docs/scenario.md",
+            args.scenario.display()
+        );
+    }
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {

@@ -712,7 +712,7 @@ impl FlexibleLink {
         let freqs = self
             .clamped_frequencies_rad_s()
             .iter()
-            .map(|w| format!("{w:.3}"))
+            .map(|w| format!("{w:.3} rad/s = {:.3} Hz", w / std::f64::consts::TAU))
             .collect::<Vec<_>>()
             .join(", ");
         let mut s = format!(
@@ -721,7 +721,7 @@ impl FlexibleLink {
              \x20   modal mass m = [{}] kg\n\
              \x20   stiffness k = [{}] N/m\n\
              \x20   damping ratio xi = [{}]\n\
-             \x20   clamped-hub frequencies = [{freqs}] rad/s",
+             \x20   clamped-hub frequencies = [{freqs}]",
             c.modes.len(),
             c.rigid_inertia,
             c.viscous_friction,

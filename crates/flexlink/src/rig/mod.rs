@@ -21,10 +21,7 @@ pub use paced::{PacedConfig, PacedTiming, emulate_paced};
 pub use period::{PeriodWatch, SAMPLE_PERIOD};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
-pub use serve::{
-    DEFAULT_FIRST_PACKET_S, DEFAULT_WATCHDOG_S, RigLog, ServeConfig, ServeReport, Server,
-    StopReason,
-};
+pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};
 pub use socket::RECEIVE_BUFFER_S;
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke

@@ -29,7 +29,7 @@ pub struct ServeConfig {
     /// Stop after the sample at this rig time (s); the rig decides when `None`.
     pub duration_s: Option<f64>,
     /// Stop when no valid measurement arrives for this long once the first has; `None`:
-    /// `[safety] watchdog_samples`, else [`DEFAULT_WATCHDOG_S`] (at least
+    /// `[safety] watchdog_samples`, else 20 ms (at least
     /// `hold_samples + 1` samples).
     pub watchdog: Option<Duration>,
     /// Give up when no valid measurement has arrived this long after the start (a rig
@@ -40,20 +40,13 @@ pub struct ServeConfig {
 /// How long `flexlink rig` waits for its rig's first measurement by default.
 pub const DEFAULT_FIRST_PACKET_S: u64 = 600;
 
-/// How soon a silent rig (a pulled cable) is caught by default (s): at 500 Hz ten
-/// samples, in which the Quanser link's hub travels at most 0.02 s x its top rate.
-pub const DEFAULT_WATCHDOG_S: f64 = 0.020;
-
 impl ServeConfig {
-    /// The watchdog for `scenario`: the flag, else `[safety] watchdog_samples`, else
-    /// [`DEFAULT_WATCHDOG_S`] rounded up to whole samples, never fewer than
-    /// `hold_samples + 1` (a rig may hold that many without it being silence).
+    /// The watchdog for `scenario`: the flag, else the scenario's
+    /// ([`SafetyLimits::watchdog_samples_at`]).
     pub fn watchdog_for(&self, scenario: &Scenario) -> Duration {
         let step = scenario.settings.step_s;
         let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
-        let samples = limits.watchdog_samples.unwrap_or_else(|| {
-            ((DEFAULT_WATCHDOG_S / step).ceil() as usize).max(limits.hold_samples + 1)
-        });
+        let samples = limits.watchdog_samples_at(step);
         self.watchdog
             .unwrap_or_else(|| Duration::from_secs_f64(samples as f64 * step))
     }

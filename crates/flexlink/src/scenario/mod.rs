@@ -37,8 +37,8 @@ pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_cont
 pub use error::{RunError, ScenarioError};
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
 pub use safety::{
-    DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, MAX_WATCHDOG_SAMPLES, PeriodCheck, SafeStop,
-    SafetyLimits, Trip,
+    DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, DEFAULT_WATCHDOG_S, MAX_WATCHDOG_SAMPLES, PeriodCheck,
+    SafeStop, SafetyLimits, Trip,
 };
 pub use setting::{Setting, apply_settings, set_dotted};
 pub use shipped::PAPER_SCENARIOS;

@@ -94,7 +94,68 @@ pub const DEFAULT_HOLD_SAMPLES: usize = 2;
 /// The ramp's length (s) when `ramp_s` is not given.
 pub const DEFAULT_RAMP_S: f64 = 0.5;
 
+/// How soon a silent rig (a pulled cable) is caught by default (s).
+pub const DEFAULT_WATCHDOG_S: f64 = 0.020;
+
 impl SafetyLimits {
+    /// The watchdog in samples of `step_s`: `watchdog_samples`, else
+    /// [`DEFAULT_WATCHDOG_S`] in whole samples, never fewer than `hold_samples + 1` (a
+    /// rig may hold that many without it being silence).
+    pub fn watchdog_samples_at(&self, step_s: f64) -> usize {
+        self.watchdog_samples.unwrap_or_else(|| {
+            // Less a part in a billion, so that 20 ms / 1 ms is 20 samples, not 21.
+            let samples = (DEFAULT_WATCHDOG_S / step_s * (1.0 - 1e-9)).ceil();
+            (samples as usize).max(self.hold_samples + 1)
+        })
+    }
+
+    /// The limits in words, one per line, for `flexlink check` (`unit`: the input's).
+    pub fn describe(&self, unit: &str, step_s: f64) -> Vec<String> {
+        let mut lines = Vec::new();
+        if let Some(l) = self.input_limit {
+            lines.push(format!("command clipped to ±{l} {unit}"));
+        }
+        match self.theta_range {
+            (None, None) => {}
+            (lo, hi) => lines.push(format!(
+                "hub angle within [{}, {}] rad",
+                lo.map_or("-inf".into(), |v| v.to_string()),
+                hi.map_or("inf".into(), |v| v.to_string())
+            )),
+        }
+        if let Some(r) = self.rate_limit_rad_s {
+            lines.push(format!("hub rate within ±{r} rad/s"));
+        }
+        if let Some(t) = self.tip_limit_m {
+            lines.push(format!("tip deflection within ±{t} m"));
+        }
+        let w = self.watchdog_samples_at(step_s);
+        lines.push(format!(
+            "watchdog: {w} samples ({} ms) without a valid measurement stop the loop{}",
+            w as f64 * step_s * 1e3,
+            if self.watchdog_samples.is_none() {
+                " (the default)"
+            } else {
+                ""
+            }
+        ));
+        lines.push(format!(
+            "the rig holds a command at most {} samples without an answer, then ramps it down",
+            self.hold_samples
+        ));
+        lines.push(format!(
+            "the rig's sample period within {} % of {} ms, or a stop after {} samples",
+            self.period.tolerance * 100.0,
+            step_s * 1e3,
+            self.period.trip_samples
+        ));
+        lines.push(match self.stop {
+            SafeStop::Ramp(r) => format!("stop: a ramp to 0 over {r} s"),
+            SafeStop::Zero => "stop: 0 at once".to_string(),
+        });
+        lines
+    }
+
     /// What applies without a `[safety]` table: no limits on the command or the state,
     /// the rig's clock checked, a stop that ramps.
     pub fn unlimited() -> SafetyLimits {
