@@ -151,7 +151,7 @@ mod tests {
             "{e}"
         );
         assert!(!e.contains("line"), "{e}");
-        assert!(malformed_setting(text, &[fine.clone()]).is_none());
+        assert!(malformed_setting(text, std::slice::from_ref(&fine)).is_none());
         assert!(
             malformed_setting("[ampc]\nnq = 1\n", &[fine]).is_none(),
             "the file's own"
