@@ -17,7 +17,7 @@ struct Column {
 }
 
 /// The metrics every row shows (lower is better for each).
-const COLUMNS: [Column; 9] = [
+const COLUMNS: [Column; 10] = [
     Column {
         heading: "overshoot %",
         value: |m| m.overshoot_pct,
@@ -55,12 +55,17 @@ const COLUMNS: [Column; 9] = [
     },
     Column {
         heading: "TV(u) (N m)",
-        value: |m| Some(m.u_total_variation_nm),
+        value: |m| Some(m.u_total_variation),
         digits: 2,
     },
     Column {
+        heading: "TV(u) settled (N m/s)",
+        value: |m| m.u_total_variation_after_settling,
+        digits: 3,
+    },
+    Column {
         heading: "∫u² dt (N² m² s)",
-        value: |m| Some(m.input_energy_n2m2s),
+        value: |m| Some(m.input_energy),
         digits: 3,
     },
 ];

@@ -241,8 +241,8 @@ pub fn metrics_lines(m: &Metrics, has_ism: bool, input_unit: &str) -> String {
         1e3 * m.max_abs_tip_m,
         m.rmse_q,
         m.max_abs_u,
-        m.u_total_variation_nm,
-        m.input_energy_n2m2s,
+        m.u_total_variation,
+        m.input_energy,
         if has_ism {
             format!("{:.3e}", m.max_abs_s)
         } else {

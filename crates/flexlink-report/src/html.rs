@@ -86,23 +86,9 @@ pub fn section(id: &str, heading: &str, content: &str) -> String {
     )
 }
 
-/// The unit of a `metrics.json` key, from the naming convention of docs/vocabulary.md
-/// (`input` is the plant input's unit: N m, or V for a motor).
+/// The unit of a `metrics.json` key (`input` is the plant input's unit: N m, or V).
 fn metric_unit(key: &str, input: &str) -> String {
-    let unit = match key {
-        "max_abs_s" => "units of s",
-        "active_fraction" => "of samples",
-        "max_abs_u" | "u_total_variation_nm" => return input.to_string(),
-        k if k.ends_with("_pct") => "%",
-        k if k.ends_with("_per_s") && k.starts_with("ism") => "N m/s",
-        k if k.ends_with("_per_s") => return format!("{input}/s"),
-        k if k.ends_with("_s") => "s",
-        k if k.ends_with("_rad") || k.contains("theta") => "rad",
-        k if k.ends_with("_tip_m") || k.ends_with("_q") || k.contains("q_estimation") => "m",
-        k if k.ends_with("_n2m2s") => "N² m² s",
-        _ => "",
-    };
-    unit.to_string()
+    flexlink::metrics::unit_of(key, input).unwrap_or_default()
 }
 
 /// Four significant digits, without a trail of zeros or a "−0".

@@ -9,7 +9,8 @@ use crate::sim::Trajectory;
 /// Width of the settling band, relative to the size of the move `|theta_ref - theta(0)|`.
 pub const SETTLING_BAND: f64 = 0.05;
 
-/// Metrics of one closed-loop run. Angles in rad, torques in N m, times in s.
+/// Metrics of one closed-loop run. Angles in rad, times in s, the input in its own unit
+/// (N m, or V for a motor): [`unit_of`] names each key's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Standard overshoot: the excursion past `theta_ref` in the direction of the move,
@@ -31,17 +32,30 @@ pub struct Metrics {
     pub max_abs_tip_m: f64,
     /// `sqrt(mean q(k)^2)` over all samples.
     pub rmse_q: f64,
-    /// Peak applied torque `max |u|`.
+    /// Peak applied input `max |u|`.
     pub max_abs_u: f64,
     /// Peak of the sliding variable, `max |s|` (0 without a sliding-mode layer).
     pub max_abs_s: f64,
     /// Chattering of `u_ism`: its total variation per second, `sum |du_ism| / T`.
     pub ism_total_variation_per_s: f64,
-    /// Total variation per second of the applied torque.
+    /// Total variation per second of the applied input.
     pub u_total_variation_per_s: f64,
-    /// Total variation of the applied torque, `sum |du|` (N m).
+    /// Total variation of the applied input, `sum |du|`.
+    pub u_total_variation: f64,
+    /// Energy of the input, `∫ u^2 dt` (trapezoidal; the input's unit squared times s).
+    pub input_energy: f64,
+    /// RMS of the input from the settling time on: what the motor still receives once
+    /// the arm is where it should be (`None` without a settling, or under 2 samples).
+    pub u_rms_after_settling: Option<f64>,
+    /// Total variation per second of the input from the settling time on: the
+    /// chatter an amplifier and a motor hear at rest (`None` as above).
+    pub u_total_variation_after_settling: Option<f64>,
+    /// Deprecated (kept for one release): `u_total_variation`, named when the input was
+    /// always a torque.
+    #[serde(default)]
     pub u_total_variation_nm: f64,
-    /// Energy of the input, `∫ u^2 dt` (N^2 m^2 s, trapezoidal).
+    /// Deprecated (kept for one release): `input_energy`.
+    #[serde(default)]
     pub input_energy_n2m2s: f64,
     /// With a state estimator: RMS of `theta_hat - theta` (rad) and `q_hat - q` (first
     /// mode) over all samples.
@@ -101,10 +115,27 @@ impl Metrics {
             theta_ref - theta.iter().copied().fold(f64::INFINITY, f64::min)
         }
         .max(0.0);
+        let settling_time_s = settling_time(&traj.t, &theta, theta_ref, SETTLING_BAND * step.abs());
+        let settled = settling_time_s.and_then(|ts| {
+            let from = traj.t.partition_point(|t| *t < ts);
+            let (t, u) = (&traj.t[from..], &traj.u[from..]);
+            let span = t.last()? - t.first()?;
+            (u.len() >= 2 && span > 0.0).then(|| {
+                let rms = (u.iter().map(|v| v * v).sum::<f64>() / u.len() as f64).sqrt();
+                (rms, total_variation(u) / span)
+            })
+        });
+        let u_total_variation = total_variation(&traj.u);
+        let input_energy = traj
+            .t
+            .windows(2)
+            .zip(traj.u.windows(2))
+            .map(|(t, u)| 0.5 * (t[1] - t[0]) * (u[0] * u[0] + u[1] * u[1]))
+            .sum();
         Metrics {
             overshoot_pct: (step != 0.0).then(|| 100.0 * excess / step.abs()),
             paper_overshoot_pct: 100.0 * excess / (2.0 * std::f64::consts::PI),
-            settling_time_s: settling_time(&traj.t, &theta, theta_ref, SETTLING_BAND * step.abs()),
+            settling_time_s,
             max_abs_q: max_abs(q.iter().copied()),
             max_abs_tip_m: max_abs(traj.tip_deflection.iter().copied()),
             late_max_abs_theta_error_rad: max_abs(
@@ -119,16 +150,43 @@ impl Metrics {
             max_abs_s: max_abs(traj.s.iter().copied()),
             ism_total_variation_per_s: total_variation_per_s(&traj.u_ism, duration),
             u_total_variation_per_s: total_variation_per_s(&traj.u, duration),
-            u_total_variation_nm: total_variation(&traj.u),
-            input_energy_n2m2s: traj
-                .t
-                .windows(2)
-                .zip(traj.u.windows(2))
-                .map(|(t, u)| 0.5 * (t[1] - t[0]) * (u[0] * u[0] + u[1] * u[1]))
-                .sum(),
+            u_total_variation,
+            input_energy,
+            u_rms_after_settling: settled.map(|(rms, _)| rms),
+            u_total_variation_after_settling: settled.map(|(_, tv)| tv),
+            u_total_variation_nm: u_total_variation,
+            input_energy_n2m2s: input_energy,
             rmse_theta_estimation_error: rms_error(&traj.estimate_component(0), &theta),
             rmse_q_estimation_error: rms_error(&traj.estimate_component(1), &q),
         }
+    }
+}
+
+/// The unit of a `metrics.json` key for a plant whose input is in `input` (`"N m"` or
+/// `"V"`); `None` for a key that is not a metric. One table, so that no door guesses a
+/// unit from a name.
+pub fn unit_of(key: &str, input: &str) -> Option<String> {
+    let fixed = |u: &str| Some(u.to_string());
+    match key {
+        "overshoot_pct" | "paper_overshoot_pct" => fixed("%"),
+        "settling_time_s" => fixed("s"),
+        "max_abs_q" | "rmse_q" | "rmse_q_estimation_error" => fixed("m"),
+        "late_max_abs_theta_error_rad" | "rmse_theta_estimation_error" => fixed("rad"),
+        "max_abs_tip_m" => fixed("m"),
+        "max_abs_u" | "u_total_variation" | "u_rms_after_settling" | "u_total_variation_nm" => {
+            Some(input.to_string())
+        }
+        "max_abs_s" => fixed("units of s"),
+        "ism_total_variation_per_s"
+        | "u_total_variation_per_s"
+        | "u_total_variation_after_settling" => Some(format!("{input}/s")),
+        "input_energy" | "input_energy_n2m2s" => Some(match input {
+            "V" => "V² s".to_string(),
+            "N m" => "N² m² s".to_string(),
+            other => format!("({other})² s"),
+        }),
+        "active_fraction" => fixed("of samples"),
+        _ => None,
     }
 }
 
