@@ -186,7 +186,13 @@ pub fn resolved(scenario: &Scenario) -> String {
         None => line!("  sliding-mode layer: none"),
     }
     if let Some(e) = &scenario.estimator {
-        line!("  estimator: {}", e.describe());
+        match e.ekf_bandwidth_hz(&scenario.model) {
+            Some(f) => line!(
+                "  estimator: {}; follows the hub up to about {f:.2} Hz (sqrt(torque noise / (J x encoder noise)))",
+                e.describe()
+            ),
+            None => line!("  estimator: {}", e.describe()),
+        }
         line!("  sensors: {}", e.sensors.describe());
     }
     if scenario.delay_samples > 0 {

@@ -111,6 +111,27 @@ impl EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// How fast the EKF follows the hub (Hz): a hub of inertia `J` driven by a torque
+    /// noise `σ_τ` and read by an encoder of noise `σ_θ` (its quantization `Δ/√12`
+    /// included) is a double integrator whose steady Kalman filter has the bandwidth
+    /// `ω_f = sqrt(σ_τ / (J σ_θ))`. Above the first flexible mode it passes the
+    /// encoder's counts on to the command; far below it lags the ringing it must damp.
+    /// `None` for another estimator, or without an encoder.
+    pub fn ekf_bandwidth_hz(&self, model: &FlexibleLink) -> Option<f64> {
+        let EstimatorKind::Ekf { torque_noise_nm } = self.kind else {
+            return None;
+        };
+        let channels = MeasurementModel::new(&self.sensors, model);
+        let encoder = channels
+            .kinds
+            .iter()
+            .position(|k| *k == ChannelKind::Encoder)?;
+        let angle_std = channels.channels[encoder].std;
+        let j = model.coefficients().rigid_inertia;
+        let w = (torque_noise_nm / (j * angle_std)).sqrt();
+        (w.is_finite() && w > 0.0).then(|| w / std::f64::consts::TAU)
+    }
+
     /// One line for people.
     pub fn describe(&self) -> String {
         match self.kind {
