@@ -97,7 +97,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
     crate::signals::install();
     let granted = super::realtime(args.realtime, args.cpu);
     let server = Server::bind(args.listen).map_err(failed)?;
-    say!("listening on {} (rig protocol v1)", server.local_addr())?;
+    say!(
+        "listening on {} (rig protocol v{})",
+        server.local_addr(),
+        flexlink::rig::protocol::PROTOCOL_VERSION
+    )?;
     let cfg = ServeConfig {
         listen: args.listen,
         peer: args.peer,

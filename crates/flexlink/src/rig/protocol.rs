@@ -1,4 +1,4 @@
-//! The rig protocol, version 1 (`docs/rig-protocol.md`): UDP datagrams of little-endian
+//! The rig protocol, version 2 (`docs/rig-protocol.md`): UDP datagrams of little-endian
 //! IEEE-754 doubles, so that Simulink's UDP blocks, QUARC streams, LabVIEW or a
 //! microcontroller speak it without a library.
 //!
@@ -15,7 +15,7 @@
 use crate::control::Command;
 
 /// The protocol's version (`docs/rig-protocol.md` says what each changed).
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Doubles in a command packet.
 pub const COMMAND_DOUBLES: usize = 6;
