@@ -357,6 +357,24 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The objective's unit: its metric's (`metrics::unit_of`, in the scenario's input
+    /// unit), or each term's when a weighted sum mixes units. A penalty for a crossed
+    /// constraint is added in the same unit (`docs/tune.md`).
+    pub fn objective_unit(&self) -> String {
+        let input = self.scenario.input_unit();
+        let mut units: Vec<String> = self
+            .spec
+            .objective
+            .iter()
+            .map(|o| crate::metrics::unit_of(&o.metric, input).unwrap_or_else(|| "-".into()))
+            .collect();
+        units.dedup();
+        match units.as_slice() {
+            [one] => one.clone(),
+            _ => format!("a weighted sum of {}", units.join(", ")),
+        }
+    }
+
     /// Check `spec` and resolve its conditions.
     pub fn new(spec: TuneSpec) -> Result<Problem, TuneError> {
         if spec.param.is_empty() || spec.param.len() > MAX_PARAMS {

@@ -163,15 +163,21 @@ pub fn run(args: Args) -> Result<(), Failure> {
             costs.join(" ")
         ));
     }
+    // The validation first, window by window (the statistic the guide quotes), then
+    // over the windows together, named as `flexlink validate` names them; the fit's own
+    // agreement last: it is the least telling.
     for (c, name) in id.prediction.names.iter().enumerate() {
+        text.push_str(&format!("  {name}: "));
+        if let Some(v) = &validation {
+            text.push_str(&format!(
+                "validation {:.1} % window by window, {:.1} % over the windows together; ",
+                v.window_fit_percent[c], v.fit_percent[c]
+            ));
+        }
         text.push_str(&format!(
-            "  fit {name}: {:.1} %",
+            "fit {:.1} % over the windows together\n",
             id.prediction.fit_percent[c]
         ));
-        if let Some(v) = &validation {
-            text.push_str(&format!(" (validation {:.1} %)", v.fit_percent[c]));
-        }
-        text.push('\n');
     }
     text.push_str(&format!("wrote {}", path.display()));
     say!("{text}")?;

@@ -30,7 +30,8 @@ pub struct Args {
     /// first sample at t = 0. Needs SCENARIO.
     #[arg(long, requires = "scenario", conflicts_with_all = ["torque_step", "duration"])]
     input: Option<PathBuf>,
-    /// The input's column in `--input` (N m).
+    /// The input's column in `--input`, in the plant's input unit (N m, or V for a
+    /// dc-motor actuator).
     #[arg(long, default_value = "u", requires = "input")]
     input_column: String,
     /// Constant torque applied from t = 0 (N m).

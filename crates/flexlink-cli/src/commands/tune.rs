@@ -57,16 +57,20 @@ pub fn run(args: Args) -> Result<(), Failure> {
     flexlink_report::tune::write(&dir, &problem, &tuned, seconds, !args.no_plots)
         .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
+    // Each objective with its unit, and why it is infeasible when it is.
+    let judged = |e: &flexlink::tune::Evaluation| match (&e.reason, e.feasible) {
+        (_, true) => "feasible".to_string(),
+        (Some(why), false) => format!("INFEASIBLE: {why}"),
+        (None, false) => "INFEASIBLE".to_string(),
+    };
+    let unit = problem.objective_unit();
     let mut text = format!(
-        "{} evaluations in {seconds:.1} s; best objective {:.6} ({}), start {:.6}:\n",
+        "{} evaluations in {seconds:.1} s; best objective {:.6} {unit} ({}), start {:.6} {unit} ({}):\n",
         tuned.history.len(),
         tuned.best.evaluation.objective,
-        if tuned.best.evaluation.feasible {
-            "feasible"
-        } else {
-            "INFEASIBLE"
-        },
-        tuned.start.evaluation.objective
+        judged(&tuned.best.evaluation),
+        tuned.start.evaluation.objective,
+        judged(&tuned.start.evaluation),
     );
     for ((k, v), (_, v0)) in tuned
         .best

@@ -198,7 +198,8 @@ fn channel_unit_and_meaning(name: &str) -> (&'static str, &'static str) {
 }
 
 /// Every column of an open-loop `trajectory.csv`: `t`, the states (in
-/// [`state_columns`]' order), `tau` (the applied torque), `tip_deflection`, `energy`.
+/// [`state_columns`]' order), the applied input (`tau` in N m, or `u_v` in V for a
+/// motor), `tip_deflection`, `energy`.
 pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
     let mut out = vec![Column {
         name: "t".into(),
@@ -215,8 +216,15 @@ pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column>
             values: traj.component(i).collect(),
         });
     }
+    // The input's column is named by its unit: `tau` for a torque, `u_v` for a motor's
+    // volts (as in a closed loop's trajectory.csv).
+    let (input_name, input_meaning) = match plant.coefficients().actuator.unit {
+        "V" => ("u_v", "motor voltage applied"),
+        _ => ("tau", "torque applied at the hub"),
+    };
+    let input_unit = plant.coefficients().actuator.unit;
     for (name, unit, meaning, v) in [
-        ("tau", "N m", "torque applied at the hub", &traj.u),
+        (input_name, input_unit, input_meaning, &traj.u),
         (
             "tip_deflection",
             "m",
