@@ -21,7 +21,10 @@ def test_serve_and_emulate_equal_run():
     scn = flexlink.Scenario.from_toml(REPO / "scenarios" / "quanser_rfl.toml")
     addr = f"127.0.0.1:{free_port()}"
     out = {}
-    server = threading.Thread(target=lambda: out.update(flexlink.rig.serve(scn, listen=addr)))
+    # A patient watchdog: a lockstep loop on a loaded test machine may pause past the
+    # scenario's 20 ms.
+    server = threading.Thread(
+        target=lambda: out.update(flexlink.rig.serve(scn, listen=addr, watchdog_ms=5000)))
     server.start()
     res = flexlink.rig.emulate(scn, controller=addr)
     server.join(timeout=30)

@@ -388,6 +388,9 @@ fn rig_play_reproduces_the_designed_experiment_bit_for_bit() {
             "127.0.0.1:0",
             "--closed-loop-kp",
             "5",
+            // Lockstep on a loaded machine may pause longer than the scenario's 20 ms.
+            "--watchdog-ms",
+            "5000",
             "--play",
         ])
         .arg(&excitation)

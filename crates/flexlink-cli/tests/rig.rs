@@ -352,7 +352,10 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
             "{timing}"
         );
     }
-    // A stuck encoder reads the same count from the fault on; the loop runs to the end.
+    // A stuck encoder reads the same count from the fault on: measurements keep coming,
+    // so no watchdog; the EKF, fighting the gauge, soon estimates a hub rate beyond the
+    // shipped [safety] table's 4 rad/s, and that limit stops the arm (the emulator sees
+    // the controller's "stopped": exit 4).
     let q = scenario("quanser_rfl.toml");
     let out = tmp.path().join("stuck");
     let (mut rig, addr) = start_rig(&q, &out, PATIENT);
@@ -363,8 +366,10 @@ fn a_silent_or_nan_sensor_trips_the_watchdog_and_a_stuck_encoder_does_not() {
         &emu,
         &["--duration", "0.6", "--fault", "stuck-encoder@0.2"],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(wait(&mut rig), 0);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert_eq!(wait(&mut rig), 3);
+    let safety = std::fs::read_to_string(out.join("safety.json")).unwrap();
+    assert!(safety.contains("rate_limit_rad_s"), "{safety}");
     let (h, rows) = csv_columns(&emu.join("trajectory.csv"));
     let (it, ie) = (
         h.iter().position(|c| c == "t").unwrap(),

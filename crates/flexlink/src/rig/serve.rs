@@ -274,6 +274,7 @@ impl Server {
         log.compute_us.reserve(samples);
 
         let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+        let encoder = log.names.iter().position(|n| n == "encoder");
         let watchdog = cfg.watchdog_for(scenario);
         let mut clock = PeriodWatch::new(scenario.settings.step_s, limits.period);
         // A stop under way: the trip, the command it ramps down from, and when it began.
@@ -393,7 +394,10 @@ impl Server {
             // on (the measurement itself when it is the full state).
             let trip: Option<Trip> = wrong_rate.or_else(|| match controller.estimate() {
                 Some(x) => limits.check(x, &scenario.model),
-                None => limits.check(&y[..m], &scenario.plant),
+                None if m == scenario.plant.n_states() => limits.check(&y[..m], &scenario.plant),
+                // Channels and no estimate (a played experiment): the fence on the
+                // encoder's angle is what can be checked.
+                None => encoder.and_then(|i| limits.check_angle(y[i])),
             });
             let status = if trip.is_some() {
                 Status::Stopping

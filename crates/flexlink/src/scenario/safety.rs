@@ -277,9 +277,21 @@ pub struct Trip {
 }
 
 impl SafetyLimits {
-    /// The first limit the estimate `x` (the model's layout) crosses, if any.
+    /// The first limit the estimate `x` (the model's layout) crosses, if any; `None`
+    /// for an `x` that is not a full state of `model`.
     pub fn check(&self, x: &[f64], model: &crate::model::FlexibleLink) -> Option<Trip> {
-        let theta = x[0];
+        if x.len() != model.n_states() {
+            return None;
+        }
+        if let Some(trip) = self.check_angle(x[0]) {
+            return Some(trip);
+        }
+        self.check_rates_and_tip(x, model)
+    }
+
+    /// The hub-angle fence on a measured angle (an encoder's reading, when nothing
+    /// estimates the state: `flexlink rig --play`).
+    pub fn check_angle(&self, theta: f64) -> Option<Trip> {
         if let Some(lo) = self.theta_range.0
             && theta < lo
         {
@@ -298,6 +310,10 @@ impl SafetyLimits {
                 limit: hi,
             });
         }
+        None
+    }
+
+    fn check_rates_and_tip(&self, x: &[f64], model: &crate::model::FlexibleLink) -> Option<Trip> {
         let rate = x[model.n_coords()];
         if let Some(r) = self.rate_limit_rad_s
             && rate.abs() > r

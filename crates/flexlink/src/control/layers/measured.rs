@@ -62,7 +62,6 @@ impl<C: Controller> Measured<C> {
     /// sample's, or a `y` of the wrong length or with a non-finite value, is refused
     /// before it reaches the estimator.
     pub fn step_measured(&mut self, t_s: f64, y: &[f64]) -> Result<Command, ControlError> {
-        self.clock.check(t_s)?;
         let expected = self.measurement_len();
         if y.len() != expected {
             return Err(ControlError::Measurement {
