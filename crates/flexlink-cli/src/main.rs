@@ -38,11 +38,26 @@ use terminal::{Failure, invalid};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+/// `--figure-style`, on the commands that draw figures (and only there).
+#[derive(Clone, Copy, clap::Args)]
+pub struct Figures {
     /// How figures are drawn: `screen` (960 × 540 px, titled) or `paper` (a journal
     /// column, 3.5 in — 7.16 in with more than four curves —, fonts of 8 pt and more, no
     /// titles: the captions go to figures.md). Every figure is written as SVG, PNG and PDF.
-    #[arg(long, global = true, value_enum, default_value_t = FigureStyle::Screen)]
+    #[arg(long, value_enum, default_value_t = FigureStyle::Screen)]
     figure_style: FigureStyle,
+}
+
+impl Figures {
+    /// Draw this command's figures in the style asked for.
+    fn apply(&self) {
+        flexlink_report::plot::set_style(match self.figure_style {
+            FigureStyle::Screen => flexlink_report::plot::Style::Screen,
+            FigureStyle::Paper => flexlink_report::plot::Style::Paper,
+        });
+    }
 }
 
 /// `--figure-style`.
@@ -143,10 +158,6 @@ fn invocation(args: Vec<String>) -> String {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     flexlink_report::html::set_invocation(&invocation(std::env::args().collect()));
-    flexlink_report::plot::set_style(match cli.figure_style {
-        FigureStyle::Screen => flexlink_report::plot::Style::Screen,
-        FigureStyle::Paper => flexlink_report::plot::Style::Paper,
-    });
     // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
     // fastest kernel, which is not what someone pinning `portable` wants).
     let result = flexlink::numerics::kernel::Kernel::activate_from_env()
@@ -170,22 +181,49 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Paper(a) => paper::run(a),
+        Command::Paper(a) => {
+            a.figures.apply();
+            paper::run(a)
+        }
         Command::Fmu(a) => fmu::run(a),
         Command::Sdk(a) => sdk::run(a),
-        Command::Rig(a) => rig::run(a),
+        Command::Rig(a) => {
+            a.figures.apply();
+            rig::run(a)
+        }
         Command::Emulate(a) => emulate::run(a),
         Command::Animate(a) => animate::run(a),
-        Command::Run(a) => run::run(a),
+        Command::Run(a) => {
+            a.figures.apply();
+            run::run(a)
+        }
         Command::Sweep(a) => sweep::run(a),
         Command::Montecarlo(a) => montecarlo::run(a),
-        Command::Compare(a) => compare::run(a),
-        Command::Excite(a) => excite::run(a),
-        Command::Identify(a) => identify::run(a),
-        Command::Validate(a) => validate::run(a),
-        Command::Tune(a) => tune::run(a),
+        Command::Compare(a) => {
+            a.figures.apply();
+            compare::run(a)
+        }
+        Command::Excite(a) => {
+            a.figures.apply();
+            excite::run(a)
+        }
+        Command::Identify(a) => {
+            a.figures.apply();
+            identify::run(a)
+        }
+        Command::Validate(a) => {
+            a.figures.apply();
+            validate::run(a)
+        }
+        Command::Tune(a) => {
+            a.figures.apply();
+            tune::run(a)
+        }
         Command::Check(a) => check::run(a),
-        Command::Simulate(a) => simulate::run(a),
+        Command::Simulate(a) => {
+            a.figures.apply();
+            simulate::run(a)
+        }
         Command::Bench(a) => bench_cmd::run(a),
     }
 }

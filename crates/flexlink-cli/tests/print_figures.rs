@@ -174,9 +174,9 @@ fn every_figure_is_print_ready_in_both_styles() {
     for (style, paper) in [("screen", false), ("paper", true)] {
         let out = tmp.path().join(style);
         let o = flexlink(&[
+            "paper",
             "--figure-style",
             style,
-            "paper",
             "--out",
             out.to_str().unwrap(),
         ]);

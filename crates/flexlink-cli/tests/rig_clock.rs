@@ -151,7 +151,9 @@ fn the_emulator_ends_with_its_own_code_when_the_rig_is_interrupted() {
     let (mut child, addr) = start_rig(&s, &tmp.path().join("rig"), &["--watchdog-ms", "5000"]);
     let emu = tmp.path().join("emu");
     let emulator = bin()
-        .args(["emulate", &s, "--controller", &addr, "--out"])
+        // Lockstep: no wall clock in the emulator, so a loaded machine changes nothing
+        // but the speed.
+        .args(["emulate", &s, "--lockstep", "--controller", &addr, "--out"])
         .arg(&emu)
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -160,7 +162,9 @@ fn the_emulator_ends_with_its_own_code_when_the_rig_is_interrupted() {
     std::thread::sleep(Duration::from_millis(500));
     // SAFETY: a plain kill(2) of our own child.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    assert_eq!(wait(&mut child), 130);
+    let code = wait(&mut child);
+    let why = std::fs::read_to_string(tmp.path().join("rig/safety.json")).unwrap_or_default();
+    assert_eq!(code, 130, "the rig stopped otherwise: {why}");
     let o = emulator.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(stderr(&o).contains("status 2"), "{}", stderr(&o));

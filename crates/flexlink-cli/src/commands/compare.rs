@@ -11,6 +11,8 @@ use crate::terminal::{Failure, emit, invalid, progress_bar};
 /// Flags of `flexlink compare`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// Add a controller: a scenario file with `[controller]` (and `[ampc]`, `[ism]`
     /// as needed), merged over the common base; its `name` labels the rows.
     #[arg(long = "controller", value_name = "FILE")]

@@ -16,6 +16,8 @@ use crate::terminal::{Failure, failed, invalid};
 /// Flags of `flexlink excite`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// The scenario whose arm (plant, actuator, `[sensors]`, `[safety]`) is excited.
     scenario: PathBuf,
     /// The excitation: `prbs`, `chirp` or `multisine`.

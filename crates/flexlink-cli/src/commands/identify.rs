@@ -14,6 +14,8 @@ use crate::terminal::{Failure, failed, invalid};
 /// Flags of `flexlink identify`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// The log: a CSV with a header, columns `t` (s), `u` (the plant's input, N m or V)
     /// and the scenario's measurement channels (`encoder`, `strain`, ...).
     log: PathBuf,

@@ -11,6 +11,8 @@ use crate::terminal::{Failure, emit, failed, invalid, progress_bar};
 /// Flags of `flexlink paper`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// Output directory.
     #[arg(long, default_value = "flexlink-paper")]
     out: PathBuf,

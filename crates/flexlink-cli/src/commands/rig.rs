@@ -20,6 +20,8 @@ use crate::terminal::{Failure, failed, invalid};
 /// Flags of `flexlink rig`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// Scenario file (TOML): its controller, estimator and channels.
     scenario: PathBuf,
     /// Address to listen on (loopback unless another is given explicitly; port 0: any

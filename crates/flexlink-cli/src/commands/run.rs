@@ -13,6 +13,8 @@ use crate::terminal::{Failure, emit, failed, invalid, progress_bar, step_ticker}
 /// Flags of `flexlink run`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// Scenario file (TOML; see docs/scenario.md).
     scenario: PathBuf,
     /// Output directory.

@@ -21,6 +21,8 @@ const MAX_PROFILE_BYTES: u64 = 1 << 30;
 /// Flags of `flexlink simulate`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// A scenario whose plant (and `step_s`, `initial_state`) to simulate; without it,
     /// the plant of `--preset`.
     #[arg(conflicts_with_all = ["preset", "modes", "damping_ratio", "step"])]

@@ -14,6 +14,8 @@ use crate::terminal::{Failure, failed, invalid, progress_bar};
 /// Flags of `flexlink tune`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// The specification (TOML): `scenario`, `[[param]]`, `[[objective]]`,
     /// `[[constraint]]`, `[conditions]` (see docs/tune.md).
     spec: PathBuf,

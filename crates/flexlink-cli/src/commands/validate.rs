@@ -14,6 +14,8 @@ use crate::terminal::{Failure, invalid};
 /// Flags of `flexlink validate`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub figures: crate::Figures,
     /// The log: `t`, `u` and the scenario's channels (see `flexlink identify`).
     log: PathBuf,
     /// The model to check (its `[sensors]` name the log's channels).
