@@ -153,12 +153,13 @@ fn the_emulator_ends_with_its_own_code_when_the_rig_is_interrupted() {
     let emulator = bin()
         // Lockstep: no wall clock in the emulator, so a loaded machine changes nothing
         // but the speed.
-        .args(["emulate", &s, "--lockstep", "--controller", &addr, "--out"])
+        .args(["emulate", &s, "--lockstep", "--duration", "300"])
+        .args(["--controller", &addr, "--out"])
         .arg(&emu)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Let the loop run a little (the emulator's 10 s are far from over), then SIGINT.
+    // Let the loop run a little (the emulator's 300 s are far from over), then SIGINT.
     std::thread::sleep(Duration::from_millis(500));
     // SAFETY: a plain kill(2) of our own child.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
