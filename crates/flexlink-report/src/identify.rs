@@ -57,6 +57,12 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
         "estimates": per_key(&id.keys, &id.estimates),
         "std_errors": id.std_errors.as_ref().map(|se| per_key(&id.keys, se)),
         "ci95": id.ci95().map(|ci| per_key(&id.keys, &ci)),
+        "interval_crosses_bound": id
+            .keys
+            .iter()
+            .zip(id.interval_crossings())
+            .map(|(k, c)| (k.clone(), serde_json::json!(c)))
+            .collect::<serde_json::Map<_, _>>(),
         "correlation": id.correlation,
         "fit_percent": per_key(&p.names, &p.fit_percent),
         "window_fit_percent": per_key(&p.names, &p.window_fit_percent),
@@ -202,10 +208,14 @@ pub fn write(
     };
     body.push_str(&html::section("verdict", "Result", &verdict));
     let mut table = String::from(
-        "<table><tr><th>key</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th></tr>",
+        "<table><tr><th>key</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th><th>note</th></tr>",
     );
     let ci = id.ci95();
+    let crossings = id.interval_crossings();
     for (i, k) in id.keys.iter().enumerate() {
+        let note = crossings[i]
+            .as_deref()
+            .map_or(String::new(), |c| format!("<strong>⚠ {}</strong>", html::escape(c)));
         let se = id
             .std_errors
             .as_ref()
@@ -215,7 +225,7 @@ pub fn write(
         });
         let _ = write!(
             table,
-            "<tr><td><code>{}</code></td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td></tr>",
+            "<tr><td><code>{}</code></td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td><td>{note}</td></tr>",
             html::escape(k),
             id.start[i],
             id.estimates[i]

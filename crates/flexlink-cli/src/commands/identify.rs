@@ -186,6 +186,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if let Some(why) = &id.unidentifiable {
         eprintln!("warning: not identifiable: {why}");
     }
+    for (k, c) in id.keys.iter().zip(id.interval_crossings()) {
+        if let Some(c) = c {
+            eprintln!("warning: {k}: {c}");
+        }
+    }
     if !id.converged {
         return Err(failed(format!(
             "the fit did not converge ({}); {} holds the last iterate",

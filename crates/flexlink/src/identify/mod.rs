@@ -357,6 +357,33 @@ impl Identification {
         })
     }
 
+    /// Per key, whether its 95 % interval reaches a value the scenario refuses (a
+    /// damping ratio below zero, a negative inertia): the data do not exclude an
+    /// unphysical value, so the estimate is weaker than its interval reads. The bound is
+    /// the scenario's own validation: each end is written into the identified scenario
+    /// and validated. `None` per key when the interval is inside, and for every key
+    /// without intervals.
+    pub fn interval_crossings(&self) -> Vec<Option<String>> {
+        let (Some(ci), Ok(scenario)) = (self.ci95(), Scenario::from_table(self.table.clone()))
+        else {
+            return vec![None; self.keys.len()];
+        };
+        self.keys
+            .iter()
+            .zip(&ci)
+            .map(|(name, ends)| {
+                let key = FitKey::parse(name).ok()?;
+                ends.iter().zip(["lower", "upper"]).find_map(|(&end, which)| {
+                    let mut t = self.table.clone();
+                    key.write(&mut t, end, &scenario).ok()?;
+                    Scenario::validate_only(t).err().map(|e| {
+                        format!("the interval's {which} end {end:.3e} is refused by the scenario: {e}")
+                    })
+                })
+            })
+            .collect()
+    }
+
     /// Whether every parameter is determined by the data.
     pub fn identifiable(&self) -> bool {
         self.unidentifiable.is_none()

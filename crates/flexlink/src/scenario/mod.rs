@@ -132,6 +132,12 @@ impl Scenario {
         Scenario::validate_table(table.clone()).map_err(|e| blame::attribute(&table, e))
     }
 
+    /// Whether `table` validates, without looking for the key a refusal is about (what
+    /// a caller that only needs the verdict and the field's reason wants).
+    pub fn validate_only(table: toml::Table) -> Result<Scenario, ScenarioError> {
+        Scenario::validate_table(table)
+    }
+
     /// [`Scenario::from_table`] without looking for the key a refusal is about.
     fn validate_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = table
