@@ -140,8 +140,7 @@ fn the_documented_command_still_identifies_a_model_that_beats_the_manual() {
     // reaches below zero, which the scenario refuses — flagged in identify.json, the
     // report and on standard error; the well-determined stiffness is not.
     let id: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
     let crossing = &id["interval_crosses_bound"];
     let damping = crossing["plant.damping_ratio"].as_str().unwrap_or_default();
     assert!(
@@ -149,7 +148,11 @@ fn the_documented_command_still_identifies_a_model_that_beats_the_manual() {
         "{crossing}"
     );
     assert!(crossing["plant.beam.ei"].is_null(), "{crossing}");
-    assert!(stderr(&o).contains("warning: plant.damping_ratio:"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: plant.damping_ratio:"),
+        "{}",
+        stderr(&o)
+    );
     beats_the_manual(
         out.join("identified.toml").to_str().unwrap(),
         &data,

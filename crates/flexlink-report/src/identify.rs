@@ -213,9 +213,9 @@ pub fn write(
     let ci = id.ci95();
     let crossings = id.interval_crossings();
     for (i, k) in id.keys.iter().enumerate() {
-        let note = crossings[i]
-            .as_deref()
-            .map_or(String::new(), |c| format!("<strong>⚠ {}</strong>", html::escape(c)));
+        let note = crossings[i].as_deref().map_or(String::new(), |c| {
+            format!("<strong>⚠ {}</strong>", html::escape(c))
+        });
         let se = id
             .std_errors
             .as_ref()
