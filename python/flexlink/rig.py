@@ -17,12 +17,15 @@ from ._core import serve as _serve
 __all__ = ["emulate", "serve"]
 
 
-def serve(scenario, listen="127.0.0.1:9870", peer=None, duration_s=None, watchdog_ms=500,
+def serve(scenario, listen="127.0.0.1:9870", peer=None, duration_s=None, watchdog_ms=None,
           wait_s=600):
     """Answer a rig's measurement packets with ``scenario``'s controller until the rig ends
-    the experiment, ``duration_s`` is reached, the watchdog or a ``[safety]`` limit stops
-    it, Ctrl-C, or no rig comes within ``wait_s`` seconds (0: wait for ever). Returns a dict: ``stop``, ``safety_stop``, ``samples``, ``rejected``,
-    ``foreign``, ``lost``, ``local`` and per answered sample ``t``, ``u``, ``compute_us``."""
+    the experiment, ``duration_s`` is reached, the watchdog or a ``[safety]`` limit (the
+    rig's sample period included) stops it, Ctrl-C, or no rig comes within ``wait_s``
+    seconds (0: wait for ever). ``watchdog_ms=None``: the scenario's
+    ``[safety] watchdog_samples``, else 20 ms in whole samples. Returns a dict: ``stop``,
+    ``safety_stop``, ``samples``, ``rejected``, ``foreign``, ``lost``, ``repeated``,
+    ``local`` and per answered sample ``t``, ``u``, ``compute_us``."""
     return _serve(scenario, listen, peer, duration_s, watchdog_ms, wait_s)
 
 

@@ -7,7 +7,7 @@ def serve(
     listen: str = "127.0.0.1:9870",
     peer: Optional[str] = None,
     duration_s: Optional[float] = None,
-    watchdog_ms: int = 500,
+    watchdog_ms: Optional[int] = None,
     wait_s: int = 600,
 ) -> dict[str, Any]: ...
 def emulate(

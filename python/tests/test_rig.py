@@ -33,7 +33,7 @@ def test_serve_and_emulate_equal_run():
     np.testing.assert_array_equal(res.u, want.u)
     np.testing.assert_array_equal(res.states, want.states)
     assert out["samples"] == len(want.t) and out["stop"] == "the rig ended the experiment"
-    assert not out["safety_stop"] and out["rejected"] == 0
+    assert not out["safety_stop"] and out["rejected"] == 0 and out["repeated"] == 0
 
 
 def test_bad_addresses_and_flags_are_value_errors():
