@@ -169,21 +169,73 @@ pub fn key_values(value: &serde_json::Value) -> String {
     let mut rows = String::new();
     if let Some(map) = value.as_object() {
         for (k, v) in map {
-            let shown = match v {
-                serde_json::Value::Null => "—".to_string(),
-                serde_json::Value::String(s) => s.clone(),
-                serde_json::Value::Number(n) => n.to_string(),
-                other => other.to_string(),
-            };
-            let _ = writeln!(
-                rows,
-                "<tr><th>{}</th><td>{}</td></tr>",
-                escape(k),
-                escape(&shown)
-            );
+            let _ = writeln!(rows, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
         }
     }
     format!("<table class=\"kv\">\n{rows}</table>")
+}
+
+/// A JSON value for people (HTML): numbers to four significant digits (the file keeps
+/// every digit), a list of numbers in brackets, a matrix as a table, an object as a
+/// nested table of its keys.
+fn cell(v: &serde_json::Value) -> String {
+    use serde_json::Value;
+    let number = |v: &Value| v.as_f64().map(rounded);
+    match v {
+        Value::Null => "—".to_string(),
+        Value::String(s) => escape(s),
+        Value::Number(n) if n.is_f64() => escape(&rounded(n.as_f64().unwrap_or(f64::NAN))),
+        Value::Number(n) => n.to_string(),
+        Value::Bool(b) => b.to_string(),
+        Value::Array(items) => {
+            if let Some(numbers) = items.iter().map(number).collect::<Option<Vec<_>>>() {
+                return format!("[{}]", escape(&numbers.join(", ")));
+            }
+            let matrix: Option<Vec<Vec<String>>> = items
+                .iter()
+                .map(|row| row.as_array()?.iter().map(number).collect())
+                .collect();
+            if let Some(words) = items.iter().map(|x| x.as_str()).collect::<Option<Vec<_>>>() {
+                return escape(&words.join(", "));
+            }
+            // Records of the same keys: a table with a header.
+            let records: Option<Vec<&serde_json::Map<String, Value>>> =
+                items.iter().map(|x| x.as_object()).collect();
+            if let Some(records) = records.filter(|r| !r.is_empty()) {
+                let keys: Vec<&String> = records[0].keys().collect();
+                if records.iter().all(|r| r.keys().eq(keys.iter().copied())) {
+                    let mut t = String::from("<table class=\"matrix\"><tr>");
+                    for k in &keys {
+                        let _ = write!(t, "<th>{}</th>", escape(k));
+                    }
+                    t.push_str("</tr>");
+                    for r in &records {
+                        t.push_str("<tr>");
+                        for k in &keys {
+                            let _ = write!(t, "<td>{}</td>", cell(&r[k.as_str()]));
+                        }
+                        t.push_str("</tr>");
+                    }
+                    return t + "</table>";
+                }
+            }
+            match matrix {
+                Some(rows) => {
+                    let mut t = String::from("<table class=\"matrix\">");
+                    for row in rows {
+                        t.push_str("<tr>");
+                        for x in row {
+                            let _ = write!(t, "<td>{}</td>", escape(&x));
+                        }
+                        t.push_str("</tr>");
+                    }
+                    t + "</table>"
+                }
+                None => escape(&v.to_string()),
+            }
+        }
+        Value::Object(_) => key_values(v),
+    }
 }
 
 /// Escaped `text` with `` `code` `` spans as `<code>` and `**bold**` spans as
@@ -751,6 +803,29 @@ pub fn study_page(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn json_cells_are_formatted_for_people() {
+        let v = serde_json::json!({
+            "x": 0.123456789, "n": 40001, "none": null, "list": [1.23456789, 2.0],
+            "words": ["a", "b"], "matrix": [[1.0, 0.5], [0.5, 1.0]],
+            "records": [{"lo": 0.0, "hi": 2.0}, {"lo": 2.0, "hi": null}],
+            "nested": {"k": 1e-10}
+        });
+        let html = super::key_values(&v);
+        for shown in [
+            "<td>0.1235</td>",
+            "<td>40001</td>",
+            "<td>—</td>",
+            "[1.235, 2]",
+            "<td>a, b</td>",
+            "<table class=\"matrix\"><tr><td>1</td><td>0.5</td></tr>",
+            "<th>hi</th><th>lo</th>",
+            "<td>1.000e−10</td>",
+        ] {
+            assert!(html.contains(shown), "{shown} not in {html}");
+        }
+    }
+
     use super::{markdown, metrics_table};
 
     #[test]
