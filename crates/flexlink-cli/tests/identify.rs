@@ -373,42 +373,24 @@ fn excite_refuses_an_amplitude_beyond_the_limits() {
 /// lockstep emulator of the same scenario its `log.csv` is `excite`'s, value for value.
 #[test]
 fn rig_play_reproduces_the_designed_experiment_bit_for_bit() {
-    use std::io::{BufRead, BufReader};
-    use std::process::{Command, Stdio};
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario("quanser_rfl.toml");
     let log = excite(tmp.path(), "ex", &s, "4");
     let excitation = log.with_file_name("excitation.csv");
     let rig_out = tmp.path().join("rig");
-    let mut rig = Command::new(env!("CARGO_BIN_EXE_flexlink"))
-        .args([
-            "rig",
-            &s,
-            "--listen",
-            "127.0.0.1:0",
+    // A patient watchdog: lockstep on a loaded machine may pause past the scenario's 20 ms.
+    let (mut rig, addr) = common::rig::start_rig(
+        &s,
+        &rig_out,
+        &[
             "--closed-loop-kp",
             "5",
-            // Lockstep on a loaded machine may pause longer than the scenario's 20 ms.
             "--watchdog-ms",
             "5000",
             "--play",
-        ])
-        .arg(&excitation)
-        .arg("--out")
-        .arg(&rig_out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdout = BufReader::new(rig.stdout.take().unwrap());
-    let mut line = String::new();
-    stdout.read_line(&mut line).unwrap();
-    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
-    let addr = line
-        .split_whitespace()
-        .find(|w| w.starts_with("127.0.0.1:"))
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
+            excitation.to_str().unwrap(),
+        ],
+    );
     let em = tmp.path().join("em");
     let o = flexlink(&[
         "emulate",

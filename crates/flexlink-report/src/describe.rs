@@ -212,7 +212,7 @@ pub fn resolved(scenario: &Scenario) -> String {
             "  safety: none; on a rig only the actuator's limit clips the command, the \
              rig's clock is checked and a silent rig stops after {} samples (add a \
              [safety] table: docs/scenario.md)",
-            flexlink::scenario::SafetyLimits::unlimited().watchdog_samples_at(s.step_s)
+            scenario.safety_limits().watchdog_samples_at(s.step_s)
         ),
     }
     if scenario.disturbances.is_empty() {

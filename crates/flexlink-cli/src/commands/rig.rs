@@ -233,8 +233,10 @@ fn write(
     // The rig's own clock: each sample's t_s step per seq step (a lost packet is not a
     // slow clock), beside the arrival periods above.
     let sample_periods: Vec<f64> = (1..n)
-        .filter(|&k| log.seq[k] > log.seq[k - 1])
-        .map(|k| (log.t[k] - log.t[k - 1]) / (log.seq[k] - log.seq[k - 1]) as f64 * 1e6)
+        .filter_map(|k| {
+            flexlink::rig::sample_period((log.seq[k - 1], log.t[k - 1]), (log.seq[k], log.t[k]))
+        })
+        .map(|p| p * 1e6)
         .collect();
     let timing = serde_json::json!({
             "samples": n,

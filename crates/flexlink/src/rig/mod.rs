@@ -18,7 +18,7 @@ pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, emulate};
 pub use faults::{FAULT_KINDS, Fault};
 pub use paced::{PacedConfig, PacedTiming, emulate_paced};
-pub use period::{PeriodWatch, SAMPLE_PERIOD};
+pub use period::{PeriodWatch, SAMPLE_PERIOD, sample_period};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};

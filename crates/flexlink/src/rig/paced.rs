@@ -20,7 +20,7 @@ use super::emulate::{EmulateConfig, EmulatedRig};
 use super::faults::Fault;
 use super::protocol::{Status, decode_command};
 use crate::control::Command;
-use crate::scenario::{SafeStop, SafetyLimits, Scenario};
+use crate::scenario::{SafeStop, Scenario};
 use crate::sim::{Trajectory, interrupt};
 
 /// What a paced emulation adds to the lockstep one.
@@ -73,7 +73,7 @@ pub fn emulate_paced(
     let period = Duration::from_secs_f64(dt);
     let mut rng = ChaCha8Rng::seed_from_u64(paced.seed);
     let mut held = (0.0, Command::default());
-    let safety = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+    let safety = scenario.safety_limits();
     // Samples in a row without an answer, and the rig's own stop once there are too
     // many: the command it ramps down from and when it began.
     let mut missing = 0usize;

@@ -29,27 +29,27 @@ impl PeriodWatch {
         }
     }
 
-    /// The period of the sample `(seq, t_s)` since the last one (s), `None` for the
-    /// first; a trip once it has been beyond the tolerance `trip_samples` times in a row.
-    pub fn observe(&mut self, seq: u64, t_s: f64) -> (Option<f64>, Option<Trip>) {
-        let period = self
-            .last
-            .filter(|&(last_seq, _)| seq > last_seq)
-            .map(|(last_seq, last_t)| (t_s - last_t) / (seq - last_seq) as f64);
+    /// Take the sample `(seq, t_s)`: a trip once its period has been beyond the
+    /// tolerance `trip_samples` times in a row.
+    pub fn observe(&mut self, seq: u64, t_s: f64) -> Option<Trip> {
+        let period = self.last.and_then(|last| sample_period(last, (seq, t_s)));
         self.last = Some((seq, t_s));
-        let Some(p) = period else {
-            return (None, None);
-        };
+        let p = period?;
         // Written so that a NaN period (it cannot arise from finite stamps) counts too.
         let within = (p - self.step_s).abs() <= self.check.tolerance * self.step_s;
         self.beyond = if within { 0 } else { self.beyond + 1 };
-        let trip = (self.beyond >= self.check.trip_samples).then_some(Trip {
+        (self.beyond >= self.check.trip_samples).then_some(Trip {
             reason: SAMPLE_PERIOD,
             value: p,
             limit: self.step_s,
-        });
-        (Some(p), trip)
+        })
     }
+}
+
+/// The period (s) of the sample `(seq, t_s)` after `last`: the time step per `seq`
+/// step; `None` unless `seq` is newer.
+pub fn sample_period(last: (u64, f64), now: (u64, f64)) -> Option<f64> {
+    (now.0 > last.0).then(|| (now.1 - last.1) / (now.0 - last.0) as f64)
 }
 
 /// What a `sample_period` trip says: the rate seen and the one the scenario was built for.
@@ -90,7 +90,7 @@ mod tests {
     fn a_rig_at_twice_the_rate_trips_after_trip_samples() {
         let mut w = watch();
         let trips: Vec<bool> = (0..8)
-            .map(|k| w.observe(k, k as f64 * 0.001).1.is_some())
+            .map(|k| w.observe(k, k as f64 * 0.001).is_some())
             .collect();
         // Sample 0 has no period; samples 1..=4 are four beyond; the fifth trips.
         assert_eq!(trips, [false, false, false, false, false, true, true, true]);
@@ -106,7 +106,7 @@ mod tests {
                 continue;
             }
             t = k as f64 * 0.002 + if k % 2 == 0 { 0.00009 } else { -0.00009 };
-            assert!(w.observe(k, t).1.is_none(), "sample {k}");
+            assert!(w.observe(k, t).is_none(), "sample {k}");
         }
         assert!(t > 0.0);
     }
@@ -119,7 +119,7 @@ mod tests {
         let mut step = |w: &mut PeriodWatch, dt: f64| {
             t += dt;
             seq += 1;
-            w.observe(seq, t).1
+            w.observe(seq, t)
         };
         assert!(step(&mut w, 0.0).is_none());
         for _ in 0..4 {

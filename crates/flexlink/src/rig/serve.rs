@@ -16,7 +16,7 @@ use super::protocol::{
 };
 use super::{RigController, RigError};
 use crate::control::Command;
-use crate::scenario::{SafeStop, SafetyLimits, Scenario, Trip};
+use crate::scenario::{SafeStop, Scenario, Trip};
 use crate::sim::interrupt;
 
 /// How the server runs.
@@ -45,8 +45,7 @@ impl ServeConfig {
     /// ([`SafetyLimits::watchdog_samples_at`]).
     pub fn watchdog_for(&self, scenario: &Scenario) -> Duration {
         let step = scenario.settings.step_s;
-        let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
-        let samples = limits.watchdog_samples_at(step);
+        let samples = scenario.safety_limits().watchdog_samples_at(step);
         self.watchdog
             .unwrap_or_else(|| Duration::from_secs_f64(samples as f64 * step))
     }
@@ -273,7 +272,7 @@ impl Server {
         log.tx_ns.reserve(samples);
         log.compute_us.reserve(samples);
 
-        let limits = scenario.safety.unwrap_or_else(SafetyLimits::unlimited);
+        let limits = scenario.safety_limits();
         let encoder = log.names.iter().position(|n| n == "encoder");
         let watchdog = cfg.watchdog_for(scenario);
         let mut clock = PeriodWatch::new(scenario.settings.step_s, limits.period);
@@ -282,9 +281,8 @@ impl Server {
         let start = Instant::now();
         // The log's time origin: the first valid sample's arrival.
         let mut origin: Option<Instant> = None;
-        let ns = |origin: Option<Instant>, at: Instant| {
-            origin.map_or(0, |o| at.saturating_duration_since(o).as_nanos() as u64)
-        };
+        let ns =
+            |origin: Instant, at: Instant| at.saturating_duration_since(origin).as_nanos() as u64;
         let mut peer = cfg.peer;
         let mut foreign = 0u64;
         let mut lost = 0u64;
@@ -338,8 +336,8 @@ impl Server {
             };
             last_valid = Some(arrived);
             let origin = *origin.get_or_insert(arrived);
-            let rx = ns(Some(origin), arrived);
-            let (_, wrong_rate) = clock.observe(seq, t_s);
+            let rx = ns(origin, arrived);
+            let wrong_rate = clock.observe(seq, t_s);
             if let Some(last) = last_seq {
                 lost += seq.saturating_sub(last + 1);
             }
@@ -371,7 +369,7 @@ impl Server {
                     command: Command::default(),
                     applied: ramped,
                     rx_ns: rx,
-                    tx_ns: ns(Some(origin), Instant::now()),
+                    tx_ns: ns(origin, Instant::now()),
                     compute_us: 0.0,
                 });
                 continue;
@@ -422,7 +420,7 @@ impl Server {
                 command: cmd,
                 applied: sent,
                 rx_ns: rx,
-                tx_ns: ns(Some(origin), Instant::now()),
+                tx_ns: ns(origin, Instant::now()),
                 compute_us,
             });
             if let Some(trip) = trip {

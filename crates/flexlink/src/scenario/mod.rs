@@ -369,6 +369,12 @@ impl Scenario {
         }
     }
 
+    /// The `[safety]` limits a rig loop enforces: the table's, or without one
+    /// [`SafetyLimits::unlimited`] (the rig's clock and the default watchdog still apply).
+    pub fn safety_limits(&self) -> SafetyLimits {
+        self.safety.unwrap_or_else(SafetyLimits::unlimited)
+    }
+
     /// The unit of the plant's input: `"N m"` or `"V"`.
     pub fn input_unit(&self) -> &'static str {
         self.plant.coefficients().actuator.unit
