@@ -5,10 +5,6 @@
 #![warn(missing_docs)]
 
 mod bench;
-mod bench_identify;
-mod bench_measured;
-mod bench_rig;
-mod bench_tune;
 mod commands;
 mod signals;
 mod terminal;
@@ -31,7 +27,8 @@ use terminal::{Failure, invalid};
     about = "Robust adaptive MPC of a one-link flexible manipulator (AMPC + super-twisting ISM)",
     after_help = "Exit codes: 0 success; 1 a run failed (diverged, singular controller); \
                   2 invalid input (scenario, flags, unwritable output directory); \
-                  3 a safety stop (rig); 4 the controller stopped the experiment \
+                  3 a safety stop (rig; emulate: the emulated rig's own watchdog); \
+                  4 the controller stopped the experiment \
                   (emulate); 130/143 SIGINT/SIGTERM.\n\
                   Scenario format: docs/scenario.md"
 )]
@@ -90,8 +87,10 @@ enum Command {
     /// 130/143 on SIGINT/SIGTERM.
     Rig(rig::Args),
     /// Play the scenario's plant as a rig against `flexlink rig` (--lockstep: equal to
-    /// `flexlink run` bit for bit). Exit 0 at the end of its duration, 4 when the
-    /// controller answers "stopped" first (status 2), 1 when it fails or is not there.
+    /// `flexlink run` bit for bit). Exit 0 at the end of its duration, 3 when the
+    /// emulated rig stops itself (no answer for more than `[safety] hold_samples`), 4
+    /// when the controller answers "stopped" first (status 2), 1 when it fails or is not
+    /// there.
     Emulate(emulate::Args),
     /// Animate a scenario's closed loop as a looping GIF (for slides and READMEs).
     Animate(animate::Args),

@@ -14,6 +14,9 @@ pub struct Failure {
     pub message: String,
 }
 
+/// The exit code of a safety stop: the rig's trips, and the emulated rig's own stop.
+pub const SAFETY_STOP: u8 = 3;
+
 /// Invalid input: exit 2.
 pub fn invalid(e: impl std::fmt::Display) -> Failure {
     Failure {

@@ -310,6 +310,27 @@ fn paper_takes_another_damping_ratio() {
 }
 
 #[test]
+fn bench_runs_only_the_parts_named() {
+    let o = flexlink(&["bench", "--quick", "--json", "ekf", "compare"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["parts"], serde_json::json!(["ekf", "compare"]));
+    assert_eq!(v["quick"], true);
+    assert!(v["ekf_step_modes_us"]["5"].as_f64().unwrap() > 0.0);
+    assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
+    for absent in ["ampc_step_us", "tune_evaluations_per_s", "rig_loopback"] {
+        assert!(v.get(absent).is_none(), "{absent} measured but not asked for");
+    }
+    let bad = flexlink(&["bench", "--quick", "amcp"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("amcp") && stderr(&bad).contains("ampc"),
+        "{}",
+        stderr(&bad)
+    );
+}
+
+#[test]
 fn bench_json_has_the_documented_shape() {
     let o = flexlink(&["bench", "--quick", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

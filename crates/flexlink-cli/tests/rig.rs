@@ -431,8 +431,8 @@ fn every_shipped_rig_scenario_shows_its_safety_table() {
 
 /// A silent link (nothing reaches the controller from t = 1 s): the rig holds its last
 /// command `hold_samples` = 2 samples, then ramps it to zero over `ramp_s` = 0.1 s
-/// itself and keeps it there — the emulator's log shows it. The server's watchdog is
-/// made patient here, so that only the rig's own rule acts.
+/// itself and ends the experiment (exit 3, a safety stop) — the emulator's log shows
+/// it. The server's watchdog is made patient here, so that only the rig's own rule acts.
 #[test]
 fn silence_stops_the_command_within_hold_samples_and_the_ramp() {
     let tmp = tempfile::tempdir().unwrap();
@@ -445,7 +445,8 @@ fn silence_stops_the_command_within_hold_samples_and_the_ramp() {
         &emu,
         &["--duration", "1.5", "--fault", "silence@1.0"],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stopped itself"), "{}", stderr(&o));
     assert_eq!(wait(&mut rig), 0, "the rig's end packet still arrives");
     let (h, rows) = csv_columns(&emu.join("trajectory.csv"));
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
@@ -476,9 +477,11 @@ fn silence_stops_the_command_within_hold_samples_and_the_ramp() {
             w[1].0
         );
     }
-    for (t, u) in &after {
-        if *t >= began + ramp_s - 1e-9 {
-            assert_eq!(*u, 0.0, "t = {t}: the command is off after the ramp");
-        }
-    }
+    let (t_last, u_last) = *after.last().unwrap();
+    assert_eq!(u_last, 0.0, "the command is off at the end");
+    // The experiment ends with the ramp, not at --duration.
+    assert!(
+        (t_last - (began + ramp_s)).abs() < 2.5e-3,
+        "ended at {t_last}, the ramp from {began}"
+    );
 }

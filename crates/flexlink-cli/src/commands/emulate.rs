@@ -132,6 +132,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 dir.display()
             ),
         }),
+        // The rig's own watchdog: a stop, as every safety stop.
+        Err(e @ RigError::RigStopped { .. }) => Err(Failure {
+            code: crate::terminal::SAFETY_STOP,
+            message: format!("{e}; wrote {}", dir.display()),
+        }),
         Err(e) => Err(failed(format!("{e}; wrote {} up to it", dir.display()))),
     }
 }

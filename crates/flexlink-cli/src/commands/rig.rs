@@ -132,7 +132,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             message: String::new(),
         }),
         ref stop if stop.is_safety() => Err(Failure {
-            code: 3,
+            code: crate::terminal::SAFETY_STOP,
             message: format!("safety stop: {}", report.stop.describe()),
         }),
         StopReason::NoRig => Err(failed(format!(

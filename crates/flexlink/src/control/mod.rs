@@ -1,40 +1,5 @@
 //! Controllers: the adaptive MPC (nominal control) and the sliding-mode layer on top.
 
-/// The controllers' numerical cores are const-generic in the state dimension; each
-/// module keeps them in an `enum Dim { M1(..), .., M5(..) }`, one variant per mode count.
-/// `with_core!(dim, c => body)` runs `body` on whichever core it holds.
-macro_rules! with_core {
-    ($dim:expr, $core:ident => $body:expr) => {
-        match $dim {
-            Dim::M1($core) => $body,
-            Dim::M2($core) => $body,
-            Dim::M3($core) => $body,
-            Dim::M4($core) => $body,
-            Dim::M5($core) => $body,
-        }
-    };
-}
-
-/// `new_core!(n_modes, args..)`: the `Dim` variant for `n_modes`, built by the fallible
-/// `Core::new(args..)` whose dimensions the variant fixes.
-macro_rules! new_core {
-    ($n:expr, $($arg:expr),*) => {
-        match $n {
-            1 => Dim::M1(Core::new($($arg),*)?),
-            2 => Dim::M2(Core::new($($arg),*)?),
-            3 => Dim::M3(Core::new($($arg),*)?),
-            4 => Dim::M4(Core::new($($arg),*)?),
-            5 => Dim::M5(Core::new($($arg),*)?),
-            n => {
-                return Err($crate::control::config_error(
-                    "modes",
-                    format!("unsupported mode count {n}"),
-                ))
-            }
-        }
-    };
-}
-
 mod baselines;
 mod layers;
 pub mod linear;

@@ -61,6 +61,19 @@ pub enum RigError {
         /// When.
         t_s: f64,
     },
+    /// The rig stopped itself: no answer for more than `hold_samples` samples in a row,
+    /// then its stop ramp ran to zero and it ended the experiment.
+    #[error(
+        "the rig stopped itself at t = {t_s} s: no answer for more than {hold_samples} \
+         samples in a row (its watchdog, `[safety] hold_samples`); the command was ramped \
+         to zero and the experiment ended"
+    )]
+    RigStopped {
+        /// When the rig's stop began.
+        t_s: f64,
+        /// The samples it held the last command.
+        hold_samples: usize,
+    },
     /// An interrupt was requested.
     #[error("interrupted at t = {t_s} s")]
     Interrupted {

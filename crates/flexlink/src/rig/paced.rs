@@ -2,9 +2,10 @@
 //! Every `step_s`, at an absolute deadline, it reads its sensors and sends the sample;
 //! the command that answers it is applied from the instant it arrives (the plant is
 //! integrated in two pieces over that sample); one that misses the sample is counted
-//! late and the previous command is held — at most `[safety] hold_samples` in a row,
-//! then the rig ramps the command to zero itself and keeps it there (a rig's own
-//! watchdog: a silent link must not leave the last command on the motor). Faults are
+//! late and the previous command is held. After `[safety] hold_samples` samples in a
+//! row with no answer at all (a late one still shows the link alive), the rig ramps the
+//! command to zero itself and keeps it there (a rig's own watchdog: a silent link must
+//! not leave the last command on the motor), then ends the experiment. Faults are
 //! injected on purpose: packet loss both ways (seeded), a one-way latency, a NaN
 //! sensor, silence, a stuck encoder.
 
@@ -122,6 +123,9 @@ pub fn emulate_paced(
         let next = tick + period;
         let d = rig.disturbance.sample(k);
         let mut arrived: Option<(f64, f64, Command)> = None; // (fraction of the sample, u, parts)
+        // A late answer (to an earlier sample) is not applied, but it shows the link is
+        // alive: it feeds the rig's watchdog, as any packet feeds a real rig's.
+        let mut alive = false;
         while arrived.is_none() && Instant::now() < next && k < steps {
             // Block until the answer or the next tick (no busy wait: under SCHED_FIFO a
             // spinning rig would starve a controller sharing its CPU).
@@ -142,8 +146,12 @@ pub fn emulate_paced(
                         timing.samples += 1;
                         return Err(RigError::Stopped { t_s: t });
                     }
-                    if seq != k as u64 || rng.random::<f64>() < paced.loss {
-                        continue; // an old answer, or lost on the way back
+                    if rng.random::<f64>() < paced.loss {
+                        continue; // lost on the way back
+                    }
+                    if seq != k as u64 {
+                        alive |= seq < k as u64;
+                        continue; // an old answer
                     }
                     let now = Instant::now();
                     timing
@@ -172,9 +180,11 @@ pub fn emulate_paced(
         }
         if arrived.is_none() && k < steps {
             timing.late += 1;
-            missing += 1;
-        } else if arrived.is_some() {
+        }
+        if arrived.is_some() || alive {
             missing = 0;
+        } else if k < steps {
+            missing += 1;
         }
         if rig_stop.is_none() && missing > safety.hold_samples {
             rig_stop = Some((held.0, t));
@@ -194,6 +204,17 @@ pub fn emulate_paced(
         };
         rig.log(log, t, &cmd, u_new, d);
         timing.samples += 1;
+        // Once the ramp is done the stopped rig ends the experiment: a controller still
+        // answering would otherwise integrate against an arm that no longer follows.
+        if let Some((_, began)) = rig_stop
+            && u_new == 0.0
+        {
+            rig.end();
+            return Err(RigError::RigStopped {
+                t_s: began,
+                hold_samples: safety.hold_samples,
+            });
+        }
         if k == steps {
             break;
         }

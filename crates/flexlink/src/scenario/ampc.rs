@@ -159,6 +159,8 @@ impl AmpcSpec {
                 .enumerate()
                 .map(|(i, c)| c.build(i))
                 .collect::<Result<_, _>>()?,
+            // `[controller] command_filter_hz`, set with the controller table.
+            command_filter_hz: None,
         })
     }
 }

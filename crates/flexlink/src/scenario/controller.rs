@@ -71,6 +71,7 @@ pub(super) struct ControllerSpec {
     k_strain: Option<f64>,
     bandwidth_rad_s: Option<f64>,
     delay_samples: Option<usize>,
+    command_filter_hz: Option<f64>,
 }
 
 impl ControllerSpec {
@@ -84,6 +85,11 @@ impl ControllerSpec {
             ));
         }
         Ok(d)
+    }
+
+    /// `controller.command_filter_hz`: none by default (checked with the AMPC's tuning).
+    pub(super) fn command_filter_hz(&self) -> Option<f64> {
+        self.command_filter_hz
     }
 }
 
@@ -163,8 +169,9 @@ impl ControllerSpec {
     }
 
     /// The keys given, by name, for the wrong-kind check.
-    fn given(&self) -> [(&'static str, bool); 9] {
+    fn given(&self) -> [(&'static str, bool); 10] {
         [
+            ("command_filter_hz", self.command_filter_hz.is_some()),
             ("shaper", self.shaper.is_some()),
             ("q_weights", self.q_weights.is_some()),
             ("r_weight", self.r_weight.is_some()),
@@ -187,7 +194,7 @@ impl ControllerSpec {
     ) -> Result<ControllerChoice, ScenarioError> {
         let kind = self.kind()?;
         let applies: &[&str] = match kind {
-            Kind::Ampc => &["shaper"],
+            Kind::Ampc => &["shaper", "command_filter_hz"],
             Kind::Lqr => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
             Kind::Pd => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
             Kind::ShapedPd => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],

@@ -222,11 +222,12 @@ impl Scenario {
         let input_limit = actuator.input_limit();
         let delay_samples = controller_spec.delay_samples()?;
         let reference = file.reference.build()?;
-        let ampc = file
+        let mut ampc = file
             .ampc
             .clone()
             .unwrap_or_default()
             .build(step_s, reference, input_limit)?;
+        ampc.command_filter_hz = controller_spec.command_filter_hz();
         // Building the controller validates the tuning against the model (outputs).
         let controller_choice = controller_spec.build(&model, &ampc)?;
         let table = if kind == Kind::Ampc {

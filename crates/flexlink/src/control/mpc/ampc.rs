@@ -68,6 +68,9 @@ pub struct AmpcConfig {
     pub constraints: InputConstraints,
     /// Bounds on predicted outputs over the horizon; none by default.
     pub output_constraints: Vec<OutputConstraint>,
+    /// Corner frequency (Hz) of a first-order filter between the move and the plant,
+    /// which the prediction includes (`[controller] command_filter_hz`); none by default.
+    pub command_filter_hz: Option<f64>,
 }
 
 impl Default for AmpcConfig {
@@ -84,6 +87,7 @@ impl Default for AmpcConfig {
             reference: [std::f64::consts::FRAC_PI_2, 0.0],
             constraints: InputConstraints::default(),
             output_constraints: Vec::new(),
+            command_filter_hz: None,
         }
     }
 }
@@ -159,6 +163,7 @@ impl AmpcConfig {
         }
         self.constraints.validate()?;
         validate_all(&self.output_constraints, self.np)?;
+        self.validate_command_filter()?;
         for (i, v) in self.reference.iter().enumerate() {
             if !v.is_finite() {
                 return Err(scenario_config_error(
@@ -168,6 +173,42 @@ impl AmpcConfig {
             }
         }
         Ok(())
+    }
+
+    /// A command filter below the Nyquist frequency, without output constraints (whose
+    /// prediction does not carry the filter's state).
+    fn validate_command_filter(&self) -> Result<(), ControlError> {
+        let Some(hz) = self.command_filter_hz else {
+            return Ok(());
+        };
+        let key = "controller.command_filter_hz";
+        let nyquist = 0.5 / self.sample_time_s;
+        if !(hz.is_finite() && hz > 0.0 && hz <= nyquist) {
+            return Err(scenario_config_error(
+                key,
+                format!(
+                    "must be a positive frequency up to the Nyquist frequency {nyquist} Hz \
+                     of step_s = {} s, got {hz:?}",
+                    self.sample_time_s
+                ),
+            ));
+        }
+        if !self.output_constraints.is_empty() {
+            return Err(scenario_config_error(
+                key,
+                "cannot be combined with [[ampc.constraint]] yet: the constrained \
+                 outputs' prediction does not include the filter",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The command filter's pole `a` in `u(k) = a u(k-1) + (1 - a) v(k)`: the exact
+    /// sampling of `1 / (1 + s / (2 pi f))` (0 without a filter: `u = v`).
+    pub fn command_filter_pole(&self) -> f64 {
+        self.command_filter_hz.map_or(0.0, |hz| {
+            (-2.0 * std::f64::consts::PI * hz * self.sample_time_s).exp()
+        })
     }
 
     /// The slack weight of a soft output constraint without a `penalty` of its own.
@@ -224,9 +265,35 @@ pub fn incremental_model<const NX: usize, const NA: usize>(
     (aa, ba)
 }
 
-/// The AMPC for `NX` states and `NA = NX + 2` augmented states.
+/// The link `x+ = ad x + bd u` behind the command filter `u(k) = a u(k-1) + (1 - a) v(k)`,
+/// as a model of `z = [x; u(k-1)]` driven by the move's command `v`:
+/// `z+ = [[Ad, a Bd], [0, a]] z + [(1 - a) Bd; 1 - a] v`. Without a filter (`NZ = NX`)
+/// it is the link itself.
+fn behind_filter<const NX: usize, const NZ: usize>(
+    ad: &SMatrix<f64, NX, NX>,
+    bd: &SVector<f64, NX>,
+    a: f64,
+) -> (SMatrix<f64, NZ, NZ>, SVector<f64, NZ>) {
+    let mut az = SMatrix::<f64, NZ, NZ>::zeros();
+    let mut bz = SVector::<f64, NZ>::zeros();
+    az.fixed_view_mut::<NX, NX>(0, 0).copy_from(ad);
+    if NZ == NX {
+        bz.fixed_rows_mut::<NX>(0).copy_from(bd);
+        return (az, bz);
+    }
+    for i in 0..NX {
+        az[(i, NX)] = a * bd[i];
+        bz[i] = (1.0 - a) * bd[i];
+    }
+    az[(NX, NX)] = a;
+    bz[NX] = 1.0 - a;
+    (az, bz)
+}
+
+/// The AMPC for `NX` model states, `NZ` predicted states (`NX`, or `NX + 1` with the
+/// command filter's state) and `NA = NZ + 2` augmented states.
 #[derive(Debug, Clone)]
-struct Core<const NX: usize, const NA: usize> {
+struct Core<const NX: usize, const NZ: usize, const NA: usize> {
     model: FlexibleLink,
     cfg: AmpcConfig,
     r: Vec<f64>,
@@ -236,25 +303,32 @@ struct Core<const NX: usize, const NA: usize> {
     /// The predicted constrained outputs, with output constraints.
     prediction: Option<OutputPrediction<NX>>,
     w: SMatrix<f64, NA, NA>,
-    /// Output rows `y = C x`.
+    /// Output rows `y = C x`, and the same rows over `z`.
     c: SMatrix<f64, N_OUTPUTS, NX>,
-    x_prev: Option<SVector<f64, NX>>,
+    c_z: SMatrix<f64, N_OUTPUTS, NZ>,
+    z_prev: Option<SVector<f64, NZ>>,
+    /// The move's previous command (before the filter).
     u_prev: f64,
+    /// The previous command the plant received (after the filter; `u_prev` without one).
+    u_applied: f64,
+    /// The command filter's pole (0 without a filter).
+    filter_pole: f64,
     /// The ZOH's scaling, found once on the model at rest.
     balancing: Balancing<NX>,
     jac_a: [f64; MAX_STATES * MAX_STATES],
     jac_b: [f64; MAX_STATES],
 }
 
-impl<const NX: usize, const NA: usize> Core<NX, NA> {
+impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
     fn new(model: FlexibleLink, cfg: AmpcConfig) -> Result<Self, ControlError> {
         assert_eq!(model.n_states(), NX);
-        assert_eq!(NA, NX + N_OUTPUTS);
+        assert_eq!(NZ, NX + cfg.command_filter_hz.is_some() as usize);
+        assert_eq!(NA, NZ + N_OUTPUTS);
         // Choose the kernel now (it may read the environment), not in the first step.
         crate::numerics::kernel::Kernel::active();
         let mut w = SMatrix::<f64, NA, NA>::zeros();
         for (o, q) in cfg.q_weights.iter().enumerate() {
-            w[(NX + o, NX + o)] = *q;
+            w[(NZ + o, NZ + o)] = *q;
         }
         let mut c = SMatrix::<f64, N_OUTPUTS, NX>::zeros();
         let mut row = [0.0; MAX_STATES];
@@ -264,6 +338,7 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
                 c[(o, j)] = row[j];
             }
         }
+        let c_z = SMatrix::<f64, N_OUTPUTS, NZ>::from_fn(|o, j| if j < NX { c[(o, j)] } else { 0.0 });
         let outputs = &cfg.output_constraints;
         let constrained = if cfg.constraints.is_empty() && outputs.is_empty() {
             None
@@ -296,8 +371,11 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             prediction,
             w,
             c,
-            x_prev: None,
+            c_z,
+            z_prev: None,
             u_prev: 0.0,
+            u_applied: 0.0,
+            filter_pole: cfg.command_filter_pole(),
             jac_a: [0.0; MAX_STATES * MAX_STATES],
             jac_b: [0.0; MAX_STATES],
             cfg,
@@ -307,8 +385,9 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
     /// The augmented incremental model at the measured state `x`, and `xa` with the
     /// setpoint folded in.
     fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NX, NA>, ControlError> {
+        // Linearized at the command the plant last received.
         self.model
-            .jacobian(x, self.u_prev, &mut self.jac_a, &mut self.jac_b)?;
+            .jacobian(x, self.u_applied, &mut self.jac_a, &mut self.jac_b)?;
         let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
         let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
         let (ad, bd) = discretize_balanced(
@@ -318,16 +397,19 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             self.cfg.discretization,
             &self.balancing,
         )?;
+        let (az, bz) = behind_filter::<NX, NZ>(&ad, &bd, self.filter_pole);
         let xk = SVector::<f64, NX>::from_column_slice(x);
-        let dx = self.x_prev.map_or(SVector::zeros(), |prev| xk - prev);
-        let (aa, ba) = incremental_model::<NX, NA>(&ad, &bd, &self.c);
+        let zk = SVector::<f64, NZ>::from_fn(|i, _| if i < NX { x[i] } else { self.u_applied });
+        let dz = self.z_prev.map_or(SVector::zeros(), |prev| zk - prev);
+        let dx = SVector::<f64, NX>::from_fn(|i, _| dz[i]);
+        let (aa, ba) = incremental_model::<NZ, NA>(&az, &bz, &self.c_z);
         let mut xa = SVector::<f64, NA>::zeros();
-        xa.fixed_rows_mut::<NX>(0).copy_from(&dx);
+        xa.fixed_rows_mut::<NZ>(0).copy_from(&dz);
         let y = self.c * xk;
         for o in 0..N_OUTPUTS {
-            xa[NX + o] = y[o] - self.cfg.reference[o];
+            xa[NZ + o] = y[o] - self.cfg.reference[o];
         }
-        self.x_prev = Some(xk);
+        self.z_prev = Some(zk);
         Ok(Augmented {
             aa,
             ba,
@@ -342,14 +424,15 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
     /// See [`Ampc::linear_feedback`].
     fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
         let mut probe = self.clone();
-        probe.x_prev = None;
+        probe.z_prev = None;
         probe.u_prev = 0.0;
+        probe.u_applied = 0.0;
         let Augmented { aa, ba, .. } = probe.augmented(x)?;
         let mut gain = DVector::zeros(NA);
         for j in 0..NA {
             let unit = SVector::<f64, NA>::from_fn(|i, _| (i == j) as u8 as f64);
             match self.cfg.horizon {
-                HorizonMethod::Fast => probe.horizon.assemble_incremental::<NX>(
+                HorizonMethod::Fast => probe.horizon.assemble_incremental::<NZ>(
                     &aa,
                     &ba,
                     &probe.w,
@@ -381,7 +464,7 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             dx,
         } = self.augmented(x)?;
         match self.cfg.horizon {
-            HorizonMethod::Fast => self.horizon.assemble_incremental::<NX>(
+            HorizonMethod::Fast => self.horizon.assemble_incremental::<NZ>(
                 &aa,
                 &ba,
                 &self.w,
@@ -393,7 +476,7 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
                 dense_assemble(&aa, &ba, &self.cfg, &self.r, &xa, &mut self.horizon)
             }
         }
-        let u = match &mut self.constrained {
+        let v = match &mut self.constrained {
             Some(qp) => {
                 if let Some(prediction) = &mut self.prediction {
                     prediction.predict(&ad, &bd, &x, &dx, qp);
@@ -402,10 +485,13 @@ impl<const NX: usize, const NA: usize> Core<NX, NA> {
             }
             None => self.u_prev + self.horizon.first_move()?,
         };
+        let a = self.filter_pole;
+        let u = a * self.u_applied + (1.0 - a) * v;
         if !u.is_finite() {
             return Err(ControlError::NonFinite { what: "move" });
         }
-        self.u_prev = u;
+        self.u_prev = v;
+        self.u_applied = u;
         Ok(u)
     }
 }
@@ -450,11 +536,36 @@ fn dense_assemble<const NA: usize>(
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Dim {
-    M1(Core<4, 6>),
-    M2(Core<6, 8>),
-    M3(Core<8, 10>),
-    M4(Core<10, 12>),
-    M5(Core<12, 14>),
+    M1(Core<4, 4, 6>),
+    M2(Core<6, 6, 8>),
+    M3(Core<8, 8, 10>),
+    M4(Core<10, 10, 12>),
+    M5(Core<12, 12, 14>),
+    F1(Core<4, 5, 7>),
+    F2(Core<6, 7, 9>),
+    F3(Core<8, 9, 11>),
+    F4(Core<10, 11, 13>),
+    F5(Core<12, 13, 15>),
+}
+
+/// `with_ampc!(dim, core => body)`: `body` on whichever AMPC core `dim` holds (the
+/// cores are const-generic in their dimensions: one variant per mode count, with and
+/// without the command filter).
+macro_rules! with_ampc {
+    ($dim:expr, $core:ident => $body:expr) => {
+        match $dim {
+            Dim::M1($core) => $body,
+            Dim::M2($core) => $body,
+            Dim::M3($core) => $body,
+            Dim::M4($core) => $body,
+            Dim::M5($core) => $body,
+            Dim::F1($core) => $body,
+            Dim::F2($core) => $body,
+            Dim::F3($core) => $body,
+            Dim::F4($core) => $body,
+            Dim::F5($core) => $body,
+        }
+    };
 }
 
 /// The adaptive MPC controller, for a nominal model of 1 to 5 modes.
@@ -467,28 +578,40 @@ impl Ampc {
     /// `model` is the controller's nominal model (not the simulated plant).
     pub fn new(model: FlexibleLink, cfg: AmpcConfig) -> Result<Self, ControlError> {
         cfg.validate()?;
-        let dim = new_core!(model.n_modes(), model, cfg);
+        let dim = match (model.n_modes(), cfg.command_filter_hz.is_some()) {
+            (1, true) => Dim::F1(Core::new(model, cfg)?),
+            (2, true) => Dim::F2(Core::new(model, cfg)?),
+            (3, true) => Dim::F3(Core::new(model, cfg)?),
+            (4, true) => Dim::F4(Core::new(model, cfg)?),
+            (5, true) => Dim::F5(Core::new(model, cfg)?),
+            (1, false) => Dim::M1(Core::new(model, cfg)?),
+            (2, false) => Dim::M2(Core::new(model, cfg)?),
+            (3, false) => Dim::M3(Core::new(model, cfg)?),
+            (4, false) => Dim::M4(Core::new(model, cfg)?),
+            (5, false) => Dim::M5(Core::new(model, cfg)?),
+            (n, _) => return Err(config_error("modes", format!("unsupported mode count {n}"))),
+        };
         Ok(Ampc { dim })
     }
 
     /// The configuration the controller was built with.
     pub fn config(&self) -> &AmpcConfig {
-        with_core!(&self.dim, c => &c.cfg)
+        with_ampc!(&self.dim, c => &c.cfg)
     }
 
     /// The controller's model.
     pub fn model(&self) -> &FlexibleLink {
-        with_core!(&self.dim, c => &c.model)
+        with_ampc!(&self.dim, c => &c.model)
     }
 
     /// One AMPC step: the nominal torque for the measured state `x`.
     pub fn step(&mut self, x: &[f64]) -> Result<f64, ControlError> {
-        with_core!(&mut self.dim, c => c.step(x))
+        with_ampc!(&mut self.dim, c => c.step(x))
     }
 
     /// Move the hub-angle setpoint (the first output's, for a shaped reference).
     pub fn set_theta_reference(&mut self, theta_ref: f64) {
-        with_core!(&mut self.dim, c => c.cfg.reference[0] = theta_ref)
+        with_ampc!(&mut self.dim, c => c.cfg.reference[0] = theta_ref)
     }
 
     /// The unconstrained AMPC as a linear law at the measured state `x`, starting from
@@ -496,12 +619,12 @@ impl Ampc {
     /// `dU_0 = -gain' xa` on the incremental model `xa+ = a xa + b dU` it builds there.
     /// For analysis and tuning rules; allocates, leaves the controller untouched.
     pub fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
-        with_core!(&self.dim, c => c.linear_feedback(x))
+        with_ampc!(&self.dim, c => c.linear_feedback(x))
     }
 
     /// The constrained move of the last step, if constraints are configured.
     pub fn constrained_move(&self) -> Option<&ConstrainedMove> {
-        with_core!(&self.dim, c => c.constrained.as_ref())
+        with_ampc!(&self.dim, c => c.constrained.as_ref())
     }
 }
 
@@ -515,5 +638,35 @@ impl Controller for Ampc {
             constraint_active: qp.is_some_and(ConstrainedMove::any_active),
             ..Command::default()
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_model_behind_the_filter_is_the_link_driven_by_the_filtered_command() {
+        // Drive x+ = Ad x + Bd u, u(k) = a u(k-1) + (1 - a) v(k), step by step, and the
+        // z-model with the same v: the states agree to rounding.
+        let ad = SMatrix::<f64, 2, 2>::new(0.9, 0.1, -0.2, 0.95);
+        let bd = SVector::<f64, 2>::new(0.3, -0.7);
+        let a = 0.8;
+        let (az, bz) = behind_filter::<2, 3>(&ad, &bd, a);
+        let (mut x, mut u) = (SVector::<f64, 2>::new(0.5, -0.1), 0.25);
+        let mut z = SVector::<f64, 3>::new(x[0], x[1], u);
+        for k in 0..50 {
+            let v = (k as f64 * 0.7).sin();
+            u = a * u + (1.0 - a) * v;
+            x = ad * x + bd * u;
+            z = az * z + bz * v;
+            for i in 0..2 {
+                assert!((z[i] - x[i]).abs() < 1e-12, "k = {k}");
+            }
+            assert!((z[2] - u).abs() < 1e-12);
+        }
+        // Without a filter the model is the link itself.
+        let (a2, b2) = behind_filter::<2, 2>(&ad, &bd, 0.0);
+        assert_eq!((a2, b2), (ad, bd));
     }
 }

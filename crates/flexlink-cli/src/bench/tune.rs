@@ -64,3 +64,27 @@ pub fn tune_evaluations_per_s(
 pub fn ampc_vs_baselines(budget: usize) -> Option<TuneRun> {
     timed(TuneSpec::read(Path::new(AMPC_VS_BASELINES)).ok()?, budget)
 }
+
+/// The tune part's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct TuneBench {
+    /// `flexlink tune`: the paper's 10 s closed loop at Np = 2000 judged per second of
+    /// wall time, a generation's candidates on every core (median of 3 searches).
+    pub tune_evaluations_per_s: Option<f64>,
+    /// The shipped `scenarios/tune/ampc_vs_baselines.toml` search at its documented
+    /// budget (one generation with --quick): evaluations, closed loops, seconds.
+    pub tune_ampc_vs_baselines: Option<TuneRun>,
+}
+
+/// Run the tune part.
+pub fn run(effort: super::Effort) -> TuneBench {
+    TuneBench {
+        tune_evaluations_per_s: tune_evaluations_per_s(
+            effort.pick(60, 12),
+            effort.pick(3, 1),
+            super::median,
+        ),
+        // --quick: one generation (its population for the search's parameters).
+        tune_ampc_vs_baselines: ampc_vs_baselines(effort.pick(AMPC_VS_BASELINES_BUDGET, 9)),
+    }
+}

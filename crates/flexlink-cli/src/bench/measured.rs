@@ -117,3 +117,26 @@ pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
     }));
     ((c_us - rust_us) * 1e3).round() / 1e3
 }
+
+/// The measured part's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeasuredBench {
+    /// The step a rig drives, from measurements (EKF on encoder + strain, then the AMPC
+    /// at Np = 2000), against the step from the state, keys "1" and "5" (modes).
+    pub controller_step_measured_us: std::collections::BTreeMap<String, MeasuredStep>,
+    /// The C ABI's step minus the Rust step on the same controller and inputs (µs per
+    /// call, difference of medians in the same run; 1 mode).
+    pub c_api_step_overhead_us: f64,
+}
+
+/// Run the measured part.
+pub fn run(effort: super::Effort) -> MeasuredBench {
+    let steps = effort.pick(1000, 300);
+    MeasuredBench {
+        controller_step_measured_us: [1, 5]
+            .into_iter()
+            .map(|m| (m.to_string(), measured_step(m, steps, super::median)))
+            .collect(),
+        c_api_step_overhead_us: c_api_overhead(steps, super::median),
+    }
+}

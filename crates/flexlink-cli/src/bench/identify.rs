@@ -34,10 +34,14 @@ pub struct IdentifyBench {
 }
 
 /// Fit `repeats` times; the median.
-pub fn identify_20s_6params(repeats: usize, median: fn(Vec<f64>) -> f64) -> IdentifyBench {
+pub fn identify_20s_6params(
+    duration_s: f64,
+    repeats: usize,
+    median: fn(Vec<f64>) -> f64,
+) -> IdentifyBench {
     let truth = Scenario::from_toml_str(&scenario("")).expect("the bench scenario is valid");
     let spec = ExcitationSpec {
-        duration_s: 20.0,
+        duration_s,
         amplitude: 0.5,
         band_hz: (0.1, 10.0),
         closed_loop_kp: Some(2.0),
@@ -96,18 +100,26 @@ const RECORD_A: &str = concat!(
 /// `identify_quanser_record_a_s`: the documented identification of the real link (40 s
 /// at 1 kHz, 40 windows with estimated initial states, 6 parameters): median wall
 /// time (s), or `None` when the data are not on this machine.
-pub fn identify_quanser_record_a(repeats: usize, median: fn(Vec<f64>) -> f64) -> Option<f64> {
-    time_record_a(40, Criterion::OutputError, repeats, median)
+pub fn identify_quanser_record_a(
+    span_s: f64,
+    repeats: usize,
+    median: fn(Vec<f64>) -> f64,
+) -> Option<f64> {
+    // One window per second, as documented.
+    let windows = span_s.round() as usize;
+    time_record_a(span_s, windows, Criterion::OutputError, repeats, median)
 }
 
 /// `identify_quanser_prediction_error_s`: the same six keys on the same 40 s by the
 /// one-step prediction error (one window, the EKF along it; the Jacobian by differences
 /// of whole predictions): median wall time (s), or `None` without the data.
 pub fn identify_quanser_prediction_error(
+    span_s: f64,
     repeats: usize,
     median: fn(Vec<f64>) -> f64,
 ) -> Option<f64> {
     time_record_a(
+        span_s,
         1,
         Criterion::PredictionError { horizon: 1 },
         repeats,
@@ -116,6 +128,7 @@ pub fn identify_quanser_prediction_error(
 }
 
 fn time_record_a(
+    span_s: f64,
     windows: usize,
     criterion: Criterion,
     repeats: usize,
@@ -140,7 +153,7 @@ fn time_record_a(
         ]
         .map(String::from)
         .to_vec(),
-        range_s: Some((0.0, 40.0)),
+        range_s: Some((0.0, span_s)),
         windows,
         criterion,
         ..IdentifySpec::default()
@@ -152,4 +165,42 @@ fn time_record_a(
         times.push(started.elapsed().as_secs_f64());
     }
     Some(median(times))
+}
+
+/// The identify part's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdentifyBenches {
+    /// The synthetic log's length (s): 20, or 4 with --quick.
+    pub identify_synthetic_log_s: f64,
+    /// The span of record A fitted (s): 40, or 4 with --quick.
+    pub identify_record_a_span_s: f64,
+    /// The grey-box fit of the paper preset's six coefficients from a 20 s log at 1 kHz
+    /// (encoder + strain), from a start 30 % off: median wall time on one thread
+    /// (with --quick, a 4 s log).
+    pub identify_20s_6params_s: IdentifyBench,
+    /// The documented identification of the real Quanser link from record A (40 s at
+    /// 1 kHz, 40 windows, 6 parameters), median wall time (s); null without the data
+    /// (with --quick, its first 4 s in 4 windows).
+    pub identify_quanser_record_a_s: Option<f64>,
+    /// The same six keys from the same 40 s by the one-step prediction error (one
+    /// window, through the EKF), median wall time (s); null without the data.
+    pub identify_quanser_prediction_error_s: Option<f64>,
+}
+
+/// Run the identify part.
+pub fn run(effort: super::Effort) -> IdentifyBenches {
+    // --quick fits a fifth of the synthetic log and a tenth of record A.
+    let repeats = effort.pick(3, 1);
+    let median = super::median;
+    let record_a_s = effort.pick(40.0, 4.0);
+    let synthetic_s = effort.pick(20.0, 4.0);
+    IdentifyBenches {
+        identify_synthetic_log_s: synthetic_s,
+        identify_record_a_span_s: record_a_s,
+        identify_20s_6params_s: identify_20s_6params(synthetic_s, repeats, median),
+        identify_quanser_record_a_s: identify_quanser_record_a(record_a_s, repeats, median),
+        identify_quanser_prediction_error_s: identify_quanser_prediction_error(
+            record_a_s, repeats, median,
+        ),
+    }
 }
