@@ -319,7 +319,10 @@ fn bench_runs_only_the_parts_named() {
     assert!(v["ekf_step_modes_us"]["5"].as_f64().unwrap() > 0.0);
     assert!(v["compare_default_matrix_s"].as_f64().unwrap() > 0.0);
     for absent in ["ampc_step_us", "tune_evaluations_per_s", "rig_loopback"] {
-        assert!(v.get(absent).is_none(), "{absent} measured but not asked for");
+        assert!(
+            v.get(absent).is_none(),
+            "{absent} measured but not asked for"
+        );
     }
     let bad = flexlink(&["bench", "--quick", "amcp"]);
     assert_eq!(bad.status.code(), Some(2));

@@ -257,3 +257,44 @@ pub fn metrics_lines(m: &Metrics, has_ism: bool, input_unit: &str) -> String {
         m.ism_total_variation_per_s,
     )
 }
+
+/// `flexlink check --log`: the log's rate and each sign, with what the model expects.
+pub fn log_check(c: &flexlink::identify::LogCheck) -> String {
+    let mut s = format!(
+        "log: {} samples, every {:.4} ms ({:.1} Hz); the scenario: step_s = {} s ({:.1} Hz): {}\n",
+        c.samples,
+        c.period_s * 1e3,
+        1.0 / c.period_s,
+        c.scenario_period_s,
+        1.0 / c.scenario_period_s,
+        if c.rate_matches() {
+            "the same rate"
+        } else {
+            "A DIFFERENT RATE"
+        }
+    );
+    let verdict = |agrees: Option<bool>| match agrees {
+        Some(true) => "as the model",
+        Some(false) => "OPPOSITE to the model",
+        None => "cannot tell (too little motion in the log)",
+    };
+    if let Some(e) = &c.encoder {
+        s.push_str(&format!(
+            "  {}: the hub's acceleration per unit input {:+.4e} (t = {:.1}): {}\n",
+            e.channel,
+            e.coefficient,
+            e.t_statistic,
+            verdict(e.agrees())
+        ));
+    }
+    if let Some(g) = &c.gauge {
+        s.push_str(&format!(
+            "  {}: the gauge's answer to the hub's acceleration {:+.4e} (t = {:.1}): {}\n",
+            g.channel,
+            g.coefficient,
+            g.t_statistic,
+            verdict(g.agrees())
+        ));
+    }
+    s
+}

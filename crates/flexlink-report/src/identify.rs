@@ -1,6 +1,7 @@
 //! The files of `flexlink identify`: `identified.toml`, `identify.json`, the measured
 //! against simulated channels, the residuals and their autocorrelation, `report.html`.
 
+use flexlink::scenario::unit_of_key;
 use std::fmt::Write as _;
 
 use flexlink::identify::{
@@ -53,6 +54,11 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
     };
     serde_json::json!({
         "keys": id.keys,
+        "units": id
+            .keys
+            .iter()
+            .map(|k| (k.clone(), serde_json::json!(unit_of_key(k))))
+            .collect::<serde_json::Map<_, _>>(),
         "start": per_key(&id.keys, &id.start),
         "estimates": per_key(&id.keys, &id.estimates),
         "std_errors": id.std_errors.as_ref().map(|se| per_key(&id.keys, se)),
@@ -208,7 +214,7 @@ pub fn write(
     };
     body.push_str(&html::section("verdict", "Result", &verdict));
     let mut table = String::from(
-        "<table><tr><th>key</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th><th>note</th></tr>",
+        "<table><tr><th>key</th><th>unit</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th><th>note</th></tr>",
     );
     let ci = id.ci95();
     let crossings = id.interval_crossings();
@@ -225,8 +231,13 @@ pub fn write(
         });
         let _ = write!(
             table,
-            "<tr><td><code>{}</code></td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td><td>{note}</td></tr>",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td><td>{note}</td></tr>",
             html::escape(k),
+            html::escape(unit_of_key(k).unwrap_or(if k.starts_with("sensors.") {
+                "the reading's unit"
+            } else {
+                "—"
+            })),
             id.start[i],
             id.estimates[i]
         );

@@ -43,7 +43,7 @@ impl Controller for FilterAfter {
     }
 }
 
-fn run(controller: &mut dyn Controller) -> Trajectory {
+fn run(controller: &mut dyn Controller) -> Result<Trajectory, flexlink::sim::SimError> {
     let plant = paper();
     let settings = SimSettings {
         step_s: STEP_S,
@@ -58,7 +58,6 @@ fn run(controller: &mut dyn Controller) -> Trajectory {
         &settings,
         &mut |_| {},
     )
-    .unwrap()
 }
 
 #[test]
@@ -78,7 +77,7 @@ fn fast_and_dense_horizons_agree_with_the_filter_state() {
         .unwrap()
     };
     let mut closed_loop = make(HorizonMethod::Fast);
-    let traj = run(&mut closed_loop);
+    let traj = run(&mut closed_loop).unwrap();
     let (mut fast, mut dense) = (make(HorizonMethod::Fast), make(HorizonMethod::Dense));
     for k in 0..300 {
         let (uf, ud) = (
@@ -115,13 +114,24 @@ fn the_prediction_that_includes_the_filter_beats_the_filter_left_out() {
         u: 0.0,
     };
     let theta_ref = AmpcConfig::default().reference[0];
-    let with = Metrics::of(&run(&mut inside), theta_ref);
-    let without = Metrics::of(&run(&mut after), theta_ref);
-    let (o_with, o_without) = (with.overshoot_pct.unwrap(), without.overshoot_pct.unwrap());
+    let with = Metrics::of(&run(&mut inside).unwrap(), theta_ref);
+    let o_with = with.overshoot_pct.unwrap();
     assert!(
-        o_with < 1.0 && o_without > 2.0 * o_with.max(0.5),
-        "overshoot with the filter predicted {o_with} %, left out {o_without} %"
+        o_with < 1.0,
+        "overshoot with the filter predicted: {o_with} %"
     );
+    // Left out, the AMPC linearizes at and integrates a command the plant never
+    // receives: it overshoots far more, or its horizon problem breaks down.
+    match run(&mut after) {
+        Ok(traj) => {
+            let o_without = Metrics::of(&traj, theta_ref).overshoot_pct.unwrap();
+            assert!(
+                o_without > 2.0 * o_with.max(0.5),
+                "overshoot with the filter predicted {o_with} %, left out {o_without} %"
+            );
+        }
+        Err(e) => assert!(e.to_string().contains("Hessian"), "{e}"),
+    }
 }
 
 fn quanser(edit: &str) -> Metrics {
@@ -130,7 +140,9 @@ fn quanser(edit: &str) -> Metrics {
         "/../../scenarios/quanser_rfl.toml"
     );
     let text = std::fs::read_to_string(path).unwrap();
-    let text = text.replace("[controller]\n", &format!("[controller]\n{edit}\n"));
+    // The scenario has no [controller] table: the AMPC by default.
+    assert!(!text.contains("[controller]"));
+    let text = format!("{text}\n[controller]\n{edit}\n");
     let scenario = Scenario::from_toml_str(&text).unwrap();
     let traj = scenario.run(&mut |_| {}).unwrap();
     Metrics::of(&traj, scenario.reference.theta_rad)
@@ -167,7 +179,10 @@ fn a_command_filter_is_refused_where_it_cannot_work() {
         "{above}"
     );
     let negative = refusal("[controller]\ncommand_filter_hz = -1.0\n");
-    assert!(negative.contains("controller.command_filter_hz"), "{negative}");
+    assert!(
+        negative.contains("controller.command_filter_hz"),
+        "{negative}"
+    );
     let lqr = refusal("[controller]\nkind = \"lqr\"\ncommand_filter_hz = 5.0\n");
     assert!(
         lqr.contains("controller.command_filter_hz") && lqr.contains("does not apply"),

@@ -447,4 +447,3 @@ fn time_closed_loop(scenario: &Scenario, repeats: usize) -> f64 {
     // Round in seconds too, so that the JSON shows 0.030325, not 0.030324999999999998.
     (median(times_ms) * 1e3).round() / 1e6
 }
-

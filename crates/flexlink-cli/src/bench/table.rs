@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use super::BenchReport;
+use super::ampc::Phase;
 use super::ampc::{AmpcBench, StepTimes};
 use super::compare::CompareBench;
 use super::ekf::EkfBench;
@@ -10,7 +11,6 @@ use super::identify::IdentifyBenches;
 use super::measured::MeasuredBench;
 use super::rig::RigBench;
 use super::tune::TuneBench;
-use super::ampc::Phase;
 
 impl BenchReport {
     /// A human-readable table.
@@ -102,11 +102,7 @@ impl AmpcBench {
                 at(&self.ampc_step_modes_portable_us, modes),
             ));
         }
-        let peak = self
-            .peak_gflops
-            .get(kernel)
-            .copied()
-            .unwrap_or(f64::NAN);
+        let peak = self.peak_gflops.get(kernel).copied().unwrap_or(f64::NAN);
         s.push_str(&format!(
             "AMPC step by phase (beam model, Np = 2000, Nc = 2), median ns and kflop; \
              this core's peak in the {} kernel's instructions: {peak:.1} GFLOP/s\n",

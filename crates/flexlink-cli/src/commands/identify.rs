@@ -151,8 +151,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_or(String::from("(no standard error)"), |s| {
                 format!("+- {:.2e}", s[i])
             });
+        let unit = flexlink::scenario::unit_of_key(k).map_or(String::new(), |u| format!(" {u}"));
         text.push_str(&format!(
-            "  {k:<28} {:>14.6e} {se}   (start {:.6e})\n",
+            "  {k:<28} {:>14.6e}{unit} {se}   (start {:.6e})\n",
             id.estimates[i], id.start[i]
         ));
     }

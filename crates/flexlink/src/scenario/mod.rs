@@ -19,6 +19,7 @@ mod sensors;
 mod blame;
 mod error;
 mod gain_bounds;
+mod key_unit;
 mod one_or_many;
 mod read;
 mod setting;
@@ -35,6 +36,7 @@ use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simula
 
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
 pub use error::{RunError, ScenarioError};
+pub use key_unit::unit_of_key;
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
 pub use safety::{
     DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, DEFAULT_WATCHDOG_S, MAX_WATCHDOG_SAMPLES, PeriodCheck,
@@ -222,11 +224,11 @@ impl Scenario {
         let input_limit = actuator.input_limit();
         let delay_samples = controller_spec.delay_samples()?;
         let reference = file.reference.build()?;
-        let mut ampc = file
-            .ampc
-            .clone()
-            .unwrap_or_default()
-            .build(step_s, reference, input_limit)?;
+        let mut ampc =
+            file.ampc
+                .clone()
+                .unwrap_or_default()
+                .build(step_s, reference, input_limit)?;
         ampc.command_filter_hz = controller_spec.command_filter_hz();
         // Building the controller validates the tuning against the model (outputs).
         let controller_choice = controller_spec.build(&model, &ampc)?;

@@ -338,7 +338,8 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
                 c[(o, j)] = row[j];
             }
         }
-        let c_z = SMatrix::<f64, N_OUTPUTS, NZ>::from_fn(|o, j| if j < NX { c[(o, j)] } else { 0.0 });
+        let c_z =
+            SMatrix::<f64, N_OUTPUTS, NZ>::from_fn(|o, j| if j < NX { c[(o, j)] } else { 0.0 });
         let outputs = &cfg.output_constraints;
         let constrained = if cfg.constraints.is_empty() && outputs.is_empty() {
             None
