@@ -220,8 +220,9 @@ fn the_shipped_quanser_tuning_meets_the_session_limits_at_nearby_gains() {
     // session's limits by the scatter that friction, quantization and the sliding mode
     // put between runs whose gains differ in the ninth digit (0.3 % of overshoot, 2 mrad
     // of final hub error; measured, docs/identification.md). Judged by the spec at the
-    // session's limits (the tip's, smooth in the gains, 1 % over the spec's for other
-    // machines' floating point), the tuning must be feasible at its own gains and at
+    // session's limits (the tip's and the peak voltage's, smooth in the gains, 1 % over
+    // the spec's for other machines' floating point; 9 V/s of variation after settling),
+    // the tuning must be feasible at its own gains and at
     // gains a few parts in a billion away: a search's lucky run would not be.
     let tmp = tempfile::tempdir().unwrap();
     let spec = std::fs::read_to_string(scenario("tune/quanser_identified.toml")).unwrap();
@@ -235,6 +236,8 @@ fn the_shipped_quanser_tuning_meets_the_session_limits_at_nearby_gains() {
         ("max = 0.7\n", "max = 1.0\n"),
         ("max = 0.006 ", "max = 0.008 "),
         ("max = 0.022 ", "max = 0.02222 "),
+        ("max = 5.0 ", "max = 9.0 "),
+        ("max = 4.0 ", "max = 4.04 "),
     ] {
         assert!(session.contains(from), "the spec's bound {from:?}");
         session = session.replace(from, to);

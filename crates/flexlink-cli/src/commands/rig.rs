@@ -133,7 +133,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }),
         ref stop if stop.is_safety() => Err(Failure {
             code: crate::terminal::SAFETY_STOP,
-            message: format!("safety stop: {}", report.stop.describe()),
+            // describe() says "safety: ..." for a limit; once is enough.
+            message: format!(
+                "safety stop: {}",
+                report.stop.describe().trim_start_matches("safety: ")
+            ),
         }),
         StopReason::NoRig => Err(failed(format!(
             "no measurement arrived within {} s (--wait-s)",
