@@ -45,7 +45,7 @@ fn the_default_matrix_writes_every_row_the_same_way_twice() {
     let rows: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("compare.json")).unwrap()).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 6 * 6, "6 controllers × 6 conditions");
+    assert_eq!(rows.len(), 7 * 6, "7 controllers × 6 conditions");
     let kinds: std::collections::BTreeSet<&str> = rows
         .iter()
         .map(|r| r["controller"].as_str().unwrap())

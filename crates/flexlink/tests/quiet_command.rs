@@ -47,3 +47,40 @@ fn the_former_process_noise_chatters() {
         "{tv}"
     );
 }
+
+/// `flexlink compare`'s default matrix: the quiet tuning's torque variation on noisy
+/// sensors is within twice the best baseline's (issue 34), and it keeps the AMPC's
+/// lead under the sine disturbance (late hub error below every baseline's).
+#[test]
+fn the_quiet_tuned_ampc_is_within_twice_the_best_baseline_on_noisy_sensors() {
+    use flexlink::studies::compare::{BASE, defaults, run};
+    let (controllers, conditions) = defaults();
+    let matrix = run(BASE, &controllers, &conditions, &|| {}).unwrap();
+    let metric = |label: &str, condition: &str, f: fn(&Metrics) -> f64| {
+        let cell = matrix
+            .cells
+            .iter()
+            .find(|c| c.label == label && c.condition == condition)
+            .unwrap_or_else(|| panic!("{label} under {condition}"));
+        f(cell.metrics.as_ref().unwrap())
+    };
+    let baselines = ["lqr", "pd+strain", "shaped-pd"];
+    let noisy = "noisy sensors + EKF";
+    let tv = |m: &Metrics| m.u_total_variation;
+    let best = baselines
+        .iter()
+        .map(|b| metric(b, noisy, tv))
+        .fold(f64::INFINITY, f64::min);
+    let quiet = metric("ampc-quiet", noisy, tv);
+    assert!(quiet <= 2.0 * best, "{quiet} N m against the best baseline's {best}");
+    // The paper's tuning is far from it: the test can fail.
+    assert!(metric("ampc+stismc", noisy, tv) > 2.0 * best);
+    let sine = "sine disturbance";
+    let late = |m: &Metrics| m.late_max_abs_theta_error_rad;
+    let best_late = baselines
+        .iter()
+        .map(|b| metric(b, sine, late))
+        .fold(f64::INFINITY, f64::min);
+    let quiet_late = metric("ampc-quiet", sine, late);
+    assert!(quiet_late < best_late, "{quiet_late} rad against {best_late}");
+}

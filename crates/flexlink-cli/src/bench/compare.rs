@@ -10,7 +10,7 @@ use super::{Effort, median};
 /// The compare part's figure.
 #[derive(Debug, Clone, Serialize)]
 pub struct CompareBench {
-    /// Median wall time of `flexlink compare`'s default matrix (6 controllers × 6
+    /// Median wall time of `flexlink compare`'s default matrix (7 controllers × 6
     /// conditions, 10 s each, in parallel on every core; tuning and runs, no files) (s).
     pub compare_default_matrix_s: f64,
 }

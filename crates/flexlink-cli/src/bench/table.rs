@@ -190,7 +190,7 @@ impl CompareBench {
     fn table(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!(
-            "compare, default matrix (6 controllers × 6 conditions, {} threads): {:.3} s\n",
+            "compare, default matrix (7 controllers × 6 conditions, {} threads): {:.3} s\n",
             rayon::current_num_threads(),
             self.compare_default_matrix_s
         ));

@@ -21,7 +21,7 @@ pub const MAX_CELLS: usize = 2_000;
 pub const BASE: &str = include_str!("../../../../../scenarios/compare/base.toml");
 
 /// The built-in controllers: `(file name, TOML)`.
-pub const CONTROLLERS: [(&str, &str); 6] = [
+pub const CONTROLLERS: [(&str, &str); 7] = [
     (
         "ampc-stismc.toml",
         include_str!("../../../../../scenarios/compare/controllers/ampc-stismc.toml"),
@@ -29,6 +29,10 @@ pub const CONTROLLERS: [(&str, &str); 6] = [
     (
         "ampc-tuned.toml",
         include_str!("../../../../../scenarios/compare/controllers/ampc-tuned.toml"),
+    ),
+    (
+        "ampc-quiet.toml",
+        include_str!("../../../../../scenarios/compare/controllers/ampc-quiet.toml"),
     ),
     (
         "ampc.toml",
