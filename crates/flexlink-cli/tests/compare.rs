@@ -75,7 +75,7 @@ fn the_default_matrix_writes_every_row_the_same_way_twice() {
         assert!(r["max_abs_u"].as_f64().unwrap() <= 1.0, "{r}");
     }
     let csv = std::fs::read_to_string(a.join("compare.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 36);
+    assert_eq!(csv.lines().count(), 1 + 7 * 6);
     let md = std::fs::read_to_string(a.join("compare.md")).unwrap();
     assert!(md.contains("How each controller was tuned"), "{md}");
 }

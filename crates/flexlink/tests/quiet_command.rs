@@ -72,7 +72,10 @@ fn the_quiet_tuned_ampc_is_within_twice_the_best_baseline_on_noisy_sensors() {
         .map(|b| metric(b, noisy, tv))
         .fold(f64::INFINITY, f64::min);
     let quiet = metric("ampc-quiet", noisy, tv);
-    assert!(quiet <= 2.0 * best, "{quiet} N m against the best baseline's {best}");
+    assert!(
+        quiet <= 2.0 * best,
+        "{quiet} N m against the best baseline's {best}"
+    );
     // The paper's tuning is far from it: the test can fail.
     assert!(metric("ampc+stismc", noisy, tv) > 2.0 * best);
     let sine = "sine disturbance";
@@ -82,5 +85,8 @@ fn the_quiet_tuned_ampc_is_within_twice_the_best_baseline_on_noisy_sensors() {
         .map(|b| metric(b, sine, late))
         .fold(f64::INFINITY, f64::min);
     let quiet_late = metric("ampc-quiet", sine, late);
-    assert!(quiet_late < best_late, "{quiet_late} rad against {best_late}");
+    assert!(
+        quiet_late < best_late,
+        "{quiet_late} rad against {best_late}"
+    );
 }

@@ -87,9 +87,17 @@ mod tests {
         let doc = include_str!("../../../../docs/scenario.md");
         for (key, unit) in UNITS {
             let leaf = key.rsplit('.').next().unwrap();
+            // The key's own row: its name in the first or second cell (tables of
+            // sub-tables put the table's name first; `kp`, `kd` share one).
+            let own = format!("`{leaf}`");
             let row = doc
                 .lines()
-                .find(|l| l.contains(&format!("`{leaf}`")))
+                .find(|l| {
+                    l.split('|')
+                        .skip(1)
+                        .take(2)
+                        .any(|c| c.trim().split(", ").any(|name| name == own))
+                })
                 .unwrap_or_else(|| panic!("{key}: no row in docs/scenario.md"));
             let stated = row.contains(&format!("({unit})"))
                 || row.contains(&format!("({unit},"))
