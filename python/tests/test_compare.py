@@ -25,8 +25,8 @@ def test_compare_equals_the_cli_table(cli, tmp_path):
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
     want = pd.read_csv(out / "compare.csv", **exact)
     pd.testing.assert_frame_equal(table, want, check_exact=True)
-    # 6 built-in controllers and the given one, 6 built-in conditions and the given one.
-    assert len(table) == 7 * 7
+    # 7 built-in controllers and the given one, 6 built-in conditions and the given one.
+    assert len(table) == 8 * 7
     assert set(table["controller"]) == {"ampc", "lqr", "pd", "shaped-pd"}
 
 
