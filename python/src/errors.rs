@@ -36,3 +36,14 @@ pub fn run_failed(py: Python<'_>, e: &CoreRunError) -> PyErr {
     let _ = value.setattr("reason", e.to_string());
     err
 }
+
+/// An identification or experiment error, its field spelled as the keyword argument
+/// (`windows=`): a model that cannot be simulated is `RunError`, anything else
+/// `ValueError`.
+pub fn identify_error(e: flexlink::identify::IdentifyError) -> PyErr {
+    let message = e.spelled(flexlink::identify::Door::Python);
+    match e {
+        flexlink::identify::IdentifyError::Model { .. } => RunError::new_err(message),
+        _ => PyValueError::new_err(message),
+    }
+}

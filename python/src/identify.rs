@@ -3,6 +3,7 @@
 //! (a path's contents, or a DataFrame written as CSV).
 
 use flexlink::identify::{
+    Door,
     self, Criterion, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
     Signal, channel_names, parse_column_map,
 };
@@ -10,7 +11,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{RunError, invalid};
+use crate::errors::{identify_error, invalid};
 use crate::interruptible::interruptible;
 use crate::scenario::PyScenario;
 
@@ -248,8 +249,9 @@ impl PyIdentification {
 }
 
 fn log_of(text: &str, channels: &[&str], columns: &str, what: &str) -> PyResult<ExperimentLog> {
-    let map = parse_column_map(columns).map_err(invalid)?;
-    ExperimentLog::from_csv(text, channels, &map).map_err(|e| invalid(format!("{what}: {e}")))
+    let map = parse_column_map(columns).map_err(identify_error)?;
+    ExperimentLog::from_csv(text, channels, &map)
+        .map_err(|e| invalid(format!("{what}: {}", e.spelled(Door::Python))))
 }
 
 fn range(r: Option<(f64, f64)>, what: &str) -> PyResult<Option<(f64, f64)>> {
@@ -282,7 +284,7 @@ pub fn identify_csv(
     criterion: &str,
     horizon: Option<usize>,
 ) -> PyResult<PyIdentification> {
-    let channels = channel_names(&scenario.inner).map_err(invalid)?;
+    let channels = channel_names(&scenario.inner).map_err(identify_error)?;
     let log = log_of(log_csv, &channels, columns, "log")?;
     let validation_log = validate_csv
         .map(|t| log_of(t, &channels, columns, "validate"))
@@ -294,7 +296,7 @@ pub fn identify_csv(
         initial_state: initial_state.parse().map_err(invalid)?,
         max_evaluations,
         solver: Default::default(),
-        criterion: Criterion::parse(criterion, horizon).map_err(invalid)?,
+        criterion: Criterion::parse(criterion, horizon).map_err(identify_error)?,
     };
     let validate_range = range(validate_range, "validate_range")?;
     let validate_spec = IdentifySpec {
@@ -312,10 +314,7 @@ pub fn identify_csv(
             .transpose()?;
         Ok::<_, identify::IdentifyError>((id, validation))
     })?;
-    let (id, validation) = result.map_err(|e| match e {
-        identify::IdentifyError::Model { .. } => RunError::new_err(e.to_string()),
-        e => invalid(e),
-    })?;
+    let (id, validation) = result.map_err(identify_error)?;
     Ok(PyIdentification {
         id,
         validation,
@@ -350,9 +349,9 @@ pub fn excite<'py>(
     }
     spec.closed_loop_kp = closed_loop_kp;
     spec.seed = seed;
-    let (t, e) = spec.profile(s).map_err(invalid)?;
+    let (t, e) = spec.profile(s).map_err(identify_error)?;
     let log = identify::simulate_experiment(s, &t, &e, spec.closed_loop_kp)
-        .map_err(|e| RunError::new_err(e.to_string()))?;
+        .map_err(identify_error)?;
     let d = PyDict::new(py);
     d.set_item("t", t)?;
     d.set_item("excitation", e)?;

@@ -41,7 +41,7 @@ def test_bad_input_is_a_value_error_naming_it(tmp_path):
            "encoder": [0.0, 0.0, 0.0015, 0.003], "strain": [0.0, 0.0, 0.001, 0.002]}
     with pytest.raises(ValueError, match="plant.nonsense"):
         flexlink.identify(log, scenario=scn, fit=["plant.nonsense"])
-    with pytest.raises(ValueError, match="--fit names no key"):
+    with pytest.raises(ValueError, match="fit=: names no key"):
         flexlink.identify(log, scenario=scn, fit=[])
     with pytest.raises(ValueError, match="no column `strain`"):
         flexlink.identify({k: v for k, v in log.items() if k != "strain"}, scenario=scn,
@@ -49,13 +49,13 @@ def test_bad_input_is_a_value_error_naming_it(tmp_path):
     with pytest.raises(ValueError, match="time must increase"):
         flexlink.identify(dict(log, t=[0.0, 0.002, 0.001, 0.003]), scenario=scn,
                           fit=["plant.damping_ratio"])
-    with pytest.raises(ValueError, match="--amplitude"):
+    with pytest.raises(ValueError, match="amplitude=: "):
         flexlink.excite(scn, amplitude=50.0)
     with pytest.raises(TypeError):
         flexlink.identify(42, scenario=scn, fit=["plant.damping_ratio"])
-    with pytest.raises(ValueError, match="--criterion"):
+    with pytest.raises(ValueError, match="criterion=: "):
         flexlink.identify(log, scenario=scn, fit=["plant.damping_ratio"], criterion="pem")
-    with pytest.raises(ValueError, match="--horizon"):
+    with pytest.raises(ValueError, match="horizon=: "):
         flexlink.identify(log, scenario=scn, fit=["plant.damping_ratio"], horizon=5)
 
 

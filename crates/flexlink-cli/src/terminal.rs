@@ -33,6 +33,16 @@ pub fn failed(e: impl std::fmt::Display) -> Failure {
     }
 }
 
+/// An identification error for the command line, its field spelled as the flag: the
+/// model failing to simulate is a failed run (1), anything else invalid input (2).
+pub fn identify_failure(e: flexlink::identify::IdentifyError) -> Failure {
+    let message = e.spelled(flexlink::identify::Door::Cli);
+    match e {
+        flexlink::identify::IdentifyError::Model { .. } => failed(message),
+        _ => invalid(message),
+    }
+}
+
 /// Standard output closed under us (`flexlink check s.toml | head -0`): stop quietly,
 /// as `grep` or `rg` do; any other write error is a failure.
 fn stdout_error(e: std::io::Error) -> Failure {

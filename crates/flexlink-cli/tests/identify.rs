@@ -271,12 +271,12 @@ fn bad_logs_and_keys_are_refused_naming_what_is_wrong() {
     for (flags, needle) in [
         (
             vec!["--horizon", "3"],
-            "--horizon: applies to --criterion prediction-error",
+            "--horizon: applies to the prediction-error criterion",
         ),
-        (vec!["--criterion", "pem"], "--criterion `pem`"),
+        (vec!["--criterion", "pem"], "--criterion: `pem`"),
         (
             vec!["--criterion", "prediction-error", "--horizon", "0"],
-            "--horizon 0",
+            "--horizon: 0",
         ),
     ] {
         let out = tmp.path().join("o");

@@ -872,7 +872,7 @@ pub fn metric_names() -> Vec<String> {
 
 fn check_budget(budget: usize) -> Result<(), TuneError> {
     if budget == 0 || budget > MAX_BUDGET {
-        return Err(spec_error("--budget", format!("must be 1 to {MAX_BUDGET}")));
+        return Err(spec_error("budget", format!("must be 1 to {MAX_BUDGET}")));
     }
     Ok(())
 }

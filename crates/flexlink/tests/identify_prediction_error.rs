@@ -152,29 +152,22 @@ fn a_longer_horizon_predicts_worse_and_output_error_is_its_limit() {
 
 #[test]
 fn bad_criteria_are_refused_by_name() {
-    assert!(
-        Criterion::parse("output-error", Some(3))
-            .unwrap_err()
-            .contains("--horizon")
-    );
-    assert!(
-        Criterion::parse("prediction-error", Some(0))
-            .unwrap_err()
-            .contains("--horizon 0")
-    );
-    assert!(
-        Criterion::parse("prediction-error", Some(identify::MAX_HORIZON + 1))
-            .unwrap_err()
-            .contains("--horizon")
-    );
-    assert!(
-        Criterion::parse("least-squares", None)
-            .unwrap_err()
-            .contains("--criterion")
-    );
+    use identify::Door;
+    for (name, horizon, field) in [
+        ("output-error", Some(3), "horizon"),
+        ("prediction-error", Some(0), "horizon"),
+        ("prediction-error", Some(identify::MAX_HORIZON + 1), "horizon"),
+        ("least-squares", None, "criterion"),
+    ] {
+        let e = Criterion::parse(name, horizon).unwrap_err();
+        // Each door spells the field its own way; the core spells no flag.
+        assert!(e.to_string().starts_with(&format!("{field}: ")), "{e}");
+        assert!(e.spelled(Door::Cli).starts_with(&format!("--{field}: ")), "{e}");
+        assert!(e.spelled(Door::Python).starts_with(&format!("{field}=: ")), "{e}");
+    }
     assert_eq!(
-        Criterion::parse("prediction-error", None),
-        Ok(Criterion::PredictionError { horizon: 1 })
+        Criterion::parse("prediction-error", None).unwrap(),
+        Criterion::PredictionError { horizon: 1 }
     );
     // The filter estimates the states itself.
     let log = closed_loop_log();
@@ -188,7 +181,7 @@ fn bad_criteria_are_refused_by_name() {
     let e = identify::identify(&table, &log, &spec)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("--initial-state"), "{e}");
+    assert!(e.starts_with("initial_state: "), "{e}");
     // A delayed channel is not what the filter reads.
     let delayed: toml::Table = toml::from_str(
         &scenario(TRUTH).replace("noise = 2e-4\n", "noise = 2e-4\ndelay_samples = 2\n"),

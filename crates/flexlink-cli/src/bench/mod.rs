@@ -1,5 +1,5 @@
-//! The `flexlink bench` measurements, one module per part: the AMPC step and closed
-//! loops, the EKF, the rig's door from measurements, identification, tuning, the rig
+//! The `flexlink bench` measurements, one module per part: the AMPC step (and its
+//! phases) and closed loops, the EKF, the rig's door from measurements, identification, tuning, the rig
 //! over loopback and the comparison matrix. Medians, all measured in the same run.
 
 mod ampc;
@@ -7,6 +7,7 @@ mod compare;
 mod ekf;
 mod identify;
 mod measured;
+mod phases;
 mod rig;
 mod table;
 mod tune;

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use super::BenchReport;
-use super::ampc::Phase;
+use super::phases::Phase;
 use super::ampc::{AmpcBench, StepTimes};
 use super::compare::CompareBench;
 use super::ekf::EkfBench;

@@ -46,7 +46,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
 /// `--log`: what the first log says about the rate and the signs.
 fn check_log(scenario: &Scenario, path: &Path, columns: &str) -> Result<(), Failure> {
-    let channels = flexlink::identify::channel_names(scenario).map_err(invalid)?;
+    let channels =
+        flexlink::identify::channel_names(scenario).map_err(crate::terminal::identify_failure)?;
     let log = super::read_log(path, &channels, columns)?;
     let check = flexlink::identify::check_log(scenario, &log)
         .map_err(|e| invalid(format!("{}: {e}", path.display())))?;

@@ -11,7 +11,7 @@ use flexlink::scenario::Scenario;
 use flexlink_report::plot::{self, Figure, line};
 
 use crate::say;
-use crate::terminal::{Failure, failed, invalid};
+use crate::terminal::{Failure, failed, identify_failure, invalid};
 
 /// Flags of `flexlink excite`.
 #[derive(clap::Args)]
@@ -63,8 +63,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     spec.closed_loop_kp = args.closed_loop_kp;
     spec.seed = args.seed;
-    let (t, u) = spec.profile(&scenario).map_err(invalid)?;
-    let log = simulate_experiment(&scenario, &t, &u, spec.closed_loop_kp).map_err(failed)?;
+    let (t, u) = spec.profile(&scenario).map_err(identify_failure)?;
+    let log =
+        simulate_experiment(&scenario, &t, &u, spec.closed_loop_kp).map_err(identify_failure)?;
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let mut excitation = String::from("t,u\n");
     for (t, u) in t.iter().zip(&u) {

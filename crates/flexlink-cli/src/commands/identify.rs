@@ -9,7 +9,7 @@ use flexlink::output::OutputDir;
 use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
 
 use crate::say;
-use crate::terminal::{Failure, failed, invalid};
+use crate::terminal::{Failure, failed, identify_failure, invalid};
 
 /// Flags of `flexlink identify`.
 #[derive(clap::Args)]
@@ -86,7 +86,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     debug_assert!(text.len() as u64 <= MAX_SCENARIO_BYTES);
     let table = Scenario::parse_table(&text).map_err(invalid)?;
     let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
-    let channels = channel_names(&scenario).map_err(invalid)?;
+    let channels = channel_names(&scenario).map_err(identify_failure)?;
     let log = super::read_log(&args.log, &channels, &args.columns)?;
     let spec = IdentifySpec {
         fit: args.fit.clone(),
@@ -95,12 +95,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .as_deref()
             .map(parse_range)
             .transpose()
-            .map_err(invalid)?,
+            .map_err(identify_failure)?,
         windows: args.windows,
         initial_state: args.initial_state,
         max_evaluations: args.max_evaluations,
         solver: Default::default(),
-        criterion: Criterion::parse(&args.criterion, args.horizon).map_err(invalid)?,
+        criterion: Criterion::parse(&args.criterion, args.horizon).map_err(identify_failure)?,
     };
     let validation_log = match &args.validate {
         Some(p) => Some(super::read_log(p, &channels, &args.columns)?),
@@ -111,7 +111,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .as_deref()
         .map(parse_range)
         .transpose()
-        .map_err(invalid)?;
+        .map_err(identify_failure)?;
     let validate_windows = match (&validation_log, args.validate_windows) {
         (_, Some(w)) => w,
         (Some(v), None) => identify::matching_windows(&log, &spec, v, validate_range),
@@ -124,13 +124,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let started = Instant::now();
-    let id = identify::identify(&table, &log, &spec).map_err(|e| match e {
-        identify::IdentifyError::Model { .. } => failed(e),
-        _ => invalid(e),
-    })?;
+    let id = identify::identify(&table, &log, &spec).map_err(identify_failure)?;
     let seconds = started.elapsed().as_secs_f64();
     let validation = match &validation_log {
-        Some(v) => Some(identify::validate(&id.table, v, &validate_spec).map_err(invalid)?),
+        Some(v) => Some(identify::validate(&id.table, v, &validate_spec).map_err(identify_failure)?),
         None => None,
     };
     let source_log = format!("{} with {}", args.log.display(), source);

@@ -22,7 +22,7 @@ pub mod validate;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
-use crate::terminal::{Failure, invalid};
+use crate::terminal::{Failure, identify_failure, invalid};
 
 /// `(name, text)` of the scenario files, or of the built-in `defaults` if none are given.
 pub fn read_scenarios(
@@ -122,7 +122,12 @@ pub fn read_log(
 ) -> Result<flexlink::identify::ExperimentLog, Failure> {
     let text = flexlink::scenario::read_text_file(path, MAX_LOG_BYTES)
         .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
-    let map = flexlink::identify::parse_column_map(columns).map_err(invalid)?;
-    flexlink::identify::ExperimentLog::from_csv(&text, channels, &map)
-        .map_err(|e| invalid(format!("{}: {e}", path.display())))
+    let map = flexlink::identify::parse_column_map(columns).map_err(identify_failure)?;
+    flexlink::identify::ExperimentLog::from_csv(&text, channels, &map).map_err(|e| {
+        invalid(format!(
+            "{}: {}",
+            path.display(),
+            e.spelled(flexlink::identify::Door::Cli)
+        ))
+    })
 }

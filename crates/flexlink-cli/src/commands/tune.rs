@@ -22,15 +22,17 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "flexlink-tune")]
     out: PathBuf,
-    /// Candidate evaluations (each runs every condition).
-    #[arg(long, default_value_t = 200)]
+    /// Candidate evaluations (each runs every condition), 1 to 100 000.
+    #[arg(long, default_value_t = 200,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new()
+              .range(1..=flexlink::tune::MAX_BUDGET as u64))]
     budget: usize,
     /// Seed of CMA-ES.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Threads evaluating a generation's candidates (every core by default); the
     /// result does not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     workers: Option<usize>,
     /// Skip the figures.
     #[arg(long)]
@@ -41,9 +43,6 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     let spec = TuneSpec::read(&args.spec).map_err(invalid)?;
     let problem = Problem::new(spec).map_err(invalid)?;
-    if args.workers == Some(0) {
-        return Err(invalid("--workers must be at least 1"));
-    }
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.workers.unwrap_or(0))

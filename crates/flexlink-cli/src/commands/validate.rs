@@ -9,7 +9,7 @@ use flexlink::output::OutputDir;
 use flexlink::scenario::{Scenario, read_scenario_text};
 
 use crate::say;
-use crate::terminal::{Failure, invalid};
+use crate::terminal::{Failure, identify_failure, invalid};
 
 /// Flags of `flexlink validate`.
 #[derive(clap::Args)]
@@ -55,16 +55,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let text = read_scenario_text(&args.scenario).map_err(invalid)?;
     let table = Scenario::parse_table(&text).map_err(invalid)?;
     let scenario = Scenario::from_table(table.clone()).map_err(invalid)?;
-    let channels = channel_names(&scenario).map_err(invalid)?;
+    let channels = channel_names(&scenario).map_err(identify_failure)?;
     let log = super::read_log(&args.log, &channels, &args.columns)?;
-    let criterion = Criterion::parse(&args.criterion, args.horizon).map_err(invalid)?;
+    let criterion = Criterion::parse(&args.criterion, args.horizon).map_err(identify_failure)?;
     let spec = IdentifySpec {
         range_s: args
             .range
             .as_deref()
             .map(parse_range)
             .transpose()
-            .map_err(invalid)?,
+            .map_err(identify_failure)?,
         windows: args.windows,
         initial_state: args.initial_state.unwrap_or(match criterion {
             Criterion::OutputError => InitialState::Estimate,
@@ -74,7 +74,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ..IdentifySpec::default()
     };
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
-    let pred = identify::validate(&table, &log, &spec).map_err(invalid)?;
+    let pred = identify::validate(&table, &log, &spec).map_err(identify_failure)?;
     let source = args.scenario.display().to_string();
     flexlink_report::identify::write_validation(&dir, &pred, spec.windows, &source, !args.no_plots)
         .map_err(invalid)?;

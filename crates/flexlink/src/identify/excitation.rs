@@ -6,7 +6,7 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{ExperimentLog, IdentifyError};
+use super::{ExperimentLog, Field, IdentifyError};
 use crate::model::MAX_STATES;
 use crate::scenario::Scenario;
 use crate::sensors::{ChannelKind, SensorSet};
@@ -84,26 +84,24 @@ impl ExcitationSpec {
 
     /// The profile `u(t_k)` on the scenario's sample grid, checked against its limits.
     pub fn profile(&self, scenario: &Scenario) -> Result<(Vec<f64>, Vec<f64>), IdentifyError> {
-        let bad = |flag: &str, reason: String| IdentifyError::Spec {
-            reason: format!("{flag}: {reason}"),
-        };
+        let bad = |field: Field, reason: String| IdentifyError::Field { field, reason };
         let dt = scenario.settings.step_s;
         if !(self.duration_s.is_finite() && self.duration_s >= 2.0 * dt) {
             return Err(bad(
-                "--duration",
+                Field::Duration,
                 format!("must be at least two samples, got {}", self.duration_s),
             ));
         }
         let steps = (self.duration_s / dt).round();
         if steps > MAX_STEPS {
             return Err(bad(
-                "--duration",
+                Field::Duration,
                 format!("{steps:e} samples exceed the limit {MAX_STEPS:e}"),
             ));
         }
         if !(self.amplitude.is_finite() && self.amplitude > 0.0) {
             return Err(bad(
-                "--amplitude",
+                Field::Amplitude,
                 format!("must be positive, got {}", self.amplitude),
             ));
         }
@@ -111,7 +109,7 @@ impl ExcitationSpec {
             && self.amplitude > l
         {
             return Err(bad(
-                "--amplitude",
+                Field::Amplitude,
                 format!(
                     "{} {} exceeds the scenario's input limit {l} (the actuator's limit or [safety])",
                     self.amplitude,
@@ -122,13 +120,13 @@ impl ExcitationSpec {
         let (lo, hi) = self.band_hz;
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
             return Err(bad(
-                "--band",
+                Field::Band,
                 format!("expected 0 < LO < HI, got {lo}..{hi}"),
             ));
         }
         if hi > 0.5 / dt {
             return Err(bad(
-                "--band",
+                Field::Band,
                 format!("{hi} Hz is above the Nyquist frequency {} Hz", 0.5 / dt),
             ));
         }
@@ -136,7 +134,7 @@ impl ExcitationSpec {
             && !(kp.is_finite() && kp >= 0.0)
         {
             return Err(bad(
-                "--closed-loop-kp",
+                Field::ClosedLoopKp,
                 format!("must be finite and not negative, got {kp}"),
             ));
         }
@@ -157,7 +155,7 @@ impl ExcitationSpec {
                 let last = (hi / df).floor() as usize;
                 if last < first {
                     return Err(bad(
-                        "--band",
+                        Field::Band,
                         format!("holds no multiple of 1/duration = {df} Hz"),
                     ));
                 }
@@ -275,9 +273,10 @@ pub fn simulate_experiment(
     let mut set = SensorSet::new(sensors, &scenario.plant);
     let encoder = set.model().position(ChannelKind::Encoder);
     if kp.is_some() && encoder.is_none() {
-        return Err(IdentifyError::Spec {
-            reason: "--closed-loop-kp closes the loop on the encoder, which the scenario's \
-                     [sensors] do not list"
+        return Err(IdentifyError::Field {
+            field: Field::ClosedLoopKp,
+            reason: "closes the loop on the encoder, which the scenario's [sensors] do not \
+                     list"
                 .to_string(),
         });
     }
@@ -351,13 +350,15 @@ mod tests {
                 amplitude: 11.0,
                 ..spec.clone()
             };
-            assert!(
-                too_big
-                    .profile(&s)
-                    .unwrap_err()
-                    .to_string()
-                    .contains("--amplitude")
-            );
+            let err = too_big.profile(&s).unwrap_err();
+            assert!(matches!(
+                err,
+                IdentifyError::Field {
+                    field: Field::Amplitude,
+                    ..
+                }
+            ));
+            assert!(err.spelled(crate::identify::Door::Cli).starts_with("--amplitude:"));
         }
     }
 }

@@ -2,7 +2,7 @@
 //! the measured channels, named as the scenario's channels (`encoder`, `strain`, ...) or
 //! mapped from the log's own names (`--columns encoder=theta,strain=alpha`).
 
-use super::IdentifyError;
+use super::{Field, IdentifyError};
 use crate::sim::MAX_PROFILE_ROWS;
 
 /// A log: strictly increasing times, the input held over each interval, one measured
@@ -39,8 +39,9 @@ pub fn parse_column_map(text: &str) -> Result<ColumnMap, IdentifyError> {
     text.split(',')
         .filter(|s| !s.trim().is_empty())
         .map(|pair| {
-            let (name, column) = pair.split_once('=').ok_or_else(|| IdentifyError::Log {
-                reason: format!("--columns: `{pair}` is not NAME=COLUMN"),
+            let (name, column) = pair.split_once('=').ok_or_else(|| IdentifyError::Field {
+                field: Field::Columns,
+                reason: format!("`{pair}` is not NAME=COLUMN"),
             })?;
             Ok((name.trim().to_string(), column.trim().to_string()))
         })
@@ -57,10 +58,11 @@ impl ExperimentLog {
     ) -> Result<Self, IdentifyError> {
         for (name, _) in map {
             if name != "t" && name != "u" && !channels.contains(&name.as_str()) {
-                return Err(IdentifyError::Log {
+                return Err(IdentifyError::Field {
+                    field: Field::Columns,
                     reason: format!(
-                        "--columns maps `{name}`, which is neither t, u nor one of the \
-                         scenario's channels ({})",
+                        "maps `{name}`, which is neither t, u nor one of the scenario's \
+                         channels ({})",
                         channels.join(", ")
                     ),
                 });
@@ -87,7 +89,7 @@ impl ExperimentLog {
                 .ok_or_else(|| IdentifyError::Log {
                     reason: format!(
                         "no column `{col}` (for `{name}`) in the header ({}); map another \
-                         with --columns {name}=COLUMN",
+                         column to it ({name}=COLUMN)",
                         header.iter().collect::<Vec<_>>().join(",")
                     ),
                 })
@@ -177,8 +179,9 @@ impl ExperimentLog {
 
 /// Parse `LO..HI` (s).
 pub fn parse_range(text: &str) -> Result<(f64, f64), IdentifyError> {
-    let bad = || IdentifyError::Log {
-        reason: format!("--range `{text}`: expected LO..HI in seconds, LO < HI"),
+    let bad = || IdentifyError::Field {
+        field: Field::Range,
+        reason: format!("`{text}`: expected LO..HI in seconds, LO < HI"),
     };
     let (lo, hi) = text.split_once("..").ok_or_else(bad)?;
     let (lo, hi): (f64, f64) = (

@@ -10,6 +10,7 @@
 
 mod arrow;
 mod excitation;
+mod field;
 mod keys;
 mod log;
 mod log_check;
@@ -24,6 +25,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use thiserror::Error;
 
+pub use field::{Door, Field};
 pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
 pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
@@ -47,8 +49,8 @@ pub const DEFAULT_MAX_EVALUATIONS: usize = 200;
 /// Why an identification cannot run.
 #[derive(Debug, Error)]
 pub enum IdentifyError {
-    /// A `--fit` key is unusable.
-    #[error("--fit `{key}`: {reason}")]
+    /// A key to fit is unusable.
+    #[error("fit `{key}`: {reason}")]
     Key {
         /// The key.
         key: String,
@@ -74,6 +76,15 @@ pub enum IdentifyError {
     /// The scenario (or a candidate parameter vector) is invalid.
     #[error("scenario: {0}")]
     Scenario(ScenarioError),
+    /// A field of the request is unusable (each door spells the field its own way:
+    /// [`IdentifyError::spelled`]).
+    #[error("{}: {reason}", field.spelled(Door::Rust))]
+    Field {
+        /// The field.
+        field: Field,
+        /// Why.
+        reason: String,
+    },
     /// The request does not fit the scenario or the log.
     #[error("{reason}")]
     Spec {
@@ -86,6 +97,26 @@ pub enum IdentifyError {
         /// Why.
         reason: String,
     },
+}
+
+impl IdentifyError {
+    /// The error as `door` writes it: its field as that door's argument.
+    pub fn spelled(&self, door: Door) -> String {
+        match self {
+            IdentifyError::Field { field, reason } => format!("{}: {reason}", field.spelled(door)),
+            IdentifyError::Key { key, reason } => {
+                format!("{} `{key}`: {reason}", Field::Fit.spelled(door))
+            }
+            other => other.to_string(),
+        }
+    }
+
+    fn field(field: Field, reason: impl Into<String>) -> IdentifyError {
+        IdentifyError::Field {
+            field,
+            reason: reason.into(),
+        }
+    }
 }
 
 /// Where each window's initial state comes from.
@@ -146,27 +177,29 @@ impl Criterion {
         }
     }
 
-    /// From `--criterion NAME` and `--horizon K` (which only prediction error takes;
+    /// From the criterion's name and its horizon (which only prediction error takes;
     /// 1 sample when not given).
-    pub fn parse(name: &str, horizon: Option<usize>) -> Result<Criterion, String> {
+    pub fn parse(name: &str, horizon: Option<usize>) -> Result<Criterion, IdentifyError> {
         match (name, horizon) {
             ("output-error", None) => Ok(Criterion::OutputError),
-            ("output-error", Some(_)) => Err(
-                "--horizon: applies to --criterion prediction-error only (output error \
-                 simulates each window whole)"
-                    .to_string(),
-            ),
+            ("output-error", Some(_)) => Err(IdentifyError::field(
+                Field::Horizon,
+                "applies to the prediction-error criterion only (output error simulates \
+                 each window whole)",
+            )),
             ("prediction-error", h) => {
                 let horizon = h.unwrap_or(1);
                 if horizon == 0 || horizon > MAX_HORIZON {
-                    return Err(format!(
-                        "--horizon {horizon}: must be 1 to {MAX_HORIZON} samples"
+                    return Err(IdentifyError::field(
+                        Field::Horizon,
+                        format!("{horizon}: must be 1 to {MAX_HORIZON} samples"),
                     ));
                 }
                 Ok(Criterion::PredictionError { horizon })
             }
-            (other, _) => Err(format!(
-                "--criterion `{other}`: expected output-error or prediction-error"
+            (other, _) => Err(IdentifyError::field(
+                Field::Criterion,
+                format!("`{other}`: expected output-error or prediction-error"),
             )),
         }
     }
@@ -525,19 +558,17 @@ fn identify_continuous(
     let log = &delayed;
     channel_names(&scenario)?;
     if spec.fit.is_empty() {
-        return Err(IdentifyError::Spec {
-            reason: "--fit names no key: give the parameters to estimate, e.g. \
-                     --fit plant.stiffness,plant.damping_ratio"
-                .to_string(),
-        });
+        return Err(IdentifyError::field(
+            Field::Fit,
+            "names no key: give the parameters to estimate, e.g. \
+             plant.stiffness,plant.damping_ratio",
+        ));
     }
     if spec.fit.len() > MAX_FIT_KEYS {
-        return Err(IdentifyError::Spec {
-            reason: format!(
-                "--fit names {} keys; at most {MAX_FIT_KEYS}",
-                spec.fit.len()
-            ),
-        });
+        return Err(IdentifyError::field(
+            Field::Fit,
+            format!("names {} keys; at most {MAX_FIT_KEYS}", spec.fit.len()),
+        ));
     }
     let keys = spec
         .fit
@@ -815,41 +846,39 @@ fn setup<'a>(
         None => (0, log.len()),
     };
     if spec.windows == 0 || spec.windows > MAX_WINDOWS {
-        return Err(IdentifyError::Spec {
-            reason: format!(
-                "--windows {}: must be between 1 and {MAX_WINDOWS}",
-                spec.windows
-            ),
-        });
+        return Err(IdentifyError::field(
+            Field::Windows,
+            format!("{}: must be between 1 and {MAX_WINDOWS}", spec.windows),
+        ));
     }
     let rows = last - first;
     if rows / spec.windows < 2 {
-        return Err(IdentifyError::Spec {
-            reason: format!(
-                "--windows {}: {rows} samples leave fewer than 2 per window",
+        return Err(IdentifyError::field(
+            Field::Windows,
+            format!(
+                "{}: {rows} samples leave fewer than 2 per window",
                 spec.windows
             ),
-        });
+        ));
     }
     let predicted = spec.criterion != Criterion::OutputError;
     if predicted && spec.initial_state != InitialState::Auto {
-        return Err(IdentifyError::Spec {
-            reason: "--initial-state: the prediction-error criterion's filter estimates every \
-                     window's state from its measurements; leave it at auto"
-                .to_string(),
-        });
+        return Err(IdentifyError::field(
+            Field::InitialState,
+            "the prediction-error criterion's filter estimates every window's state from \
+             its measurements; leave it at auto",
+        ));
     }
     let estimated = match spec.initial_state {
         _ if predicted => false,
         InitialState::Estimate => true,
         InitialState::Scenario => {
             if spec.windows > 1 || first > 0 {
-                return Err(IdentifyError::Spec {
-                    reason: "--initial-state scenario: the scenario's initial state is the \
-                             log's first row's; a later window or a second one needs \
-                             --initial-state estimate"
-                        .to_string(),
-                });
+                return Err(IdentifyError::field(
+                    Field::InitialState,
+                    "scenario: the scenario's initial state is the log's first row's; a \
+                     later window or a second one needs `estimate`",
+                ));
             }
             false
         }
@@ -862,10 +891,11 @@ fn setup<'a>(
     if predicted {
         let names = sensors.names();
         if let Some(c) = channels.channels.iter().position(|c| c.delay_samples > 0) {
-            return Err(IdentifyError::Spec {
+            return Err(IdentifyError::Field {
+                field: Field::Criterion,
                 reason: format!(
-                    "--criterion prediction-error: sensors.{}.delay_samples: the filter reads \
-                     every channel undelayed; fit a delayed channel by output error",
+                    "prediction-error: sensors.{}.delay_samples: the filter reads every \
+                     channel undelayed; fit a delayed channel by output error",
                     names[c]
                 ),
             });
@@ -947,7 +977,7 @@ fn setup<'a>(
         return Err(IdentifyError::Spec {
             reason: format!(
                 "the Jacobian would have {mr} x {nu} entries, more than {MAX_JACOBIAN_ENTRIES}: \
-                 use a shorter --range or fewer --windows"
+                 fit a shorter range or fewer windows"
             ),
         });
     }

@@ -66,13 +66,13 @@ impl Player {
             && !(k.is_finite() && k >= 0.0)
         {
             return Err(RigError::Setup(format!(
-                "--closed-loop-kp must be finite and not negative, got {k}"
+                "closed_loop_kp (the P hub loop's gain) must be finite and not negative, got {k}"
             )));
         }
         let encoder = match (kp, encoder) {
             (Some(_), None) => {
                 return Err(RigError::Setup(
-                    "--closed-loop-kp closes the loop on the encoder, which the scenario's \
+                    "closed_loop_kp closes the loop on the encoder, which the scenario's \
                      [sensors] do not list"
                         .to_string(),
                 ));

@@ -152,7 +152,7 @@ pub fn sweep_runs(n_scenarios: usize, axes: &[SweepAxis]) -> Result<usize, Study
     let runs = axes.iter().fold(n_scenarios as u128, |acc, a| {
         acc.saturating_mul(a.values.len() as u128)
     });
-    check_size(runs, "fewer --set values or scenarios")
+    check_size(runs, "fewer values per setting or scenarios")
 }
 
 /// Run the sweep over `(name, toml text)` scenarios: every combination of the axes'
@@ -263,7 +263,7 @@ pub fn monte_carlo_shard(
     }
     check_size(
         (scenarios.len() as u128).saturating_mul(samples as u128),
-        "fewer --samples or scenarios",
+        "fewer samples or scenarios",
     )?;
     let frozen = parse_tables(scenarios)?
         .into_iter()
