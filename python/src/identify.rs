@@ -3,8 +3,7 @@
 //! (a path's contents, or a DataFrame written as CSV).
 
 use flexlink::identify::{
-    Door,
-    self, Criterion, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
+    self, Criterion, Door, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
     Signal, channel_names, parse_column_map,
 };
 use numpy::PyArray1;
@@ -350,8 +349,8 @@ pub fn excite<'py>(
     spec.closed_loop_kp = closed_loop_kp;
     spec.seed = seed;
     let (t, e) = spec.profile(s).map_err(identify_error)?;
-    let log = identify::simulate_experiment(s, &t, &e, spec.closed_loop_kp)
-        .map_err(identify_error)?;
+    let log =
+        identify::simulate_experiment(s, &t, &e, spec.closed_loop_kp).map_err(identify_error)?;
     let d = PyDict::new(py);
     d.set_item("t", t)?;
     d.set_item("excitation", e)?;

@@ -605,7 +605,9 @@ pub enum ReportError {
         /// Why.
         reason: String,
     },
-    #[error("another flexlink run is writing `{path}`; wait for it or choose another output directory")]
+    #[error(
+        "another flexlink run is writing `{path}`; wait for it or choose another output directory"
+    )]
     /// Another run holds the target's lock.
     Busy {
         /// The target directory.

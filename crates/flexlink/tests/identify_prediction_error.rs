@@ -156,14 +156,24 @@ fn bad_criteria_are_refused_by_name() {
     for (name, horizon, field) in [
         ("output-error", Some(3), "horizon"),
         ("prediction-error", Some(0), "horizon"),
-        ("prediction-error", Some(identify::MAX_HORIZON + 1), "horizon"),
+        (
+            "prediction-error",
+            Some(identify::MAX_HORIZON + 1),
+            "horizon",
+        ),
         ("least-squares", None, "criterion"),
     ] {
         let e = Criterion::parse(name, horizon).unwrap_err();
         // Each door spells the field its own way; the core spells no flag.
         assert!(e.to_string().starts_with(&format!("{field}: ")), "{e}");
-        assert!(e.spelled(Door::Cli).starts_with(&format!("--{field}: ")), "{e}");
-        assert!(e.spelled(Door::Python).starts_with(&format!("{field}=: ")), "{e}");
+        assert!(
+            e.spelled(Door::Cli).starts_with(&format!("--{field}: ")),
+            "{e}"
+        );
+        assert!(
+            e.spelled(Door::Python).starts_with(&format!("{field}=: ")),
+            "{e}"
+        );
     }
     assert_eq!(
         Criterion::parse("prediction-error", None).unwrap(),

@@ -21,7 +21,11 @@ fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
         if matches!(name.as_str(), "target" | ".git" | "node_modules") {
             continue;
         }
-        let rel = path.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+        let rel = path
+            .strip_prefix(root)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
         out.push(rel);
         if path.is_dir() {
             walk(root, &path, out);
@@ -41,13 +45,13 @@ impl Repo {
         let root = root();
         let mut paths = Vec::new();
         walk(&root, &root, &mut paths);
-        let top = paths
-            .iter()
-            .filter(|p| !p.contains('/'))
-            .cloned()
-            .collect();
+        let top = paths.iter().filter(|p| !p.contains('/')).cloned().collect();
         let mut types = BTreeSet::new();
-        for p in paths.iter().filter(|p| p.ends_with(".rs")) {
+        // This file's own examples of missing names are not definitions.
+        for p in paths
+            .iter()
+            .filter(|p| p.ends_with(".rs") && !p.ends_with("tests/maps.rs"))
+        {
             let text = std::fs::read_to_string(root.join(p)).unwrap_or_default();
             for line in text.lines() {
                 let words: Vec<&str> = line
@@ -95,8 +99,19 @@ impl Repo {
             if i % 2 == 0 || chunk.contains(char::is_whitespace) {
                 continue;
             }
-            let token = chunk.split(':').next().unwrap_or(chunk);
+            // A path may carry a line (`file.rs:12`); a Rust path keeps its `::`.
+            let token = match chunk.rsplit_once(':') {
+                Some((path, line)) if line.chars().all(|c| c.is_ascii_digit()) => path,
+                _ => chunk,
+            };
             let first = token.split('/').next().unwrap_or(token);
+            // A placeholder (`commands/NAME.rs`) stands for files yet to be written.
+            let placeholder = token
+                .split(['/', '.'])
+                .any(|part| part.len() > 1 && part.chars().all(|c| c.is_ascii_uppercase()));
+            if placeholder {
+                continue;
+            }
             let pathlike = token.ends_with(".rs")
                 || (token.contains('/') && self.top.contains(first))
                 || self.top.contains(token.trim_end_matches('/'));
@@ -107,7 +122,7 @@ impl Repo {
                 continue;
             }
             // Types: capitalized words not called, in code like `Ampc::new` or `Kind`.
-            for word in token.split(|c: char| !(c.is_alphanumeric() || c == '_')) {
+            for word in chunk.split(|c: char| !(c.is_alphanumeric() || c == '_')) {
                 let typelike = word.len() > 1
                     && word.starts_with(|c: char| c.is_ascii_uppercase())
                     && word.chars().any(|c| c.is_ascii_lowercase())
@@ -127,7 +142,10 @@ fn every_path_and_type_the_maps_name_exists() {
     for doc in ["ARCHITECTURE.md", "CONTRIBUTING.md"] {
         let text = std::fs::read_to_string(root().join(doc)).unwrap();
         let missing = repo.unknown(&text);
-        assert!(missing.is_empty(), "{doc} names what is not there: {missing:?}");
+        assert!(
+            missing.is_empty(),
+            "{doc} names what is not there: {missing:?}"
+        );
     }
 }
 

@@ -100,7 +100,11 @@ fn quantile(mut times: Vec<f64>, q: f64) -> f64 {
 
 /// `scenario`'s closed loop under an AMPC configured by `cfg`, at most `max_steps`
 /// steps: every step's wall time (µs) and the trajectory.
-pub(super) fn timed_loop(scenario: &Scenario, cfg: AmpcConfig, max_steps: usize) -> (Vec<f64>, Trajectory) {
+pub(super) fn timed_loop(
+    scenario: &Scenario,
+    cfg: AmpcConfig,
+    max_steps: usize,
+) -> (Vec<f64>, Trajectory) {
     let mut timed = Timed {
         ampc: Ampc::new(scenario.model.clone(), cfg).expect("valid config"),
         times_us: Vec::with_capacity(max_steps + 1),
@@ -222,8 +226,14 @@ pub fn run(effort: Effort) -> AmpcBench {
         kernel_product_12x12_ns,
         peak_gflops,
         ampc_step_phases: BTreeMap::from([
-            ("1".to_string(), super::phases::step_phases::<4, 6>(1, phase_steps)),
-            ("5".to_string(), super::phases::step_phases::<12, 14>(5, phase_steps)),
+            (
+                "1".to_string(),
+                super::phases::step_phases::<4, 6>(1, phase_steps),
+            ),
+            (
+                "5".to_string(),
+                super::phases::step_phases::<12, 14>(5, phase_steps),
+            ),
         ]),
         ampc_step_modes_us,
         ampc_step_modes_portable_us,

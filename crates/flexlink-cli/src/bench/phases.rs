@@ -53,7 +53,10 @@ fn phase_ns(states: usize, mut f: impl FnMut(usize)) -> f64 {
 }
 
 /// [`StepPhases`] of the `NX`-state beam model (`NA = NX + 2`).
-pub(super) fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_steps: usize) -> StepPhases {
+pub(super) fn step_phases<const NX: usize, const NA: usize>(
+    modes: usize,
+    max_steps: usize,
+) -> StepPhases {
     use flexlink::control::incremental_model;
     use flexlink::control::{FastHorizon, incremental_flops, solve_flops, solve_spd_in_place};
     use flexlink::numerics::{Discretization, ZohPlan, discretize_balanced};
@@ -166,4 +169,3 @@ pub(super) fn step_phases<const NX: usize, const NA: usize>(modes: usize, max_st
         gflops: (counted / (zoh_ns + horizon_ns + solve_ns) * 1e3).round() / 1e3,
     }
 }
-

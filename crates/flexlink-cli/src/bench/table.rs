@@ -3,12 +3,12 @@
 use std::collections::BTreeMap;
 
 use super::BenchReport;
-use super::phases::Phase;
 use super::ampc::{AmpcBench, StepTimes};
 use super::compare::CompareBench;
 use super::ekf::EkfBench;
 use super::identify::IdentifyBenches;
 use super::measured::MeasuredBench;
+use super::phases::Phase;
 use super::rig::RigBench;
 use super::tune::TuneBench;
 

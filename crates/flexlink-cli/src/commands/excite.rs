@@ -11,7 +11,7 @@ use flexlink::scenario::Scenario;
 use flexlink_report::plot::{self, Figure, line};
 
 use crate::say;
-use crate::terminal::{Failure, failed, identify_failure, invalid};
+use crate::terminal::{Failure, identify_failure, invalid};
 
 /// Flags of `flexlink excite`.
 #[derive(clap::Args)]

@@ -127,7 +127,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let id = identify::identify(&table, &log, &spec).map_err(identify_failure)?;
     let seconds = started.elapsed().as_secs_f64();
     let validation = match &validation_log {
-        Some(v) => Some(identify::validate(&id.table, v, &validate_spec).map_err(identify_failure)?),
+        Some(v) => {
+            Some(identify::validate(&id.table, v, &validate_spec).map_err(identify_failure)?)
+        }
         None => None,
     };
     let source_log = format!("{} with {}", args.log.display(), source);

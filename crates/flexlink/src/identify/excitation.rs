@@ -358,7 +358,10 @@ mod tests {
                     ..
                 }
             ));
-            assert!(err.spelled(crate::identify::Door::Cli).starts_with("--amplitude:"));
+            assert!(
+                err.spelled(crate::identify::Door::Cli)
+                    .starts_with("--amplitude:")
+            );
         }
     }
 }

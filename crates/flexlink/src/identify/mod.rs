@@ -25,8 +25,8 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use thiserror::Error;
 
-pub use field::{Door, Field};
 pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
+pub use field::{Door, Field};
 pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use log_check::{LogCheck, SignCheck, check_log};
