@@ -209,7 +209,7 @@ pub fn write(
         ),
         (true, false) => format!(
             "<p><strong>Did not converge</strong> ({}): the values are the last iterate.</p>",
-            html::escape(&id.termination)
+            html::escape(&id.termination.to_string())
         ),
     };
     body.push_str(&html::section("verdict", "Result", &verdict));

@@ -503,7 +503,7 @@ fn a_fit_stuck_at_a_bound_from_its_start_says_it_did_not_converge() {
     };
     let id = identify::identify(&table, &log, &spec).unwrap();
     assert!(!id.converged, "{}", id.termination);
-    assert!(id.termination.starts_with("Stalled"), "{}", id.termination);
+    assert_eq!(id.termination, identify::Termination::StalledAtStart);
     assert_eq!(id.estimates[0], 0.0, "the start is kept");
     // Started inside, the same fit moves (to the bound's neighbourhood) and converges.
     let inside = model.replace("coulomb_friction_nm = 0.0", "coulomb_friction_nm = 0.01");

@@ -12,7 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::IdentifyError;
+use super::{IdentifyError, Termination};
 use super::problem::{Block, Setup};
 
 /// Relative tolerances on the cost reduction and the step, as MINPACK's defaults
@@ -29,7 +29,7 @@ pub struct ArrowReport {
     /// Whether a convergence test was met.
     pub converged: bool,
     /// Which one, or why it stopped.
-    pub termination: String,
+    pub termination: Termination,
     /// Accepted steps (Jacobian evaluations).
     pub iterations: usize,
     /// Residual evaluations.
@@ -77,8 +77,8 @@ pub fn minimize(
         if normal.gradient_max() <= f64::EPSILON * current.max(f64::MIN_POSITIVE) {
             return Ok(report(
                 z,
-                true,
-                "gradient zero",
+                // J'r = 0: the residuals are orthogonal to every column.
+                Termination::Orthogonal,
                 iterations,
                 evaluations,
                 blocks,
@@ -88,8 +88,7 @@ pub fn minimize(
             if evaluations >= max_evaluations {
                 return Ok(report(
                     z,
-                    false,
-                    "LostPatience: the evaluation limit was reached",
+                    Termination::LostPatience,
                     iterations,
                     evaluations,
                     blocks,
@@ -100,8 +99,7 @@ pub fn minimize(
                 if lambda > LAMBDA_MAX {
                     return Ok(report(
                         z,
-                        false,
-                        "Numerical: singular step",
+                        Termination::Failed("Numerical: singular step".into()),
                         iterations,
                         evaluations,
                         blocks,
@@ -125,8 +123,10 @@ pub fn minimize(
                     if reduction <= TOLERANCE {
                         return Ok(report(
                             z,
-                            true,
-                            "Converged { ftol: true }",
+                            Termination::Converged {
+                                ftol: true,
+                                xtol: false,
+                            },
                             iterations,
                             evaluations,
                             blocks,
@@ -135,8 +135,10 @@ pub fn minimize(
                     if step_norm <= TOLERANCE * (z_norm + TOLERANCE) {
                         return Ok(report(
                             z,
-                            true,
-                            "Converged { xtol: true }",
+                            Termination::Converged {
+                                ftol: false,
+                                xtol: true,
+                            },
                             iterations,
                             evaluations,
                             blocks,
@@ -151,8 +153,7 @@ pub fn minimize(
                         // bounds) or worse, which is not a minimum found.
                         return Ok(report(
                             z,
-                            false,
-                            STALLED_AT_START,
+                            Termination::StalledAtStart,
                             iterations,
                             evaluations,
                             blocks,
@@ -163,8 +164,10 @@ pub fn minimize(
                         // the cost is known.
                         return Ok(report(
                             z,
-                            true,
-                            "Converged { xtol: true }",
+                            Termination::Converged {
+                                ftol: false,
+                                xtol: true,
+                            },
                             iterations,
                             evaluations,
                             blocks,
@@ -174,8 +177,7 @@ pub fn minimize(
                     if lambda > LAMBDA_MAX {
                         return Ok(report(
                             z,
-                            true,
-                            "NoImprovementPossible",
+                            Termination::NoImprovementPossible(None),
                             iterations,
                             evaluations,
                             blocks,
@@ -187,23 +189,17 @@ pub fn minimize(
     }
 }
 
-/// How a fit that never left its start stops.
-const STALLED_AT_START: &str = "Stalled: no step from the start lowered the cost; every trial \
-     was refused by the scenario or raised the cost (a parameter at a bound it may not \
-     cross, e.g. a friction at 0 the data would make negative: fix it, or start it inside)";
-
 fn report(
     z: Vec<f64>,
-    converged: bool,
-    why: &str,
+    why: Termination,
     iterations: usize,
     evaluations: usize,
     blocks: Vec<Block>,
 ) -> ArrowReport {
     ArrowReport {
         z,
-        converged,
-        termination: why.to_string(),
+        converged: why.converged(),
+        termination: why,
         iterations,
         evaluations,
         blocks,

@@ -19,6 +19,7 @@ mod problem;
 mod sensitivity;
 mod spectrum;
 mod statistics;
+mod termination;
 
 use levenberg_marquardt::LevenbergMarquardt;
 use nalgebra::{DMatrix, DVector};
@@ -33,6 +34,7 @@ pub use log_check::{LogCheck, SignCheck, check_log};
 pub use predictor::MAX_HORIZON;
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 pub use spectrum::{BANDS_HZ, BandShare, Spectrum, band_shares, welch};
+pub use termination::Termination;
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
 
 use crate::scenario::{Scenario, ScenarioError, set_dotted};
@@ -357,7 +359,7 @@ pub struct Identification {
     /// Whether Levenberg–Marquardt met its convergence test.
     pub converged: bool,
     /// How it stopped.
-    pub termination: String,
+    pub termination: Termination,
     /// Accepted iterations (Jacobian evaluations).
     pub iterations: usize,
     /// Model simulations (residual evaluations plus sensitivity runs).
@@ -773,7 +775,7 @@ pub fn validate(
 struct Solved {
     z: Vec<f64>,
     converged: bool,
-    termination: String,
+    termination: Termination,
     iterations: usize,
     simulations: usize,
     /// With the block-arrow solver: the parameters' Schur complement (`None` inside
@@ -817,15 +819,11 @@ fn solve(
     let (problem, report) = LevenbergMarquardt::new()
         .with_patience(max_evaluations.max(1).div_ceil(setup.n_unknowns() + 1))
         .minimize(problem);
-    use levenberg_marquardt::TerminationReason as T;
-    let converged = matches!(
-        report.termination,
-        T::Converged { .. } | T::Orthogonal | T::ResidualsZero | T::NoImprovementPossible(_)
-    );
+    let termination = Termination::of_lm(&report.termination);
     Ok(Solved {
         z: problem.z.as_slice().to_vec(),
-        converged,
-        termination: format!("{:?}", report.termination),
+        converged: termination.converged(),
+        termination,
         iterations: problem.jacobians.get(),
         simulations: problem.evaluations.get() + problem.jacobians.get() + 1,
         normal: None,
