@@ -12,8 +12,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{IdentifyError, Termination};
 use super::problem::{Block, Setup};
+use super::{IdentifyError, Termination};
 
 /// Relative tolerances on the cost reduction and the step, as MINPACK's defaults
 /// (`sqrt(machine epsilon)`).

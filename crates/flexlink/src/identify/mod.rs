@@ -34,8 +34,8 @@ pub use log_check::{LogCheck, SignCheck, check_log};
 pub use predictor::MAX_HORIZON;
 pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 pub use spectrum::{BANDS_HZ, BandShare, Spectrum, band_shares, welch};
-pub use termination::Termination;
 pub use statistics::{MAX_CONDITION_NUMBER, autocorrelation, fit_percent, rms};
+pub use termination::Termination;
 
 use crate::scenario::{Scenario, ScenarioError, set_dotted};
 use problem::{Problem, Segment, Setup};
