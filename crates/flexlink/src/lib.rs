@@ -31,6 +31,7 @@ pub mod control;
 pub mod identify;
 pub mod metrics;
 pub mod model;
+pub mod names;
 pub mod numerics;
 pub mod output;
 pub mod rig;

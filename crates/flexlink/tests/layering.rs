@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// The layers from the floor up; a module may use its own layer's module and lower
 /// layers only. Two modules on one layer may not use each other.
 const LAYERS: &[&[&str]] = &[
-    &["numerics", "output"],
+    &["numerics", "output", "names"],
     &["model"],
     &["sensors"],
     &["control"],

@@ -25,15 +25,19 @@ pub enum Signal {
     Multisine,
 }
 
+impl crate::names::Named for Signal {
+    const WHAT: &'static str = "signal";
+    const NAMES: &'static [(Self, &'static str)] = &[
+        (Signal::Prbs, "prbs"),
+        (Signal::Chirp, "chirp"),
+        (Signal::Multisine, "multisine"),
+    ];
+}
+
 impl std::str::FromStr for Signal {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "prbs" => Ok(Signal::Prbs),
-            "chirp" => Ok(Signal::Chirp),
-            "multisine" => Ok(Signal::Multisine),
-            _ => Err(format!("`{s}`: expected prbs, chirp or multisine")),
-        }
+        crate::names::parse(s)
     }
 }
 

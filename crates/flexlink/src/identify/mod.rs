@@ -135,15 +135,19 @@ pub enum InitialState {
     Estimate,
 }
 
+impl crate::names::Named for InitialState {
+    const WHAT: &'static str = "initial state";
+    const NAMES: &'static [(Self, &'static str)] = &[
+        (InitialState::Auto, "auto"),
+        (InitialState::Scenario, "scenario"),
+        (InitialState::Estimate, "estimate"),
+    ];
+}
+
 impl std::str::FromStr for InitialState {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "auto" => Ok(InitialState::Auto),
-            "scenario" => Ok(InitialState::Scenario),
-            "estimate" => Ok(InitialState::Estimate),
-            _ => Err(format!("`{s}`: expected auto, scenario or estimate")),
-        }
+        crate::names::parse(s)
     }
 }
 

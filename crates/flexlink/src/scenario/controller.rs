@@ -37,19 +37,21 @@ impl Kind {
     }
 }
 
+impl crate::names::Named for Kind {
+    const WHAT: &'static str = "controller kind";
+    const NAMES: &'static [(Self, &'static str)] = &[
+        (Kind::Ampc, KINDS[0]),
+        (Kind::Lqr, KINDS[1]),
+        (Kind::Pd, KINDS[2]),
+        (Kind::ShapedPd, KINDS[3]),
+    ];
+}
+
 impl std::str::FromStr for Kind {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Kind, String> {
-        Kind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown controller kind {s:?}: expected one of {}",
-                    KINDS.map(|k| format!("\"{k}\"")).join(", ")
-                )
-            })
+        crate::names::parse(s)
     }
 }
 

@@ -17,25 +17,22 @@ pub enum ShaperKind {
     Zvd,
 }
 
+impl crate::names::Named for ShaperKind {
+    const WHAT: &'static str = "shaper";
+    const NAMES: &'static [(Self, &'static str)] =
+        &[(ShaperKind::Zv, "zv"), (ShaperKind::Zvd, "zvd")];
+}
+
 impl std::str::FromStr for ShaperKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "zv" => Ok(ShaperKind::Zv),
-            "zvd" => Ok(ShaperKind::Zvd),
-            other => Err(format!(
-                "unknown shaper {other:?}: expected \"zv\" or \"zvd\""
-            )),
-        }
+        crate::names::parse(s)
     }
 }
 
 impl std::fmt::Display for ShaperKind {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        f.write_str(match self {
-            ShaperKind::Zv => "zv",
-            ShaperKind::Zvd => "zvd",
-        })
+        f.write_str(crate::names::Named::name(*self))
     }
 }
 
