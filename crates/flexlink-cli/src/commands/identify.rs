@@ -150,7 +150,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_or(String::from("(no standard error)"), |s| {
                 format!("+- {:.2e}", s[i])
             });
-        let unit = flexlink::scenario::unit_of_key(k).map_or(String::new(), |u| format!(" {u}"));
+        // A pure number ("1") goes without a unit here; the report's column says 1.
+        let unit = match flexlink::scenario::unit_of_key(k) {
+            Some(u) if u != "1" => format!(" {u}"),
+            _ => String::new(),
+        };
         text.push_str(&format!(
             "  {k:<28} {:>14.6e}{unit} {se}   (start {:.6e})\n",
             id.estimates[i], id.start[i]
