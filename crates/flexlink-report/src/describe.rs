@@ -278,23 +278,19 @@ pub fn log_check(c: &flexlink::identify::LogCheck) -> String {
         Some(false) => "OPPOSITE to the model",
         None => "cannot tell (too little motion in the log)",
     };
-    if let Some(e) = &c.encoder {
-        s.push_str(&format!(
-            "  {}: the hub's acceleration per unit input {:+.4e} (t = {:.1}): {}\n",
-            e.channel,
-            e.coefficient,
-            e.t_statistic,
-            verdict(e.agrees())
-        ));
-    }
-    if let Some(g) = &c.gauge {
-        s.push_str(&format!(
-            "  {}: the gauge's answer to the hub's acceleration {:+.4e} (t = {:.1}): {}\n",
-            g.channel,
-            g.coefficient,
-            g.t_statistic,
-            verdict(g.agrees())
-        ));
+    for (check, what) in [
+        (&c.encoder, "the hub's acceleration per unit input"),
+        (&c.gauge, "the gauge's answer to the hub's acceleration"),
+    ] {
+        if let Some(k) = check {
+            s.push_str(&format!(
+                "  {}: {what} {:+.4e} (t = {:.1}): {}\n",
+                k.channel,
+                k.coefficient,
+                k.t_statistic,
+                verdict(k.agrees())
+            ));
+        }
     }
     s
 }

@@ -5,32 +5,11 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+#[path = "support/tree.rs"]
+mod tree;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// Every file and folder under `dir`, relative to `root` with `/` separators (build
-/// output and version control left out).
-fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let path = e.path();
-        let name = e.file_name().to_string_lossy().into_owned();
-        if matches!(name.as_str(), "target" | ".git" | "node_modules") {
-            continue;
-        }
-        let rel = path
-            .strip_prefix(root)
-            .unwrap()
-            .to_string_lossy()
-            .replace('\\', "/");
-        out.push(rel);
-        if path.is_dir() {
-            walk(root, &path, out);
-        }
-    }
 }
 
 /// What the repository holds: its paths, and the type-like names its Rust defines.
@@ -43,8 +22,13 @@ struct Repo {
 impl Repo {
     fn read() -> Repo {
         let root = root();
-        let mut paths = Vec::new();
-        walk(&root, &root, &mut paths);
+        let paths: Vec<String> = tree::entries(&root)
+            .iter()
+            .map(|p| {
+                let rel = p.strip_prefix(&root).unwrap();
+                rel.to_string_lossy().replace('\\', "/")
+            })
+            .collect();
         let top = paths.iter().filter(|p| !p.contains('/')).cloned().collect();
         let mut types = BTreeSet::new();
         // This file's own examples of missing names are not definitions.

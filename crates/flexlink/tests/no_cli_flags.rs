@@ -4,17 +4,8 @@
 
 use std::path::Path;
 
-/// The source files under `dir`, recursively.
-fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            sources(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
+#[path = "support/tree.rs"]
+mod tree;
 
 /// The `--flag`s spelled inside string literals of `code` (comments and test modules
 /// left out), with their line numbers.
@@ -52,10 +43,11 @@ fn flags_in(code: &str) -> Vec<(usize, String)> {
 #[test]
 fn the_core_spells_no_command_line_flag() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    sources(&src, &mut files);
     let mut spelled = Vec::new();
-    for f in files {
+    for f in tree::entries(&src)
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|x| x == "rs"))
+    {
         if f.ends_with("identify/field.rs") {
             continue;
         }

@@ -64,13 +64,16 @@ fn the_quiet_tuned_ampc_is_within_twice_the_best_baseline_on_noisy_sensors() {
             .unwrap_or_else(|| panic!("{label} under {condition}"));
         f(cell.metrics.as_ref().unwrap())
     };
-    let baselines = ["lqr", "pd+strain", "shaped-pd"];
+    // The best (smallest) of the rule-tuned baselines under a condition.
+    let best_baseline = |condition: &str, f: fn(&Metrics) -> f64| {
+        ["lqr", "pd+strain", "shaped-pd"]
+            .iter()
+            .map(|b| metric(b, condition, f))
+            .fold(f64::INFINITY, f64::min)
+    };
     let noisy = "noisy sensors + EKF";
     let tv = |m: &Metrics| m.u_total_variation;
-    let best = baselines
-        .iter()
-        .map(|b| metric(b, noisy, tv))
-        .fold(f64::INFINITY, f64::min);
+    let best = best_baseline(noisy, tv);
     let quiet = metric("ampc-quiet", noisy, tv);
     assert!(
         quiet <= 2.0 * best,
@@ -80,10 +83,7 @@ fn the_quiet_tuned_ampc_is_within_twice_the_best_baseline_on_noisy_sensors() {
     assert!(metric("ampc+stismc", noisy, tv) > 2.0 * best);
     let sine = "sine disturbance";
     let late = |m: &Metrics| m.late_max_abs_theta_error_rad;
-    let best_late = baselines
-        .iter()
-        .map(|b| metric(b, sine, late))
-        .fold(f64::INFINITY, f64::min);
+    let best_late = best_baseline(sine, late);
     let quiet_late = metric("ampc-quiet", sine, late);
     assert!(
         quiet_late < best_late,

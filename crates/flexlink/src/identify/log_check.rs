@@ -128,8 +128,9 @@ pub fn check_log(scenario: &Scenario, log: &ExperimentLog) -> Result<LogCheck, S
         .input_vector(&vec![0.0; model.n_states()], &mut g)
         .map_err(|e| e.to_string())?;
     let hub_gain = g[nc];
+    let channels = scenario.sensors().map(|s| MeasurementModel::new(s, model));
     let channel = |kind: ChannelKind| -> Option<(usize, [f64; crate::model::MAX_STATES])> {
-        let channels = MeasurementModel::new(scenario.sensors()?, model);
+        let channels = channels.as_ref()?;
         let i = channels.kinds.iter().position(|k| *k == kind)?;
         Some((i, channels.channels[i].row))
     };

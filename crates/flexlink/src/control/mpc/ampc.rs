@@ -303,8 +303,7 @@ struct Core<const NX: usize, const NZ: usize, const NA: usize> {
     /// The predicted constrained outputs, with output constraints.
     prediction: Option<OutputPrediction<NX>>,
     w: SMatrix<f64, NA, NA>,
-    /// Output rows `y = C x`, and the same rows over `z`.
-    c: SMatrix<f64, N_OUTPUTS, NX>,
+    /// Output rows `y = C z` (zeros on the filter's state).
     c_z: SMatrix<f64, N_OUTPUTS, NZ>,
     z_prev: Option<SVector<f64, NZ>>,
     /// The move's previous command (before the filter).
@@ -330,16 +329,14 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
         for (o, q) in cfg.q_weights.iter().enumerate() {
             w[(NZ + o, NZ + o)] = *q;
         }
-        let mut c = SMatrix::<f64, N_OUTPUTS, NX>::zeros();
+        let mut c_z = SMatrix::<f64, N_OUTPUTS, NZ>::zeros();
         let mut row = [0.0; MAX_STATES];
         for (o, output) in cfg.outputs.iter().enumerate() {
             output.row(&model, &mut row[..NX], "outputs")?;
             for j in 0..NX {
-                c[(o, j)] = row[j];
+                c_z[(o, j)] = row[j];
             }
         }
-        let c_z =
-            SMatrix::<f64, N_OUTPUTS, NZ>::from_fn(|o, j| if j < NX { c[(o, j)] } else { 0.0 });
         let outputs = &cfg.output_constraints;
         let constrained = if cfg.constraints.is_empty() && outputs.is_empty() {
             None
@@ -371,7 +368,6 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
             constrained,
             prediction,
             w,
-            c,
             c_z,
             z_prev: None,
             u_prev: 0.0,
@@ -406,7 +402,7 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
         let (aa, ba) = incremental_model::<NZ, NA>(&az, &bz, &self.c_z);
         let mut xa = SVector::<f64, NA>::zeros();
         xa.fixed_rows_mut::<NZ>(0).copy_from(&dz);
-        let y = self.c * xk;
+        let y = self.c_z * zk;
         for o in 0..N_OUTPUTS {
             xa[NZ + o] = y[o] - self.cfg.reference[o];
         }
