@@ -324,7 +324,11 @@ impl OutputDir {
         let staging = self.staging.path().to_path_buf();
         for name in &names {
             let path = staging.join(name);
-            fs::File::open(&path)
+            // Windows flushes only a handle opened for writing (FlushFileBuffers).
+            fs::OpenOptions::new()
+                .read(true)
+                .write(cfg!(windows))
+                .open(&path)
                 .and_then(|f| f.sync_all())
                 .map_err(|e| io_error(&self.target.join(name), e))?;
         }
@@ -386,6 +390,9 @@ impl OutputDir {
             .tempdir_in(&self.parent)
             .map_err(|e| io_error(&self.target, e))?
             .keep();
+        // A private, unguessable name, free again: Windows renames a directory only
+        // onto nothing (Unix onto an empty one too).
+        let _ = fs::remove_dir(&aside);
         let result = fs::rename(&self.target, &aside)
             .and_then(|()| {
                 fs::rename(staging, &self.target).inspect_err(|_| {

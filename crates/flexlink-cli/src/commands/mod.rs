@@ -9,8 +9,10 @@ pub mod emulate;
 pub mod excite;
 pub mod fmu;
 pub mod identify;
+pub mod import_library;
 pub mod montecarlo;
 pub mod paper;
+pub mod platform;
 pub mod rig;
 pub mod run;
 pub mod sdk;
@@ -48,7 +50,6 @@ pub fn read_scenarios(
 /// The file `name` beside this binary (`target/release/`), built first with
 /// `cargo build --release -p PACKAGE` when this binary runs from a checkout whose folder
 /// `dir` holds that crate; `what` names it for people.
-#[cfg(not(all(feature = "fmu", feature = "sdk")))]
 pub fn built_beside_exe(
     name: &str,
     package: &str,

@@ -1,10 +1,13 @@
-//! `flexlink sdk --out DIR`: the C SDK of the controller and plant — `include/flexlink.h`,
-//! `lib/libflexlink.so`, `lib/pkgconfig/flexlink.pc`, and an example loop — so that
-//! `cc rig.c $(pkg-config --cflags --libs flexlink)` builds a rig loop against it.
+//! `flexlink sdk --out DIR [--platform linux|windows]`: the C SDK of the controller and
+//! plant — `include/flexlink.h`, the library, and an example loop. For Linux,
+//! `lib/libflexlink.so` and `lib/pkgconfig/flexlink.pc`, so that
+//! `cc rig.c $(pkg-config --cflags --libs flexlink)` builds a rig loop; for Windows,
+//! `lib/flexlink.dll` and its MinGW import library `lib/libflexlink.dll.a`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use super::platform::{self, Library, Platform};
 use crate::say;
 use crate::terminal::{Failure, failed, invalid};
 
@@ -14,6 +17,9 @@ pub struct Args {
     /// Output directory (replaced whole when it holds an earlier SDK).
     #[arg(long, default_value = "flexlink-sdk")]
     out: PathBuf,
+    /// The platform whose library the SDK carries (default: this one).
+    #[arg(long)]
+    platform: Option<Platform>,
 }
 
 /// The header, as cbindgen made it (checked current by `cargo test -p flexlink-capi`).
@@ -22,42 +28,67 @@ const HEADER: &str = include_str!("../../../../capi/include/flexlink.h");
 /// A complete rig loop against the plant, the C test program of `flexlink-capi`.
 const EXAMPLE: &str = include_str!("../../../../capi/tests/rig.c");
 
-/// The C library, embedded at build time (`--features sdk`).
-#[cfg(feature = "sdk")]
-static LIBRARY: &[u8] = include_bytes!(env!("FLEXLINK_C_LIBRARY"));
-
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
-    let library = library()?;
-    write_sdk(&args.out, &library)?;
-    say!(
-        "wrote {0}/include/flexlink.h, {0}/lib/libflexlink.so, {0}/lib/pkgconfig/flexlink.pc \
-         and the example {0}/share/flexlink/rig.c\n\
-         build a rig loop:\n  export PKG_CONFIG_PATH={0}/lib/pkgconfig\n  \
-         cc {0}/share/flexlink/rig.c $(pkg-config --cflags --libs flexlink) -o rig\n  \
-         ./rig scenarios/quanser_rfl.toml",
-        args.out.display()
-    )
+    let target = args.platform.unwrap_or_else(Platform::host);
+    let library = platform::bytes(target, Library::C)?;
+    match target {
+        Platform::Linux => {
+            write_sdk(&args.out, |root| linux_files(root, &library))?;
+            say!(
+                "wrote {0}/include/flexlink.h, {0}/lib/libflexlink.so, {0}/lib/pkgconfig/flexlink.pc \
+                 and the example {0}/share/flexlink/rig.c\n\
+                 build a rig loop:\n  export PKG_CONFIG_PATH={0}/lib/pkgconfig\n  \
+                 cc {0}/share/flexlink/rig.c $(pkg-config --cflags --libs flexlink) -o rig\n  \
+                 ./rig scenarios/quanser_rfl.toml",
+                args.out.display()
+            )
+        }
+        Platform::Windows => {
+            let import = super::import_library::gnu(&library, "flexlink.dll")?;
+            write_sdk(&args.out, |_| {
+                Ok(vec![
+                    ("lib/flexlink.dll".into(), library.clone()),
+                    ("lib/libflexlink.dll.a".into(), import.clone()),
+                ])
+            })?;
+            say!(
+                "wrote {0}/include/flexlink.h, {0}/lib/flexlink.dll, its import library \
+                 {0}/lib/libflexlink.dll.a and the example {0}/share/flexlink/rig.c\n\
+                 build a rig loop with MinGW-w64 (x86_64-w64-mingw32-gcc, or gcc in MSYS2):\n  \
+                 x86_64-w64-mingw32-gcc {0}/share/flexlink/rig.c -I {0}/include -L {0}/lib \
+                 -lflexlink -o rig.exe\n  \
+                 copy {0}/lib/flexlink.dll beside rig.exe (Windows looks for it there), then \
+                 rig.exe scenarios\\quanser_rfl.toml",
+                args.out.display()
+            )
+        }
+    }
 }
 
-#[cfg(feature = "sdk")]
-fn library() -> Result<Vec<u8>, Failure> {
-    Ok(LIBRARY.to_vec())
+/// The Linux library and its pkg-config file, for an SDK that will live at `root`.
+fn linux_files(root: &Path, library: &[u8]) -> Result<Vec<(String, Vec<u8>)>, Failure> {
+    let pc = format!(
+        "prefix={}\nlibdir=${{prefix}}/lib\nincludedir=${{prefix}}/include\n\n\
+         Name: flexlink\nDescription: flexlink's robust predictive controller of a flexible link, from C\n\
+         Version: {}\nLibs: -L${{libdir}} -Wl,-rpath,${{libdir}} -lflexlink -lm\nCflags: -I${{includedir}}\n",
+        root.display(),
+        env!("CARGO_PKG_VERSION")
+    );
+    Ok(vec![
+        ("lib/libflexlink.so".into(), library.to_vec()),
+        ("lib/pkgconfig/flexlink.pc".into(), pc.into_bytes()),
+    ])
 }
 
-/// The library built beside this binary (`cargo build --release` builds it), built
-/// first from a checkout if need be.
-#[cfg(not(feature = "sdk"))]
-fn library() -> Result<Vec<u8>, Failure> {
-    let path =
-        super::built_beside_exe("libflexlink_c.so", "flexlink-capi", "capi", "the C library")?;
-    fs::read(&path).map_err(|e| failed(format!("cannot read {}: {e}", path.display())))
-}
-
-/// Write the SDK into a staging directory beside `out`, then move it into place: the
-/// directory appears whole or not at all. An existing `out` is replaced only when it
-/// is empty or holds an earlier SDK (its `include/flexlink.h`).
-fn write_sdk(out: &Path, library: &[u8]) -> Result<(), Failure> {
+/// Write the header, the example and the platform's `files` (given the SDK's final
+/// path) into a staging directory beside `out`, then move it into place: the directory
+/// appears whole or not at all. An existing `out` is replaced only when it is empty or
+/// holds an earlier SDK (its `include/flexlink.h`).
+fn write_sdk(
+    out: &Path,
+    files: impl FnOnce(&Path) -> Result<Vec<(String, Vec<u8>)>, Failure>,
+) -> Result<(), Failure> {
     let io = |what: &Path, e: std::io::Error| failed(format!("{}: {e}", what.display()));
     let empty = fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
     if out.exists() && !empty && !out.join("include/flexlink.h").is_file() {
@@ -81,19 +112,12 @@ fn write_sdk(out: &Path, library: &[u8]) -> Result<(), Failure> {
         .tempdir_in(&parent)
         .map_err(|e| io(&parent, e))?;
     let root = staging.path();
-    let pc = format!(
-        "prefix={}\nlibdir=${{prefix}}/lib\nincludedir=${{prefix}}/include\n\n\
-         Name: flexlink\nDescription: flexlink's robust predictive controller of a flexible link, from C\n\
-         Version: {}\nLibs: -L${{libdir}} -Wl,-rpath,${{libdir}} -lflexlink -lm\nCflags: -I${{includedir}}\n",
-        target.display(),
-        env!("CARGO_PKG_VERSION")
-    );
-    for (rel, bytes) in [
-        ("include/flexlink.h", HEADER.as_bytes()),
-        ("lib/libflexlink.so", library),
-        ("lib/pkgconfig/flexlink.pc", pc.as_bytes()),
-        ("share/flexlink/rig.c", EXAMPLE.as_bytes()),
-    ] {
+    let mut all = vec![
+        ("include/flexlink.h".to_string(), HEADER.as_bytes().to_vec()),
+        ("share/flexlink/rig.c".to_string(), EXAMPLE.as_bytes().to_vec()),
+    ];
+    all.extend(files(&target)?);
+    for (rel, bytes) in &all {
         let path = root.join(rel);
         fs::create_dir_all(path.parent().expect("a file in a directory"))
             .map_err(|e| io(&path, e))?;

@@ -1,8 +1,12 @@
 //! Absolute deadlines on the monotonic clock: a paced loop sleeps until `start + k dt`
-//! (`clock_nanosleep` with `TIMER_ABSTIME` on Unix), so that its period does not drift
-//! by the time each sample took.
+//! (`clock_nanosleep` with `TIMER_ABSTIME` on Linux), so that its period does not drift
+//! by the time each sample took. Elsewhere (Windows) it is `std::thread::sleep` of what
+//! is left, whose granularity is the system timer's (about 1 ms, 15.6 ms by default on
+//! Windows): the paced rig loop is for Linux.
 
-use std::time::{Duration, Instant};
+#[cfg(target_os = "linux")]
+use std::time::Duration;
+use std::time::Instant;
 
 /// Sleep until `deadline` (returns at once if it has passed).
 pub fn sleep_until(deadline: Instant) {

@@ -78,7 +78,11 @@ pub fn request(cpu: Option<usize>) -> Granted {
         }
     }
     #[cfg(not(target_os = "linux"))]
-    g.refused
-        .push("real-time scheduling is only asked for on Linux".into());
+    {
+        // Windows and macOS: no FIFO class, no mlockall; the loop runs as it is.
+        let _ = cpu;
+        g.refused
+            .push("real-time scheduling is only asked for on Linux".into());
+    }
     g
 }
