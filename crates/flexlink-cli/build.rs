@@ -22,8 +22,20 @@ fn main() {
     let windows = std::env::var_os("FLEXLINK_WINDOWS_LIBS").map(PathBuf::from);
     let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
     for (feature, dir, name, env, cfg) in [
-        ("CARGO_FEATURE_FMU", "fmi", "flexlink_fmi", "FLEXLINK_FMI_LIBRARY", "flexlink_win64_fmi"),
-        ("CARGO_FEATURE_SDK", "capi", "flexlink_c", "FLEXLINK_C_LIBRARY", "flexlink_win64_c"),
+        (
+            "CARGO_FEATURE_FMU",
+            "fmi",
+            "flexlink_fmi",
+            "FLEXLINK_FMI_LIBRARY",
+            "flexlink_win64_fmi",
+        ),
+        (
+            "CARGO_FEATURE_SDK",
+            "capi",
+            "flexlink_c",
+            "FLEXLINK_C_LIBRARY",
+            "flexlink_win64_c",
+        ),
     ] {
         if std::env::var_os(feature).is_none() {
             continue;

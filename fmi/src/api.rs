@@ -110,7 +110,22 @@ pub fn resource_path(uri: &str) -> Option<std::path::PathBuf> {
             i += 1;
         }
     }
-    Some(std::path::PathBuf::from(String::from_utf8(out).ok()?))
+    let decoded = String::from_utf8(out).ok()?;
+    Some(std::path::PathBuf::from(on_this_os(
+        &decoded,
+        cfg!(windows),
+    )))
+}
+
+/// `file:///C:/a` decodes to `/C:/a`, which Windows knows as the drive path `C:/a`
+/// (RFC 8089, appendix E.2); elsewhere a path is as it is.
+fn on_this_os(path: &str, windows: bool) -> &str {
+    let b = path.as_bytes();
+    if windows && b.len() >= 3 && b[0] == b'/' && b[1].is_ascii_alphabetic() && b[2] == b':' {
+        &path[1..]
+    } else {
+        path
+    }
 }
 
 fn instantiate(
@@ -638,7 +653,7 @@ pub extern "C" fn fmi2GetStringStatus(
 
 #[cfg(test)]
 mod tests {
-    use super::resource_path;
+    use super::{on_this_os, resource_path};
 
     #[test]
     fn resource_uris_of_every_spelling_become_paths() {
@@ -652,5 +667,8 @@ mod tests {
         }
         assert!(resource_path("http://x/y").is_none());
         assert!(resource_path("file:///bad%zz").is_none());
+        assert_eq!(on_this_os("/C:/fmu/resources", true), "C:/fmu/resources");
+        assert_eq!(on_this_os("/C:/fmu/resources", false), "/C:/fmu/resources");
+        assert_eq!(on_this_os("/tmp/resources", true), "/tmp/resources");
     }
 }

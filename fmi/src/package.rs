@@ -83,3 +83,26 @@ pub fn write_units(
     }
     dir.commit().map(|_| ()).map_err(|e| e.to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::platform::Platform;
+
+    #[test]
+    fn a_unit_needs_one_library_per_platform() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("units");
+        let lib = Binary {
+            platform: Platform::Linux64,
+            library: b"bytes",
+        };
+        for binaries in [&[][..], &[lib, lib][..]] {
+            let e = write_units(&out, None, binaries).unwrap_err();
+            assert!(e.contains("one library per platform"), "{e}");
+            assert!(!out.exists(), "a refused packing leaves nothing");
+        }
+        write_units(&out, None, &[lib]).unwrap();
+        assert!(out.join("flexlink_plant.fmu").is_file());
+    }
+}

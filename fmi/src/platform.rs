@@ -72,7 +72,11 @@ impl Platform {
         // target/release/ or target/<triple>/release/: the target directory is one or
         // two levels up.
         for root in dir.ancestors().skip(1).take(2) {
-            candidates.push(root.join(self.rust_target()).join("release").join(self.built_file()));
+            candidates.push(
+                root.join(self.rust_target())
+                    .join("release")
+                    .join(self.built_file()),
+            );
         }
         candidates.into_iter().find(|p| p.is_file())
     }
@@ -136,6 +140,9 @@ mod tests {
             assert_eq!(Platform::parse(p.folder()), Ok(p));
         }
         let e = Platform::parse("darwin64").unwrap_err();
-        assert!(e.contains("darwin64") && e.contains("linux64") && e.contains("win64"), "{e}");
+        assert!(
+            e.contains("darwin64") && e.contains("linux64") && e.contains("win64"),
+            "{e}"
+        );
     }
 }

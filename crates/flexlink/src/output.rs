@@ -491,9 +491,13 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
     use std::os::unix::ffi::OsStrExt;
     let ca = CString::new(a.as_os_str().as_bytes())?;
     let cb = CString::new(b.as_os_str().as_bytes())?;
+    // The system call itself, not glibc's wrapper (glibc >= 2.28): the release binary
+    // runs on glibc 2.17. A kernel without it (< 3.15) says ENOSYS, and the caller
+    // falls back to moving the old run aside.
     // SAFETY: both are valid NUL-terminated paths; the call only reads them.
     let rc = unsafe {
-        libc::renameat2(
+        libc::syscall(
+            libc::SYS_renameat2,
             libc::AT_FDCWD,
             ca.as_ptr(),
             libc::AT_FDCWD,

@@ -51,8 +51,8 @@ mod embedded {
         let wanted = if asked.is_empty() { &at_hand } else { asked };
         let mut binaries = Vec::new();
         for &p in wanted {
-            let library =
-                platform::embedded(p, Library::Fmi).ok_or_else(|| platform::not_built(p, Library::Fmi))?;
+            let library = platform::embedded(p, Library::Fmi)
+                .ok_or_else(|| platform::not_built(p, Library::Fmi))?;
             let platform = match p {
                 Platform::Linux => Folder::Linux64,
                 Platform::Windows => Folder::Win64,

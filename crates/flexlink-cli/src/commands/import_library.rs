@@ -33,3 +33,12 @@ pub fn gnu(dll: &[u8], dll_name: &str) -> Result<Vec<u8>, Failure> {
         .map_err(|e| failed(format!("the import library of {dll_name}: {e}")))?;
     Ok(out.into_inner())
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_file_that_is_no_dll_is_refused_by_name() {
+        let e = super::gnu(b"not a portable executable", "flexlink.dll").unwrap_err();
+        assert!(e.message.contains("not a DLL"), "{}", e.message);
+    }
+}

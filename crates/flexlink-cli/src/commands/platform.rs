@@ -162,7 +162,9 @@ pub fn available(library: Library) -> Vec<Platform> {
     Platform::ALL
         .into_iter()
         .filter(|&p| {
-            p == Platform::host() || embedded(p, library).is_some() || cross_built(p, library).is_some()
+            p == Platform::host()
+                || embedded(p, library).is_some()
+                || cross_built(p, library).is_some()
         })
         .collect()
 }

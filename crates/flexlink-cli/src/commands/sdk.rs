@@ -114,7 +114,10 @@ fn write_sdk(
     let root = staging.path();
     let mut all = vec![
         ("include/flexlink.h".to_string(), HEADER.as_bytes().to_vec()),
-        ("share/flexlink/rig.c".to_string(), EXAMPLE.as_bytes().to_vec()),
+        (
+            "share/flexlink/rig.c".to_string(),
+            EXAMPLE.as_bytes().to_vec(),
+        ),
     ];
     all.extend(files(&target)?);
     for (rel, bytes) in &all {
