@@ -12,8 +12,8 @@
 # tools come from PyPI into target/dist-tools; the Rust target with rustup and MinGW-w64
 # from Debian (`apt-get install gcc-mingw-w64-x86-64`) must be there already, or the
 # Windows artifacts are skipped with one line saying why (and the FMUs carry linux64).
-# OUT_DIR appears whole or not at all. Every build shares target/, so a second run only
-# relinks what changed.
+# OUT_DIR appears whole or not at all. The builds stay in target/ (the zig-linked ones
+# in target/dist-linux and target/dist-wheel), so a second run only rebuilds what changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -63,15 +63,18 @@ else
 fi
 
 # Linux: the C and FMI libraries, then the CLI that embeds them (and the Windows DLLs),
-# all against glibc 2.17.
+# all against glibc 2.17. In a target directory of their own: zig links the build
+# scripts too, and sharing target/release's would rebuild them for every other build.
 linux=x86_64-unknown-linux-gnu
+export CARGO_TARGET_DIR="$PWD/target/dist-linux"
 cargo zigbuild --release --locked --target "$linux.2.17" -p flexlink-capi -p flexlink-fmi -p flexlink-cli
-FLEXLINK_PREBUILT_LIBS="$PWD/target/$linux/release" FLEXLINK_WINDOWS_LIBS="$windows_libs" \
+FLEXLINK_PREBUILT_LIBS="$CARGO_TARGET_DIR/$linux/release" FLEXLINK_WINDOWS_LIBS="$windows_libs" \
     cargo zigbuild --release --locked --target "$linux.2.17" -p flexlink-cli --features fmu,sdk
-cp "target/$linux/release/flexlink" "$stage/linux-x86_64/"
+cp "$CARGO_TARGET_DIR/$linux/release/flexlink" "$stage/linux-x86_64/"
 
 # The wheel: abi3, manylinux2014 (glibc 2.17), no compiler needed to install it.
-maturin build --release --locked --zig --compatibility manylinux2014 --target "$linux" \
+# Its own target directory again: maturin's zig wrapper is not cargo-zigbuild's.
+CARGO_TARGET_DIR="$PWD/target/dist-wheel" maturin build --release --locked --zig --compatibility manylinux2014 --target "$linux" \
     -m python/Cargo.toml --out "$stage" --quiet
 
 # What the CLI writes with what it carries: the units and the Windows SDK.

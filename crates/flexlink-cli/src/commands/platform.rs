@@ -81,6 +81,15 @@ impl Platform {
         }
     }
 
+    /// The word for this platform where `library` is asked for: the FMI folder for the
+    /// units (`flexlink fmu --platform win64`), the name for the SDK.
+    fn word(self, library: Library) -> &'static str {
+        match library {
+            Library::C => self.name(),
+            Library::Fmi => self.fmi_folder(),
+        }
+    }
+
     /// The FMI 2.0 folder of `binaries/`.
     pub fn fmi_folder(self) -> &'static str {
         match self {
@@ -190,13 +199,16 @@ pub fn bytes(platform: Platform, library: Library) -> Result<Vec<u8>, Failure> {
 
 /// The refusal of a platform whose `library` is not at hand.
 pub fn not_built(platform: Platform, library: Library) -> Failure {
-    let names: Vec<&str> = available(library).into_iter().map(Platform::name).collect();
+    let names: Vec<&str> = available(library)
+        .into_iter()
+        .map(|p| p.word(library))
+        .collect();
     invalid(format!(
         "--platform {}: {} for {} is not built into this flexlink nor beside it (build it with \
          `{}` in a flexlink checkout); available: {}",
-        platform.name(),
+        platform.word(library),
         library.what(),
-        platform.name(),
+        platform.word(library),
         platform.build_command(library),
         names.join(", ")
     ))
