@@ -25,10 +25,12 @@ STATES, STEPS, STEP_S = 4, 1000, "0.001"
 TOLERANCE = 1e-12
 
 
+# Both sides on the portable kernel: what makes the platforms' numbers identical.
+PORTABLE = dict(os.environ, FLEXLINK_KERNEL="portable")
+
+
 def wine_env(work: pathlib.Path) -> dict:
-    env = dict(os.environ, WINEPREFIX=str(work / "wine-prefix"), WINEDEBUG="-all",
-               FLEXLINK_KERNEL="portable")
-    return env
+    return dict(PORTABLE, WINEPREFIX=str(work / "wine-prefix"), WINEDEBUG="-all")
 
 
 def wine_program() -> str:
@@ -64,7 +66,7 @@ def check_paper(out, work, wine, env):
     for d in (linux, windows):
         shutil.rmtree(d, ignore_errors=True)
     run([str(out / "linux-x86_64" / "flexlink"), "paper", "--out", str(linux)],
-        env=dict(os.environ, FLEXLINK_KERNEL="portable"))
+        env=PORTABLE)
     run([wine, str(out / "windows-x86_64" / "flexlink.exe"), "paper", "--out",
          windows_path(windows)], env=env)
     a, b = (linux / "table3.md").read_bytes(), (windows / "table3.md").read_bytes()
@@ -107,7 +109,7 @@ def check_fmus(out, work, wine, env):
 
     linux = loop_rows(run([str(linux_exe)] + args(
         "linux64", "so", str, lambda p: p.resolve().as_uri()),
-        env=dict(os.environ, FLEXLINK_KERNEL="portable")))
+        env=PORTABLE))
     windows = loop_rows(run([wine, str(windows_exe)] + args(
         "win64", "dll", windows_path, lambda p: "file:///" + windows_path(p).replace("\\", "/")),
         env=env))
@@ -135,7 +137,7 @@ def check_sdk(out, work, wine, env):
     run_dir = work / "sdk-run"
     shutil.rmtree(run_dir, ignore_errors=True)
     run([str(out / "linux-x86_64" / "flexlink"), "run", str(scenario), "--out", str(run_dir)],
-        env=dict(os.environ, FLEXLINK_KERNEL="portable"))
+        env=PORTABLE)
     lines = (run_dir / "trajectory.csv").read_text().strip().splitlines()
     header = lines[0].split(",")
     t, u = header.index("t"), header.index("u")

@@ -69,13 +69,14 @@ enum Command {
     /// Reproduce the paper: Table 3, Figs. 3–5 and the robustness study (Figs. 6–9).
     Paper(paper::Args),
     /// Write FMI 2.0 co-simulation units of SCENARIO (default: the paper's case 3):
-    /// DIR/flexlink_plant.fmu and DIR/flexlink_controller.fmu. Runs the packager
-    /// `flexlink-fmu` built beside this binary (`cargo build --release -p flexlink-fmi`);
-    /// from a checkout it builds it first.
+    /// DIR/flexlink_plant.fmu and DIR/flexlink_controller.fmu, with the binaries of every
+    /// platform built (linux64, win64). A downloaded flexlink carries the libraries; from a
+    /// checkout it runs the packager `flexlink-fmu` built beside it (building it first).
     Fmu(fmu::Args),
-    /// Write the C SDK: DIR/include/flexlink.h, DIR/lib/libflexlink.so and
-    /// DIR/lib/pkgconfig/flexlink.pc, for rig loops written in C or C++
-    /// (`cc rig.c $(pkg-config --cflags --libs flexlink)`).
+    /// Write the C SDK: DIR/include/flexlink.h and, for Linux, DIR/lib/libflexlink.so and
+    /// DIR/lib/pkgconfig/flexlink.pc (`cc rig.c $(pkg-config --cflags --libs flexlink)`);
+    /// for Windows (`--platform windows`), DIR/lib/flexlink.dll and its MinGW import
+    /// library DIR/lib/libflexlink.dll.a.
     Sdk(sdk::Args),
     /// Serve the scenario's controller to a rig over UDP (docs/rig-protocol.md): answer
     /// each measurement packet with its command, through the scenario's [safety] limits

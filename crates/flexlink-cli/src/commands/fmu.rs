@@ -14,8 +14,9 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "flexlink-fmu")]
     out: PathBuf,
-    /// Platforms whose binaries the units carry, comma-separated (default: every one
-    /// built); a platform that is not built is refused.
+    /// Platforms whose binaries the units carry, comma-separated, by their FMI folders
+    /// `linux64`, `win64` or as `linux`, `windows` (default: every one built); a platform
+    /// that is not built is refused.
     #[arg(long, value_delimiter = ',')]
     platform: Vec<Platform>,
 }

@@ -29,33 +29,30 @@ pub enum Library {
     Fmi,
 }
 
+/// The names of one library: its crate, the crate's folder in a checkout, cargo's file
+/// stem for it, and how messages call it.
+struct About {
+    package: &'static str,
+    dir: &'static str,
+    stem: &'static str,
+    what: &'static str,
+}
+
 impl Library {
-    fn package(self) -> &'static str {
+    fn about(self) -> About {
         match self {
-            Library::C => "flexlink-capi",
-            Library::Fmi => "flexlink-fmi",
-        }
-    }
-
-    fn stem(self) -> &'static str {
-        match self {
-            Library::C => "flexlink_c",
-            Library::Fmi => "flexlink_fmi",
-        }
-    }
-
-    /// The crate's folder in a checkout.
-    fn dir(self) -> &'static str {
-        match self {
-            Library::C => "capi",
-            Library::Fmi => "fmi",
-        }
-    }
-
-    fn what(self) -> &'static str {
-        match self {
-            Library::C => "the C library",
-            Library::Fmi => "the FMI library",
+            Library::C => About {
+                package: "flexlink-capi",
+                dir: "capi",
+                stem: "flexlink_c",
+                what: "the C library",
+            },
+            Library::Fmi => About {
+                package: "flexlink-fmi",
+                dir: "fmi",
+                stem: "flexlink_fmi",
+                what: "the FMI library",
+            },
         }
     }
 }
@@ -108,20 +105,20 @@ impl Platform {
     /// The file name cargo gives `library` on this platform.
     pub fn file(self, library: Library) -> String {
         match self {
-            Platform::Linux => format!("lib{}.so", library.stem()),
-            Platform::Windows => format!("{}.dll", library.stem()),
+            Platform::Linux => format!("lib{}.so", library.about().stem),
+            Platform::Windows => format!("{}.dll", library.about().stem),
         }
     }
 
     /// The command that builds `library` for this platform in a checkout.
     pub fn build_command(self, library: Library) -> String {
         if self == Platform::host() {
-            format!("cargo build --release -p {}", library.package())
+            format!("cargo build --release -p {}", library.about().package)
         } else {
             format!(
                 "cargo build --release --target {} -p {}",
                 self.rust_target(),
-                library.package()
+                library.about().package
             )
         }
     }
@@ -187,9 +184,9 @@ pub fn bytes(platform: Platform, library: Library) -> Result<Vec<u8>, Failure> {
     let path = if platform == Platform::host() {
         super::built_beside_exe(
             &platform.file(library),
-            library.package(),
-            library.dir(),
-            library.what(),
+            library.about().package,
+            library.about().dir,
+            library.about().what,
         )?
     } else {
         cross_built(platform, library).ok_or_else(|| not_built(platform, library))?
@@ -207,7 +204,7 @@ pub fn not_built(platform: Platform, library: Library) -> Failure {
         "--platform {}: {} for {} is not built into this flexlink nor beside it (build it with \
          `{}` in a flexlink checkout); available: {}",
         platform.word(library),
-        library.what(),
+        library.about().what,
         platform.word(library),
         platform.build_command(library),
         names.join(", ")

@@ -34,7 +34,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let library = platform::bytes(target, Library::C)?;
     match target {
         Platform::Linux => {
-            write_sdk(&args.out, |root| linux_files(root, &library))?;
+            write_sdk(&args.out, |root| linux_files(root, library))?;
             say!(
                 "wrote {0}/include/flexlink.h, {0}/lib/libflexlink.so, {0}/lib/pkgconfig/flexlink.pc \
                  and the example {0}/share/flexlink/rig.c\n\
@@ -48,8 +48,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
             let import = super::import_library::gnu(&library, "flexlink.dll")?;
             write_sdk(&args.out, |_| {
                 Ok(vec![
-                    ("lib/flexlink.dll".into(), library.clone()),
-                    ("lib/libflexlink.dll.a".into(), import.clone()),
+                    ("lib/flexlink.dll".into(), library),
+                    ("lib/libflexlink.dll.a".into(), import),
                 ])
             })?;
             say!(
@@ -67,7 +67,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
 }
 
 /// The Linux library and its pkg-config file, for an SDK that will live at `root`.
-fn linux_files(root: &Path, library: &[u8]) -> Result<Vec<(String, Vec<u8>)>, Failure> {
+fn linux_files(root: &Path, library: Vec<u8>) -> Result<Vec<(String, Vec<u8>)>, Failure> {
     let pc = format!(
         "prefix={}\nlibdir=${{prefix}}/lib\nincludedir=${{prefix}}/include\n\n\
          Name: flexlink\nDescription: flexlink's robust predictive controller of a flexible link, from C\n\
@@ -76,7 +76,7 @@ fn linux_files(root: &Path, library: &[u8]) -> Result<Vec<(String, Vec<u8>)>, Fa
         env!("CARGO_PKG_VERSION")
     );
     Ok(vec![
-        ("lib/libflexlink.so".into(), library.to_vec()),
+        ("lib/libflexlink.so".into(), library),
         ("lib/pkgconfig/flexlink.pc".into(), pc.into_bytes()),
     ])
 }
