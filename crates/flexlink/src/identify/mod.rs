@@ -11,7 +11,6 @@
 mod arrow;
 mod excitation;
 mod field;
-mod keys;
 mod log;
 mod log_check;
 mod predictor;
@@ -26,9 +25,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use thiserror::Error;
 
+pub use crate::scenario::{FitKey, MAX_FIT_KEYS, lookup};
 pub use excitation::{ExcitationSpec, Signal, limit_of, simulate_experiment};
 pub use field::{Door, Field};
-pub use keys::{FitKey, MAX_FIT_KEYS, lookup};
 pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use log_check::{LogCheck, SignCheck, check_log};
 pub use predictor::MAX_HORIZON;
@@ -99,6 +98,15 @@ pub enum IdentifyError {
         /// Why.
         reason: String,
     },
+}
+
+impl From<crate::scenario::KeyError> for IdentifyError {
+    fn from(e: crate::scenario::KeyError) -> IdentifyError {
+        IdentifyError::Key {
+            key: e.key,
+            reason: e.reason,
+        }
+    }
 }
 
 impl IdentifyError {

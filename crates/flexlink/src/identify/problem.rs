@@ -7,11 +7,11 @@ use std::cell::Cell;
 use levenberg_marquardt::LeastSquaresProblem;
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
-use super::keys::FitKey;
 use super::log::ExperimentLog;
 use super::predictor::{Observed, predict_ahead};
 use super::sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
 use super::{Criterion, IdentifyError};
+use crate::scenario::FitKey;
 use crate::scenario::Scenario;
 use crate::sensors::MeasurementModel;
 

@@ -10,6 +10,7 @@ mod controller;
 mod disturbance;
 mod estimator;
 mod file;
+mod fit_key;
 mod ism;
 mod plant;
 mod reference;
@@ -36,6 +37,7 @@ use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simula
 
 pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
 pub use error::{RunError, ScenarioError};
+pub use fit_key::{FitKey, KeyError, MAX_FIT_KEYS, lookup};
 pub use key_unit::unit_of_key;
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
 pub use safety::{

@@ -3,14 +3,26 @@
 //! an array key (`plant.stiffness[1]`): where each one's starting value comes from, and
 //! how an estimate is written back into the scenario's TOML.
 
-use super::IdentifyError;
+use thiserror::Error;
+
+use super::{Scenario, set_dotted};
 use crate::model::{BeamParameters, COEFFICIENTS, DcMotor};
-use crate::scenario::{Scenario, set_dotted};
 use crate::sensors::ChannelKind;
 
 /// Most parameters one fit may take: the Jacobian has a column per parameter and per
 /// estimated initial state, and a fit of more than this is a model, not an estimate.
 pub const MAX_FIT_KEYS: usize = 32;
+
+/// Why a key cannot be fitted or tuned: it does not parse, names nothing numeric, or its
+/// value cannot be written back.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("fit `{key}`: {reason}")]
+pub struct KeyError {
+    /// The key as written.
+    pub key: String,
+    /// Why.
+    pub reason: String,
+}
 
 /// One fitted parameter: a dotted key, and an index when the key is an array.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,9 +37,9 @@ pub struct FitKey {
 
 impl FitKey {
     /// Parse `path` or `path[i]`.
-    pub fn parse(text: &str) -> Result<FitKey, IdentifyError> {
+    pub fn parse(text: &str) -> Result<FitKey, KeyError> {
         let text = text.trim();
-        let bad = |reason: &str| IdentifyError::Key {
+        let bad = |reason: &str| KeyError {
             key: text.to_string(),
             reason: reason.to_string(),
         };
@@ -59,12 +71,8 @@ impl FitKey {
     /// the scenario resolved it to (a preset's coefficient, the beam's preset value, the
     /// motor's SRV02 default, a channel's gain 1 and offset 0, the super-twisting
     /// gains' defaults).
-    pub fn start_value(
-        &self,
-        table: &toml::Table,
-        scenario: &Scenario,
-    ) -> Result<f64, IdentifyError> {
-        let bad = |reason: String| IdentifyError::Key {
+    pub fn start_value(&self, table: &toml::Table, scenario: &Scenario) -> Result<f64, KeyError> {
+        let bad = |reason: String| KeyError {
             key: self.name.clone(),
             reason,
         };
@@ -167,8 +175,8 @@ impl FitKey {
         table: &mut toml::Table,
         value: f64,
         scenario: &Scenario,
-    ) -> Result<(), IdentifyError> {
-        let bad = |reason: String| IdentifyError::Key {
+    ) -> Result<(), KeyError> {
+        let bad = |reason: String| KeyError {
             key: self.name.clone(),
             reason,
         };

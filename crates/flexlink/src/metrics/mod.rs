@@ -2,6 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+mod table;
+
+pub use table::{METRICS, Metric, UnitClass};
+
 use crate::control::OutputConstraint;
 use crate::model::FlexibleLink;
 use crate::sim::Trajectory;
@@ -163,30 +167,12 @@ impl Metrics {
 }
 
 /// The unit of a `metrics.json` key for a plant whose input is in `input` (`"N m"` or
-/// `"V"`); `None` for a key that is not a metric. One table, so that no door guesses a
-/// unit from a name.
+/// `"V"`); `None` for a key that is not a metric. From [`METRICS`], so that no door guesses
+/// a unit from a name; `active_fraction` (compare's share of binding samples) besides.
 pub fn unit_of(key: &str, input: &str) -> Option<String> {
-    let fixed = |u: &str| Some(u.to_string());
-    match key {
-        "overshoot_pct" | "paper_overshoot_pct" => fixed("%"),
-        "settling_time_s" => fixed("s"),
-        "max_abs_q" | "rmse_q" | "rmse_q_estimation_error" => fixed("m"),
-        "late_max_abs_theta_error_rad" | "rmse_theta_estimation_error" => fixed("rad"),
-        "max_abs_tip_m" => fixed("m"),
-        "max_abs_u" | "u_total_variation" | "u_rms_after_settling" | "u_total_variation_nm" => {
-            Some(input.to_string())
-        }
-        "max_abs_s" => fixed("units of s"),
-        "ism_total_variation_per_s"
-        | "u_total_variation_per_s"
-        | "u_total_variation_after_settling" => Some(format!("{input}/s")),
-        "input_energy" | "input_energy_n2m2s" => Some(match input {
-            "V" => "V² s".to_string(),
-            "N m" => "N² m² s".to_string(),
-            other => format!("({other})² s"),
-        }),
-        "active_fraction" => fixed("of samples"),
-        _ => None,
+    match Metric::named(key) {
+        Some(m) => Some(m.unit.unit(input)),
+        None => (key == "active_fraction").then(|| "of samples".to_string()),
     }
 }
 
