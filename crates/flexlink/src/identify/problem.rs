@@ -295,7 +295,7 @@ fn model_failed(e: crate::model::ModelError) -> IdentifyError {
 }
 
 /// The problem as the `levenberg-marquardt` crate sees it.
-pub struct Problem<'a> {
+pub struct DenseFit<'a> {
     /// The fixed part.
     pub setup: &'a Setup<'a>,
     /// The current unknowns.
@@ -307,7 +307,7 @@ pub struct Problem<'a> {
     pub evaluations: Cell<usize>,
 }
 
-impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+impl LeastSquaresProblem<f64, Dyn, Dyn> for DenseFit<'_> {
     type ResidualStorage = Owned<f64, Dyn>;
     type JacobianStorage = Owned<f64, Dyn, Dyn>;
     type ParameterStorage = Owned<f64, Dyn>;
