@@ -60,3 +60,14 @@ fn every_plant_coefficient_is_documented() {
     // The check can fail: a name the page does not hold is reported.
     assert!(!documented(&doc, "no_such_signal"));
 }
+
+#[test]
+fn every_metric_is_documented_with_its_unit_and_meaning() {
+    let doc = doc();
+    for m in flexlink::metrics::METRICS {
+        let row = format!("| `{}` | {} | {} |", m.key, m.unit.described(), m.meaning);
+        assert!(doc.contains(&row), "docs/vocabulary.md lacks the row {row}");
+    }
+    // The check can fail: a row with another meaning is not found.
+    assert!(!doc.contains("| `max_abs_u` | m | peak applied input |"));
+}

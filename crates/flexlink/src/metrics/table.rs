@@ -34,6 +34,18 @@ impl UnitClass {
     }
 }
 
+impl UnitClass {
+    /// The unit as a reader is told it, whatever the input (`docs/vocabulary.md`).
+    pub fn described(self) -> String {
+        match self {
+            UnitClass::Fixed(u) => u.to_string(),
+            UnitClass::Input => "the input's (N m or V)".to_string(),
+            UnitClass::InputPerSecond => "the input's per second".to_string(),
+            UnitClass::InputSquaredSeconds => "the input's squared times s".to_string(),
+        }
+    }
+}
+
 /// One metric of `metrics.json`.
 #[derive(Debug, Clone, Copy)]
 pub struct Metric {
@@ -149,7 +161,7 @@ pub const METRICS: &[Metric] = &[
     metric(
         "u_total_variation",
         Input,
-        "total variation of the applied input, sum |du|",
+        "total variation of the applied input, the sum of its steps' sizes",
         |m| Some(m.u_total_variation),
     ),
     metric(
