@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    LinkCoefficients, MAX_MODES, ModeCoefficients, ModelError, TipPayload, invalid,
+    ActuatorModel, LinkCoefficients, MAX_MODES, ModeCoefficients, ModelError, TipPayload, invalid,
     require_non_negative, require_positive,
 };
 
@@ -308,6 +308,37 @@ impl BeamParameters {
             actuator: super::ActuatorModel::TORQUE,
             rotary_cross,
         })
+    }
+}
+
+impl LinkCoefficients {
+    /// The paper's appendix (one mode), with the symmetric mass matrix
+    /// (`M12 = M21 = 0.1162`; the printed 0.1163 is a rounding slip) and the
+    /// modal damping ratio `damping_ratio`, which the paper does not give.
+    pub fn paper(damping_ratio: f64) -> Self {
+        // The appendix shape is the classical clamped-free mode times 1.3621 on L = 1 m.
+        let shape = ModeShape::new(clamped_free_root(0), 1.0);
+        let scale = APPENDIX_MODE_SCALE;
+        LinkCoefficients {
+            rigid_inertia: 0.13,
+            viscous_friction: 0.95,
+            coulomb_friction_nm: 0.0,
+            modes: vec![ModeCoefficients {
+                coupling: 0.1162,
+                modal_mass: 0.2783,
+                stiffness: 22.94,
+                damping_ratio,
+                tip_shape: scale * shape.value(1.0),
+                tip_slope: scale * shape.slope(1.0),
+                base_curvature: scale * shape.curvature(0.0),
+            }],
+            payload: TipPayload {
+                lever_m: 1.0,
+                ..TipPayload::default()
+            },
+            actuator: ActuatorModel::TORQUE,
+            rotary_cross: [[0.0; MAX_MODES]; MAX_MODES],
+        }
     }
 }
 

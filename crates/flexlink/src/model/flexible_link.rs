@@ -1,0 +1,662 @@
+//! The validated flexible link: its mass matrices built once, then `f(x) + g(x) u`, the
+//! Jacobian, the energy and the tip, with every solve a closed-form Schur complement.
+
+use super::error::{ModelError, blame, invalid, require_non_negative, require_positive};
+use super::link_coefficients::{COULOMB_SMOOTHING_RAD_S, LinkCoefficients, ModeCoefficients};
+use super::{MAX_COORDS, MAX_MODES};
+
+type ModeMatrix = [[f64; MAX_MODES]; MAX_MODES];
+
+/// A validated flexible-link model. Cheap to evaluate; never allocates after construction.
+///
+/// With a payload, `T = 1/2 (J' + q'G q) theta_d^2 + theta_d c'q_d + 1/2 q_d' Mq q_d`, where
+/// `G = diag(m) + M_t phi(L) phi(L)'` (what moves transversally with the deflection) and
+/// `Mq = G + J_t phi'(L) phi'(L)'`. Without one, `G = Mq = diag(m)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlexibleLink {
+    coeffs: LinkCoefficients,
+    /// `J' = J + M_t L^2 + J_t`.
+    hub_inertia: f64,
+    /// `c'_i = c_i + M_t L phi_i(L) + J_t phi_i'(L)`.
+    coupling: [f64; MAX_MODES],
+    /// `G`, whose quadratic form `q'G q` adds to `M11`.
+    transverse: ModeMatrix,
+    /// `Mq^-1` and `Mq^-1 c'`.
+    modal_inverse: ModeMatrix,
+    modal_inverse_c: [f64; MAX_MODES],
+    /// `Mq` itself, for the kinetic energy.
+    modal_mass: ModeMatrix,
+    /// Cached `d_i = 2 xi_i m_i omega_i`.
+    damping: [f64; MAX_MODES],
+    /// `J' - c' Mq^-1 c'`, the Schur complement of `M` at `q = 0`.
+    schur_at_rest: f64,
+    /// Viscous damping at the hub, friction plus the motor's back-EMF (N m s/rad).
+    hub_damping: f64,
+}
+
+/// Invert a small symmetric positive definite matrix (Gauss–Jordan without pivoting,
+/// which is stable for SPD matrices); `None` if it is not positive definite.
+fn invert_spd(a: &ModeMatrix, n: usize) -> Option<ModeMatrix> {
+    let mut m = *a;
+    let mut inv = [[0.0; MAX_MODES]; MAX_MODES];
+    for (i, row) in inv.iter_mut().enumerate().take(n) {
+        row[i] = 1.0;
+    }
+    for k in 0..n {
+        let pivot = m[k][k];
+        if !(pivot.is_finite() && pivot > 0.0) {
+            return None;
+        }
+        for j in 0..n {
+            m[k][j] /= pivot;
+            inv[k][j] /= pivot;
+        }
+        for i in 0..n {
+            if i != k {
+                let f = m[i][k];
+                for j in 0..n {
+                    m[i][j] -= f * m[k][j];
+                    inv[i][j] -= f * inv[k][j];
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+impl FlexibleLink {
+    /// Validate the coefficients: positive inertia, masses and stiffnesses, non-negative
+    /// friction, damping and payload, 1..=MAX_MODES modes, and a positive definite mass
+    /// matrix.
+    pub fn new(coeffs: LinkCoefficients) -> Result<Self, ModelError> {
+        let n = coeffs.modes.len();
+        if n == 0 || n > MAX_MODES {
+            return Err(invalid(
+                "modes",
+                format!("number of modes must be between 1 and {MAX_MODES}, got {n}"),
+            ));
+        }
+        require_positive("rigid_inertia", coeffs.rigid_inertia)?;
+        require_non_negative("viscous_friction", coeffs.viscous_friction)?;
+        require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
+        coeffs.actuator.validate()?;
+        check_rotary_cross(&coeffs.rotary_cross, n)?;
+        let payload = coeffs.payload;
+        require_non_negative("tip_mass_kg", payload.mass_kg)?;
+        require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
+        if !payload.is_none() {
+            require_positive("length_m", payload.lever_m)?;
+        }
+        let mut damping = [0.0; MAX_MODES];
+        for (i, mode) in coeffs.modes.iter().enumerate() {
+            let field = |f: &str| {
+                if n == 1 {
+                    f.to_string()
+                } else {
+                    format!("modes[{i}].{f}")
+                }
+            };
+            damping[i] = mode_damping(mode, field)?;
+        }
+        let masses = Masses::of(&coeffs);
+        let modal_inverse = match invert_spd(&masses.modal_mass, n) {
+            Some(m) => m,
+            None => {
+                return Err(payload_blame(&coeffs).unwrap_or_else(|| {
+                    invalid(
+                        "modal_mass",
+                        "the modal mass matrix is not positive definite",
+                    )
+                }));
+            }
+        };
+        let mut modal_inverse_c = [0.0; MAX_MODES];
+        let mut coupling_share = 0.0;
+        for i in 0..n {
+            modal_inverse_c[i] = (0..n)
+                .map(|j| modal_inverse[i][j] * masses.coupling[j])
+                .sum();
+            coupling_share += masses.coupling[i] * modal_inverse_c[i];
+        }
+        let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
+        let hub_inertia = coeffs.rigid_inertia + mt * lever * lever + jt;
+        let schur_at_rest = hub_inertia - coupling_share;
+        if schur_at_rest.is_nan() || schur_at_rest <= 1e-12 * hub_inertia {
+            if let Some(e) = payload_blame(&coeffs) {
+                return Err(e);
+            }
+            return Err(invalid(
+                "rigid_inertia",
+                format!(
+                    "mass matrix is not positive definite: rigid_inertia {} must exceed \
+                     sum coupling^2/modal_mass = {coupling_share}",
+                    coeffs.rigid_inertia
+                ),
+            ));
+        }
+        // With a torque input the back-EMF term is 0.0 and the sum is the friction exactly.
+        let hub_damping = coeffs.viscous_friction + coeffs.actuator.back_emf_damping;
+        Ok(FlexibleLink {
+            coeffs,
+            hub_inertia,
+            coupling: masses.coupling,
+            transverse: masses.transverse,
+            modal_inverse,
+            modal_inverse_c,
+            modal_mass: masses.modal_mass,
+            damping,
+            schur_at_rest,
+            hub_damping,
+        })
+    }
+
+    /// The paper preset (see [`LinkCoefficients::paper`]).
+    pub fn paper(damping_ratio: f64) -> Result<Self, ModelError> {
+        Self::new(LinkCoefficients::paper(damping_ratio))
+    }
+
+    /// The coefficients the model was built from.
+    pub fn coefficients(&self) -> &LinkCoefficients {
+        &self.coeffs
+    }
+
+    /// Number of assumed modes.
+    pub fn n_modes(&self) -> usize {
+        self.coeffs.modes.len()
+    }
+
+    /// Number of generalized coordinates, `N + 1`.
+    pub fn n_coords(&self) -> usize {
+        self.n_modes() + 1
+    }
+
+    /// State dimension, `2 (N + 1)`.
+    pub fn n_states(&self) -> usize {
+        2 * self.n_coords()
+    }
+
+    /// The inertia about the hub of the whole link moving rigidly, payload included
+    /// (kg m^2): what a rigid-body tuning rule sees.
+    pub fn hub_inertia(&self) -> f64 {
+        self.hub_inertia
+    }
+
+    /// The same model without any damping or friction (for energy checks).
+    pub fn undamped(&self) -> Self {
+        let mut c = self.coeffs.clone();
+        c.viscous_friction = 0.0;
+        c.coulomb_friction_nm = 0.0;
+        c.actuator.back_emf_damping = 0.0;
+        for m in &mut c.modes {
+            m.damping_ratio = 0.0;
+        }
+        Self::new(c).expect("removing damping keeps a valid model")
+    }
+
+    /// Frequencies (rad/s) of the modes with the hub clamped: the square roots of the
+    /// eigenvalues of `Mq^-1 K`, ascending. Without a payload, `sqrt(k_i / m_i)`.
+    pub fn clamped_frequencies_rad_s(&self) -> Vec<f64> {
+        let n = self.n_modes();
+        // Mq^-1 K is similar to the symmetric K^1/2 Mq^-1 K^1/2.
+        let k: Vec<f64> = self
+            .coeffs
+            .modes
+            .iter()
+            .map(|m| m.stiffness.sqrt())
+            .collect();
+        let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| k[i] * self.modal_inverse[i][j] * k[j]);
+        // NaN frequencies if the (bounded) iteration fails, which a validated model's
+        // finite matrix does not make it do.
+        let mut w: Vec<f64> = crate::numerics::symmetric_eigen(&sym).map_or_else(
+            || vec![f64::NAN; n],
+            |e| e.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect(),
+        );
+        w.sort_by(f64::total_cmp);
+        w
+    }
+
+    fn check_state(&self, x: &[f64]) -> Result<(), ModelError> {
+        if x.len() != self.n_states() {
+            return Err(ModelError::StateLength {
+                got: x.len(),
+                expected: self.n_states(),
+            });
+        }
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::NonFiniteState { index });
+        }
+        Ok(())
+    }
+
+    /// `(G q)_i`.
+    fn transverse_times(&self, q: &[f64], i: usize) -> f64 {
+        q.iter().zip(&self.transverse[i]).map(|(a, b)| a * b).sum()
+    }
+
+    /// Schur complement `M11(q) - c' Mq^-1 c` at modal coordinates `q`.
+    fn schur(&self, q: &[f64]) -> Result<f64, ModelError> {
+        let mut s = self.schur_at_rest;
+        for (i, qi) in q.iter().enumerate() {
+            s += qi * self.transverse_times(q, i);
+        }
+        if s.is_finite() && s > 0.0 {
+            Ok(s)
+        } else {
+            Err(ModelError::SingularMassMatrix { schur: s })
+        }
+    }
+
+    /// Solve `M(q) z = r` in place (`r` has `N + 1` entries), given the Schur complement.
+    fn solve_mass(&self, schur: f64, r: &mut [f64]) {
+        let n = self.n_modes();
+        let mut rq = [0.0; MAX_MODES];
+        rq[..n].copy_from_slice(&r[1..=n]);
+        let top = r[0] - (0..n).map(|i| self.modal_inverse_c[i] * rq[i]).sum::<f64>();
+        let z0 = top / schur;
+        r[0] = z0;
+        for i in 0..n {
+            let mq_inv_r: f64 = (0..n).map(|j| self.modal_inverse[i][j] * rq[j]).sum();
+            r[i + 1] = mq_inv_r - self.modal_inverse_c[i] * z0;
+        }
+    }
+
+    /// Generalized forces except the input: `-(Hd v + h + K p)`.
+    fn passive_forces(&self, x: &[f64], out: &mut [f64]) {
+        let p = self.n_coords();
+        let (pos, vel) = x.split_at(p);
+        let (q, qd) = (&pos[1..], &vel[1..]);
+        let theta_d = vel[0];
+        let mut gyro = 0.0; // q' G q_d
+        for (i, mode) in self.coeffs.modes.iter().enumerate() {
+            let gq = self.transverse_times(q, i);
+            gyro += gq * qd[i];
+            out[i + 1] = -self.damping[i] * qd[i] + gq * theta_d * theta_d - mode.stiffness * q[i];
+        }
+        out[0] = -self.hub_damping * theta_d
+            - self.coeffs.coulomb_friction_nm * (theta_d / COULOMB_SMOOTHING_RAD_S).tanh()
+            - 2.0 * theta_d * gyro;
+    }
+
+    /// `x_dot = f(x) + g(x) u`, written into `xdot`; `u` is the plant's input (a torque
+    /// in N m, or a voltage in V for a motor: see [`ActuatorModel`]).
+    pub fn dynamics(&self, x: &[f64], u: f64, xdot: &mut [f64]) -> Result<(), ModelError> {
+        self.check_state(x)?;
+        let p = self.n_coords();
+        let schur = self.schur(&x[1..p])?;
+        let mut acc = [0.0; MAX_COORDS];
+        self.passive_forces(x, &mut acc);
+        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
+        self.solve_mass(schur, &mut acc[..p]);
+        xdot[..p].copy_from_slice(&x[p..]);
+        xdot[p..2 * p].copy_from_slice(&acc[..p]);
+        Ok(())
+    }
+
+    /// The input vector `g(x) = [0; M(q)^-1 e_1] k_u`, `k_u` the torque per unit input.
+    pub fn input_vector(&self, x: &[f64], g: &mut [f64]) -> Result<(), ModelError> {
+        self.check_state(x)?;
+        let p = self.n_coords();
+        let schur = self.schur(&x[1..p])?;
+        g[..p].fill(0.0);
+        let lower = &mut g[p..2 * p];
+        lower.fill(0.0);
+        lower[0] = self.coeffs.actuator.torque_per_input;
+        self.solve_mass(schur, lower);
+        Ok(())
+    }
+
+    /// Jacobians of `f(x) + g(x) u`: `a = d/dx` (row-major, `n x n`) and `b = g(x)`.
+    pub fn jacobian(
+        &self,
+        x: &[f64],
+        u: f64,
+        a: &mut [f64],
+        b: &mut [f64],
+    ) -> Result<(), ModelError> {
+        self.check_state(x)?;
+        let p = self.n_coords();
+        let n = 2 * p;
+        let nm = self.n_modes();
+        let schur = self.schur(&x[1..p])?;
+        let (pos, vel) = x.split_at(p);
+        let (q, qd) = (&pos[1..], &vel[1..]);
+        let theta_d = vel[0];
+        let modes = &self.coeffs.modes;
+
+        // Accelerations, needed for the derivative of M(q).
+        let mut acc = [0.0; MAX_COORDS];
+        self.passive_forces(x, &mut acc);
+        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
+        self.solve_mass(schur, &mut acc[..p]);
+
+        let mut gq = [0.0; MAX_MODES]; // G q
+        let mut gqd = [0.0; MAX_MODES]; // G q_d
+        for i in 0..nm {
+            gq[i] = self.transverse_times(q, i);
+            gqd[i] = self.transverse_times(qd, i);
+        }
+        let gyro: f64 = (0..nm).map(|i| gq[i] * qd[i]).sum();
+
+        a[..n * n].fill(0.0);
+        for i in 0..p {
+            a[i * n + p + i] = 1.0;
+        }
+        // Column by column: d acc / d x_j = M^-1 (d rhs / d x_j - (d M / d x_j) acc),
+        // with d M / d q_j = 2 (G q)_j e1 e1'.
+        let mut col = [0.0; MAX_COORDS];
+        for j in 0..n {
+            col[..p].fill(0.0);
+            if j == 0 {
+                continue; // nothing depends on theta
+            } else if j < p {
+                let m = j - 1;
+                col[0] = -2.0 * theta_d * gqd[m] - 2.0 * gq[m] * acc[0];
+                for i in 0..nm {
+                    col[i + 1] = self.transverse[i][m] * theta_d * theta_d;
+                }
+                col[j] -= modes[m].stiffness;
+            } else if j == p {
+                let smooth = (theta_d / COULOMB_SMOOTHING_RAD_S).tanh();
+                col[0] = -self.hub_damping
+                    - self.coeffs.coulomb_friction_nm * (1.0 - smooth * smooth)
+                        / COULOMB_SMOOTHING_RAD_S
+                    - 2.0 * gyro;
+                for i in 0..nm {
+                    col[i + 1] = 2.0 * gq[i] * theta_d;
+                }
+            } else {
+                let m = j - p - 1;
+                col[0] = -2.0 * theta_d * gq[m];
+                col[m + 1] = -self.damping[m];
+            }
+            self.solve_mass(schur, &mut col[..p]);
+            for r in 0..p {
+                a[(p + r) * n + j] = col[r];
+            }
+        }
+        b[..p].fill(0.0);
+        let lower = &mut b[p..n];
+        lower.fill(0.0);
+        lower[0] = self.coeffs.actuator.torque_per_input;
+        self.solve_mass(schur, lower);
+        Ok(())
+    }
+
+    /// A few lines describing the coefficients, for people.
+    pub fn describe(&self) -> String {
+        let c = &self.coeffs;
+        let list = |f: fn(&ModeCoefficients) -> f64| {
+            c.modes
+                .iter()
+                .map(|m| format!("{:.6}", f(m)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let freqs = self
+            .clamped_frequencies_rad_s()
+            .iter()
+            .map(|w| format!("{w:.3} rad/s = {:.3} Hz", w / std::f64::consts::TAU))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let mut s = format!(
+            "{} mode(s); J = {} kg m^2, alpha_m = {} N m s/rad\n\
+             \x20   coupling c = [{}] kg m\n\
+             \x20   modal mass m = [{}] kg\n\
+             \x20   stiffness k = [{}] N/m\n\
+             \x20   damping ratio xi = [{}]\n\
+             \x20   clamped-hub frequencies = [{freqs}]",
+            c.modes.len(),
+            c.rigid_inertia,
+            c.viscous_friction,
+            list(|m| m.coupling),
+            list(|m| m.modal_mass),
+            list(|m| m.stiffness),
+            list(|m| m.damping_ratio),
+        );
+        if c.coulomb_friction_nm != 0.0 {
+            s.push_str(&format!(
+                "\n    Coulomb friction at the hub: {} N m (smoothed over {} rad/s)",
+                c.coulomb_friction_nm, COULOMB_SMOOTHING_RAD_S
+            ));
+        }
+        if !c.payload.is_none() {
+            s.push_str(&format!(
+                "\n    tip payload: {} kg, {} kg m^2 at {} m",
+                c.payload.mass_kg, c.payload.inertia_kg_m2, c.payload.lever_m
+            ));
+        }
+        s
+    }
+
+    /// Names of the state components: `theta, q, q2.., theta_dot, q_dot, q2_dot..`.
+    pub fn state_names(&self) -> Vec<String> {
+        let q = |i: usize| {
+            if i == 0 {
+                "q".to_string()
+            } else {
+                format!("q{}", i + 1)
+            }
+        };
+        let n = self.n_modes();
+        let mut names = vec!["theta".to_string()];
+        names.extend((0..n).map(q));
+        names.push("theta_dot".to_string());
+        names.extend((0..n).map(|i| format!("{}_dot", q(i))));
+        names
+    }
+
+    /// Total mechanical energy `T + V` (J).
+    pub fn energy(&self, x: &[f64]) -> f64 {
+        let p = self.n_coords();
+        let nm = self.n_modes();
+        let (pos, vel) = x.split_at(p);
+        let (q, qd) = (&pos[1..], &vel[1..]);
+        let theta_d = vel[0];
+        let mut m11 = self.hub_inertia;
+        let (mut kinetic_modes, mut cross, mut potential) = (0.0, 0.0, 0.0);
+        for i in 0..nm {
+            m11 += q[i] * self.transverse_times(q, i);
+            cross += self.coupling[i] * qd[i];
+            let mq_qd: f64 = (0..nm).map(|j| self.modal_mass[i][j] * qd[j]).sum();
+            kinetic_modes += qd[i] * mq_qd;
+            potential += self.coeffs.modes[i].stiffness * q[i] * q[i];
+        }
+        0.5 * (m11 * theta_d * theta_d + kinetic_modes + potential) + theta_d * cross
+    }
+
+    /// The link's length (m): the lever of the tip, where a tip sensor reads.
+    pub fn length_m(&self) -> f64 {
+        self.coeffs.payload.lever_m
+    }
+
+    /// Viscous damping at the hub: friction plus the motor's back-EMF (N m s/rad), what a
+    /// rigid-body rule sees.
+    pub fn hub_damping(&self) -> f64 {
+        self.hub_damping
+    }
+
+    /// The torque the actuator puts on the hub at state `x` under the input `u`
+    /// (N m): `k_u u - b_emf theta_dot`; `u` itself for a torque input.
+    pub fn actuator_torque(&self, x: &[f64], u: f64) -> f64 {
+        let a = &self.coeffs.actuator;
+        a.torque_per_input * a.effective_input(u) - a.back_emf_damping * x[self.n_coords()]
+    }
+
+    /// Tip deflection `w(L) = sum phi_i(L) q_i` (m).
+    pub fn tip_deflection(&self, x: &[f64]) -> f64 {
+        self.coeffs
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| m.tip_shape * x[i + 1])
+            .sum()
+    }
+
+    /// Power dissipated by friction and modal damping (W), always `>= 0`.
+    pub fn dissipated_power(&self, x: &[f64]) -> f64 {
+        let p = self.n_coords();
+        let vel = &x[p..];
+        let mut power = self.coeffs.viscous_friction * vel[0] * vel[0]
+            + self.coeffs.coulomb_friction_nm * vel[0] * (vel[0] / COULOMB_SMOOTHING_RAD_S).tanh();
+        for i in 0..self.n_modes() {
+            power += self.damping[i] * vel[i + 1] * vel[i + 1];
+        }
+        power
+    }
+}
+
+/// The beam's rotary cross terms: finite and symmetric over the `n` modes.
+fn check_rotary_cross(cross: &ModeMatrix, n: usize) -> Result<(), ModelError> {
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b) = (cross[i][j], cross[j][i]);
+            if !(a.is_finite() && a == b) {
+                return Err(invalid(
+                    "rotary_cross",
+                    format!("must be finite and symmetric, got [{i}][{j}] = {a}, [{j}][{i}] = {b}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One mode checked (finite shape, positive mass and stiffness, a frequency and a
+/// damping a model can step), and its viscous damping `2 xi m omega`; `field` names a
+/// coefficient of this mode.
+fn mode_damping(
+    mode: &ModeCoefficients,
+    field: impl Fn(&str) -> String,
+) -> Result<f64, ModelError> {
+    if !mode.coupling.is_finite() {
+        return Err(invalid(field("coupling"), "must be finite"));
+    }
+    if !mode.tip_shape.is_finite() || !mode.tip_slope.is_finite() {
+        return Err(invalid(field("tip_shape"), "must be finite"));
+    }
+    require_positive(&field("modal_mass"), mode.modal_mass)?;
+    require_positive(&field("stiffness"), mode.stiffness)?;
+    require_non_negative(&field("damping_ratio"), mode.damping_ratio)?;
+    let (k, m, xi) = (mode.stiffness, mode.modal_mass, mode.damping_ratio);
+    let omega = mode.natural_frequency_rad_s();
+    if !(omega.is_finite() && omega > 0.0) {
+        let (key, v) = blame(&[("stiffness", k, 0.5), ("modal_mass", m, -0.5)]);
+        return Err(invalid(
+            field(key),
+            format!(
+                "{v:e} makes the mode's frequency sqrt(stiffness / modal_mass) = sqrt({k:e} / \
+                 {m:e}) is {omega:e} rad/s: not a frequency a model can step"
+            ),
+        ));
+    }
+    let damping = mode.damping_coefficient();
+    if !damping.is_finite() {
+        let (key, v) = blame(&[
+            ("damping_ratio", xi, 1.0),
+            ("stiffness", k, 0.5),
+            ("modal_mass", m, 0.5),
+        ]);
+        return Err(invalid(
+            field(key),
+            format!(
+                "{v:e} makes the modal damping 2 xi sqrt(k m) = 2 ({xi:e}) sqrt({k:e} {m:e}) \
+                 overflows"
+            ),
+        ));
+    }
+    Ok(damping)
+}
+
+/// The payload's share of the mass matrices: `c'`, `G` and `Mq`.
+struct Masses {
+    coupling: [f64; MAX_MODES],
+    transverse: ModeMatrix,
+    modal_mass: ModeMatrix,
+}
+
+impl Masses {
+    fn of(coeffs: &LinkCoefficients) -> Masses {
+        let payload = coeffs.payload;
+        let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
+        let modes = &coeffs.modes;
+        let n = modes.len();
+        let mut coupling = [0.0; MAX_MODES];
+        let mut transverse = [[0.0; MAX_MODES]; MAX_MODES];
+        let mut modal_mass = [[0.0; MAX_MODES]; MAX_MODES];
+        for i in 0..n {
+            coupling[i] =
+                modes[i].coupling + mt * lever * modes[i].tip_shape + jt * modes[i].tip_slope;
+            for j in 0..n {
+                let diagonal = if i == j { modes[i].modal_mass } else { 0.0 };
+                transverse[i][j] = diagonal + mt * modes[i].tip_shape * modes[j].tip_shape;
+                // The rotary inertia moves with the slope, not the deflection: Mq, not G.
+                let rotary = if i == j {
+                    0.0
+                } else {
+                    coeffs.rotary_cross[i][j]
+                };
+                modal_mass[i][j] =
+                    transverse[i][j] + jt * modes[i].tip_slope * modes[j].tip_slope + rotary;
+            }
+        }
+        Masses {
+            coupling,
+            transverse,
+            modal_mass,
+        }
+    }
+}
+
+/// A payload so heavy that the matrices are singular to rounding is the payload's
+/// fault, not the link's coefficients'.
+fn payload_blame(coeffs: &LinkCoefficients) -> Option<ModelError> {
+    let payload = coeffs.payload;
+    let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
+    let by_mass = mt * lever * lever;
+    let key = if by_mass >= jt {
+        "tip_mass_kg"
+    } else {
+        "tip_inertia_kg_m2"
+    };
+    (!payload.is_none()
+        && (!(by_mass + jt).is_finite() || by_mass + jt > 1e6 * coeffs.rigid_inertia))
+        .then(|| {
+            invalid(
+                key,
+                format!(
+                    "the tip payload ({mt:e} kg, {jt:e} kg m^2) outweighs the link's \
+                     own inertia ({} kg m^2) so much that its mass matrix is singular \
+                     in floating point",
+                    coeffs.rigid_inertia
+                ),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_solve_inverts_the_mass_matrix() {
+        let link = FlexibleLink::paper(0.0).unwrap();
+        let q = 0.03;
+        let m = [[0.13 + 0.2783 * q * q, 0.1162], [0.1162, 0.2783]];
+        let mut z = [0.7, -0.2];
+        let schur = link.schur(&[q]).unwrap();
+        link.solve_mass(schur, &mut z);
+        let back = [
+            m[0][0] * z[0] + m[0][1] * z[1],
+            m[1][0] * z[0] + m[1][1] * z[1],
+        ];
+        assert!((back[0] - 0.7).abs() < 1e-14 && (back[1] + 0.2).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rejects_non_positive_definite_mass() {
+        let mut c = LinkCoefficients::paper(0.0);
+        c.rigid_inertia = 0.04; // below c^2/m = 0.0485
+        let err = FlexibleLink::new(c).unwrap_err();
+        assert!(err.to_string().contains("rigid_inertia"), "{err}");
+    }
+}
