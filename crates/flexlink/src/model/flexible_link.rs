@@ -507,9 +507,9 @@ impl FlexibleLink {
 
 /// The beam's rotary cross terms: finite and symmetric over the `n` modes.
 fn check_rotary_cross(cross: &ModeMatrix, n: usize) -> Result<(), ModelError> {
-    for i in 0..n {
-        for j in 0..n {
-            let (a, b) = (cross[i][j], cross[j][i]);
+    for (i, row) in cross.iter().enumerate().take(n) {
+        for (j, &a) in row.iter().enumerate().take(n) {
+            let b = cross[j][i];
             if !(a.is_finite() && a == b) {
                 return Err(invalid(
                     "rotary_cross",
