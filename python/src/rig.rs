@@ -41,14 +41,6 @@ pub fn serve<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let listen = address("listen", listen)?;
     let peer = peer.map(|p| address("peer", p)).transpose()?;
-    if duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
-        return Err(PyValueError::new_err(
-            "`duration_s` must be positive and finite",
-        ));
-    }
-    if watchdog_ms.is_some_and(|w| !(1..=60_000).contains(&w)) {
-        return Err(PyValueError::new_err("`watchdog_ms` must be in 1..=60000"));
-    }
     let s = scenario.inner.clone();
     let cfg = ServeConfig {
         listen,
@@ -57,6 +49,7 @@ pub fn serve<'py>(
         watchdog: watchdog_ms.map(Duration::from_millis),
         first_packet: (wait_s > 0).then(|| Duration::from_secs(wait_s)),
     };
+    cfg.validate().map_err(value_error)?;
     let server = Server::bind(listen).map_err(|e| RunError::new_err(e.to_string()))?;
     let (log, report) = interruptible(py, false, move || {
         let mut log = RigLog::default();
@@ -96,11 +89,6 @@ pub fn emulate_rig(
     seed: u64,
 ) -> PyResult<PyRunResult> {
     let controller = address("controller", controller)?;
-    if !(0.0..=1.0).contains(&loss) {
-        return Err(PyValueError::new_err(format!(
-            "`loss` must be in [0, 1], got {loss}"
-        )));
-    }
     if lockstep && (loss > 0.0 || latency_us > 0) {
         return Err(PyValueError::new_err(
             "`loss` and `latency_us` need lockstep=False",
@@ -113,17 +101,19 @@ pub fn emulate_rig(
         answer_timeout: Duration::from_secs(5),
         bind: None,
     };
+    cfg.validate().map_err(value_error)?;
+    let paced = PacedConfig {
+        loss,
+        latency_us,
+        faults: Vec::new(),
+        seed,
+    };
+    paced.validate().map_err(value_error)?;
     let traj = interruptible(py, false, move || {
         let mut traj = Trajectory::default();
         let outcome = if lockstep {
             emulate(&s, &cfg, &mut traj)
         } else {
-            let paced = PacedConfig {
-                loss,
-                latency_us,
-                faults: Vec::new(),
-                seed,
-            };
             emulate_paced(&s, &cfg, &paced, &mut traj, &mut PacedTiming::default())
         };
         outcome.map(|()| traj)
@@ -139,4 +129,9 @@ pub fn emulate_rig(
             report,
         },
     )
+}
+
+/// A rig request's refusal as Python reads it: a `ValueError` naming the keyword.
+fn value_error(e: flexlink::rig::RigError) -> PyErr {
+    PyValueError::new_err(e.spelled(flexlink::names::Door::Python))
 }

@@ -43,6 +43,18 @@ pub fn one_of<'a>(words: impl Iterator<Item = &'a str>) -> String {
     }
 }
 
+/// Who reads an error, and so how the fields it names are spelled (`--windows` on the
+/// command line, `windows=` in Python, `windows` in Rust).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Door {
+    /// The Rust API: the request's field names (`range_s`).
+    Rust,
+    /// The command line: flags (`--range`).
+    Cli,
+    /// Python: keyword arguments (`fit_range=`).
+    Python,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

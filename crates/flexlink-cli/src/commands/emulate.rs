@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use flexlink::metrics::Metrics;
+use flexlink::names::Door;
 use flexlink::output::OutputDir;
 use flexlink::rig::{
     EmulateConfig, Fault, PacedConfig, PacedTiming, RigError, emulate, emulate_paced,
@@ -64,39 +65,30 @@ pub struct Args {
 
 /// Run the command.
 pub fn run(args: Args) -> Result<(), Failure> {
-    if !(0.0..=1.0).contains(&args.loss) {
-        return Err(invalid(format!(
-            "--loss must be in [0, 1], got {}",
-            args.loss
-        )));
-    }
-    if args.latency_us > 1_000_000 {
-        return Err(invalid("--latency-us must be at most 1 000 000"));
-    }
-    if !(1..=600_000).contains(&args.answer_timeout_ms) {
-        return Err(invalid("--answer-timeout-ms must be in 1..=600000"));
-    }
-    let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
-    let out = OutputDir::create(&args.out).map_err(invalid)?;
-    crate::signals::install();
-    let granted = super::realtime(args.realtime, args.cpu);
     let cfg = EmulateConfig {
         controller: args.controller,
         duration_s: args.duration,
         answer_timeout: Duration::from_millis(args.answer_timeout_ms),
         bind: None,
     };
+    let paced = PacedConfig {
+        loss: args.loss,
+        latency_us: args.latency_us,
+        faults: args.fault.clone(),
+        seed: args.seed,
+    };
+    let spelled = |e: flexlink::rig::RigError| invalid(e.spelled(Door::Cli));
+    cfg.validate().map_err(spelled)?;
+    paced.validate().map_err(spelled)?;
+    let scenario = Scenario::from_path(&args.scenario).map_err(invalid)?;
+    let out = OutputDir::create(&args.out).map_err(invalid)?;
+    crate::signals::install();
+    let granted = super::realtime(args.realtime, args.cpu);
     let mut traj = Trajectory::default();
     let mut timing = PacedTiming::default();
     let outcome = if args.lockstep {
         emulate(&scenario, &cfg, &mut traj)
     } else {
-        let paced = PacedConfig {
-            loss: args.loss,
-            latency_us: args.latency_us,
-            faults: args.fault.clone(),
-            seed: args.seed,
-        };
         emulate_paced(&scenario, &cfg, &paced, &mut traj, &mut timing)
     };
     // Every sample up to a failure is written.

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use flexlink::output::OutputDir;
+use flexlink::names::Door;
 use flexlink::rig::{Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
 use flexlink::scenario::Scenario;
 use flexlink::sim::{Column, InputProfile};
@@ -77,14 +78,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
             args.scenario.display()
         );
     }
-    if let Some(d) = args.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(invalid(format!("--duration must be positive, got {d}")));
-    }
-    if args.watchdog_ms.is_some_and(|w| !(1..=60_000).contains(&w)) {
-        return Err(invalid("--watchdog-ms must be in 1..=60000"));
-    }
+    let cfg = ServeConfig {
+        listen: args.listen,
+        peer: args.peer,
+        duration_s: args.duration,
+        watchdog: args.watchdog_ms.map(Duration::from_millis),
+        first_packet: (args.wait_s > 0).then(|| Duration::from_secs(args.wait_s)),
+    };
+    cfg.validate()
+        .map_err(|e| invalid(e.spelled(Door::Cli)))?;
     let mut player = match &args.play {
         Some(path) => {
             let text = flexlink::scenario::read_text_file(path, MAX_PLAY_BYTES)
@@ -104,13 +106,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         server.local_addr(),
         flexlink::rig::protocol::PROTOCOL_VERSION
     )?;
-    let cfg = ServeConfig {
-        listen: args.listen,
-        peer: args.peer,
-        duration_s: args.duration,
-        watchdog: args.watchdog_ms.map(Duration::from_millis),
-        first_packet: (args.wait_s > 0).then(|| Duration::from_secs(args.wait_s)),
-    };
     let mut log = RigLog::default();
     let report = match &mut player {
         Some(p) => server.serve_with(&scenario, p, &cfg, &mut log),

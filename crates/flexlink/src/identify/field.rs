@@ -2,6 +2,8 @@
 //! by each door: an error about the window count reads `--windows` on the command line,
 //! `windows=` in Python and `windows` from Rust (issue 33: the core spelled CLI flags).
 
+pub use crate::names::Door;
+
 /// A field of [`super::IdentifySpec`] or [`super::ExcitationSpec`] (or of the log's
 /// reading) that an error is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,17 +30,6 @@ pub enum Field {
     Band,
     /// The P hub loop's gain during the experiment.
     ClosedLoopKp,
-}
-
-/// Who reads an error, and so how its fields are spelled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Door {
-    /// The Rust API: the request's field names (`range_s`).
-    Rust,
-    /// The command line: flags (`--range`).
-    Cli,
-    /// Python: keyword arguments (`fit_range=`).
-    Python,
 }
 
 impl Field {

@@ -8,7 +8,7 @@ use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 
-use super::RigError;
+use super::{RigError, RigField};
 use super::protocol::{COMMAND_BYTES, MAX_CHANNELS, Status, decode_command, encode_measurement};
 use crate::control::Command;
 use crate::scenario::Scenario;
@@ -29,6 +29,34 @@ pub struct EmulateConfig {
     pub answer_timeout: Duration,
     /// The rig's own address; an ephemeral port when `None`.
     pub bind: Option<SocketAddr>,
+}
+
+/// The longest answer timeout a door may ask for.
+pub const MAX_ANSWER_TIMEOUT: Duration = Duration::from_secs(600);
+
+impl EmulateConfig {
+    /// A duration that is a positive finite time, and an answer timeout of 1 ms to
+    /// [`MAX_ANSWER_TIMEOUT`].
+    pub fn validate(&self) -> Result<(), RigError> {
+        if let Some(d) = self.duration_s
+            && !(d.is_finite() && d > 0.0)
+        {
+            return Err(RigError::field(
+                RigField::Duration,
+                format!("must be a positive time in seconds, got {d}"),
+            ));
+        }
+        if !(Duration::from_millis(1)..=MAX_ANSWER_TIMEOUT).contains(&self.answer_timeout) {
+            return Err(RigError::field(
+                RigField::AnswerTimeout,
+                format!(
+                    "must be 1 to 600000 ms, got {} ms",
+                    self.answer_timeout.as_millis()
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The scenario's plant as a rig: its socket to the controller, the plant, its sensors
@@ -59,6 +87,7 @@ impl<'a> EmulatedRig<'a> {
         read_timeout: Duration,
         log: &mut Trajectory,
     ) -> Result<Self, RigError> {
+        cfg.validate()?;
         let settings = crate::sim::SimSettings {
             duration_s: cfg.duration_s.unwrap_or(scenario.settings.duration_s),
             ..scenario.settings

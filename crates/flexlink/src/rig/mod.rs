@@ -6,22 +6,27 @@
 mod clock;
 mod emulate;
 mod faults;
+mod field;
 mod paced;
 mod period;
 mod play;
 pub mod protocol;
 mod realtime;
+mod safety;
 mod serve;
 mod socket;
 
 pub use clock::sleep_until;
-pub use emulate::{EmulateConfig, emulate};
+pub use emulate::{EmulateConfig, MAX_ANSWER_TIMEOUT, emulate};
 pub use faults::{FAULT_KINDS, Fault};
-pub use paced::{PacedConfig, PacedTiming, emulate_paced};
+pub use field::RigField;
+pub use paced::{MAX_LATENCY_US, PacedConfig, PacedTiming, emulate_paced};
 pub use period::{PeriodWatch, SAMPLE_PERIOD, sample_period};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
-pub use serve::{DEFAULT_FIRST_PACKET_S, RigLog, ServeConfig, ServeReport, Server, StopReason};
+pub use serve::{
+    DEFAULT_FIRST_PACKET_S, MAX_WATCHDOG, RigLog, ServeConfig, ServeReport, Server, StopReason,
+};
 pub use socket::RECEIVE_BUFFER_S;
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke
@@ -41,6 +46,14 @@ pub enum RigError {
     /// The scenario or the settings cannot make a loop.
     #[error("rig setup: {0}")]
     Setup(String),
+    /// A field of the request is unusable.
+    #[error("{}: {reason}", field.spelled(crate::names::Door::Rust))]
+    Field {
+        /// The field.
+        field: RigField,
+        /// Why.
+        reason: String,
+    },
     /// A socket failed.
     #[error("network: {0}")]
     Io(String),
@@ -80,4 +93,21 @@ pub enum RigError {
         /// When.
         t_s: f64,
     },
+}
+
+impl RigError {
+    pub(crate) fn field(field: RigField, reason: impl Into<String>) -> RigError {
+        RigError::Field {
+            field,
+            reason: reason.into(),
+        }
+    }
+
+    /// The error as `door` spells its field (`--duration` on the command line).
+    pub fn spelled(&self, door: crate::names::Door) -> String {
+        match self {
+            RigError::Field { field, reason } => format!("{}: {reason}", field.spelled(door)),
+            other => other.to_string(),
+        }
+    }
 }

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::RigError;
+use super::{RigError, RigField};
 use super::clock::sleep_until;
 use super::emulate::{EmulateConfig, EmulatedRig};
 use super::faults::Fault;
@@ -35,6 +35,28 @@ pub struct PacedConfig {
     pub faults: Vec<Fault>,
     /// Seed of the losses.
     pub seed: u64,
+}
+
+/// The most latency a door may add (µs): a second.
+pub const MAX_LATENCY_US: u64 = 1_000_000;
+
+impl PacedConfig {
+    /// A loss probability in [0, 1] and a latency of at most [`MAX_LATENCY_US`].
+    pub fn validate(&self) -> Result<(), RigError> {
+        if !(0.0..=1.0).contains(&self.loss) {
+            return Err(RigError::field(
+                RigField::Loss,
+                format!("must be a probability in [0, 1], got {}", self.loss),
+            ));
+        }
+        if self.latency_us > MAX_LATENCY_US {
+            return Err(RigError::field(
+                RigField::Latency,
+                format!("must be at most {MAX_LATENCY_US} µs, got {}", self.latency_us),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// What the paced emulator measured.
@@ -63,12 +85,7 @@ pub fn emulate_paced(
     log: &mut Trajectory,
     timing: &mut PacedTiming,
 ) -> Result<(), RigError> {
-    if !(0.0..=1.0).contains(&paced.loss) {
-        return Err(RigError::Setup(format!(
-            "loss must be in [0, 1], got {}",
-            paced.loss
-        )));
-    }
+    paced.validate()?;
     let mut rig = EmulatedRig::new(scenario, cfg, Duration::from_micros(100), log)?;
     let (steps, dt) = (rig.steps, rig.dt);
     let period = Duration::from_secs_f64(dt);
