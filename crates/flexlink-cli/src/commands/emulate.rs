@@ -12,7 +12,7 @@ use flexlink::metrics::Metrics;
 use flexlink::names::Door;
 use flexlink::output::OutputDir;
 use flexlink::rig::{
-    EmulateConfig, Fault, PacedConfig, PacedTiming, RigError, emulate, emulate_paced,
+    EmulateConfig, Fault, LoopTiming, PacedConfig, PacedTiming, RigError, emulate, emulate_paced,
 };
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
@@ -105,8 +105,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map_err(failed)?;
     }
     if !args.lockstep {
-        out.write_json("timing.json", &timing_json(&timing, &granted))
-            .map_err(failed)?;
+        out.write_json(
+            "timing.json",
+            &LoopTiming::of_emulator(&timing, scenario.settings.step_s, &granted).to_json(),
+        )
+        .map_err(failed)?;
     }
     let dir = out.commit().map_err(failed)?;
     match outcome {
@@ -135,16 +138,3 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
 /// The exit code when the controller answers "stopped" before the emulation's end.
 pub const CONTROLLER_STOPPED: u8 = 4;
-
-/// `timing.json` of a paced emulation.
-fn timing_json(t: &PacedTiming, granted: &flexlink::rig::Granted) -> serde_json::Value {
-    serde_json::json!({
-        "samples": t.samples,
-        "late": t.late,
-        "rig_stop_s": t.rig_stop_s,
-        "lost": t.dropped,
-        "round_trip_us": crate::commands::rig::quantiles(&t.round_trip_us),
-        "period_us": crate::commands::rig::quantiles(&t.period_us),
-        "realtime": granted,
-    })
-}

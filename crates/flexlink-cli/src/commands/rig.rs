@@ -9,9 +9,9 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use flexlink::output::OutputDir;
 use flexlink::names::Door;
-use flexlink::rig::{Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
+use flexlink::output::OutputDir;
+use flexlink::rig::{LoopTiming, Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
 use flexlink::scenario::Scenario;
 use flexlink::sim::{Column, InputProfile};
 
@@ -85,8 +85,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         watchdog: args.watchdog_ms.map(Duration::from_millis),
         first_packet: (args.wait_s > 0).then(|| Duration::from_secs(args.wait_s)),
     };
-    cfg.validate()
-        .map_err(|e| invalid(e.spelled(Door::Cli)))?;
+    cfg.validate().map_err(|e| invalid(e.spelled(Door::Cli)))?;
     let mut player = match &args.play {
         Some(path) => {
             let text = flexlink::scenario::read_text_file(path, MAX_PLAY_BYTES)
@@ -140,20 +139,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ))),
         _ => Ok(()),
     }
-}
-
-/// `{min, p50, p99, p999, max}` of `v`.
-pub fn quantiles(v: &[f64]) -> serde_json::Value {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        if s.is_empty() {
-            serde_json::Value::Null
-        } else {
-            serde_json::json!(s[((s.len() - 1) as f64 * p).round() as usize])
-        }
-    };
-    serde_json::json!({"min": q(0.0), "p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": q(1.0)})
 }
 
 fn write(
@@ -224,39 +209,7 @@ fn write(
         }
         out.write("log.csv", &flexlink_report::columns_csv(&log_columns)?)?;
     }
-    let periods: Vec<f64> = log
-        .rx_ns
-        .windows(2)
-        .map(|w| (w[1] as f64 - w[0] as f64) / 1e3)
-        .collect();
-    // The rig's own clock: each sample's t_s step per seq step (a lost packet is not a
-    // slow clock), beside the arrival periods above.
-    let sample_periods: Vec<f64> = (1..n)
-        .filter_map(|k| {
-            flexlink::rig::sample_period((log.seq[k - 1], log.t[k - 1]), (log.seq[k], log.t[k]))
-        })
-        .map(|p| p * 1e6)
-        .collect();
-    let timing = serde_json::json!({
-            "samples": n,
-            "rejected": report.rejected.total(),
-            "rejected_by_reason": {
-                "wrong_length": report.rejected.wrong_length,
-                "non_finite": report.rejected.non_finite,
-                "stale": report.rejected.stale,
-            },
-            "foreign": report.foreign,
-            "lost": report.lost,
-            "repeated": report.repeated,
-            "late": serde_json::Value::Null,
-            "compute_us": quantiles(&log.compute_us),
-            "period_us": quantiles(&periods),
-            "sample_period_us": quantiles(&sample_periods),
-            "scenario_period_us": scenario.settings.step_s * 1e6,
-            "round_trip_us": serde_json::Value::Null,
-            "receive_buffer_bytes": report.receive_buffer_bytes,
-            "realtime": granted,
-    });
+    let timing = LoopTiming::of_server(log, report, scenario.settings.step_s, granted).to_json();
     out.write_json("timing.json", &timing)?;
     let (t_s, sample, value, limit) = match &report.stop {
         StopReason::Safety { trip, t_s, sample } => (

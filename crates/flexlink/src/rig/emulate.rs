@@ -8,8 +8,8 @@ use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 
-use super::{RigError, RigField};
 use super::protocol::{COMMAND_BYTES, MAX_CHANNELS, Status, decode_command, encode_measurement};
+use super::{RigError, RigField};
 use crate::control::Command;
 use crate::scenario::Scenario;
 use crate::sensors::SensorSet;

@@ -26,11 +26,7 @@ impl RigField {
             RigField::Watchdog => ("watchdog", "--watchdog-ms", "watchdog_ms="),
             RigField::Loss => ("loss", "--loss", "loss="),
             RigField::Latency => ("latency_us", "--latency-us", "latency_us="),
-            RigField::AnswerTimeout => (
-                "answer_timeout",
-                "--answer-timeout-ms",
-                "answer_timeout=",
-            ),
+            RigField::AnswerTimeout => ("answer_timeout", "--answer-timeout-ms", "answer_timeout="),
         };
         match door {
             Door::Rust => rust,

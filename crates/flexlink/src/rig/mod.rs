@@ -15,6 +15,7 @@ mod realtime;
 mod safety;
 mod serve;
 mod socket;
+mod timing;
 
 pub use clock::sleep_until;
 pub use emulate::{EmulateConfig, MAX_ANSWER_TIMEOUT, emulate};
@@ -28,6 +29,7 @@ pub use serve::{
     DEFAULT_FIRST_PACKET_S, MAX_WATCHDOG, RigLog, ServeConfig, ServeReport, Server, StopReason,
 };
 pub use socket::RECEIVE_BUFFER_S;
+pub use timing::{LoopTiming, Quantiles};
 
 /// Whether a receive error only means that nothing arrived in time (or a signal woke
 /// the call): the loop goes on.

@@ -15,11 +15,11 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{RigError, RigField};
 use super::clock::sleep_until;
 use super::emulate::{EmulateConfig, EmulatedRig};
 use super::faults::Fault;
 use super::protocol::{Status, decode_command};
+use super::{RigError, RigField};
 use crate::control::Command;
 use crate::scenario::{SafeStop, Scenario};
 use crate::sim::{Trajectory, interrupt};
@@ -52,7 +52,10 @@ impl PacedConfig {
         if self.latency_us > MAX_LATENCY_US {
             return Err(RigError::field(
                 RigField::Latency,
-                format!("must be at most {MAX_LATENCY_US} µs, got {}", self.latency_us),
+                format!(
+                    "must be at most {MAX_LATENCY_US} µs, got {}",
+                    self.latency_us
+                ),
             ));
         }
         Ok(())

@@ -76,7 +76,7 @@ pub enum Rejection {
 }
 
 /// Counts of rejected datagrams, by reason.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Rejections {
     /// Wrong length.
     pub wrong_length: u64,

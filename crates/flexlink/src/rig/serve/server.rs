@@ -6,7 +6,6 @@
 //! watchdog sees no valid measurement for too long, the controller fails, or an
 //! interrupt is requested — answering "stopped" each time.
 
-
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
@@ -15,10 +14,10 @@ use super::super::protocol::{
 };
 use super::super::safety::SafetyMonitor;
 use super::super::{RigController, RigError};
+use super::ServeConfig;
 use super::log::{Answered, RigLog};
 use super::session::Session;
 use super::stop::StopReason;
-use super::ServeConfig;
 use crate::control::Command;
 use crate::scenario::{SafeStop, Scenario};
 use crate::sim::MAX_STEPS;
@@ -137,11 +136,19 @@ impl Server {
                 Err(_) => continue, // counted by the decoder
             };
             let rx_ns = serving.session.arrived(seq, arrived);
-            let sample = Sample { seq, t_s, y: &y[..m], rx_ns, from };
+            let sample = Sample {
+                seq,
+                t_s,
+                y: &y[..m],
+                rx_ns,
+                from,
+            };
             let next = match mode {
-                Mode::Stopping { reason, from_u, began } => {
-                    serving.ramp(&sample, reason, from_u, began)
-                }
+                Mode::Stopping {
+                    reason,
+                    from_u,
+                    began,
+                } => serving.ramp(&sample, reason, from_u, began),
                 Mode::Running => serving.step(&sample)?,
             };
             mode = match next {
@@ -170,8 +177,8 @@ fn room_for(scenario: &Scenario, cfg: &ServeConfig, m: usize) -> RigLog {
         _ => scenario.plant.state_names(),
     };
     let duration = cfg.duration_s.unwrap_or(scenario.settings.duration_s);
-    let samples = ((duration / scenario.settings.step_s).round() as usize + 1)
-        .min(MAX_STEPS as usize + 1);
+    let samples =
+        ((duration / scenario.settings.step_s).round() as usize + 1).min(MAX_STEPS as usize + 1);
     RigLog::with_room(names, samples, m, scenario.model.n_states())
 }
 
