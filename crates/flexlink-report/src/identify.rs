@@ -213,36 +213,7 @@ pub fn write(
         ),
     };
     body.push_str(&html::section("verdict", "Result", &verdict));
-    let mut table = String::from(
-        "<table><tr><th>key</th><th>unit</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th><th>note</th></tr>",
-    );
-    let ci = id.ci95();
-    let crossings = id.interval_crossings();
-    for (i, k) in id.keys.iter().enumerate() {
-        let note = crossings[i].as_deref().map_or(String::new(), |c| {
-            format!("<strong>⚠ {}</strong>", html::escape(c))
-        });
-        let se = id
-            .std_errors
-            .as_ref()
-            .map_or("—".to_string(), |s| format!("{:.3e}", s[i]));
-        let interval = ci.as_ref().map_or("—".to_string(), |c| {
-            format!("[{:.6e}, {:.6e}]", c[i][0], c[i][1])
-        });
-        let _ = write!(
-            table,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td><td>{note}</td></tr>",
-            html::escape(k),
-            html::escape(unit_of_key(k).unwrap_or(if k.starts_with("sensors.") {
-                "the reading's unit"
-            } else {
-                "—"
-            })),
-            id.start[i],
-            id.estimates[i]
-        );
-    }
-    table.push_str("</table>");
+    let table = estimates_table(id);
     body.push_str(&html::section("estimates", "Estimates", &table));
     body.push_str(&spectrum_section(pred, shares.as_deref()));
     body.push_str(&html::section(
@@ -445,6 +416,42 @@ fn residual_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<
         )?;
     }
     Ok(())
+}
+
+/// The estimates as a table: each key's unit, start, estimate, standard error, 95 %
+/// interval and a note where the interval reaches a value the scenario refuses.
+fn estimates_table(id: &Identification) -> String {
+    let mut table = String::from(
+        "<table><tr><th>key</th><th>unit</th><th>start</th><th>estimate</th><th>std. error</th><th>95 % interval</th><th>note</th></tr>",
+    );
+    let ci = id.ci95();
+    let crossings = id.interval_crossings();
+    for (i, k) in id.keys.iter().enumerate() {
+        let note = crossings[i].as_deref().map_or(String::new(), |c| {
+            format!("<strong>⚠ {}</strong>", html::escape(c))
+        });
+        let se = id
+            .std_errors
+            .as_ref()
+            .map_or("—".to_string(), |s| format!("{:.3e}", s[i]));
+        let interval = ci.as_ref().map_or("—".to_string(), |c| {
+            format!("[{:.6e}, {:.6e}]", c[i][0], c[i][1])
+        });
+        let _ = write!(
+            table,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{:.6e}</td><td>{:.6e}</td><td>{se}</td><td>{interval}</td><td>{note}</td></tr>",
+            html::escape(k),
+            html::escape(unit_of_key(k).unwrap_or(if k.starts_with("sensors.") {
+                "the reading's unit"
+            } else {
+                "—"
+            })),
+            id.start[i],
+            id.estimates[i]
+        );
+    }
+    table.push_str("</table>");
+    table
 }
 
 /// `flexlink validate`'s files: `validate.json`, the figures (measured against the

@@ -51,7 +51,31 @@ pub fn write(
     timing: &serde_json::Value,
     safety: &serde_json::Value,
 ) -> Result<(), ReportError> {
-    let metrics = match seen(scenario, log) {
+    let metrics = metrics_json(scenario, log)?;
+    out.write_json("metrics.json", &metrics)?;
+    if !log.t.is_empty() {
+        save_figures(out, scenario, log)?;
+    }
+    let body = [
+        section("stop", "How it stopped (safety.json)", &key_values(safety)),
+        section("timing", "Timing (timing.json)", &key_values(timing)),
+        section(
+            "metrics",
+            "Metrics of the estimate (metrics.json)",
+            &key_values(&metrics),
+        ),
+        section("figures", "Figures", &figures(out)?),
+    ]
+    .concat();
+    out.write(
+        "report.html",
+        page(&format!("flexlink rig: {}", scenario.name), &body).as_bytes(),
+    )
+}
+
+/// `metrics.json` of a session: the metrics of the controller's estimate, or why none.
+fn metrics_json(scenario: &Scenario, log: &RigLog) -> Result<serde_json::Value, ReportError> {
+    Ok(match seen(scenario, log) {
         Some(traj) if !traj.is_empty() => {
             let m = Metrics::of(&traj, scenario.reference.theta_rad);
             let mut v = serde_json::to_value(m).map_err(|e| ReportError::Encode {
@@ -70,60 +94,47 @@ pub fn write(
             "computed_on": "nothing: the session had no state estimate",
             "samples": log.t.len(),
         }),
-    };
-    out.write_json("metrics.json", &metrics)?;
-    if !log.t.is_empty() {
-        let m = log.names.len();
-        for (i, name) in log.names.iter().enumerate() {
-            let y: Vec<f64> = (0..log.t.len()).map(|k| log.y[k * m + i]).collect();
-            plot::save(
-                out,
-                &format!("rig_y_{name}"),
-                &Figure {
-                    title: format!("What the rig measured: {name}"),
-                    y_label: name.clone(),
-                    y_log10: false,
-                    x_label: None,
-                    series: vec![line(name, &log.t, &y, 0, false)],
-                },
-            )?;
-        }
+    })
+}
+
+/// The figures of a session: each channel, the applied command, the controller's step.
+fn save_figures(out: &OutputDir, scenario: &Scenario, log: &RigLog) -> Result<(), ReportError> {
+    let m = log.names.len();
+    for (i, name) in log.names.iter().enumerate() {
+        let y: Vec<f64> = (0..log.t.len()).map(|k| log.y[k * m + i]).collect();
         plot::save(
             out,
-            "rig_u",
+            &format!("rig_y_{name}"),
             &Figure {
-                title: "The command the rig applied".to_string(),
-                y_label: format!("u ({})", scenario.input_unit()),
+                title: format!("What the rig measured: {name}"),
+                y_label: name.clone(),
                 y_log10: false,
                 x_label: None,
-                series: vec![line("u", &log.t, &log.applied, 0, false)],
-            },
-        )?;
-        plot::save(
-            out,
-            "rig_compute_us",
-            &Figure {
-                title: "The controller's step in the loop".to_string(),
-                y_label: "compute (µs)".to_string(),
-                y_log10: false,
-                x_label: None,
-                series: vec![line("compute", &log.t, &log.compute_us, 0, false)],
+                series: vec![line(name, &log.t, &y, 0, false)],
             },
         )?;
     }
-    let body = [
-        section("stop", "How it stopped (safety.json)", &key_values(safety)),
-        section("timing", "Timing (timing.json)", &key_values(timing)),
-        section(
-            "metrics",
-            "Metrics of the estimate (metrics.json)",
-            &key_values(&metrics),
-        ),
-        section("figures", "Figures", &figures(out)?),
-    ]
-    .concat();
-    out.write(
-        "report.html",
-        page(&format!("flexlink rig: {}", scenario.name), &body).as_bytes(),
-    )
+    plot::save(
+        out,
+        "rig_u",
+        &Figure {
+            title: "The command the rig applied".to_string(),
+            y_label: format!("u ({})", scenario.input_unit()),
+            y_log10: false,
+            x_label: None,
+            series: vec![line("u", &log.t, &log.applied, 0, false)],
+        },
+    )?;
+    plot::save(
+        out,
+        "rig_compute_us",
+        &Figure {
+            title: "The controller's step in the loop".to_string(),
+            y_label: "compute (µs)".to_string(),
+            y_log10: false,
+            x_label: None,
+            series: vec![line("compute", &log.t, &log.compute_us, 0, false)],
+        },
+    )?;
+    Ok(())
 }

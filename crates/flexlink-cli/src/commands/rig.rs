@@ -13,7 +13,7 @@ use flexlink::names::Door;
 use flexlink::output::OutputDir;
 use flexlink::rig::{LoopTiming, Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
 use flexlink::scenario::Scenario;
-use flexlink::sim::{Column, InputProfile};
+use flexlink::sim::InputProfile;
 
 use crate::say;
 use crate::terminal::{Failure, failed, invalid};
@@ -149,64 +149,10 @@ fn write(
     granted: &flexlink::rig::Granted,
 ) -> Result<(), flexlink::output::ReportError> {
     let n = log.t.len();
-    let m = log.names.len();
-    let column = |name: String, unit: &'static str, values: Vec<f64>| Column {
-        name,
-        unit,
-        meaning: String::new(),
-        values,
-    };
-    let mut columns = vec![
-        column("t".into(), "s", log.t.clone()),
-        column(
-            "seq".into(),
-            "-",
-            log.seq.iter().map(|s| *s as f64).collect(),
-        ),
-    ];
-    for (i, name) in log.names.iter().enumerate() {
-        let values = (0..n).map(|k| log.y[k * m + i]).collect();
-        columns.push(column(format!("y_{name}"), "-", values));
-    }
-    // The estimate in the model's state order: theta_hat, q_hat, .., theta_dot_hat, ..
-    let model_names = scenario.model.state_names();
-    for i in 0..log.n_estimate {
-        let values = (0..n)
-            .map(|k| log.estimates[k * log.n_estimate + i])
-            .collect();
-        let name = model_names
-            .get(i)
-            .cloned()
-            .unwrap_or_else(|| format!("x{i}"));
-        columns.push(column(format!("{name}_hat"), "-", values));
-    }
-    let part = |f: fn(&flexlink::control::Command) -> f64| log.commands.iter().map(f).collect();
-    columns.push(column("u_nom".into(), "-", part(|c| c.u_nom)));
-    columns.push(column("u_ism".into(), "-", part(|c| c.u_ism)));
-    columns.push(column("u".into(), "-", log.applied.clone()));
-    columns.push(column("s".into(), "-", part(|c| c.s)));
-    columns.push(column(
-        "rx_ns".into(),
-        "ns",
-        log.rx_ns.iter().map(|v| *v as f64).collect(),
-    ));
-    columns.push(column(
-        "tx_ns".into(),
-        "ns",
-        log.tx_ns.iter().map(|v| *v as f64).collect(),
-    ));
-    columns.push(column("compute_us".into(), "us", log.compute_us.clone()));
+    let columns = log.columns(&scenario.model);
     out.write("trajectory.csv", &flexlink_report::columns_csv(&columns)?)?;
-    if m > 0 {
-        // The experiment's log in the columns `flexlink identify` reads.
-        let mut log_columns = vec![
-            column("t".into(), "s", log.t.clone()),
-            column("u".into(), "-", log.applied.clone()),
-        ];
-        for (i, name) in log.names.iter().enumerate() {
-            let values = (0..n).map(|k| log.y[k * m + i]).collect();
-            log_columns.push(column(name.clone(), "-", values));
-        }
+    if !log.names.is_empty() {
+        let log_columns = log.identify_columns(scenario.model.coefficients().actuator.unit);
         out.write("log.csv", &flexlink_report::columns_csv(&log_columns)?)?;
     }
     let timing = LoopTiming::of_server(log, report, scenario.settings.step_s, granted).to_json();

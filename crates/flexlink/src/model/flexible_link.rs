@@ -110,14 +110,7 @@ impl FlexibleLink {
                 }));
             }
         };
-        let mut modal_inverse_c = [0.0; MAX_MODES];
-        let mut coupling_share = 0.0;
-        for i in 0..n {
-            modal_inverse_c[i] = (0..n)
-                .map(|j| modal_inverse[i][j] * masses.coupling[j])
-                .sum();
-            coupling_share += masses.coupling[i] * modal_inverse_c[i];
-        }
+        let (modal_inverse_c, coupling_share) = masses.coupling_through(&modal_inverse, n);
         let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
         let hub_inertia = coeffs.rigid_inertia + mt * lever * lever + jt;
         let schur_at_rest = hub_inertia - coupling_share;
@@ -604,6 +597,19 @@ impl Masses {
             transverse,
             modal_mass,
         }
+    }
+}
+
+impl Masses {
+    /// `Mq^-1 c'` and `c' Mq^-1 c'` (the coupling's share of the hub inertia).
+    fn coupling_through(&self, modal_inverse: &ModeMatrix, n: usize) -> ([f64; MAX_MODES], f64) {
+        let mut inverse_c = [0.0; MAX_MODES];
+        let mut share = 0.0;
+        for i in 0..n {
+            inverse_c[i] = (0..n).map(|j| modal_inverse[i][j] * self.coupling[j]).sum();
+            share += self.coupling[i] * inverse_c[i];
+        }
+        (inverse_c, share)
     }
 }
 

@@ -13,6 +13,7 @@ use crate::model::{FlexibleLink, ModelError};
 pub use disturbance::{Disturbance, DisturbanceSignal};
 pub use input_profile::{InputProfile, MAX_PROFILE_ROWS, ProfileError};
 pub use signals::{COMMAND_SIGNALS, Column, closed_loop_columns, open_loop_columns, state_columns};
+pub(crate) use signals::{channel_unit_and_meaning, state_unit_and_meaning};
 pub use stepper::PlantStepper;
 
 /// Default bound on `|x_i|` beyond which a run counts as diverged.

@@ -66,7 +66,7 @@ pub fn state_columns(plant: &FlexibleLink) -> Vec<(String, usize)> {
 }
 
 /// Unit and meaning of the state at `index` of a plant with `n_modes` modes.
-fn state_unit_and_meaning(index: usize, n_modes: usize) -> (&'static str, String) {
+pub(crate) fn state_unit_and_meaning(index: usize, n_modes: usize) -> (&'static str, String) {
     let p = n_modes + 1;
     match index {
         0 => ("rad", "hub angle".to_string()),
@@ -129,28 +129,7 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
             }),
     );
     out.extend(extra.iter().map(state));
-    if traj.n_estimate > 0 {
-        // The estimate in the model's layout: the first mode's four columns first (as
-        // the state columns), then the other modes' coordinates and rates.
-        let pm = traj.n_estimate / 2;
-        let mut estimated = vec![
-            ("theta_hat".to_string(), 0),
-            ("q_hat".to_string(), 1),
-            ("theta_dot_hat".to_string(), pm),
-            ("q_dot_hat".to_string(), pm + 1),
-        ];
-        estimated.extend((2..pm).map(|i| (format!("q{i}_hat"), i)));
-        estimated.extend((2..pm).map(|i| (format!("q{i}_dot_hat"), pm + i)));
-        for (name, i) in estimated {
-            let (unit, meaning) = state_unit_and_meaning(i, pm - 1);
-            out.push(Column {
-                name,
-                unit,
-                meaning: format!("estimate of the {meaning}"),
-                values: traj.estimate_component(i),
-            });
-        }
-    }
+    out.extend(estimate_columns(traj));
     out.extend(input_columns(traj, plant));
     for (i, name) in traj.measurement_names.iter().enumerate() {
         let (unit, meaning) = channel_unit_and_meaning(name);
@@ -188,7 +167,7 @@ fn input_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column> {
 }
 
 /// Unit and meaning of a measurement channel.
-fn channel_unit_and_meaning(name: &str) -> (&'static str, &'static str) {
+pub(crate) fn channel_unit_and_meaning(name: &str) -> (&'static str, &'static str) {
     match name {
         "encoder" => ("rad", "encoder hub angle"),
         "strain" => ("rad or V", "strain-gauge reading"),
@@ -241,4 +220,34 @@ pub fn open_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Column>
         });
     }
     out
+}
+
+/// The estimate's columns in the model's layout: the first mode's four columns first (as
+/// the state columns), then the other modes' coordinates and rates; none without an
+/// estimator.
+fn estimate_columns(traj: &Trajectory) -> Vec<Column> {
+    if traj.n_estimate == 0 {
+        return Vec::new();
+    }
+    let pm = traj.n_estimate / 2;
+    let mut estimated = vec![
+        ("theta_hat".to_string(), 0),
+        ("q_hat".to_string(), 1),
+        ("theta_dot_hat".to_string(), pm),
+        ("q_dot_hat".to_string(), pm + 1),
+    ];
+    estimated.extend((2..pm).map(|i| (format!("q{i}_hat"), i)));
+    estimated.extend((2..pm).map(|i| (format!("q{i}_dot_hat"), pm + i)));
+    estimated
+        .into_iter()
+        .map(|(name, i)| {
+            let (unit, meaning) = state_unit_and_meaning(i, pm - 1);
+            Column {
+                name,
+                unit,
+                meaning: format!("estimate of the {meaning}"),
+                values: traj.estimate_component(i),
+            }
+        })
+        .collect()
 }

@@ -2,6 +2,8 @@
 //! that it does not allocate while it runs.
 
 use crate::control::Command;
+use crate::model::FlexibleLink;
+use crate::sim::{Column, channel_unit_and_meaning, state_unit_and_meaning};
 
 /// Every answered sample: what arrived, what was answered, when.
 #[derive(Debug, Clone, Default)]
@@ -92,5 +94,135 @@ impl RigLog {
             compute_us: Vec::with_capacity(samples),
             ..RigLog::default()
         }
+    }
+}
+
+impl RigLog {
+    /// Channel `i` over the session.
+    fn channel(&self, i: usize) -> Vec<f64> {
+        let m = self.names.len();
+        (0..self.t.len()).map(|k| self.y[k * m + i]).collect()
+    }
+
+    /// `trajectory.csv` of a session: the rig's time and sequence, each channel as
+    /// received (`y_<channel>`), the estimate in `model`'s state order, the command's
+    /// parts, the input sent, and the loop's timing.
+    pub fn columns(&self, model: &FlexibleLink) -> Vec<Column> {
+        let input = model.coefficients().actuator.unit;
+        let column = |name: String, unit: &'static str, meaning: String, values: Vec<f64>| Column {
+            name,
+            unit,
+            meaning,
+            values,
+        };
+        let mut out = vec![
+            column("t".into(), "s", "the rig's time".into(), self.t.clone()),
+            column(
+                "seq".into(),
+                "-",
+                "the rig's sequence number".into(),
+                self.seq.iter().map(|s| *s as f64).collect(),
+            ),
+        ];
+        for (i, name) in self.names.iter().enumerate() {
+            let (unit, meaning) = channel_unit_and_meaning(name);
+            out.push(column(
+                format!("y_{name}"),
+                unit,
+                format!("{meaning}, as the rig sent it"),
+                self.channel(i),
+            ));
+        }
+        let model_names = model.state_names();
+        for i in 0..self.n_estimate {
+            let (unit, meaning) = state_unit_and_meaning(i, model.n_modes());
+            let name = model_names
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("x{i}"));
+            let values = (0..self.t.len())
+                .map(|k| self.estimates[k * self.n_estimate + i])
+                .collect();
+            out.push(column(
+                format!("{name}_hat"),
+                unit,
+                format!("estimate of the {meaning}"),
+                values,
+            ));
+        }
+        let part = |f: fn(&Command) -> f64| self.commands.iter().map(f).collect();
+        out.push(column(
+            "u_nom".into(),
+            input,
+            "the nominal controller's command".into(),
+            part(|c| c.u_nom),
+        ));
+        out.push(column(
+            "u_ism".into(),
+            input,
+            "the sliding-mode layer's command".into(),
+            part(|c| c.u_ism),
+        ));
+        out.push(column(
+            "u".into(),
+            input,
+            "the input sent to the rig (after the [safety] clip or the stop ramp)".into(),
+            self.applied.clone(),
+        ));
+        out.push(column(
+            "s".into(),
+            "-",
+            "the sliding variable".into(),
+            part(|c| c.s),
+        ));
+        let ns = |v: &[u64]| v.iter().map(|x| *x as f64).collect();
+        out.push(column(
+            "rx_ns".into(),
+            "ns",
+            "arrival from the first sample's".into(),
+            ns(&self.rx_ns),
+        ));
+        out.push(column(
+            "tx_ns".into(),
+            "ns",
+            "answer from the first sample's arrival".into(),
+            ns(&self.tx_ns),
+        ));
+        out.push(column(
+            "compute_us".into(),
+            "us",
+            "the controller's step".into(),
+            self.compute_us.clone(),
+        ));
+        out
+    }
+
+    /// `log.csv` of a session: `t`, `u` and each channel, the columns `flexlink
+    /// identify` reads (`input` is the input's unit).
+    pub fn identify_columns(&self, input: &'static str) -> Vec<Column> {
+        let mut out = vec![
+            Column {
+                name: "t".into(),
+                unit: "s",
+                meaning: "the rig's time".into(),
+                values: self.t.clone(),
+            },
+            Column {
+                name: "u".into(),
+                unit: input,
+                meaning: "the input sent to the rig".into(),
+                values: self.applied.clone(),
+            },
+        ];
+        for (i, name) in self.names.iter().enumerate() {
+            let (unit, meaning) = channel_unit_and_meaning(name);
+            out.push(Column {
+                name: name.clone(),
+                unit,
+                meaning: meaning.into(),
+                values: self.channel(i),
+            });
+        }
+        out
     }
 }

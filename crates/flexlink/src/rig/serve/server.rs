@@ -114,14 +114,9 @@ impl Server {
                     (expired, _) => expired,
                 };
             }
-            let (n, from) = match self.socket.recv_from(&mut buf) {
-                Ok(got) => got,
-                Err(e) if super::super::nothing_yet(&e) => continue,
-                Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
-            };
-            if !serving.session.accept(from) {
+            let Some((n, from)) = self.receive(&mut serving.session, &mut buf)? else {
                 continue;
-            }
+            };
             let arrived = Instant::now();
             let (seq, t_s) = match decoder.decode(&buf[..n], &mut y[..m]) {
                 Ok(Measurement::Sample { seq, t_s }) => (seq, t_s),
@@ -166,6 +161,20 @@ impl Server {
             repeated: decoder.repeated,
             receive_buffer_bytes,
         })
+    }
+
+    /// The next datagram from the peer, or why to go round again (`Ok(None)`: nothing in
+    /// time, or someone else's).
+    fn receive(
+        &self,
+        session: &mut Session,
+        buf: &mut [u8],
+    ) -> Result<Option<(usize, SocketAddr)>, RigError> {
+        match self.socket.recv_from(buf) {
+            Ok((n, from)) => Ok(session.accept(from).then_some((n, from))),
+            Err(e) if super::super::nothing_yet(&e) => Ok(None),
+            Err(e) => Err(RigError::Io(format!("receive: {e}"))),
+        }
     }
 }
 
