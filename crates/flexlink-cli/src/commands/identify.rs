@@ -4,7 +4,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use flexlink::identify::{self, Criterion, IdentifySpec, InitialState, channel_names, parse_range};
+use flexlink::identify::{
+    self, Criterion, Identification, IdentifySpec, InitialState, Prediction, channel_names,
+    parse_range,
+};
 use flexlink::output::OutputDir;
 use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
 
@@ -136,6 +139,32 @@ pub fn run(args: Args) -> Result<(), Failure> {
     flexlink_report::identify::write(&dir, &id, validation.as_ref(), &source_log, !args.no_plots)
         .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
+    let text = summary(&id, validation.as_ref(), seconds);
+    say!("{text}wrote {}", path.display())?;
+
+    if let Some(why) = &id.unidentifiable {
+        eprintln!("warning: not identifiable: {why}");
+    }
+    for (k, c) in id.keys.iter().zip(id.interval_crossings()) {
+        if let Some(c) = c {
+            eprintln!("warning: {k}: {c}");
+        }
+    }
+    if !id.converged {
+        return Err(failed(format!(
+            "the fit did not converge ({}); {} holds the last iterate",
+            id.termination,
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// What the fit found, a line per estimate with its unit and standard error, then each
+/// channel's agreement: the validation first, window by window (the statistic the guide
+/// quotes), then over the windows together, named as `flexlink validate` names them;
+/// the fit's own agreement last, as it is the least telling.
+fn summary(id: &Identification, validation: Option<&Prediction>, seconds: f64) -> String {
     let mut text = format!(
         "identified {} parameter(s) from {} samples in {seconds:.2} s ({} iterations, {} simulations):\n",
         id.keys.len(),
@@ -169,12 +198,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
             costs.join(" ")
         ));
     }
-    // The validation first, window by window (the statistic the guide quotes), then
-    // over the windows together, named as `flexlink validate` names them; the fit's own
-    // agreement last: it is the least telling.
     for (c, name) in id.prediction.names.iter().enumerate() {
         text.push_str(&format!("  {name}: "));
-        if let Some(v) = &validation {
+        if let Some(v) = validation {
             text.push_str(&format!(
                 "validation {:.1} % window by window, {:.1} % over the windows together; ",
                 v.window_fit_percent[c], v.fit_percent[c]
@@ -185,22 +211,5 @@ pub fn run(args: Args) -> Result<(), Failure> {
             id.prediction.fit_percent[c]
         ));
     }
-    text.push_str(&format!("wrote {}", path.display()));
-    say!("{text}")?;
-    if let Some(why) = &id.unidentifiable {
-        eprintln!("warning: not identifiable: {why}");
-    }
-    for (k, c) in id.keys.iter().zip(id.interval_crossings()) {
-        if let Some(c) = c {
-            eprintln!("warning: {k}: {c}");
-        }
-    }
-    if !id.converged {
-        return Err(failed(format!(
-            "the fit did not converge ({}); {} holds the last iterate",
-            id.termination,
-            path.display()
-        )));
-    }
-    Ok(())
+    text
 }

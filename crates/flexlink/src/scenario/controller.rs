@@ -233,40 +233,7 @@ impl ControllerSpec {
         };
         let shaper = match shaper_kind {
             None => None,
-            Some(s) => {
-                // The shaper's frequency: the first flexible mode of the loop the
-                // controller closes on the model at rest.
-                let link = SampledLink::at_rest(model, ampc.sample_time_s)
-                    .map_err(|e| control_error("controller", e))?;
-                let closed_loop = closed_loop_at_rest(&kind, model, ampc, &link)?;
-                let mode = closed_loop_flexible_mode(&link, &closed_loop)
-                    .map_err(|e| control_error("controller", e))?
-                    .ok_or_else(|| {
-                        invalid(
-                            "controller.shaper",
-                            "the model has no flexible (oscillatory) mode for a shaper \
-                             (every mode overdamped, or the closed loop does not oscillate)",
-                        )
-                    })?;
-                let shaper = Shaper::new(s, &mode).map_err(|e| control_error("controller", e))?;
-                tuning.push(format!(
-                    "shaper {s}: the closed loop's first flexible mode at rest, {:.4} rad/s, \
-                     damping {:.4}; impulses {:?} at {:?} s",
-                    mode.natural_frequency_rad_s,
-                    mode.damping_ratio,
-                    shaper
-                        .amplitudes()
-                        .iter()
-                        .map(|a| round4(*a))
-                        .collect::<Vec<_>>(),
-                    shaper
-                        .times_s()
-                        .iter()
-                        .map(|t| round4(*t))
-                        .collect::<Vec<_>>(),
-                ));
-                Some(shaper)
-            }
+            Some(s) => Some(shaper_for(s, &kind, model, ampc, &mut tuning)?),
         };
         Ok(ControllerChoice {
             kind,
@@ -475,4 +442,46 @@ pub fn nominal_controller(
             shaped(Pd::new(model, cfg)?, choice.shaper, theta_ref)
         }
     })
+}
+/// The input shaper of kind `s` for the loop `kind` closes on `model`, its tuning said
+/// into `tuning`.
+fn shaper_for(
+    s: ShaperKind,
+    kind: &ControllerKind,
+    model: &FlexibleLink,
+    ampc: &AmpcConfig,
+    tuning: &mut Vec<String>,
+) -> Result<Shaper, ScenarioError> {
+    // The shaper's frequency: the first flexible mode of the loop the
+    // controller closes on the model at rest.
+    let link = SampledLink::at_rest(model, ampc.sample_time_s)
+        .map_err(|e| control_error("controller", e))?;
+    let closed_loop = closed_loop_at_rest(kind, model, ampc, &link)?;
+    let mode = closed_loop_flexible_mode(&link, &closed_loop)
+        .map_err(|e| control_error("controller", e))?
+        .ok_or_else(|| {
+            invalid(
+                "controller.shaper",
+                "the model has no flexible (oscillatory) mode for a shaper \
+                 (every mode overdamped, or the closed loop does not oscillate)",
+            )
+        })?;
+    let shaper = Shaper::new(s, &mode).map_err(|e| control_error("controller", e))?;
+    tuning.push(format!(
+        "shaper {s}: the closed loop's first flexible mode at rest, {:.4} rad/s, \
+         damping {:.4}; impulses {:?} at {:?} s",
+        mode.natural_frequency_rad_s,
+        mode.damping_ratio,
+        shaper
+            .amplitudes()
+            .iter()
+            .map(|a| round4(*a))
+            .collect::<Vec<_>>(),
+        shaper
+            .times_s()
+            .iter()
+            .map(|t| round4(*t))
+            .collect::<Vec<_>>(),
+    ));
+    Ok(shaper)
 }

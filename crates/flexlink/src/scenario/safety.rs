@@ -175,31 +175,7 @@ impl SafetyLimits {
 impl SafetySpec {
     /// The limits for a plant whose input is a voltage (`volts`) or a torque.
     pub(super) fn build(&self, volts: bool) -> Result<SafetyLimits, ScenarioError> {
-        let positive = |key: &str, v: Option<f64>| -> Result<Option<f64>, ScenarioError> {
-            match v {
-                Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
-                    format!("safety.{key}"),
-                    format!("must be positive and finite, got {x:?}"),
-                )),
-                other => Ok(other),
-            }
-        };
-        let input_limit = match (self.torque_limit_nm, self.voltage_limit_v, volts) {
-            (Some(_), _, true) => {
-                return Err(invalid(
-                    "safety.torque_limit_nm",
-                    "the plant takes a voltage (a dc-motor actuator): use voltage_limit_v",
-                ));
-            }
-            (_, Some(_), false) => {
-                return Err(invalid(
-                    "safety.voltage_limit_v",
-                    "the plant takes a torque: use torque_limit_nm",
-                ));
-            }
-            (t, None, false) => positive("torque_limit_nm", t)?,
-            (None, v, true) => positive("voltage_limit_v", v)?,
-        };
+        let input_limit = self.input_limit(volts)?;
         for (key, v) in [
             ("theta_min_rad", self.theta_min_rad),
             ("theta_max_rad", self.theta_max_rad),
@@ -216,28 +192,7 @@ impl SafetySpec {
                 format!("must exceed theta_min_rad = {lo}, got {hi}"),
             ));
         }
-        for (key, v) in [
-            ("watchdog_samples", self.watchdog_samples),
-            ("hold_samples", self.hold_samples),
-            ("period_trip_samples", self.period_trip_samples),
-        ] {
-            if let Some(n) = v
-                && !(1..=MAX_WATCHDOG_SAMPLES).contains(&n)
-            {
-                return Err(invalid(
-                    format!("safety.{key}"),
-                    format!("must be in 1..={MAX_WATCHDOG_SAMPLES}, got {n}"),
-                ));
-            }
-        }
-        if let Some(t) = self.period_tolerance
-            && !(t.is_finite() && t > 0.0 && t < 1.0)
-        {
-            return Err(invalid(
-                "safety.period_tolerance",
-                format!("must be a fraction in (0, 1) of step_s, got {t:?}"),
-            ));
-        }
+        self.check_counts()?;
         let stop = match (self.stop, self.ramp_s) {
             (StopSpec::Zero, Some(_)) => {
                 return Err(invalid("safety.ramp_s", "applies to stop = \"ramp\" only"));
@@ -262,6 +217,54 @@ impl SafetySpec {
             },
             stop,
         })
+    }
+
+    /// The command clip: the torque's for a torque input, the voltage's for a motor.
+    fn input_limit(&self, volts: bool) -> Result<Option<f64>, ScenarioError> {
+        Ok(match (self.torque_limit_nm, self.voltage_limit_v, volts) {
+            (Some(_), _, true) => {
+                return Err(invalid(
+                    "safety.torque_limit_nm",
+                    "the plant takes a voltage (a dc-motor actuator): use voltage_limit_v",
+                ));
+            }
+            (_, Some(_), false) => {
+                return Err(invalid(
+                    "safety.voltage_limit_v",
+                    "the plant takes a torque: use torque_limit_nm",
+                ));
+            }
+            (t, None, false) => positive("torque_limit_nm", t)?,
+            (None, v, true) => positive("voltage_limit_v", v)?,
+        })
+    }
+
+    /// The sample counts within 1..=[`MAX_WATCHDOG_SAMPLES`] and the period tolerance a
+    /// fraction of the sample time.
+    fn check_counts(&self) -> Result<(), ScenarioError> {
+        for (key, v) in [
+            ("watchdog_samples", self.watchdog_samples),
+            ("hold_samples", self.hold_samples),
+            ("period_trip_samples", self.period_trip_samples),
+        ] {
+            if let Some(n) = v
+                && !(1..=MAX_WATCHDOG_SAMPLES).contains(&n)
+            {
+                return Err(invalid(
+                    format!("safety.{key}"),
+                    format!("must be in 1..={MAX_WATCHDOG_SAMPLES}, got {n}"),
+                ));
+            }
+        }
+        if let Some(t) = self.period_tolerance
+            && !(t.is_finite() && t > 0.0 && t < 1.0)
+        {
+            return Err(invalid(
+                "safety.period_tolerance",
+                format!("must be a fraction in (0, 1) of step_s, got {t:?}"),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -343,5 +346,15 @@ impl SafetyLimits {
             Some(l) => u.clamp(-l, l),
             None => u,
         }
+    }
+}
+/// `v` when it is absent or positive and finite; else the error naming `safety.<key>`.
+fn positive(key: &str, v: Option<f64>) -> Result<Option<f64>, ScenarioError> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
+            format!("safety.{key}"),
+            format!("must be positive and finite, got {x:?}"),
+        )),
+        other => Ok(other),
     }
 }
