@@ -7,6 +7,7 @@
 
 pub mod compare;
 pub mod describe;
+pub mod excite;
 pub mod gif;
 pub mod html;
 pub mod identify;

@@ -2,13 +2,11 @@
 //! simulate it on the scenario's plant and sensors, so that its log can be seen (and
 //! identified) before the experiment runs on the arm.
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use flexlink::identify::{ExcitationSpec, Signal, limit_of, parse_range, simulate_experiment};
+use flexlink::identify::{ExcitationSpec, Signal, parse_range, simulate_experiment};
 use flexlink::output::OutputDir;
 use flexlink::scenario::Scenario;
-use flexlink_report::plot::{self, Figure, line};
 
 use crate::say;
 use crate::terminal::{Failure, identify_failure, invalid};
@@ -67,69 +65,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let log =
         simulate_experiment(&scenario, &t, &u, spec.closed_loop_kp).map_err(identify_failure)?;
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
-    let mut excitation = String::from("t,u\n");
-    for (t, u) in t.iter().zip(&u) {
-        let _ = writeln!(excitation, "{t},{u}");
-    }
-    dir.write("excitation.csv", excitation.as_bytes())
+    flexlink_report::excite::write(&dir, &scenario, &spec, (&t, &u), &log, !args.no_plots)
         .map_err(invalid)?;
-    let mut csv = format!("t,u,{}\n", log.names.join(","));
-    for k in 0..log.len() {
-        let _ = write!(csv, "{},{}", log.t[k], log.u[k]);
-        for c in &log.channels {
-            let _ = write!(csv, ",{}", c[k]);
-        }
-        csv.push('\n');
-    }
-    dir.write("log.csv", csv.as_bytes()).map_err(invalid)?;
     let unit = scenario.input_unit();
-    dir.write_json(
-        "excite.json",
-        &serde_json::json!({
-            "signal": format!("{:?}", spec.signal).to_lowercase(),
-            "duration_s": spec.duration_s,
-            "amplitude": spec.amplitude,
-            "input_unit": unit,
-            "band_hz": [spec.band_hz.0, spec.band_hz.1],
-            "closed_loop_kp": spec.closed_loop_kp,
-            "seed": spec.seed,
-            "samples": log.len(),
-            "input_limit": limit_of(&scenario),
-            "channels": log.names,
-        }),
-    )
-    .map_err(invalid)?;
-    if !args.no_plots {
-        plot::save(
-            &dir,
-            "input",
-            &Figure {
-                title: format!("Excitation ({:?}) and the applied input", spec.signal),
-                y_label: format!("u ({unit})"),
-                y_log10: false,
-                x_label: None,
-                series: vec![
-                    line("applied input u", &log.t, &log.u, 0, false),
-                    line("excitation", &t, &u, 1, true),
-                ],
-            },
-        )
-        .map_err(invalid)?;
-        for (c, name) in log.names.iter().enumerate() {
-            plot::save(
-                &dir,
-                &format!("log_{name}"),
-                &Figure {
-                    title: format!("Simulated {name} during the experiment"),
-                    y_label: name.clone(),
-                    y_log10: false,
-                    x_label: None,
-                    series: vec![line(name, &log.t, &log.channels[c], 0, false)],
-                },
-            )
-            .map_err(invalid)?;
-        }
-    }
     let path = dir.commit().map_err(invalid)?;
     let peak = log.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     say!(

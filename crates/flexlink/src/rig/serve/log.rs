@@ -133,6 +133,20 @@ impl RigLog {
                 self.channel(i),
             ));
         }
+        out.extend(self.estimate_columns(model));
+        out.extend(self.command_columns(input));
+        out
+    }
+
+    /// The estimate in `model`'s state order (none without an estimator).
+    fn estimate_columns(&self, model: &FlexibleLink) -> Vec<Column> {
+        let mut out = Vec::new();
+        let column = |name: String, unit: &'static str, meaning: String, values: Vec<f64>| Column {
+            name,
+            unit,
+            meaning,
+            values,
+        };
         let model_names = model.state_names();
         for i in 0..self.n_estimate {
             let (unit, meaning) = state_unit_and_meaning(i, model.n_modes());
@@ -150,51 +164,60 @@ impl RigLog {
                 values,
             ));
         }
-        let part = |f: fn(&Command) -> f64| self.commands.iter().map(f).collect();
-        out.push(column(
-            "u_nom".into(),
-            input,
-            "the nominal controller's command".into(),
-            part(|c| c.u_nom),
-        ));
-        out.push(column(
-            "u_ism".into(),
-            input,
-            "the sliding-mode layer's command".into(),
-            part(|c| c.u_ism),
-        ));
-        out.push(column(
-            "u".into(),
-            input,
-            "the input sent to the rig (after the [safety] clip or the stop ramp)".into(),
-            self.applied.clone(),
-        ));
-        out.push(column(
-            "s".into(),
-            "-",
-            "the sliding variable".into(),
-            part(|c| c.s),
-        ));
-        let ns = |v: &[u64]| v.iter().map(|x| *x as f64).collect();
-        out.push(column(
-            "rx_ns".into(),
-            "ns",
-            "arrival from the first sample's".into(),
-            ns(&self.rx_ns),
-        ));
-        out.push(column(
-            "tx_ns".into(),
-            "ns",
-            "answer from the first sample's arrival".into(),
-            ns(&self.tx_ns),
-        ));
-        out.push(column(
-            "compute_us".into(),
-            "us",
-            "the controller's step".into(),
-            self.compute_us.clone(),
-        ));
         out
+    }
+
+    /// The command's parts, the input sent (`input` its unit) and the loop's timing.
+    fn command_columns(&self, input: &'static str) -> Vec<Column> {
+        let part = |f: fn(&Command) -> f64| self.commands.iter().map(f).collect();
+        let ns = |v: &[u64]| v.iter().map(|x| *x as f64).collect();
+        let rest: [(&str, &'static str, &str, Vec<f64>); 7] = [
+            (
+                "u_nom",
+                input,
+                "the nominal controller's command",
+                part(|c| c.u_nom),
+            ),
+            (
+                "u_ism",
+                input,
+                "the sliding-mode layer's command",
+                part(|c| c.u_ism),
+            ),
+            (
+                "u",
+                input,
+                "the input sent (after the [safety] clip or the stop ramp)",
+                self.applied.clone(),
+            ),
+            ("s", "-", "the sliding variable", part(|c| c.s)),
+            (
+                "rx_ns",
+                "ns",
+                "arrival from the first sample's",
+                ns(&self.rx_ns),
+            ),
+            (
+                "tx_ns",
+                "ns",
+                "answer from the first sample's arrival",
+                ns(&self.tx_ns),
+            ),
+            (
+                "compute_us",
+                "us",
+                "the controller's step",
+                self.compute_us.clone(),
+            ),
+        ];
+        rest.into_iter()
+            .map(|(name, unit, meaning, values)| Column {
+                name: name.into(),
+                unit,
+                meaning: meaning.into(),
+                values,
+            })
+            .collect()
     }
 
     /// `log.csv` of a session: `t`, `u` and each channel, the columns `flexlink
