@@ -45,13 +45,13 @@ pub fn write(
             "closed_loop_kp": spec.closed_loop_kp,
             "seed": spec.seed,
             "samples": log.len(),
-            "input_limit": limit_of(&scenario),
+            "input_limit": limit_of(scenario),
             "channels": log.names,
         }),
     )?;
     if plots {
         plot::save(
-            &dir,
+            dir,
             "input",
             &Figure {
                 title: format!("Excitation ({:?}) and the applied input", spec.signal),
@@ -66,7 +66,7 @@ pub fn write(
         )?;
         for (c, name) in log.names.iter().enumerate() {
             plot::save(
-                &dir,
+                dir,
                 &format!("log_{name}"),
                 &Figure {
                     title: format!("Simulated {name} during the experiment"),
