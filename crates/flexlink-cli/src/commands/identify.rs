@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use flexlink::identify::ExperimentLog;
 use flexlink::identify::{
     self, Criterion, Identification, IdentifySpec, InitialState, Prediction, channel_names,
     parse_range,
@@ -105,33 +106,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         solver: Default::default(),
         criterion: Criterion::parse(&args.criterion, args.horizon).map_err(identify_failure)?,
     };
-    let validation_log = match &args.validate {
-        Some(p) => Some(super::read_log(p, &channels, &args.columns)?),
-        None => None,
-    };
-    let validate_range = args
-        .validate_range
-        .as_deref()
-        .map(parse_range)
-        .transpose()
-        .map_err(identify_failure)?;
-    let validate_windows = match (&validation_log, args.validate_windows) {
-        (_, Some(w)) => w,
-        (Some(v), None) => identify::matching_windows(&log, &spec, v, validate_range),
-        (None, None) => 1,
-    };
-    let validate_spec = IdentifySpec {
-        range_s: validate_range,
-        windows: validate_windows,
-        ..spec.clone()
-    };
+    let validation_request = validation_request(&args, &channels, &log, &spec)?;
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let started = Instant::now();
     let id = identify::identify(&table, &log, &spec).map_err(identify_failure)?;
     let seconds = started.elapsed().as_secs_f64();
-    let validation = match &validation_log {
-        Some(v) => {
-            Some(identify::validate(&id.table, v, &validate_spec).map_err(identify_failure)?)
+    let validation = match &validation_request {
+        Some((v, validate_spec)) => {
+            Some(identify::validate(&id.table, v, validate_spec).map_err(identify_failure)?)
         }
         None => None,
     };
@@ -158,6 +140,35 @@ pub fn run(args: Args) -> Result<(), Failure> {
         )));
     }
     Ok(())
+}
+
+/// The validation log and its request (`--validate`), its windows matching the fit's
+/// window length unless `--validate-windows` says otherwise.
+fn validation_request(
+    args: &Args,
+    channels: &[&str],
+    log: &ExperimentLog,
+    spec: &IdentifySpec,
+) -> Result<Option<(ExperimentLog, IdentifySpec)>, Failure> {
+    let Some(path) = &args.validate else {
+        return Ok(None);
+    };
+    let validation_log = super::read_log(path, channels, &args.columns)?;
+    let validate_range = args
+        .validate_range
+        .as_deref()
+        .map(parse_range)
+        .transpose()
+        .map_err(identify_failure)?;
+    let windows = args
+        .validate_windows
+        .unwrap_or_else(|| identify::matching_windows(log, spec, &validation_log, validate_range));
+    let validate_spec = IdentifySpec {
+        range_s: validate_range,
+        windows,
+        ..spec.clone()
+    };
+    Ok(Some((validation_log, validate_spec)))
 }
 
 /// What the fit found, a line per estimate with its unit and standard error, then each
