@@ -1,6 +1,7 @@
 //! The core names fields; each door spells them (issue 33): no string in the core
 //! library's sources spells a command-line flag (`--windows`), which a Python or Rust
-//! user never typed. The one table of flag spellings is `identify/field.rs`.
+//! user never typed. The tables of flag spellings are `identify/field.rs` and
+//! `rig/field.rs`, one per request kind.
 
 use std::path::Path;
 
@@ -48,7 +49,7 @@ fn the_core_spells_no_command_line_flag() {
         .into_iter()
         .filter(|p| p.extension().is_some_and(|x| x == "rs"))
     {
-        if f.ends_with("identify/field.rs") {
+        if f.ends_with("identify/field.rs") || f.ends_with("rig/field.rs") {
             continue;
         }
         let text = std::fs::read_to_string(&f).unwrap();
