@@ -10,6 +10,13 @@ use flexlink::sim::Disturbance;
 
 use crate::fmt_opt_unit;
 
+/// `writeln!` into a description, whose `String` cannot fail to take it.
+macro_rules! line {
+    ($out:expr, $($arg:tt)*) => {{
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
 fn law(l: &IsmLaw) -> String {
     match l {
         IsmLaw::SuperTwisting {
@@ -69,36 +76,61 @@ fn flexible_modes(link: &flexlink::model::FlexibleLink) -> Option<String> {
 /// The scenario as resolved (every default filled in), one item per line.
 pub fn resolved(scenario: &Scenario) -> String {
     let mut out = String::new();
-    macro_rules! line {
-        ($($arg:tt)*) => {{
-            let _ = writeln!(out, $($arg)*);
-        }};
-    }
     let s = &scenario.settings;
     line!(
+        out,
         "  simulation: {} s in steps of {} s ({} steps), divergence bound {}",
         s.duration_s,
         s.step_s,
         s.n_steps(),
         s.divergence_bound
     );
-    line!("  plant: {}", scenario.plant.describe());
+    line!(out, "  plant: {}", scenario.plant.describe());
     if let Some(m) = flexible_modes(&scenario.plant) {
-        line!("    flexible modes at rest (linearized, with the actuator at zero input): {m}");
+        line!(
+            out,
+            "    flexible modes at rest (linearized, with the actuator at zero input): {m}"
+        );
     }
     if scenario.model == scenario.plant {
-        line!("  model: identical to the plant");
+        line!(out, "  model: identical to the plant");
     } else {
-        line!("  model: {}", scenario.model.describe());
+        line!(out, "  model: {}", scenario.model.describe());
         if let Some(m) = flexible_modes(&scenario.model) {
-            line!("    flexible modes at rest (linearized, with the actuator at zero input): {m}");
+            line!(
+                out,
+                "    flexible modes at rest (linearized, with the actuator at zero input): {m}"
+            );
         }
     }
+    controller(&mut out, scenario);
+    if let Some(l) = scenario.torque_limit_nm {
+        line!(out, "  actuator: torque limited to ±{l} N m");
+    }
+    if let Some(m) = &scenario.motor {
+        line!(
+            out,
+            "  actuator: DC motor in volts, ±{} V; {:.4} N m/V at stall, back-EMF damping {:.4} N m s/rad at the hub",
+            m.voltage_limit_v,
+            m.torque_per_volt(),
+            m.actuator_model().back_emf_damping
+        );
+    }
+    if matches!(scenario.controller_choice.kind, ControllerKind::Ampc) {
+        ampc(&mut out, scenario);
+    }
+    layers(&mut out, scenario);
+    out
+}
+
+/// The controller's kind, gains and tuning rules (the AMPC's are [`ampc`]'s).
+fn controller(out: &mut String, scenario: &Scenario) {
     let a = &scenario.ampc;
     let choice = &scenario.controller_choice;
     match &choice.kind {
         ControllerKind::Ampc => {}
         ControllerKind::Lqr(c) => line!(
+            out,
             "  controller: lqr, Q = {:?}, R = {:?}, {}, reference theta = {} rad",
             c.q_weights,
             c.r_weight,
@@ -109,6 +141,7 @@ pub fn resolved(scenario: &Scenario) -> String {
             a.reference[0]
         ),
         ControllerKind::Pd(c) | ControllerKind::ShapedPd(c) => line!(
+            out,
             "  controller: {}, kp = {:?} N m/rad, kd = {:?} N m s/rad, k_strain = {:?} N m/m, reference theta = {} rad",
             choice.name(),
             c.kp,
@@ -118,97 +151,111 @@ pub fn resolved(scenario: &Scenario) -> String {
         ),
     }
     for rule in &choice.tuning {
-        line!("    tuned: {rule}");
+        line!(out, "    tuned: {rule}");
     }
     if choice.shaper.is_some() && choice.tuning.iter().all(|r| !r.starts_with("shaper")) {
-        line!("    shaper on the reference");
+        line!(out, "    shaper on the reference");
     }
-    if let Some(l) = scenario.torque_limit_nm {
-        line!("  actuator: torque limited to ±{l} N m");
-    }
-    if let Some(m) = &scenario.motor {
+}
+
+/// The AMPC's horizon, weights, outputs and constraints.
+fn ampc(out: &mut String, scenario: &Scenario) {
+    let a = &scenario.ampc;
+    line!(
+        out,
+        "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
+     reference theta = {} rad, q = {}",
+        a.np,
+        a.nc,
+        a.q_weights,
+        a.r_weights,
+        match a.discretization {
+            Discretization::Zoh => "zero-order-hold",
+            Discretization::Euler => "forward-Euler",
+        },
+        match a.horizon {
+            HorizonMethod::Fast => "fast (doubling)",
+            HorizonMethod::Dense => "dense",
+        },
+        a.reference[0],
+        a.reference[1]
+    );
+    line!(
+        out,
+        "  predicted outputs: {}, {}",
+        a.outputs[0],
+        a.outputs[1]
+    );
+    if !a.constraints.is_empty() {
         line!(
-            "  actuator: DC motor in volts, ±{} V; {:.4} N m/V at stall, back-EMF damping {:.4} N m s/rad at the hub",
-            m.voltage_limit_v,
-            m.torque_per_volt(),
-            m.actuator_model().back_emf_damping
+            out,
+            "  input limits: {}",
+            a.constraints.describe(scenario.input_unit())
         );
     }
-    if matches!(choice.kind, ControllerKind::Ampc) {
+    for (i, c) in a.output_constraints.iter().enumerate() {
+        let instants = c.resolve_instants(a.np);
+        let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
+        let more = if instants.len() > 4 { ", ..." } else { "" };
+        let kind = if c.soft {
+            format!(
+                "soft, penalty {:e}",
+                c.penalty.unwrap_or(a.default_slack_penalty())
+            )
+        } else {
+            "hard".to_string()
+        };
         line!(
-            "  ampc: Np = {}, Nc = {}, Q = {:?}, R = {:?}, {} discretization, {} horizon, \
-         reference theta = {} rad, q = {}",
-            a.np,
-            a.nc,
-            a.q_weights,
-            a.r_weights,
-            match a.discretization {
-                Discretization::Zoh => "zero-order-hold",
-                Discretization::Euler => "forward-Euler",
-            },
-            match a.horizon {
-                HorizonMethod::Fast => "fast (doubling)",
-                HorizonMethod::Dense => "dense",
-            },
-            a.reference[0],
-            a.reference[1]
+            out,
+            "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
+            c.describe(),
+            instants.len(),
+            shown.join(", "),
+            instants.last().copied().unwrap_or(0),
         );
-        line!("  predicted outputs: {}, {}", a.outputs[0], a.outputs[1]);
-        if !a.constraints.is_empty() {
-            line!(
-                "  input limits: {}",
-                a.constraints.describe(scenario.input_unit())
-            );
-        }
-        for (i, c) in a.output_constraints.iter().enumerate() {
-            let instants = c.resolve_instants(a.np);
-            let shown: Vec<String> = instants.iter().take(4).map(|j| j.to_string()).collect();
-            let more = if instants.len() > 4 { ", ..." } else { "" };
-            let kind = if c.soft {
-                format!(
-                    "soft, penalty {:e}",
-                    c.penalty.unwrap_or(a.default_slack_penalty())
-                )
-            } else {
-                "hard".to_string()
-            };
-            line!(
-                "  ampc.constraint[{i}]: {} at {} prediction samples ({}{more}, last {}), {kind}",
-                c.describe(),
-                instants.len(),
-                shown.join(", "),
-                instants.last().copied().unwrap_or(0),
-            );
-        }
     }
+}
+
+/// The layers around the controller: sliding mode, estimator and sensors, command
+/// delay, the safety limits, the disturbances.
+fn layers(out: &mut String, scenario: &Scenario) {
+    let s = &scenario.settings;
     match &scenario.ism {
-        Some(ism) => line!("  sliding-mode layer: {}, F = {:?}", law(&ism.law), ism.f),
-        None => line!("  sliding-mode layer: none"),
+        Some(ism) => line!(
+            out,
+            "  sliding-mode layer: {}, F = {:?}",
+            law(&ism.law),
+            ism.f
+        ),
+        None => line!(out, "  sliding-mode layer: none"),
     }
     if let Some(e) = &scenario.estimator {
         match e.ekf_bandwidth_hz(&scenario.model) {
             Some(f) => line!(
+                out,
                 "  estimator: {}; follows the hub up to about {f:.2} Hz (sqrt(torque noise / (J x encoder noise)))",
                 e.describe()
             ),
-            None => line!("  estimator: {}", e.describe()),
+            None => line!(out, "  estimator: {}", e.describe()),
         }
-        line!("  sensors: {}", e.sensors.describe());
+        line!(out, "  sensors: {}", e.sensors.describe());
     }
     if scenario.delay_samples > 0 {
         line!(
+            out,
             "  command delay: {} sample(s) between a measurement and its command",
             scenario.delay_samples
         );
     }
     match &scenario.safety {
         Some(limits) => {
-            line!("  safety ([safety], enforced by `flexlink rig`):");
+            line!(out, "  safety ([safety], enforced by `flexlink rig`):");
             for l in limits.describe(scenario.input_unit(), s.step_s) {
-                line!("    {l}");
+                line!(out, "    {l}");
             }
         }
         None => line!(
+            out,
             "  safety: none; on a rig only the actuator's limit clips the command, the \
              rig's clock is checked and a silent rig stops after {} samples (add a \
              [safety] table: docs/scenario.md)",
@@ -216,12 +263,11 @@ pub fn resolved(scenario: &Scenario) -> String {
         ),
     }
     if scenario.disturbances.is_empty() {
-        line!("  disturbances: none");
+        line!(out, "  disturbances: none");
     }
     for d in &scenario.disturbances {
-        line!("  disturbance: {}", disturbance(d));
+        line!(out, "  disturbance: {}", disturbance(d));
     }
-    out
 }
 
 /// The metrics of a run as `flexlink run` prints them.

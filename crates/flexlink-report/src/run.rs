@@ -71,6 +71,32 @@ pub fn run_figures(
             series: vec![line("w(L)", t, &traj.tip_deflection, 0, false)],
         },
     )?;
+    input_figure(out, scenario, traj)?;
+    constraint_figures(out, scenario, traj)?;
+    if scenario.ism.is_some() {
+        plot::save(
+            out,
+            "sliding_variable",
+            &Figure {
+                title: format!("{}: integral sliding variable", scenario.name),
+                y_label: "integral sliding variable s".to_string(),
+                y_log10: false,
+                x_label: None,
+                series: vec![line("s", t, &traj.s, 0, false)],
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// `torque`: the nominal command, the sliding-mode part and the applied input (volts
+/// for a motor), the disturbance, and the input limits drawn.
+fn input_figure(
+    out: &OutputDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    let t = &traj.t;
     let unit = scenario.input_unit();
     let volts = unit == "V";
     let nominal = if volts {
@@ -123,20 +149,6 @@ pub fn run_figures(
             series: torque,
         },
     )?;
-    constraint_figures(out, scenario, traj)?;
-    if scenario.ism.is_some() {
-        plot::save(
-            out,
-            "sliding_variable",
-            &Figure {
-                title: format!("{}: integral sliding variable", scenario.name),
-                y_label: "integral sliding variable s".to_string(),
-                y_log10: false,
-                x_label: None,
-                series: vec![line("s", t, &traj.s, 0, false)],
-            },
-        )?;
-    }
     Ok(())
 }
 

@@ -104,6 +104,41 @@ pub fn write(
         path: "tuned.toml".into(),
         reason: e.to_string(),
     })?;
+    out.write(
+        "tuned.toml",
+        format!("{}{toml}", tuned_header(tuned)).as_bytes(),
+    )?;
+    let json = json(tuned, seconds);
+    out.write_json("tune.json", &json)?;
+    if plots {
+        objective_figure(out, tuned)?;
+        condition_figures(out, problem, tuned)?;
+    }
+    let table = params_table(tuned);
+    let by_condition = conditions_table(problem, tuned, &json);
+    let summary = format!(
+        "<p>{} evaluations in {seconds:.1} s; objective {:.6} → {:.6} ({}).</p><p>{}.</p>",
+        tuned.history.len(),
+        tuned.start.evaluation.objective,
+        tuned.best.evaluation.objective,
+        if tuned.best.evaluation.feasible {
+            "feasible"
+        } else {
+            "infeasible"
+        },
+        escape(&nearby_sentence(tuned))
+    );
+    let body = [
+        section("params", "Parameters", &format!("{summary}{table}")),
+        section("conditions", "Metrics per condition", &by_condition),
+        section("figures", "Figures", &figures(out)?),
+    ]
+    .concat();
+    out.write("report.html", page("flexlink tune", &body).as_bytes())
+}
+
+/// The head of `tuned.toml`: the tuned values and the objective, as comments.
+fn tuned_header(tuned: &Tuned) -> String {
     let mut head = String::from("# Tuned by `flexlink tune`:\n");
     for (k, v) in &tuned.best.evaluation.params {
         head.push_str(&format!("#   {k} = {v:.6e}\n"));
@@ -118,84 +153,95 @@ pub fn write(
         },
         tuned.start.evaluation.objective
     ));
-    out.write("tuned.toml", format!("{head}{toml}").as_bytes())?;
-    let json = json(tuned, seconds);
-    out.write_json("tune.json", &json)?;
-    if plots {
-        let n: Vec<f64> = (1..=tuned.history.len()).map(|i| i as f64).collect();
-        let f: Vec<f64> = tuned.history.iter().map(|e| e.objective).collect();
-        let mut best_so_far = Vec::with_capacity(f.len());
-        let mut b = f64::INFINITY;
-        for v in &f {
-            b = b.min(*v);
-            best_so_far.push(b);
+    head
+}
+
+/// Each evaluation's objective and the best so far.
+fn objective_figure(out: &OutputDir, tuned: &Tuned) -> Result<(), ReportError> {
+    let n: Vec<f64> = (1..=tuned.history.len()).map(|i| i as f64).collect();
+    let f: Vec<f64> = tuned.history.iter().map(|e| e.objective).collect();
+    let mut best_so_far = Vec::with_capacity(f.len());
+    let mut b = f64::INFINITY;
+    for v in &f {
+        b = b.min(*v);
+        best_so_far.push(b);
+    }
+    let (lf, lb): (Vec<f64>, Vec<f64>) = (
+        f.iter().map(|v| v.max(1e-300).log10()).collect(),
+        best_so_far.iter().map(|v| v.max(1e-300).log10()).collect(),
+    );
+    plot::save(
+        out,
+        "objective",
+        &Figure {
+            title: "Objective of each evaluation, and the best so far".into(),
+            y_label: "penalized objective".into(),
+            y_log10: true,
+            x_label: Some("evaluation".into()),
+            series: vec![
+                line("evaluation", &n, &lf, 4, false),
+                line("best so far", &n, &lb, 0, false),
+            ],
+        },
+    )?;
+    Ok(())
+}
+
+/// Per condition (Monte Carlo draws aside), θ, the tip and the input of the tuned
+/// controller against the start.
+fn condition_figures(out: &OutputDir, problem: &Problem, tuned: &Tuned) -> Result<(), ReportError> {
+    let best: Vec<f64> = tuned.best.evaluation.params.iter().map(|p| p.1).collect();
+    let start: Vec<f64> = tuned.start.evaluation.params.iter().map(|p| p.1).collect();
+    for (i, label) in tuned.labels.iter().enumerate() {
+        if label.starts_with("montecarlo") {
+            continue;
         }
-        let (lf, lb): (Vec<f64>, Vec<f64>) = (
-            f.iter().map(|v| v.max(1e-300).log10()).collect(),
-            best_so_far.iter().map(|v| v.max(1e-300).log10()).collect(),
-        );
-        plot::save(
-            out,
-            "objective",
-            &Figure {
-                title: "Objective of each evaluation, and the best so far".into(),
-                y_label: "penalized objective".into(),
-                y_log10: true,
-                x_label: Some("evaluation".into()),
-                series: vec![
-                    line("evaluation", &n, &lf, 4, false),
-                    line("best so far", &n, &lb, 0, false),
-                ],
-            },
-        )?;
-        let best: Vec<f64> = tuned.best.evaluation.params.iter().map(|p| p.1).collect();
-        let start: Vec<f64> = tuned.start.evaluation.params.iter().map(|p| p.1).collect();
-        for (i, label) in tuned.labels.iter().enumerate() {
-            if label.starts_with("montecarlo") {
-                continue;
-            }
-            let (Some(sb), Some(ss)) = (
-                problem.scenario_at(i, &best),
-                problem.scenario_at(i, &start),
-            ) else {
-                continue;
+        let (Some(sb), Some(ss)) = (
+            problem.scenario_at(i, &best),
+            problem.scenario_at(i, &start),
+        ) else {
+            continue;
+        };
+        let (Ok(tb), Ok(ts)) = (sb.run(&mut |_| {}), ss.run(&mut |_| {})) else {
+            continue;
+        };
+        let stem: String = label
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        let unit = sb.input_unit();
+        for (what, y_label, pick) in [
+            ("theta", "θ (rad)".to_string(), 0usize),
+            ("tip", "w(L) (m)".to_string(), 1),
+            ("input", format!("u ({unit})"), 2),
+        ] {
+            let get = |t: &flexlink::sim::Trajectory| match pick {
+                0 => t.theta(),
+                1 => t.tip_deflection.clone(),
+                _ => t.u.clone(),
             };
-            let (Ok(tb), Ok(ts)) = (sb.run(&mut |_| {}), ss.run(&mut |_| {})) else {
-                continue;
-            };
-            let stem: String = label
-                .chars()
-                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-                .collect();
-            let unit = sb.input_unit();
-            for (what, y_label, pick) in [
-                ("theta", "θ (rad)".to_string(), 0usize),
-                ("tip", "w(L) (m)".to_string(), 1),
-                ("input", format!("u ({unit})"), 2),
-            ] {
-                let get = |t: &flexlink::sim::Trajectory| match pick {
-                    0 => t.theta(),
-                    1 => t.tip_deflection.clone(),
-                    _ => t.u.clone(),
-                };
-                let (yb, ys) = (get(&tb), get(&ts));
-                plot::save(
-                    out,
-                    &format!("{what}_{stem}"),
-                    &Figure {
-                        title: format!("{label}: the tuned controller against the start"),
-                        y_label: y_label.clone(),
-                        y_log10: false,
-                        x_label: None,
-                        series: vec![
-                            line("tuned", &tb.t, &yb, 0, false),
-                            line("start", &ts.t, &ys, 1, true),
-                        ],
-                    },
-                )?;
-            }
+            let (yb, ys) = (get(&tb), get(&ts));
+            plot::save(
+                out,
+                &format!("{what}_{stem}"),
+                &Figure {
+                    title: format!("{label}: the tuned controller against the start"),
+                    y_label: y_label.clone(),
+                    y_log10: false,
+                    x_label: None,
+                    series: vec![
+                        line("tuned", &tb.t, &yb, 0, false),
+                        line("start", &ts.t, &ys, 1, true),
+                    ],
+                },
+            )?;
         }
     }
+    Ok(())
+}
+
+/// The parameters, start and tuned.
+fn params_table(tuned: &Tuned) -> String {
     let mut table = String::from("<table><tr><th>key</th><th>start</th><th>tuned</th></tr>");
     for ((k, v), (_, v0)) in tuned
         .best
@@ -210,7 +256,11 @@ pub fn write(
         ));
     }
     table.push_str("</table>");
-    // Per condition, the metrics the spec names: start → tuned.
+    table
+}
+
+/// Per condition, the metrics the spec names: start → tuned.
+fn conditions_table(problem: &Problem, tuned: &Tuned, json: &serde_json::Value) -> String {
     let mut names: Vec<&str> = problem
         .spec()
         .objective
@@ -247,23 +297,5 @@ pub fn write(
         by_condition.push_str("</tr>");
     }
     by_condition.push_str("</table>");
-    let summary = format!(
-        "<p>{} evaluations in {seconds:.1} s; objective {:.6} → {:.6} ({}).</p><p>{}.</p>",
-        tuned.history.len(),
-        tuned.start.evaluation.objective,
-        tuned.best.evaluation.objective,
-        if tuned.best.evaluation.feasible {
-            "feasible"
-        } else {
-            "infeasible"
-        },
-        escape(&nearby_sentence(tuned))
-    );
-    let body = [
-        section("params", "Parameters", &format!("{summary}{table}")),
-        section("conditions", "Metrics per condition", &by_condition),
-        section("figures", "Figures", &figures(out)?),
-    ]
-    .concat();
-    out.write("report.html", page("flexlink tune", &body).as_bytes())
+    by_condition
 }

@@ -26,7 +26,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn run() -> Result<(), String> {
+/// The command line: the output folder, the scenario and the platforms asked for;
+/// `None` when it asked for help (printed).
+#[allow(clippy::type_complexity)]
+fn parse_args() -> Result<Option<(PathBuf, Option<PathBuf>, Vec<Platform>)>, String> {
     let mut args = std::env::args().skip(1);
     let (mut out, mut scenario_path, mut asked) = (None, None, Vec::new());
     while let Some(a) = args.next() {
@@ -42,13 +45,19 @@ fn run() -> Result<(), String> {
                 println!(
                     "{USAGE}\nWrites flexlink_plant.fmu and flexlink_controller.fmu (FMI 2.0 co-simulation) for SCENARIO (default: the paper's case 3), with the library of every platform built (or of each --platform, refused if it is not built)."
                 );
-                return Ok(());
+                return Ok(None);
             }
             s if s.starts_with('-') => return Err(format!("unknown flag `{s}`\n{USAGE}")),
             s => scenario_path = Some(PathBuf::from(s)),
         }
     }
-    let out = out.ok_or(USAGE)?;
+    Ok(Some((out.ok_or(USAGE)?, scenario_path, asked)))
+}
+
+fn run() -> Result<(), String> {
+    let Some((out, scenario_path, mut asked)) = parse_args()? else {
+        return Ok(());
+    };
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let found: Vec<(Platform, PathBuf)> = Platform::ALL
         .into_iter()

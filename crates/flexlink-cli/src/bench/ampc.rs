@@ -177,16 +177,7 @@ pub(super) fn with_portable<T>(f: impl FnOnce() -> T) -> T {
 
 /// Run the AMPC part.
 pub fn run(effort: Effort) -> AmpcBench {
-    // The dense baseline gets a step budget that keeps it near a second per horizon.
-    let budget_s = effort.pick(1.0, 0.02);
-    let mut ampc_step_us = BTreeMap::new();
-    for np in HORIZONS {
-        let fast = time_step(HorizonMethod::Fast, np, effort.pick(10_000, 500));
-        let probe = time_step(HorizonMethod::Dense, np, 3);
-        let dense_steps = ((budget_s * 1e6 / probe) as usize).clamp(15, 10_000);
-        let dense = time_step(HorizonMethod::Dense, np, dense_steps);
-        ampc_step_us.insert(np.to_string(), StepTimes { fast, dense });
-    }
+    let ampc_step_us = horizon_steps(effort);
     let repeats = effort.pick(7, 1);
     let plain = Scenario::from_toml_str(PAPER_SCENARIOS[2].1).expect("shipped scenario");
     let robust = Scenario::from_toml_str(flexlink::studies::paper::ROBUST_STISMC_SCENARIO)
@@ -257,6 +248,21 @@ pub fn run(effort: Effort) -> AmpcBench {
         closed_loop_10s_np2000_s: time_closed_loop(&plain, repeats),
         closed_loop_10s_np2000_stismc_s: time_closed_loop(&robust, repeats),
     }
+}
+
+/// The step at each of [`HORIZONS`], the fast and the dense construction; the dense
+/// baseline gets a step budget that keeps it near a second per horizon.
+fn horizon_steps(effort: Effort) -> BTreeMap<String, StepTimes> {
+    let budget_s = effort.pick(1.0, 0.02);
+    let mut ampc_step_us = BTreeMap::new();
+    for np in HORIZONS {
+        let fast = time_step(HorizonMethod::Fast, np, effort.pick(10_000, 500));
+        let probe = time_step(HorizonMethod::Dense, np, 3);
+        let dense_steps = ((budget_s * 1e6 / probe) as usize).clamp(15, 10_000);
+        let dense = time_step(HorizonMethod::Dense, np, dense_steps);
+        ampc_step_us.insert(np.to_string(), StepTimes { fast, dense });
+    }
+    ampc_step_us
 }
 
 /// Median ns of one 12x12 product in the active kernel (a chain of 1000, so that each

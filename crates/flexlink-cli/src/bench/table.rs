@@ -102,6 +102,29 @@ impl AmpcBench {
                 at(&self.ampc_step_modes_portable_us, modes),
             ));
         }
+        s.push_str(&self.phase_table(kernel));
+        if let Some(t) = self.ampc_step_us.get("2000") {
+            s.push_str(&format!(
+                "real-time load at Ts = 1 ms, Np = 2000: {:.2} % of one core (median), \
+                 p99 {:.2} µs, max {:.1} µs\n",
+                t.fast / 10.0,
+                self.ampc_step_np2000_p99_us,
+                self.ampc_step_np2000_max_us
+            ));
+        }
+        s.push_str(&format!(
+            "10 s closed loop, Np = 2000 (10 000 steps, RK4 plant): {:.3} s\n\
+             same with STISMC layer and sine disturbance: {:.3} s ({:+.1} %)\n",
+            self.closed_loop_10s_np2000_s,
+            self.closed_loop_10s_np2000_stismc_s,
+            100.0 * (self.closed_loop_10s_np2000_stismc_s / self.closed_loop_10s_np2000_s - 1.0)
+        ));
+        s
+    }
+
+    /// The step by phase per mode count, its work and its share of the core's peak.
+    fn phase_table(&self, kernel: &str) -> String {
+        let mut s = String::new();
         let peak = self.peak_gflops.get(kernel).copied().unwrap_or(f64::NAN);
         s.push_str(&format!(
             "AMPC step by phase (beam model, Np = 2000, Nc = 2), median ns and kflop; \
@@ -130,22 +153,6 @@ impl AmpcBench {
                 100.0 * p.gflops / peak
             ));
         }
-        if let Some(t) = self.ampc_step_us.get("2000") {
-            s.push_str(&format!(
-                "real-time load at Ts = 1 ms, Np = 2000: {:.2} % of one core (median), \
-                 p99 {:.2} µs, max {:.1} µs\n",
-                t.fast / 10.0,
-                self.ampc_step_np2000_p99_us,
-                self.ampc_step_np2000_max_us
-            ));
-        }
-        s.push_str(&format!(
-            "10 s closed loop, Np = 2000 (10 000 steps, RK4 plant): {:.3} s\n\
-             same with STISMC layer and sine disturbance: {:.3} s ({:+.1} %)\n",
-            self.closed_loop_10s_np2000_s,
-            self.closed_loop_10s_np2000_stismc_s,
-            100.0 * (self.closed_loop_10s_np2000_stismc_s / self.closed_loop_10s_np2000_s - 1.0)
-        ));
         s
     }
 }

@@ -153,50 +153,58 @@ impl ExcitationSpec {
                     .collect()
             }
             Signal::Prbs => prbs(&t, 2.5 * hi, self.seed, a),
-            Signal::Multisine => {
-                let df = 1.0 / self.duration_s;
-                let first = (lo / df).ceil().max(1.0) as usize;
-                let last = (hi / df).floor() as usize;
-                if last < first {
-                    return Err(bad(
-                        Field::Band,
-                        format!("holds no multiple of 1/duration = {df} Hz"),
-                    ));
-                }
-                let step = (last - first + 1).div_ceil(MAX_SINES);
-                let lines: Vec<usize> = (first..=last).step_by(step).collect();
-                let count = lines.len() as f64;
-                let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-                let phases: Vec<f64> = (0..lines.len())
-                    .map(|k| {
-                        let schroeder = -std::f64::consts::PI * (k * (k + 1)) as f64 / count;
-                        // A seed other than 1 adds a random phase to each line.
-                        schroeder
-                            + if self.seed == 1 {
-                                0.0
-                            } else {
-                                rng.random::<f64>() * std::f64::consts::TAU
-                            }
-                    })
-                    .collect();
-                let raw: Vec<f64> = t
-                    .iter()
-                    .map(|t| {
-                        lines
-                            .iter()
-                            .zip(&phases)
-                            .map(|(l, p)| (std::f64::consts::TAU * *l as f64 * df * t + p).cos())
-                            .sum()
-                    })
-                    .collect();
-                let peak = raw
-                    .iter()
-                    .fold(0.0f64, |m, v| m.max(v.abs()))
-                    .max(f64::MIN_POSITIVE);
-                raw.iter().map(|v| a * v / peak).collect()
-            }
+            Signal::Multisine => self.multisine(&t)?,
         };
         Ok((t, u))
+    }
+
+    /// A Schroeder-phased multisine on the multiples of `1 / duration` in the band (at
+    /// most `MAX_SINES` of them), scaled to the amplitude's peak; a seed other than 1
+    /// adds a random phase to each line.
+    fn multisine(&self, t: &[f64]) -> Result<Vec<f64>, IdentifyError> {
+        let bad = |field: Field, reason: String| IdentifyError::Field { field, reason };
+        let (lo, hi) = self.band_hz;
+        let a = self.amplitude;
+        let df = 1.0 / self.duration_s;
+        let first = (lo / df).ceil().max(1.0) as usize;
+        let last = (hi / df).floor() as usize;
+        if last < first {
+            return Err(bad(
+                Field::Band,
+                format!("holds no multiple of 1/duration = {df} Hz"),
+            ));
+        }
+        let step = (last - first + 1).div_ceil(MAX_SINES);
+        let lines: Vec<usize> = (first..=last).step_by(step).collect();
+        let count = lines.len() as f64;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let phases: Vec<f64> = (0..lines.len())
+            .map(|k| {
+                let schroeder = -std::f64::consts::PI * (k * (k + 1)) as f64 / count;
+                // A seed other than 1 adds a random phase to each line.
+                schroeder
+                    + if self.seed == 1 {
+                        0.0
+                    } else {
+                        rng.random::<f64>() * std::f64::consts::TAU
+                    }
+            })
+            .collect();
+        let raw: Vec<f64> = t
+            .iter()
+            .map(|t| {
+                lines
+                    .iter()
+                    .zip(&phases)
+                    .map(|(l, p)| (std::f64::consts::TAU * *l as f64 * df * t + p).cos())
+                    .sum()
+            })
+            .collect();
+        let peak = raw
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            .max(f64::MIN_POSITIVE);
+        Ok(raw.iter().map(|v| a * v / peak).collect())
     }
 }
 

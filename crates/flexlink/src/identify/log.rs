@@ -77,23 +77,7 @@ impl ExperimentLog {
                 reason: format!("the header: {e}"),
             })?
             .clone();
-        let column_of = |name: &str| -> Result<(usize, String), IdentifyError> {
-            let col = map
-                .iter()
-                .find(|(n, _)| n == name)
-                .map_or(name, |(_, c)| c.as_str());
-            header
-                .iter()
-                .position(|h| h == col)
-                .map(|i| (i, col.to_string()))
-                .ok_or_else(|| IdentifyError::Log {
-                    reason: format!(
-                        "no column `{col}` (for `{name}`) in the header ({}); map another \
-                         column to it ({name}=COLUMN)",
-                        header.iter().collect::<Vec<_>>().join(",")
-                    ),
-                })
-        };
+        let column_of = |name: &str| column_of(&header, map, name);
         let mut wanted = vec![column_of("t")?, column_of("u")?];
         for c in channels {
             wanted.push(column_of(c)?);
@@ -110,27 +94,12 @@ impl ExperimentLog {
                 reason: format!("row {row}: {e}"),
             })?;
             for (j, (i, name)) in wanted.iter().enumerate() {
-                let bad = |reason: String| IdentifyError::Value {
-                    row,
-                    column: name.clone(),
-                    reason,
+                let last = if j == 0 {
+                    values[0].last().copied()
+                } else {
+                    None
                 };
-                let text = record
-                    .get(*i)
-                    .ok_or_else(|| bad("the row is too short".to_string()))?;
-                let v: f64 = text
-                    .parse()
-                    .map_err(|_| bad(format!("`{text}` is not a number")))?;
-                if !v.is_finite() {
-                    return Err(bad(format!("{v} is not finite")));
-                }
-                if j == 0
-                    && let Some(prev) = values[0].last()
-                    && v <= *prev
-                {
-                    return Err(bad(format!("time must increase: {v} after {prev}")));
-                }
-                values[j].push(v);
+                values[j].push(cell(&record, *i, name, row, last)?);
             }
         }
         if values[0].len() < 2 {
@@ -192,6 +161,61 @@ pub fn parse_range(text: &str) -> Result<(f64, f64), IdentifyError> {
         return Err(bad());
     }
     Ok((lo, hi))
+}
+
+/// Where the column for `name` is in `header` (mapped by `map`, else its own name), and
+/// its header; or the error naming what to map.
+fn column_of(
+    header: &csv::StringRecord,
+    map: &[(String, String)],
+    name: &str,
+) -> Result<(usize, String), IdentifyError> {
+    let col = map
+        .iter()
+        .find(|(n, _)| n == name)
+        .map_or(name, |(_, c)| c.as_str());
+    header
+        .iter()
+        .position(|h| h == col)
+        .map(|i| (i, col.to_string()))
+        .ok_or_else(|| IdentifyError::Log {
+            reason: format!(
+                "no column `{col}` (for `{name}`) in the header ({}); map another \
+                 column to it ({name}=COLUMN)",
+                header.iter().collect::<Vec<_>>().join(",")
+            ),
+        })
+}
+
+/// Cell `i` of `record` (row `row`, column `name`) as a finite number; a time (`last`:
+/// the previous time) must increase.
+fn cell(
+    record: &csv::StringRecord,
+    i: usize,
+    name: &str,
+    row: usize,
+    last: Option<f64>,
+) -> Result<f64, IdentifyError> {
+    let bad = |reason: String| IdentifyError::Value {
+        row,
+        column: name.to_string(),
+        reason,
+    };
+    let text = record
+        .get(i)
+        .ok_or_else(|| bad("the row is too short".to_string()))?;
+    let v: f64 = text
+        .parse()
+        .map_err(|_| bad(format!("`{text}` is not a number")))?;
+    if !v.is_finite() {
+        return Err(bad(format!("{v} is not finite")));
+    }
+    if let Some(prev) = last
+        && v <= prev
+    {
+        return Err(bad(format!("time must increase: {v} after {prev}")));
+    }
+    Ok(v)
 }
 
 #[cfg(test)]

@@ -79,30 +79,8 @@ pub fn covariance(
     let ratio = eig.eigenvalues[hi] / eig.eigenvalues[lo].max(0.0);
     let condition_number = ratio.sqrt();
     if condition_number.is_nan() || condition_number > MAX_CONDITION_NUMBER {
-        // The undetermined direction as relative changes of the parameters at the
-        // estimate (absolute ones for the nuisance unknowns): who moves along it.
-        let v = eig.eigenvectors.column(lo);
-        let moves: Vec<f64> = (0..n)
-            .map(|i| {
-                let relative = if i < p && at[i] != 0.0 {
-                    scales[i] / at[i].abs()
-                } else {
-                    1.0
-                };
-                (v[i] / norms[i] * relative).abs()
-            })
-            .collect();
-        let largest = moves.iter().copied().fold(0.0, f64::max);
-        let mut named: Vec<(f64, &str)> = (0..n)
-            .filter(|&i| moves[i] >= NAMED_SHARE * largest)
-            .map(|i| (moves[i], names[i].as_str()))
-            .collect();
-        named.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
-        let list = named
-            .iter()
-            .map(|(_, k)| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let v: Vec<f64> = eig.eigenvectors.column(lo).iter().copied().collect();
+        let list = undetermined(&v, &norms, scales, at, p, names);
         return Covariance {
             covariance: None,
             condition_number,
@@ -127,6 +105,44 @@ pub fn covariance(
         condition_number,
         unidentifiable: None,
     }
+}
+
+/// The unknowns that move along the undetermined direction `v` (of the normalized
+/// normal matrix, `norms` its columns' norms), largest first, as a list of names: the
+/// parameters' moves relative to their estimate `at` (absolute for the nuisance unknowns
+/// after the first `p`).
+fn undetermined(
+    v: &[f64],
+    norms: &[f64],
+    scales: &[f64],
+    at: &[f64],
+    p: usize,
+    names: &[String],
+) -> String {
+    let n = v.len();
+    // The undetermined direction as relative changes of the parameters at the
+    // estimate (absolute ones for the nuisance unknowns): who moves along it.
+    let moves: Vec<f64> = (0..n)
+        .map(|i| {
+            let relative = if i < p && at[i] != 0.0 {
+                scales[i] / at[i].abs()
+            } else {
+                1.0
+            };
+            (v[i] / norms[i] * relative).abs()
+        })
+        .collect();
+    let largest = moves.iter().copied().fold(0.0, f64::max);
+    let mut named: Vec<(f64, &str)> = (0..n)
+        .filter(|&i| moves[i] >= NAMED_SHARE * largest)
+        .map(|i| (moves[i], names[i].as_str()))
+        .collect();
+    named.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+    named
+        .iter()
+        .map(|(_, k)| format!("`{k}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// MATLAB's fit: `100 (1 - |y - y_hat| / |y - mean(y)|)` (%).

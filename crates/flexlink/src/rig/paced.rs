@@ -95,10 +95,11 @@ pub fn emulate_paced(
     let mut rng = ChaCha8Rng::seed_from_u64(paced.seed);
     let mut held = (0.0, Command::default());
     let safety = scenario.safety_limits();
-    // Samples in a row without an answer, and the rig's own stop once there are too
-    // many: the command it ramps down from and when it began.
-    let mut missing = 0usize;
-    let mut rig_stop: Option<(f64, f64)> = None;
+    let mut hold = Hold {
+        missing: 0,
+        stop: None,
+        hold_samples: safety.hold_samples,
+    };
     let mut stuck: Option<f64> = None;
     let mut last_send: Option<Instant> = None;
     *timing = PacedTiming::default();
@@ -111,30 +112,8 @@ pub fn emulate_paced(
         let tick = start + period * k as u32;
         sleep_until(tick);
         rig.measure();
-        for f in &paced.faults {
-            match *f {
-                Fault::SensorNan { .. } if f.active(t) => rig.y[0] = f64::NAN,
-                Fault::StuckEncoder { .. } if f.active(t) => {
-                    let v = *stuck.get_or_insert(rig.y[0]);
-                    rig.y[0] = v;
-                }
-                _ => {}
-            }
-        }
-        let silent = paced
-            .faults
-            .iter()
-            .any(|f| matches!(f, Fault::Silence { .. }) && f.active(t));
-        let n = rig.encode(k as f64, t);
-        if paced.latency_us > 0 {
-            sleep_until(Instant::now() + Duration::from_micros(paced.latency_us));
-        }
-        let sent_at = Instant::now();
-        if silent || rng.random::<f64>() < paced.loss {
-            timing.dropped += 1;
-        } else {
-            let _ = rig.socket.send(&rig.packet[..n]);
-        }
+        apply_faults(&mut rig.y, &paced.faults, t, &mut stuck);
+        let sent_at = send(&mut rig, paced, (k, t), &mut rng, timing);
         if let Some(prev) = last_send {
             timing.period_us.push((sent_at - prev).as_secs_f64() * 1e6);
         }
@@ -142,86 +121,28 @@ pub fn emulate_paced(
         // Wait for the answer until the next tick; apply it from its arrival.
         let next = tick + period;
         let d = rig.disturbance.sample(k);
-        let mut arrived: Option<(f64, f64, Command)> = None; // (fraction of the sample, u, parts)
-        // A late answer (to an earlier sample) is not applied, but it shows the link is
-        // alive: it feeds the rig's watchdog, as any packet feeds a real rig's.
-        let mut alive = false;
-        while arrived.is_none() && Instant::now() < next && k < steps {
-            // Block until the answer or the next tick (no busy wait: under SCHED_FIFO a
-            // spinning rig would starve a controller sharing its CPU).
-            let left = next.saturating_duration_since(Instant::now());
-            let _ = rig
-                .socket
-                .set_read_timeout(Some(left.max(Duration::from_micros(10))));
-            let mut buf = rig.answer;
-            match rig.socket.recv(&mut buf) {
-                Ok(len) => {
-                    let Some((seq, [u, u_nom, u_ism, s], status)) = decode_command(&buf[..len])
-                    else {
-                        continue;
-                    };
-                    if status == Status::Stopped {
-                        // The safe command from now on, and the log shows it.
-                        rig.log(log, t, &Command::default(), 0.0, d);
-                        timing.samples += 1;
-                        return Err(RigError::Stopped { t_s: t });
-                    }
-                    if rng.random::<f64>() < paced.loss {
-                        continue; // lost on the way back
-                    }
-                    if seq != k as u64 {
-                        alive |= seq < k as u64;
-                        continue; // an old answer
-                    }
-                    let now = Instant::now();
-                    timing
-                        .round_trip_us
-                        .push((now - sent_at).as_secs_f64() * 1e6);
-                    let frac = ((now - tick).as_secs_f64() / dt).clamp(0.0, 1.0);
-                    let cmd = Command {
-                        u_nom,
-                        u_ism,
-                        s,
-                        ..Command::default()
-                    };
-                    arrived = Some((frac, u, cmd));
-                }
-                Err(e) if super::nothing_yet(&e) => {}
-                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
-                    let e = rig.gone(t);
-                    if matches!(e, RigError::Stopped { .. }) {
-                        rig.log(log, t, &Command::default(), 0.0, d);
-                        timing.samples += 1;
-                    }
-                    return Err(e);
-                }
-                Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
+        let Waited { arrived, alive } = if k < steps {
+            let mut wait = Wait {
+                rng: &mut rng,
+                loss: paced.loss,
+                timing: &mut *timing,
+                log: &mut *log,
+            };
+            wait.answer(&mut rig, k, t, d, (tick, next, sent_at))?
+        } else {
+            Waited {
+                arrived: None,
+                alive: false,
             }
-        }
-        if arrived.is_none() && k < steps {
-            timing.late += 1;
-        }
-        if arrived.is_some() || alive {
-            missing = 0;
-        } else if k < steps {
-            missing += 1;
-        }
-        if rig_stop.is_none() && missing > safety.hold_samples {
-            rig_stop = Some((held.0, t));
-            timing.rig_stop_s = Some(t);
-        }
-        let (frac, u_new, cmd) = match (rig_stop, arrived) {
-            // The rig's own stop holds whatever arrives after it: it does not resume.
-            (Some((from, began)), _) => {
-                let left = match safety.stop {
-                    SafeStop::Ramp(r) => (1.0 - (t - began) / r).max(0.0),
-                    SafeStop::Zero => 0.0,
-                };
-                (0.0, from * left, Command::default())
-            }
-            (None, Some(a)) => a,
-            (None, None) => (1.0, held.0, held.1),
         };
+        if k < steps {
+            if arrived.is_none() {
+                timing.late += 1;
+            }
+            hold.observe(arrived.is_some() || alive, held.0, t, timing);
+        }
+        let rig_stop = hold.stop;
+        let (frac, u_new, cmd) = applied(rig_stop, arrived, held, t, safety.stop);
         rig.log(log, t, &cmd, u_new, d);
         timing.samples += 1;
         // Once the ramp is done the stopped rig ends the experiment: a controller still
@@ -238,22 +159,209 @@ pub fn emulate_paced(
         if k == steps {
             break;
         }
-        // The held command until the new one arrived, the new one after.
-        let (u_old, t_split) = (held.0, t + frac * dt);
-        let t_next = (k + 1) as f64 * dt;
-        let plant_step = |rig: &mut EmulatedRig, u: f64, from: f64, to: f64| {
-            if to > from {
-                rig.stepper
-                    .step(u + d / rig.k_u, to - from, from, to)
-                    .map_err(|e| RigError::Plant(e.to_string()))
-            } else {
-                Ok(())
-            }
-        };
-        plant_step(&mut rig, u_old, t, t_split)?;
-        plant_step(&mut rig, u_new, t_split, t_next)?;
+        step_sample(&mut rig, (held.0, u_new), frac, k, d)?;
         held = (u_new, cmd);
     }
     rig.end();
     Ok(())
+}
+
+/// The rig's watchdog: samples in a row without an answer, and its own stop once there
+/// are more than `hold_samples` — the command it ramps down from and when it began.
+struct Hold {
+    missing: usize,
+    stop: Option<(f64, f64)>,
+    hold_samples: usize,
+}
+
+impl Hold {
+    /// A sample at `t` answered or not (`heard`: its answer, or a late one, arrived);
+    /// `held` is the command the rig holds.
+    fn observe(&mut self, heard: bool, held: f64, t: f64, timing: &mut PacedTiming) {
+        self.missing = if heard { 0 } else { self.missing + 1 };
+        if self.stop.is_none() && self.missing > self.hold_samples {
+            self.stop = Some((held, t));
+            timing.rig_stop_s = Some(t);
+        }
+    }
+}
+
+/// Measurement `k` (at `t`) sent, after the latency asked for, unless a silence or a
+/// drawn loss drops it; when it left.
+fn send(
+    rig: &mut EmulatedRig,
+    paced: &PacedConfig,
+    (k, t): (usize, f64),
+    rng: &mut ChaCha8Rng,
+    timing: &mut PacedTiming,
+) -> Instant {
+    let silent = paced
+        .faults
+        .iter()
+        .any(|f| matches!(f, Fault::Silence { .. }) && f.active(t));
+    let n = rig.encode(k as f64, t);
+    if paced.latency_us > 0 {
+        sleep_until(Instant::now() + Duration::from_micros(paced.latency_us));
+    }
+    let sent_at = Instant::now();
+    if silent || rng.random::<f64>() < paced.loss {
+        timing.dropped += 1;
+    } else {
+        let _ = rig.socket.send(&rig.packet[..n]);
+    }
+    sent_at
+}
+
+/// What the rig applies over the sample at `t`: the fraction of the sample from which,
+/// the input and its parts. Its own stop (`rig_stop`: the input it ramps down from and
+/// when it began) holds whatever arrives after it — it does not resume; else the
+/// answer that arrived, else the `held` command all sample long.
+fn applied(
+    rig_stop: Option<(f64, f64)>,
+    arrived: Option<(f64, f64, Command)>,
+    held: (f64, Command),
+    t: f64,
+    stop: SafeStop,
+) -> (f64, f64, Command) {
+    match (rig_stop, arrived) {
+        (Some((from, began)), _) => {
+            let left = match stop {
+                SafeStop::Ramp(r) => (1.0 - (t - began) / r).max(0.0),
+                SafeStop::Zero => 0.0,
+            };
+            (0.0, from * left, Command::default())
+        }
+        (None, Some(a)) => a,
+        (None, None) => (1.0, held.0, held.1),
+    }
+}
+
+/// The faults active at `t` applied to the measurement `y` (a stuck encoder keeps the
+/// reading it had when it stuck, in `stuck`).
+fn apply_faults(y: &mut [f64], faults: &[Fault], t: f64, stuck: &mut Option<f64>) {
+    for f in faults {
+        match *f {
+            Fault::SensorNan { .. } if f.active(t) => y[0] = f64::NAN,
+            Fault::StuckEncoder { .. } if f.active(t) => y[0] = *stuck.get_or_insert(y[0]),
+            _ => {}
+        }
+    }
+}
+
+/// Sample `k` of the plant under the disturbance `d`: the held command `u.0` until the
+/// new one arrived (at `frac` of the sample), the new one `u.1` after.
+fn step_sample(
+    rig: &mut EmulatedRig,
+    (u_old, u_new): (f64, f64),
+    frac: f64,
+    k: usize,
+    d: f64,
+) -> Result<(), RigError> {
+    let dt = rig.dt;
+    let t = k as f64 * dt;
+    let t_split = t + frac * dt;
+    let t_next = (k + 1) as f64 * dt;
+    let v = d / rig.k_u;
+    plant_step(rig, u_old + v, t, t_split)?;
+    plant_step(rig, u_new + v, t_split, t_next)
+}
+
+/// The plant from `from` to `to` under the input `u` (nothing for an empty span).
+fn plant_step(rig: &mut EmulatedRig, u: f64, from: f64, to: f64) -> Result<(), RigError> {
+    if to > from {
+        rig.stepper
+            .step(u, to - from, from, to)
+            .map_err(|e| RigError::Plant(e.to_string()))
+    } else {
+        Ok(())
+    }
+}
+
+/// What waiting for a sample's answer found: the answer (the fraction of the sample at
+/// which it arrived, the input and its parts), and whether a late answer to an earlier
+/// sample showed the link alive.
+struct Waited {
+    arrived: Option<(f64, f64, Command)>,
+    alive: bool,
+}
+
+/// Waiting for answers, with the losses on the way back drawn and the round trips timed.
+struct Wait<'a> {
+    rng: &'a mut ChaCha8Rng,
+    loss: f64,
+    timing: &'a mut PacedTiming,
+    log: &'a mut Trajectory,
+}
+
+impl Wait<'_> {
+    /// Wait until sample `k`'s answer or the next tick (`times`: this tick, the next,
+    /// when the measurement left); a "stopped" answer or a vanished controller ends the
+    /// emulation with the sample logged.
+    fn answer(
+        &mut self,
+        rig: &mut EmulatedRig,
+        k: usize,
+        t: f64,
+        d: f64,
+        (tick, next, sent_at): (Instant, Instant, Instant),
+    ) -> Result<Waited, RigError> {
+        let dt = rig.dt;
+        let mut arrived: Option<(f64, f64, Command)> = None;
+        // A late answer (to an earlier sample) is not applied, but it shows the link is
+        // alive: it feeds the rig's watchdog, as any packet feeds a real rig's.
+        let mut alive = false;
+        while arrived.is_none() && Instant::now() < next {
+            // Block until the answer or the next tick (no busy wait: under SCHED_FIFO a
+            // spinning rig would starve a controller sharing its CPU).
+            let left = next.saturating_duration_since(Instant::now());
+            let _ = rig
+                .socket
+                .set_read_timeout(Some(left.max(Duration::from_micros(10))));
+            let mut buf = rig.answer;
+            match rig.socket.recv(&mut buf) {
+                Ok(len) => {
+                    let Some((seq, [u, u_nom, u_ism, s], status)) = decode_command(&buf[..len])
+                    else {
+                        continue;
+                    };
+                    if status == Status::Stopped {
+                        // The safe command from now on, and the log shows it.
+                        rig.log(self.log, t, &Command::default(), 0.0, d);
+                        self.timing.samples += 1;
+                        return Err(RigError::Stopped { t_s: t });
+                    }
+                    if self.rng.random::<f64>() < self.loss {
+                        continue; // lost on the way back
+                    }
+                    if seq != k as u64 {
+                        alive |= seq < k as u64;
+                        continue; // an old answer
+                    }
+                    let now = Instant::now();
+                    self.timing
+                        .round_trip_us
+                        .push((now - sent_at).as_secs_f64() * 1e6);
+                    let frac = ((now - tick).as_secs_f64() / dt).clamp(0.0, 1.0);
+                    let cmd = Command {
+                        u_nom,
+                        u_ism,
+                        s,
+                        ..Command::default()
+                    };
+                    arrived = Some((frac, u, cmd));
+                }
+                Err(e) if super::nothing_yet(&e) => {}
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                    let e = rig.gone(t);
+                    if matches!(e, RigError::Stopped { .. }) {
+                        rig.log(self.log, t, &Command::default(), 0.0, d);
+                        self.timing.samples += 1;
+                    }
+                    return Err(e);
+                }
+                Err(e) => return Err(RigError::Io(format!("receive: {e}"))),
+            }
+        }
+        Ok(Waited { arrived, alive })
+    }
 }

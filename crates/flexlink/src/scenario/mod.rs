@@ -183,28 +183,7 @@ impl Scenario {
         let step_s = settings.step_s;
         let actuator = actuator::ActuatorSpec::build(file.actuator.as_ref())?;
         let plant = actuator.drive(file.plant.build("plant")?, "plant")?;
-        let model = match &file.model {
-            // The plant as the controller knows it: without the amplifier's dead zone.
-            None if plant.coefficients().actuator.dead_zone == 0.0 => plant.clone(),
-            None => {
-                let mut c = plant.coefficients().clone();
-                c.actuator.dead_zone = 0.0;
-                FlexibleLink::new(c).map_err(|e| model_error("model", e))?
-            }
-            Some(spec) => {
-                actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?
-            }
-        };
-        if model.n_modes() > plant.n_modes() {
-            return Err(invalid(
-                "model",
-                format!(
-                    "the controller's model has {} modes but the plant only {}",
-                    model.n_modes(),
-                    plant.n_modes()
-                ),
-            ));
-        }
+        let model = controller_model(&file, &plant, &actuator)?;
         let initial_state =
             file.checked_initial_state(plant.n_states(), settings.divergence_bound)?;
 
@@ -242,30 +221,9 @@ impl Scenario {
         nominal_controller(&controller_choice, &model, &ampc)
             .map_err(|e| control_error(table, e))?;
 
-        let ism = match &file.ism {
-            None => None,
-            Some(spec) => {
-                let cfg = spec.build(&model, step_s)?;
-                cfg.validate(model.n_states())
-                    .map_err(|e| control_error("ism", e))?;
-                let mut g = [0.0; MAX_STATES];
-                let x0_model = project_state(&initial_state, plant.n_modes(), model.n_modes());
-                input_gain(&model, &cfg.f, &x0_model[..model.n_states()], &mut g)
-                    .map_err(|e| invalid("ism.f", e.to_string()))?;
-                Some(cfg)
-            }
-        };
+        let ism = sliding_mode(&file, &model, &initial_state, plant.n_modes(), step_s)?;
         let sensors = file.sensors.as_ref().map(|s| s.build()).transpose()?;
-        let estimator = match (&file.estimator, &sensors) {
-            (Some(e), _) => e.build(sensors.as_ref(), &model, step_s)?,
-            (None, Some(_)) => {
-                return Err(invalid(
-                    "sensors",
-                    "the controller needs an [estimator] to turn the channels into a state:                      add [estimator] with kind = \"ekf\" or \"differentiator\"",
-                ));
-            }
-            (None, None) => None,
-        };
+        let estimator = estimator(&file, sensors.as_ref(), &model, step_s)?;
         let volts = plant.coefficients().actuator.is_voltage();
         let safety = file.safety.as_ref().map(|s| s.build(volts)).transpose()?;
         let max_torque_nm = settings.divergence_bound * plant.hub_inertia() / step_s;
@@ -428,4 +386,80 @@ impl Scenario {
         }
         out
     }
+}
+
+/// The controller's model: `[model]` over the plant's keys, else the plant as the
+/// controller knows it (without the amplifier's dead zone); never more modes than the
+/// plant's.
+fn controller_model(
+    file: &ScenarioFile,
+    plant: &FlexibleLink,
+    actuator: &actuator::Actuator,
+) -> Result<FlexibleLink, ScenarioError> {
+    let model = match &file.model {
+        // The plant as the controller knows it: without the amplifier's dead zone.
+        None if plant.coefficients().actuator.dead_zone == 0.0 => plant.clone(),
+        None => {
+            let mut c = plant.coefficients().clone();
+            c.actuator.dead_zone = 0.0;
+            FlexibleLink::new(c).map_err(|e| model_error("model", e))?
+        }
+        Some(spec) => actuator.drive(spec.clone().overlay(&file.plant).build("model")?, "model")?,
+    };
+    if model.n_modes() > plant.n_modes() {
+        return Err(invalid(
+            "model",
+            format!(
+                "the controller's model has {} modes but the plant only {}",
+                model.n_modes(),
+                plant.n_modes()
+            ),
+        ));
+    }
+    Ok(model)
+}
+
+/// The state estimator of `[estimator]`, on the `[sensors]` channels; channels without
+/// an estimator are refused (the controller needs a state).
+fn estimator(
+    file: &ScenarioFile,
+    sensors: Option<&SensorConfig>,
+    model: &FlexibleLink,
+    step_s: f64,
+) -> Result<Option<EstimatorConfig>, ScenarioError> {
+    Ok(match (&file.estimator, sensors) {
+        (Some(e), _) => e.build(sensors, model, step_s)?,
+        (None, Some(_)) => {
+            return Err(invalid(
+                "sensors",
+                "the controller needs an [estimator] to turn the channels into a state: \
+                 add [estimator] with kind = \"ekf\" or \"differentiator\"",
+            ));
+        }
+        (None, None) => None,
+    })
+}
+
+/// The sliding-mode layer, its input gain checked at the initial state (`plant_modes`:
+/// the plant's, whose state the initial state is).
+fn sliding_mode(
+    file: &ScenarioFile,
+    model: &FlexibleLink,
+    initial_state: &[f64],
+    plant_modes: usize,
+    step_s: f64,
+) -> Result<Option<IsmConfig>, ScenarioError> {
+    Ok(match &file.ism {
+        None => None,
+        Some(spec) => {
+            let cfg = spec.build(model, step_s)?;
+            cfg.validate(model.n_states())
+                .map_err(|e| control_error("ism", e))?;
+            let mut g = [0.0; MAX_STATES];
+            let x0_model = project_state(initial_state, plant_modes, model.n_modes());
+            input_gain(model, &cfg.f, &x0_model[..model.n_states()], &mut g)
+                .map_err(|e| invalid("ism.f", e.to_string()))?;
+            Some(cfg)
+        }
+    })
 }
