@@ -13,7 +13,7 @@ use super::median;
 /// One phase of the AMPC step: its median time and the floating-point operations the
 /// code does in it (counted from the algorithm; none for the Jacobian).
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct Phase {
+pub struct PhaseCost {
     /// Median time (ns).
     pub ns: f64,
     /// Floating-point operations (a multiply-add counts 2).
@@ -24,13 +24,13 @@ pub struct Phase {
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct StepPhases {
     /// Linearization `f`, `g` and their Jacobians at the measured state.
-    pub jacobian: Phase,
+    pub jacobian: PhaseCost,
     /// Zero-order-hold discretization (balancing, series, squarings).
-    pub zoh: Phase,
+    pub zoh: PhaseCost,
     /// The horizon sums, Hessian and gradient (`assemble_incremental`).
-    pub horizon: Phase,
+    pub horizon: PhaseCost,
     /// The move: Cholesky solve of the `Nc x Nc` problem.
-    pub solve: Phase,
+    pub solve: PhaseCost,
     /// Median of the whole step (ns), measured in the closed loop.
     pub step_ns: f64,
     /// `(zoh + horizon + solve)` flops over their median times (GFLOP/s).
@@ -149,19 +149,19 @@ pub(super) fn step_phases<const NX: usize, const NA: usize>(
     let solve = solve_flops(cfg.nc);
     let counted = (zoh_flops + horizon_flops + solve) as f64;
     StepPhases {
-        jacobian: Phase {
+        jacobian: PhaseCost {
             ns: jac_ns,
             flops: None,
         },
-        zoh: Phase {
+        zoh: PhaseCost {
             ns: zoh_ns,
             flops: Some(zoh_flops),
         },
-        horizon: Phase {
+        horizon: PhaseCost {
             ns: horizon_ns,
             flops: Some(horizon_flops),
         },
-        solve: Phase {
+        solve: PhaseCost {
             ns: solve_ns,
             flops: Some(solve),
         },

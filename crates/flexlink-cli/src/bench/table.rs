@@ -8,7 +8,7 @@ use super::compare::CompareBench;
 use super::ekf::EkfBench;
 use super::identify::IdentifyBenches;
 use super::measured::MeasuredBench;
-use super::phases::Phase;
+use super::phases::PhaseCost;
 use super::rig::RigBench;
 use super::tune::TuneBench;
 
@@ -135,7 +135,7 @@ impl AmpcBench {
             "  modes   jacobian        zoh              horizon           solve      step    GFLOP/s  of peak\n",
         );
         for (modes, p) in &self.ampc_step_phases {
-            let kflop = |ph: &Phase| {
+            let kflop = |ph: &PhaseCost| {
                 ph.flops
                     .map_or("–".to_string(), |f| format!("{:.2}", f as f64 / 1e3))
             };
