@@ -161,27 +161,20 @@ fn covariance(
     let mut names: Vec<String> = setup.keys.iter().map(|k| k.name.clone()).collect();
     let (residuals, unknowns) = (setup.n_residuals(), setup.n_unknowns());
     let p = setup.keys.len();
-    Ok(match &solved.normal {
+    let normal = match &solved.normal {
         // The initial states eliminated: the parameters' own normal matrix.
-        Some(Some(schur)) => statistics::covariance(
-            schur,
-            residuals,
-            unknowns,
-            &setup.scales,
-            theta,
-            ssr,
-            p,
-            &names,
-        ),
-        Some(None) => Covariance {
-            covariance: None,
-            condition_number: f64::INFINITY,
-            unidentifiable: Some(
-                "a window's initial state is not determined by its measurements (too short a \
-                 window, or a channel set that cannot observe the arm)"
-                    .to_string(),
-            ),
-        },
+        Some(Some(schur)) => schur.clone(),
+        Some(None) => {
+            return Ok(Covariance {
+                covariance: None,
+                condition_number: f64::INFINITY,
+                unidentifiable: Some(
+                    "a window's initial state is not determined by its measurements (too \
+                     short a window, or a channel set that cannot observe the arm)"
+                        .to_string(),
+                ),
+            });
+        }
         None => {
             for w in (0..setup.segments.len()).filter(|w| setup.segments[*w].estimated) {
                 for i in 0..setup.n {
@@ -189,18 +182,19 @@ fn covariance(
                 }
             }
             let jac: DMatrix<f64> = setup.jacobian(&solved.z)?;
-            statistics::covariance(
-                &jac.tr_mul(&jac),
-                residuals,
-                unknowns,
-                &setup.scales,
-                theta,
-                ssr,
-                p,
-                &names,
-            )
+            jac.tr_mul(&jac)
         }
-    })
+    };
+    Ok(statistics::covariance(
+        &normal,
+        residuals,
+        unknowns,
+        &setup.scales,
+        theta,
+        ssr,
+        p,
+        &names,
+    ))
 }
 
 /// The first `p` parameters' standard errors and correlation matrix, when identifiable.

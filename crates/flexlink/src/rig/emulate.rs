@@ -8,6 +8,7 @@ use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 
+use super::field::{check_duration, check_wait};
 use super::protocol::{COMMAND_BYTES, MAX_CHANNELS, Status, decode_command, encode_measurement};
 use super::{RigError, RigField};
 use crate::control::Command;
@@ -38,24 +39,12 @@ impl EmulateConfig {
     /// A duration that is a positive finite time, and an answer timeout of 1 ms to
     /// [`MAX_ANSWER_TIMEOUT`].
     pub fn validate(&self) -> Result<(), RigError> {
-        if let Some(d) = self.duration_s
-            && !(d.is_finite() && d > 0.0)
-        {
-            return Err(RigError::field(
-                RigField::Duration,
-                format!("must be a positive time in seconds, got {d}"),
-            ));
-        }
-        if !(Duration::from_millis(1)..=MAX_ANSWER_TIMEOUT).contains(&self.answer_timeout) {
-            return Err(RigError::field(
-                RigField::AnswerTimeout,
-                format!(
-                    "must be 1 to 600000 ms, got {} ms",
-                    self.answer_timeout.as_millis()
-                ),
-            ));
-        }
-        Ok(())
+        check_duration(self.duration_s)?;
+        check_wait(
+            RigField::AnswerTimeout,
+            self.answer_timeout,
+            MAX_ANSWER_TIMEOUT,
+        )
     }
 }
 

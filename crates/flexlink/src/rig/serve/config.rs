@@ -5,7 +5,7 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use super::super::RigError;
-use super::super::field::RigField;
+use super::super::field::{RigField, check_duration, check_wait};
 use crate::scenario::Scenario;
 
 /// How the server runs.
@@ -47,23 +47,11 @@ impl ServeConfig {
     /// A duration that is a positive finite time, and a watchdog of 1 ms to
     /// [`MAX_WATCHDOG`].
     pub fn validate(&self) -> Result<(), RigError> {
-        if let Some(d) = self.duration_s
-            && !(d.is_finite() && d > 0.0)
-        {
-            return Err(RigError::field(
-                RigField::Duration,
-                format!("must be a positive time in seconds, got {d}"),
-            ));
+        check_duration(self.duration_s)?;
+        match self.watchdog {
+            Some(w) => check_wait(RigField::Watchdog, w, MAX_WATCHDOG),
+            None => Ok(()),
         }
-        if let Some(w) = self.watchdog
-            && !(Duration::from_millis(1)..=MAX_WATCHDOG).contains(&w)
-        {
-            return Err(RigError::field(
-                RigField::Watchdog,
-                format!("must be 1 to 60000 ms, got {} ms", w.as_millis()),
-            ));
-        }
-        Ok(())
     }
 }
 
