@@ -1,10 +1,12 @@
-//! The rig session's `metrics.json`, figures and `report.html` (`flexlink rig`): what
-//! the controller saw — the metrics of its state estimate (the rig's true state is not
-//! known to it), the channels it read, the commands and the loop's timing.
+//! A rig session's files (`flexlink rig`): the signals it logged (`trajectory.csv`,
+//! `log.csv`), how the loop kept time and how it stopped (`timing.json`,
+//! `safety.json`), and what the controller saw — the metrics of its state estimate (the
+//! rig's true state is not known to it), the channels it read, the commands — as
+//! `metrics.json`, figures and `report.html`.
 
 use flexlink::control::Command;
 use flexlink::metrics::Metrics;
-use flexlink::rig::RigLog;
+use flexlink::rig::{Granted, LoopTiming, RigLog, ServeReport, StopReason};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
@@ -42,9 +44,53 @@ fn seen(scenario: &Scenario, log: &RigLog) -> Option<Trajectory> {
     Some(traj)
 }
 
+/// Every file of a served session: `granted` is what the operating system granted the
+/// loop (real-time priority, core).
+pub fn session(
+    out: &OutputDir,
+    scenario: &Scenario,
+    log: &RigLog,
+    report: &ServeReport,
+    granted: &Granted,
+) -> Result<(), ReportError> {
+    let columns = log.columns(&scenario.model);
+    out.write("trajectory.csv", &crate::columns_csv(&columns)?)?;
+    if !log.names.is_empty() {
+        let log_columns = log.identify_columns(scenario.model.coefficients().actuator.unit);
+        out.write("log.csv", &crate::columns_csv(&log_columns)?)?;
+    }
+    let timing = LoopTiming::of_server(log, report, scenario.settings.step_s, granted).to_json();
+    out.write_json("timing.json", &timing)?;
+    let safety = safety_json(log, report);
+    out.write_json("safety.json", &safety)?;
+    write(out, scenario, log, &timing, &safety)
+}
+
+/// `safety.json`: why the loop stopped, and for a limit which, when and by how much.
+fn safety_json(log: &RigLog, report: &ServeReport) -> serde_json::Value {
+    let (key, t_s, sample, value, limit) = match &report.stop {
+        StopReason::Safety { trip, t_s, sample } => (
+            Some(trip.reason.key()),
+            Some(*t_s),
+            Some(*sample),
+            Some(trip.value),
+            Some(trip.limit),
+        ),
+        _ => (None, log.t.last().copied(), log.t.len().checked_sub(1), None, None),
+    };
+    serde_json::json!({
+        "reason": report.stop.describe(),
+        "limit_key": key,
+        "t_s": t_s,
+        "sample": sample,
+        "value": value,
+        "limit": limit,
+    })
+}
+
 /// `metrics.json`, the figures and `report.html` of a session; `timing` and `safety`
 /// are what `timing.json` and `safety.json` hold.
-pub fn write(
+fn write(
     out: &OutputDir,
     scenario: &Scenario,
     log: &RigLog,

@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use flexlink::names::Door;
 use flexlink::output::OutputDir;
-use flexlink::rig::{LoopTiming, Player, RigLog, ServeConfig, ServeReport, Server, StopReason};
+use flexlink::rig::{Player, RigLog, ServeConfig, Server, StopReason};
 use flexlink::scenario::Scenario;
 use flexlink::sim::InputProfile;
 
@@ -111,7 +111,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         None => server.serve(&scenario, &cfg, &mut log),
     }
     .map_err(failed)?;
-    write(&out, &scenario, &log, &report, &granted).map_err(failed)?;
+    flexlink_report::rig::session(&out, &scenario, &log, &report, &granted).map_err(failed)?;
     let dir = out.commit().map_err(failed)?;
     say!(
         "{} samples answered; stopped: {}; wrote {}",
@@ -139,45 +139,4 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ))),
         _ => Ok(()),
     }
-}
-
-fn write(
-    out: &OutputDir,
-    scenario: &Scenario,
-    log: &RigLog,
-    report: &ServeReport,
-    granted: &flexlink::rig::Granted,
-) -> Result<(), flexlink::output::ReportError> {
-    let n = log.t.len();
-    let columns = log.columns(&scenario.model);
-    out.write("trajectory.csv", &flexlink_report::columns_csv(&columns)?)?;
-    if !log.names.is_empty() {
-        let log_columns = log.identify_columns(scenario.model.coefficients().actuator.unit);
-        out.write("log.csv", &flexlink_report::columns_csv(&log_columns)?)?;
-    }
-    let timing = LoopTiming::of_server(log, report, scenario.settings.step_s, granted).to_json();
-    out.write_json("timing.json", &timing)?;
-    let (t_s, sample, value, limit) = match &report.stop {
-        StopReason::Safety { trip, t_s, sample } => (
-            Some(*t_s),
-            Some(*sample),
-            Some(trip.value),
-            Some(trip.limit),
-        ),
-        _ => (log.t.last().copied(), n.checked_sub(1), None, None),
-    };
-    let key = match &report.stop {
-        StopReason::Safety { trip, .. } => Some(trip.reason),
-        _ => None,
-    };
-    let safety = serde_json::json!({
-        "reason": report.stop.describe(),
-        "limit_key": key,
-        "t_s": t_s,
-        "sample": sample,
-        "value": value,
-        "limit": limit,
-    });
-    out.write_json("safety.json", &safety)?;
-    flexlink_report::rig::write(out, scenario, log, &timing, &safety)
 }

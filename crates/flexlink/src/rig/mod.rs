@@ -22,7 +22,7 @@ pub use emulate::{EmulateConfig, MAX_ANSWER_TIMEOUT, emulate};
 pub use faults::{FAULT_KINDS, Fault};
 pub use field::RigField;
 pub use paced::{MAX_LATENCY_US, PacedConfig, PacedTiming, emulate_paced};
-pub use period::{PeriodWatch, SAMPLE_PERIOD, sample_period};
+pub use period::{PeriodWatch, sample_period};
 pub use play::{Player, RigController};
 pub use realtime::{FIFO_PRIORITY, Granted, request as request_realtime};
 pub use serve::{

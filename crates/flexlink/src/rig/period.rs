@@ -4,10 +4,7 @@
 //! the wrong time. The period of each accepted sample is its `t_s` step divided by its
 //! `seq` step (a lost packet is not a slow clock).
 
-use crate::scenario::{PeriodCheck, Trip};
-
-/// The `[safety]` key a wrong rate trips.
-pub const SAMPLE_PERIOD: &str = "sample_period";
+use crate::scenario::{Limit, PeriodCheck, Trip};
 
 /// Watches the rig's sample period.
 #[derive(Debug, Clone)]
@@ -39,7 +36,7 @@ impl PeriodWatch {
         let within = (p - self.step_s).abs() <= self.check.tolerance * self.step_s;
         self.beyond = if within { 0 } else { self.beyond + 1 };
         (self.beyond >= self.check.trip_samples).then_some(Trip {
-            reason: SAMPLE_PERIOD,
+            reason: Limit::SamplePeriod,
             value: p,
             limit: self.step_s,
         })
@@ -130,7 +127,7 @@ mod tests {
             assert!(step(&mut w, 0.004).is_none());
         }
         let trip = step(&mut w, 0.004).expect("the fifth in a row trips");
-        assert_eq!(trip.reason, SAMPLE_PERIOD);
+        assert_eq!(trip.reason, Limit::SamplePeriod);
         assert!((trip.value - 0.004).abs() < 1e-12 && trip.limit == 0.002);
     }
 

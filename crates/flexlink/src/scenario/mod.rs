@@ -42,7 +42,7 @@ pub use key_unit::unit_of_key;
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
 pub use safety::{
     DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, DEFAULT_WATCHDOG_S, MAX_WATCHDOG_SAMPLES, PeriodCheck,
-    SafeStop, SafetyLimits, Trip,
+    Limit, SafeStop, SafetyLimits, Trip,
 };
 pub use setting::{Setting, apply_settings, set_dotted};
 pub use shipped::PAPER_SCENARIOS;

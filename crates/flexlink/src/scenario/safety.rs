@@ -268,11 +268,55 @@ impl SafetySpec {
     }
 }
 
+/// Which limit a trip crossed: a `[safety]` fence, or the rig's clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// `theta_min_rad`: the hub angle below its range.
+    ThetaMin,
+    /// `theta_max_rad`: the hub angle above its range.
+    ThetaMax,
+    /// `rate_limit_rad_s`: the hub rate beyond its limit.
+    RateLimit,
+    /// `tip_limit_m`: the tip deflection beyond its limit.
+    TipLimit,
+    /// `sample_period`: the rig samples at another rate than the scenario's `step_s`
+    /// (`period_tolerance`, `period_trip_samples`).
+    SamplePeriod,
+}
+
+impl Limit {
+    /// Every limit, in the order they are checked.
+    pub const ALL: [Limit; 5] = [
+        Limit::ThetaMin,
+        Limit::ThetaMax,
+        Limit::RateLimit,
+        Limit::TipLimit,
+        Limit::SamplePeriod,
+    ];
+
+    /// The key `safety.json`'s `limit_key` and the stop message spell.
+    pub const fn key(self) -> &'static str {
+        match self {
+            Limit::ThetaMin => "theta_min_rad",
+            Limit::ThetaMax => "theta_max_rad",
+            Limit::RateLimit => "rate_limit_rad_s",
+            Limit::TipLimit => "tip_limit_m",
+            Limit::SamplePeriod => "sample_period",
+        }
+    }
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
 /// A limit crossed: which, when, by how much.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trip {
-    /// The `[safety]` key.
-    pub reason: &'static str,
+    /// The limit crossed.
+    pub reason: Limit,
     /// The value that crossed it.
     pub value: f64,
     /// The limit.
@@ -299,7 +343,7 @@ impl SafetyLimits {
             && theta < lo
         {
             return Some(Trip {
-                reason: "theta_min_rad",
+                reason: Limit::ThetaMin,
                 value: theta,
                 limit: lo,
             });
@@ -308,7 +352,7 @@ impl SafetyLimits {
             && theta > hi
         {
             return Some(Trip {
-                reason: "theta_max_rad",
+                reason: Limit::ThetaMax,
                 value: theta,
                 limit: hi,
             });
@@ -322,7 +366,7 @@ impl SafetyLimits {
             && rate.abs() > r
         {
             return Some(Trip {
-                reason: "rate_limit_rad_s",
+                reason: Limit::RateLimit,
                 value: rate,
                 limit: r,
             });
@@ -332,7 +376,7 @@ impl SafetyLimits {
             && tip.abs() > t
         {
             return Some(Trip {
-                reason: "tip_limit_m",
+                reason: Limit::TipLimit,
                 value: tip,
                 limit: t,
             });
@@ -356,5 +400,25 @@ fn positive(key: &str, v: Option<f64>) -> Result<Option<f64>, ScenarioError> {
             format!("must be positive and finite, got {x:?}"),
         )),
         other => Ok(other),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every fence a trip can name is a key the `[safety]` table takes and the scenario
+    /// guide documents; the rig's clock is documented in `safety.json`'s terms.
+    #[test]
+    fn every_limit_key_is_a_safety_key_and_documented() {
+        let guide = include_str!("../../../../docs/scenario.md");
+        for limit in Limit::ALL {
+            let key = limit.key();
+            if limit != Limit::SamplePeriod {
+                let spec: Result<SafetySpec, _> = toml::from_str(&format!("{key} = 1.0"));
+                assert!(spec.is_ok(), "[safety] refuses {key}: {spec:?}");
+            }
+            assert!(guide.contains(&format!("`{key}`")), "docs/scenario.md misses {key}");
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! Why a served rig stopped, and whether it is a safety stop.
 
 use super::super::period;
-use crate::scenario::Trip;
+use crate::scenario::{Limit, Trip};
 
 /// Why the loop stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,7 +39,7 @@ impl StopReason {
             StopReason::ControllerFailed(e) => format!("the controller failed: {e}"),
             StopReason::Interrupted => "interrupted".into(),
             StopReason::NoRig => "no rig: no valid measurement arrived in time".into(),
-            StopReason::Safety { trip, .. } if trip.reason == period::SAMPLE_PERIOD => {
+            StopReason::Safety { trip, .. } if trip.reason == Limit::SamplePeriod => {
                 format!(
                     "safety: {}: {}",
                     trip.reason,
