@@ -1,5 +1,7 @@
-//! Core errors as Python exceptions: invalid input is `ValueError` (the CLI's exit 2),
-//! a failed run is `flexlink.RunError` with the time and the reason (the CLI's exit 1).
+//! Core errors as Python exceptions, one function per core error type and the only
+//! place they are mapped: invalid input is `ValueError` (the CLI's exit 2), a failed
+//! run is `flexlink.RunError` with the time and the reason (the CLI's exit 1). Fields
+//! are spelled as keyword arguments (`windows=`), not as the CLI's flags.
 
 use flexlink::scenario::RunError as CoreRunError;
 use flexlink::sim::SimError;
@@ -45,5 +47,28 @@ pub fn identify_error(e: flexlink::identify::IdentifyError) -> PyErr {
     match e {
         flexlink::identify::IdentifyError::Model { .. } => RunError::new_err(message),
         _ => PyValueError::new_err(message),
+    }
+}
+
+/// A rig request's refusal is a `ValueError` naming the keyword (`duration_s`); a loop
+/// that could not run or stopped with an error (a socket, the plant, no answer) is
+/// `RunError`, as `flexlink rig` and `emulate` exit 1 for it.
+pub fn rig_error(e: flexlink::rig::RigError) -> PyErr {
+    match e {
+        flexlink::rig::RigError::Field { .. } => {
+            PyValueError::new_err(e.spelled(flexlink::names::Door::Python))
+        }
+        e => RunError::new_err(e.to_string()),
+    }
+}
+
+/// A tuning's refusal (the spec, a condition's scenario) is `ValueError`; candidates
+/// that a `run_batch` callback did not bring back are `RuntimeError`.
+pub fn tune_error(e: flexlink::tune::TuneError) -> PyErr {
+    match e {
+        flexlink::tune::TuneError::Evaluation(m) => {
+            PyRuntimeError::new_err(format!("evaluating candidates: {m}"))
+        }
+        e => invalid(e),
     }
 }

@@ -13,7 +13,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::RunError;
+use crate::errors::rig_error;
 use crate::interruptible::interruptible;
 use crate::result::PyRunResult;
 use crate::scenario::PyScenario;
@@ -49,13 +49,13 @@ pub fn serve<'py>(
         watchdog: watchdog_ms.map(Duration::from_millis),
         first_packet: (wait_s > 0).then(|| Duration::from_secs(wait_s)),
     };
-    cfg.validate().map_err(value_error)?;
-    let server = Server::bind(listen).map_err(|e| RunError::new_err(e.to_string()))?;
+    cfg.validate().map_err(rig_error)?;
+    let server = Server::bind(listen).map_err(rig_error)?;
     let (log, report) = interruptible(py, false, move || {
         let mut log = RigLog::default();
         server.serve(&s, &cfg, &mut log).map(|r| (log, r))
     })?
-    .map_err(|e| RunError::new_err(e.to_string()))?;
+    .map_err(rig_error)?;
     let d = PyDict::new(py);
     d.set_item("stop", report.stop.describe())?;
     d.set_item("safety_stop", report.stop.is_safety())?;
@@ -101,14 +101,14 @@ pub fn emulate_rig(
         answer_timeout: Duration::from_secs(5),
         bind: None,
     };
-    cfg.validate().map_err(value_error)?;
+    cfg.validate().map_err(rig_error)?;
     let paced = PacedConfig {
         loss,
         latency_us,
         faults: Vec::new(),
         seed,
     };
-    paced.validate().map_err(value_error)?;
+    paced.validate().map_err(rig_error)?;
     let traj = interruptible(py, false, move || {
         let mut traj = Trajectory::default();
         let outcome = if lockstep {
@@ -118,7 +118,7 @@ pub fn emulate_rig(
         };
         outcome.map(|()| traj)
     })?
-    .map_err(|e| RunError::new_err(e.to_string()))?;
+    .map_err(rig_error)?;
     let scenario = &scenario.inner;
     let report = RunReport::new(scenario, &traj, None);
     PyRunResult::new(
@@ -129,9 +129,4 @@ pub fn emulate_rig(
             report,
         },
     )
-}
-
-/// A rig request's refusal as Python reads it: a `ValueError` naming the keyword.
-fn value_error(e: flexlink::rig::RigError) -> PyErr {
-    PyValueError::new_err(e.spelled(flexlink::names::Door::Python))
 }

@@ -6,12 +6,11 @@ use std::sync::Mutex;
 
 use flexlink::metrics::Metrics;
 use flexlink::tune::{
-    Judged, Problem, Run, TuneError, TuneSpec, run_condition, tune, tune_batched,
+    Judged, Problem, Run, TuneSpec, run_condition, tune, tune_batched,
 };
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
-use crate::errors::invalid;
+use crate::errors::{invalid, tune_error};
 use crate::interruptible::interruptible;
 use crate::scenario::toml_source;
 
@@ -69,7 +68,7 @@ pub fn tune_spec(
         .parent()
         .filter(|_| name != "<text>");
     let spec = TuneSpec::parse(&text, folder, &name).map_err(invalid)?;
-    let problem = Problem::new(spec).map_err(invalid)?;
+    let problem = Problem::new(spec).map_err(tune_error)?;
     let tuned = match run_batch {
         None => interruptible(py, true, || tune(&problem, budget, seed, &|| {}))?,
         Some(run_batch) => {
@@ -111,10 +110,7 @@ pub fn tune_spec(
             result
         }
     }
-    .map_err(|e| match e {
-        TuneError::Evaluation(m) => PyRuntimeError::new_err(format!("evaluating candidates: {m}")),
-        e => invalid(e),
-    })?;
+    .map_err(tune_error)?;
     let table = toml::to_string(&tuned.table).map_err(invalid)?;
     let history = tuned
         .history
