@@ -3,8 +3,8 @@
 //! (a path's contents, or a DataFrame written as CSV).
 
 use flexlink::identify::{
-    self, Criterion, Door, ExcitationSpec, ExperimentLog, Identification, IdentifySpec, Prediction,
-    Signal, channel_names, parse_column_map,
+    self, Criterion, Door, ExcitationSpec, ExperimentLog, Holdout, Identification, IdentifyRequest,
+    IdentifySpec, Prediction, Signal, channel_names, parse_column_map,
 };
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -285,35 +285,31 @@ pub fn identify_csv(
 ) -> PyResult<PyIdentification> {
     let channels = channel_names(&scenario.inner).map_err(identify_error)?;
     let log = log_of(log_csv, &channels, columns, "log")?;
-    let validation_log = validate_csv
-        .map(|t| log_of(t, &channels, columns, "validate"))
+    let holdout = validate_csv
+        .map(|t| -> PyResult<Holdout> {
+            Ok(Holdout {
+                log: log_of(t, &channels, columns, "validate")?,
+                range_s: range(validate_range, "validate_range")?,
+                windows: None,
+            })
+        })
         .transpose()?;
-    let spec = IdentifySpec {
-        fit,
-        range_s: range(fit_range, "range")?,
-        windows,
-        initial_state: initial_state.parse().map_err(invalid)?,
-        max_evaluations,
-        solver: Default::default(),
-        criterion: Criterion::parse(criterion, horizon).map_err(identify_error)?,
+    let request = IdentifyRequest {
+        table: scenario.table.clone(),
+        log,
+        spec: IdentifySpec {
+            fit,
+            range_s: range(fit_range, "range")?,
+            windows,
+            initial_state: initial_state.parse().map_err(invalid)?,
+            max_evaluations,
+            solver: Default::default(),
+            criterion: Criterion::parse(criterion, horizon).map_err(identify_error)?,
+        },
+        holdout,
     };
-    let validate_range = range(validate_range, "validate_range")?;
-    let validate_spec = IdentifySpec {
-        windows: validation_log.as_ref().map_or(1, |v| {
-            identify::matching_windows(&log, &spec, v, validate_range)
-        }),
-        range_s: validate_range,
-        ..spec.clone()
-    };
-    let table = scenario.table.clone();
-    let result = interruptible(py, false, move || {
-        let id = identify::identify(&table, &log, &spec)?;
-        let validation = validation_log
-            .map(|v| identify::validate(&id.table, &v, &validate_spec))
-            .transpose()?;
-        Ok::<_, identify::IdentifyError>((id, validation))
-    })?;
-    let (id, validation) = result.map_err(identify_error)?;
+    let (id, validation) =
+        interruptible(py, false, move || request.run())?.map_err(identify_error)?;
     Ok(PyIdentification {
         id,
         validation,

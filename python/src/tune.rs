@@ -5,9 +5,7 @@
 use std::sync::Mutex;
 
 use flexlink::metrics::Metrics;
-use flexlink::tune::{
-    Judged, Problem, Run, TuneSpec, run_condition, tune, tune_batched,
-};
+use flexlink::tune::{Judged, Problem, Run, TuneSpec, run_condition, tune, tune_batched};
 use pyo3::prelude::*;
 
 use crate::errors::{invalid, tune_error};

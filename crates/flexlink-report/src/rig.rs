@@ -76,7 +76,13 @@ fn safety_json(log: &RigLog, report: &ServeReport) -> serde_json::Value {
             Some(trip.value),
             Some(trip.limit),
         ),
-        _ => (None, log.t.last().copied(), log.t.len().checked_sub(1), None, None),
+        _ => (
+            None,
+            log.t.last().copied(),
+            log.t.len().checked_sub(1),
+            None,
+            None,
+        ),
     };
     serde_json::json!({
         "reason": report.stop.describe(),

@@ -4,10 +4,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use flexlink::identify::ExperimentLog;
 use flexlink::identify::{
-    self, Criterion, Identification, IdentifySpec, InitialState, Prediction, channel_names,
-    parse_range,
+    self, Criterion, Holdout, Identification, IdentifyRequest, IdentifySpec, InitialState,
+    Prediction, channel_names, parse_range,
 };
 use flexlink::output::OutputDir;
 use flexlink::scenario::{MAX_SCENARIO_BYTES, Scenario, read_scenario_text};
@@ -106,17 +105,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
         solver: Default::default(),
         criterion: Criterion::parse(&args.criterion, args.horizon).map_err(identify_failure)?,
     };
-    let validation_request = validation_request(&args, &channels, &log, &spec)?;
+    let request = IdentifyRequest {
+        table,
+        log,
+        spec,
+        holdout: holdout(&args, &channels)?,
+    };
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let started = Instant::now();
-    let id = identify::identify(&table, &log, &spec).map_err(identify_failure)?;
+    let id = request.fit().map_err(identify_failure)?;
     let seconds = started.elapsed().as_secs_f64();
-    let validation = match &validation_request {
-        Some((v, validate_spec)) => {
-            Some(identify::validate(&id.table, v, validate_spec).map_err(identify_failure)?)
-        }
-        None => None,
-    };
+    let validation = request.check(&id).map_err(identify_failure)?;
     let source_log = format!("{} with {}", args.log.display(), source);
     flexlink_report::identify::write(&dir, &id, validation.as_ref(), &source_log, !args.no_plots)
         .map_err(invalid)?;
@@ -142,33 +141,21 @@ pub fn run(args: Args) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The validation log and its request (`--validate`), its windows matching the fit's
-/// window length unless `--validate-windows` says otherwise.
-fn validation_request(
-    args: &Args,
-    channels: &[&str],
-    log: &ExperimentLog,
-    spec: &IdentifySpec,
-) -> Result<Option<(ExperimentLog, IdentifySpec)>, Failure> {
+/// The validation log (`--validate`), its span and windows.
+fn holdout(args: &Args, channels: &[&str]) -> Result<Option<Holdout>, Failure> {
     let Some(path) = &args.validate else {
         return Ok(None);
     };
-    let validation_log = super::read_log(path, channels, &args.columns)?;
-    let validate_range = args
-        .validate_range
-        .as_deref()
-        .map(parse_range)
-        .transpose()
-        .map_err(identify_failure)?;
-    let windows = args
-        .validate_windows
-        .unwrap_or_else(|| identify::matching_windows(log, spec, &validation_log, validate_range));
-    let validate_spec = IdentifySpec {
-        range_s: validate_range,
-        windows,
-        ..spec.clone()
-    };
-    Ok(Some((validation_log, validate_spec)))
+    Ok(Some(Holdout {
+        log: super::read_log(path, channels, &args.columns)?,
+        range_s: args
+            .validate_range
+            .as_deref()
+            .map(parse_range)
+            .transpose()
+            .map_err(identify_failure)?,
+        windows: args.validate_windows,
+    }))
 }
 
 /// What the fit found, a line per estimate with its unit and standard error, then each

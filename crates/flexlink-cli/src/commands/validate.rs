@@ -58,21 +58,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let channels = channel_names(&scenario).map_err(identify_failure)?;
     let log = super::read_log(&args.log, &channels, &args.columns)?;
     let criterion = Criterion::parse(&args.criterion, args.horizon).map_err(identify_failure)?;
-    let spec = IdentifySpec {
-        range_s: args
-            .range
-            .as_deref()
-            .map(parse_range)
-            .transpose()
-            .map_err(identify_failure)?,
-        windows: args.windows,
-        initial_state: args.initial_state.unwrap_or(match criterion {
-            Criterion::OutputError => InitialState::Estimate,
-            Criterion::PredictionError { .. } => InitialState::Auto,
-        }),
-        criterion,
-        ..IdentifySpec::default()
-    };
+    let range_s = args
+        .range
+        .as_deref()
+        .map(parse_range)
+        .transpose()
+        .map_err(identify_failure)?;
+    let spec = IdentifySpec::validation(criterion, range_s, args.windows, args.initial_state);
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let pred = identify::validate(&table, &log, &spec).map_err(identify_failure)?;
     let source = args.scenario.display().to_string();

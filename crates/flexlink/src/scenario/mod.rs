@@ -41,8 +41,8 @@ pub use fit_key::{FitKey, KeyError, MAX_FIT_KEYS, lookup};
 pub use key_unit::unit_of_key;
 pub use read::{MAX_SCENARIO_BYTES, read_scenario_text, read_text_file};
 pub use safety::{
-    DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, DEFAULT_WATCHDOG_S, MAX_WATCHDOG_SAMPLES, PeriodCheck,
-    Limit, SafeStop, SafetyLimits, Trip,
+    DEFAULT_HOLD_SAMPLES, DEFAULT_RAMP_S, DEFAULT_WATCHDOG_S, Limit, MAX_WATCHDOG_SAMPLES,
+    PeriodCheck, SafeStop, SafetyLimits, Trip,
 };
 pub use setting::{Setting, apply_settings, set_dotted};
 pub use shipped::PAPER_SCENARIOS;

@@ -418,7 +418,10 @@ mod tests {
                 let spec: Result<SafetySpec, _> = toml::from_str(&format!("{key} = 1.0"));
                 assert!(spec.is_ok(), "[safety] refuses {key}: {spec:?}");
             }
-            assert!(guide.contains(&format!("`{key}`")), "docs/scenario.md misses {key}");
+            assert!(
+                guide.contains(&format!("`{key}`")),
+                "docs/scenario.md misses {key}"
+            );
         }
     }
 }
