@@ -120,7 +120,7 @@ pub fn prediction_csv(pred: &Prediction) -> Result<Vec<u8>, ReportError> {
 
 /// What the model's curve is: a simulation, or predictions some samples ahead.
 fn model_kind(pred: &Prediction) -> String {
-    match pred.horizon {
+    match pred.criterion.horizon() {
         None => "simulated".to_string(),
         Some(h) => format!("{h}-step-ahead predicted"),
     }
@@ -488,7 +488,7 @@ pub fn write_validation(
         );
     }
     table.push_str("</table>");
-    let how = match pred.horizon {
+    let how = match pred.criterion.horizon() {
         None => "each simulated from its own estimated initial state".to_string(),
         Some(h) => format!(
             "each measurement predicted {h} sample(s) ahead through the EKF on the \
@@ -521,7 +521,7 @@ pub fn validation_json(pred: &Prediction, windows: usize, source: &str) -> serde
         "residual_rms": per_key(&pred.names, &pred.residual_rms),
         "samples": pred.t.len(),
         "windows": windows,
-        "criterion": pred.criterion().name(),
-        "horizon": pred.horizon,
+        "criterion": pred.criterion.name(),
+        "horizon": pred.criterion.horizon(),
     })
 }

@@ -122,7 +122,7 @@ fn prediction_error_is_unbiased_on_closed_loop_data_where_output_error_is_not() 
         oe.estimates
     );
     assert_eq!(pe.criterion, Criterion::PredictionError { horizon: 1 });
-    assert_eq!(pe.prediction.horizon, Some(1));
+    assert_eq!(pe.prediction.criterion.horizon(), Some(1));
 }
 
 #[test]

@@ -9,6 +9,7 @@
 //! and an integrating hub's drift cannot accumulate over a long record.
 
 mod arrow;
+mod criterion;
 mod delay;
 mod error;
 mod excitation;

@@ -8,8 +8,7 @@ use levenberg_marquardt::LeastSquaresProblem;
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
 use super::log::ExperimentLog;
-use super::predictor::{Observed, predict_ahead};
-use super::sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+use super::sensitivity::Arm;
 use super::{Criterion, IdentifyError};
 use crate::scenario::FitKey;
 use crate::scenario::Scenario;
@@ -18,17 +17,6 @@ use crate::sensors::MeasurementModel;
 /// A residual a model that cannot be built or simulated gets: far beyond any real one,
 /// so that the step to it is rejected and the trust region shrinks.
 const REJECTED_RESIDUAL: f64 = 1e10;
-
-/// Relative step of the forward differences of the right-hand side: a few times the
-/// square root of the machine epsilon, where truncation (`~step`) and rounding
-/// (`~eps / step`) errors balance; the derivatives are then good to about `1e-7`.
-const RELATIVE_STEP: f64 = 1e-7;
-
-/// Step of the forward differences of whole predictions in the scaled parameters
-/// (order one): about the square root of a long filter run's relative rounding noise
-/// (a few hundred ulps, ~1e-13), where truncation (`~step`) and rounding
-/// (`~noise / step`) balance.
-const DIFFERENCE_STEP: f64 = 1e-6;
 
 /// The process noise the prediction-error filter assumes: the scenario's EKF's, or the
 /// `[estimator]` default when the scenario's estimator is not an EKF.
@@ -143,51 +131,10 @@ impl Setup<'_> {
         for (s, x0) in self.segments.iter().zip(x0) {
             let rows = s.last - s.first;
             let out = &mut y[at..at + rows * m];
-            let (t, u) = (&self.log.t[s.first..s.last], &self.log.u[s.first..s.last]);
-            match self.criterion {
-                Criterion::OutputError => {
-                    simulate(arm, &Window { t, u, x0 }, out).map_err(model_failed)?
-                }
-                Criterion::PredictionError { horizon } => {
-                    let measured = Observed {
-                        t,
-                        u,
-                        y: (0..m)
-                            .map(|c| &self.log.channels[c][s.first..s.last])
-                            .collect(),
-                    };
-                    predict_ahead(arm, horizon, &measured, out)?
-                }
-            }
+            self.criterion.predict_window(self, arm, s, x0, out)?;
             at += rows * m;
         }
         Ok(y)
-    }
-
-    /// The prediction-error Jacobian by forward differences of whole predictions in
-    /// the scaled parameters (the filter's gain depends on them too, and has no
-    /// sensitivity equations here), the columns in parallel.
-    fn difference_jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
-        use rayon::prelude::*;
-        let (theta, x0) = self.unpack(z);
-        let base = self.residuals_of(&self.predict(&self.arm(&theta)?, &x0)?);
-        let columns: Vec<Vec<f64>> = (0..theta.len())
-            .into_par_iter()
-            .map(|j| {
-                // Upward, or downward for a parameter at an upper bound.
-                let at = |h: f64| -> Result<Vec<f64>, IdentifyError> {
-                    let mut moved = theta.clone();
-                    moved[j] += h * self.scales[j];
-                    let r = self.residuals_of(&self.predict(&self.arm(&moved)?, &x0)?);
-                    Ok(r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect())
-                };
-                let h = DIFFERENCE_STEP * z[j].abs().max(1.0);
-                at(h).or_else(|_| at(-h))
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(DMatrix::from_fn(base.len(), theta.len(), |r, j| {
-            columns[j][r]
-        }))
     }
 
     /// Weighted residuals of predictions `y_hat`.
@@ -206,75 +153,10 @@ impl Setup<'_> {
         r
     }
 
-    /// Per window, the weighted residuals at `z` and their derivatives by the
-    /// parameters and (if estimated) by the window's initial state.
-    pub fn blocks(&self, z: &[f64]) -> Result<Vec<Block>, IdentifyError> {
-        let (theta, x0) = self.unpack(z);
-        let arm = self.arm(&theta)?;
-        let mut perturbed = Vec::with_capacity(theta.len());
-        for j in 0..theta.len() {
-            // Upward, or downward for a parameter at its upper bound (an efficiency
-            // of 1): the difference quotient is the same derivative either way.
-            let step = |delta: f64| {
-                let mut moved = theta.clone();
-                moved[j] += delta;
-                self.arm(&moved).map(|plus| Perturbed {
-                    plus,
-                    minus: None,
-                    delta,
-                })
-            };
-            let delta = RELATIVE_STEP * self.scales[j];
-            perturbed.push(step(delta).or_else(|_| step(-delta))?);
-        }
-        let (p, n, m) = (theta.len(), self.n, self.weights.len());
-        let mut blocks = Vec::with_capacity(self.segments.len());
-        for (s, x0) in self.segments.iter().zip(&x0) {
-            let rows = (s.last - s.first) * m;
-            let cols = p + if s.estimated { n } else { 0 };
-            let w = Window {
-                t: &self.log.t[s.first..s.last],
-                u: &self.log.u[s.first..s.last],
-                x0,
-            };
-            let mut y = vec![0.0; rows];
-            let mut local = vec![0.0; rows * cols];
-            simulate_with_sensitivity(&arm, &perturbed, s.estimated, &w, &mut y, &mut local)
-                .map_err(model_failed)?;
-            let weight = |r: usize| self.weights[r % m];
-            let r = DVector::from_fn(rows, |r, _| {
-                (y[r] - self.log.channels[r % m][s.first + r / m]) * weight(r)
-            });
-            let jt = DMatrix::from_fn(rows, p, |r, j| {
-                local[r * cols + j] * weight(r) * self.scales[j]
-            });
-            let jx = s
-                .estimated
-                .then(|| DMatrix::from_fn(rows, n, |r, i| local[r * cols + p + i] * weight(r)));
-            blocks.push(Block { r, jt, jx });
-        }
-        Ok(blocks)
-    }
-
-    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense.
+    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense:
+    /// as the criterion takes it.
     pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
-        if let Criterion::PredictionError { .. } = self.criterion {
-            return self.difference_jacobian(z);
-        }
-        let blocks = self.blocks(z)?;
-        let (p, n) = (self.keys.len(), self.n);
-        let mut jac = DMatrix::zeros(self.n_residuals(), self.n_unknowns());
-        let (mut row0, mut col0) = (0, p);
-        for b in &blocks {
-            let rows = b.r.len();
-            jac.view_mut((row0, 0), (rows, p)).copy_from(&b.jt);
-            if let Some(jx) = &b.jx {
-                jac.view_mut((row0, col0), (rows, n)).copy_from(jx);
-                col0 += n;
-            }
-            row0 += rows;
-        }
-        Ok(jac)
+        self.criterion.jacobian(self, z)
     }
 }
 
@@ -288,7 +170,7 @@ pub struct Block {
     pub jx: Option<DMatrix<f64>>,
 }
 
-fn model_failed(e: crate::model::ModelError) -> IdentifyError {
+pub(super) fn model_failed(e: crate::model::ModelError) -> IdentifyError {
     IdentifyError::Model {
         reason: e.to_string(),
     }

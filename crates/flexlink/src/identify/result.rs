@@ -1,15 +1,13 @@
 //! What a fit hands back: the estimates with their statistics, the prediction of the
 //! fitted windows, and the identified scenario.
 
-use serde::Serialize;
-
 use super::spec::{Criterion, DELAY_KEY, MAX_FIT_DELAY};
 use super::spectrum::{BandShare, Spectrum, band_shares, welch};
 use super::termination::Termination;
 use crate::scenario::{FitKey, Scenario};
 
 /// Measured and simulated channels over the fitted windows.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct Prediction {
     /// Sample times, window after window.
     pub t: Vec<f64>,
@@ -29,22 +27,14 @@ pub struct Prediction {
     pub window_fit_percent: Vec<f64>,
     /// Per channel, RMS of `measured - simulated` (channel unit).
     pub residual_rms: Vec<f64>,
-    /// `Some(H)`: `simulated` holds `H`-step-ahead predictions through the EKF, not a
-    /// simulation (the prediction-error criterion).
-    pub horizon: Option<usize>,
+    /// What `simulated` is: a simulation (output error), or predictions `H` samples
+    /// ahead through the EKF (prediction error).
+    pub criterion: Criterion,
     /// The number of samples of each window, in order (they sum to `t.len()`).
     pub window_rows: Vec<usize>,
 }
 
 impl Prediction {
-    /// What the model's series is: a simulation, or predictions `horizon` ahead.
-    pub fn criterion(&self) -> Criterion {
-        match self.horizon {
-            None => Criterion::OutputError,
-            Some(horizon) => Criterion::PredictionError { horizon },
-        }
-    }
-
     /// Channel `c`'s windows, each a slice of `series` (`measured[c]`, `simulated[c]`
     /// or a residual of the same layout).
     fn windows_of<'a>(&self, series: &'a [f64]) -> Vec<&'a [f64]> {

@@ -9,7 +9,7 @@ use super::field::Field;
 use super::log::ExperimentLog;
 use super::problem::{Segment, Setup};
 use super::result::Prediction;
-use super::spec::{Criterion, IdentifySpec, InitialState};
+use super::spec::{IdentifySpec, InitialState};
 use super::statistics::{fit_percent, rms};
 use crate::scenario::{FitKey, Scenario};
 use crate::sensors::MeasurementModel;
@@ -39,19 +39,7 @@ pub(super) fn setup<'a>(
         reason: "the scenario has no [sensors]".to_string(),
     })?;
     let channels = MeasurementModel::new(sensors, &scenario.plant);
-    if spec.criterion != Criterion::OutputError {
-        let names = sensors.names();
-        if let Some(c) = channels.channels.iter().position(|c| c.delay_samples > 0) {
-            return Err(IdentifyError::Field {
-                field: Field::Criterion,
-                reason: format!(
-                    "prediction-error: sensors.{}.delay_samples: the filter reads every \
-                     channel undelayed; fit a delayed channel by output error",
-                    names[c]
-                ),
-            });
-        }
-    }
+    spec.criterion.check(spec, &channels, &sensors.names())?;
     let n = scenario.plant.n_states();
     let m = channels.len();
     if log.channels.len() != m {
@@ -117,16 +105,8 @@ fn check_windows(windows: usize, rows: usize) -> Result<(), IdentifyError> {
 
 /// Whether each window's initial state is estimated (the fit from row `first` on).
 fn estimates_initial_states(spec: &IdentifySpec, first: usize) -> Result<bool, IdentifyError> {
-    let predicted = spec.criterion != Criterion::OutputError;
-    if predicted && spec.initial_state != InitialState::Auto {
-        return Err(IdentifyError::field(
-            Field::InitialState,
-            "the prediction-error criterion's filter estimates every window's state from \
-             its measurements; leave it at auto",
-        ));
-    }
     Ok(match spec.initial_state {
-        _ if predicted => false,
+        _ if !spec.criterion.estimates_initial_states() => false,
         InitialState::Estimate => true,
         InitialState::Scenario => {
             if spec.windows > 1 || first > 0 {
@@ -266,7 +246,7 @@ impl Setup<'_> {
             fit_percent: fit,
             window_fit_percent: window_fit,
             residual_rms: res,
-            horizon: self.criterion.horizon(),
+            criterion: self.criterion,
             window_rows,
         }
     }
