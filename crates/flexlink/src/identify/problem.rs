@@ -1,15 +1,16 @@
-//! The output-error least-squares problem Levenberg–Marquardt solves: parameters (scaled
-//! to order one) and the windows' initial states in, weighted residuals `(y_hat - y) /
-//! sigma` and their Jacobian out.
+//! The least-squares problem Levenberg–Marquardt solves: parameters (scaled to order
+//! one) and the windows' initial states in, weighted residuals `(y_hat - y) / sigma` out;
+//! the model's measurements and their Jacobian are the criterion's (`criterion/`).
 
 use std::cell::Cell;
 
 use levenberg_marquardt::LeastSquaresProblem;
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
+use super::IdentifyError;
 use super::log::ExperimentLog;
 use super::sensitivity::Arm;
-use super::{Criterion, IdentifyError};
+use super::spec::Criterion;
 use crate::scenario::FitKey;
 use crate::scenario::Scenario;
 use crate::sensors::MeasurementModel;
@@ -121,22 +122,6 @@ impl Setup<'_> {
         z
     }
 
-    /// The model's measurements of every segment, concatenated (rows × channels):
-    /// simulated from the initial states `x0` (output error), or predicted through the
-    /// filter (prediction error; `x0` unused).
-    pub fn predict(&self, arm: &Arm, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
-        let m = self.weights.len();
-        let mut y = vec![0.0; self.n_residuals()];
-        let mut at = 0;
-        for (s, x0) in self.segments.iter().zip(x0) {
-            let rows = s.last - s.first;
-            let out = &mut y[at..at + rows * m];
-            self.criterion.predict_window(self, arm, s, x0, out)?;
-            at += rows * m;
-        }
-        Ok(y)
-    }
-
     /// Weighted residuals of predictions `y_hat`.
     pub fn residuals_of(&self, y_hat: &[f64]) -> Vec<f64> {
         let m = self.weights.len();
@@ -151,12 +136,6 @@ impl Setup<'_> {
             }
         }
         r
-    }
-
-    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense:
-    /// as the criterion takes it.
-    pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
-        self.criterion.jacobian(self, z)
     }
 }
 

@@ -3,7 +3,9 @@
 
 use serde::Serialize;
 
-pub use super::criterion::Criterion;
+use super::error::IdentifyError;
+use super::field::Field;
+use super::predictor::MAX_HORIZON;
 
 /// The key of an input delay, profiled rather than fitted: the command logged at `t_k`
 /// reaches the plant at `t_{k+d}` (the same meaning as in a closed loop).
@@ -42,6 +44,66 @@ impl std::str::FromStr for InitialState {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         crate::names::parse(s)
+    }
+}
+
+/// What a fit minimizes, and what a validation reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// The model simulated over each window from its initial state, the measurements'
+    /// differences from the simulation.
+    #[default]
+    OutputError,
+    /// Each measurement predicted `horizon` samples ahead through the EKF on the
+    /// scenario's channels (the filter's noise: `[estimator] torque_noise_nm`).
+    PredictionError {
+        /// Samples ahead (1 to [`MAX_HORIZON`]).
+        horizon: usize,
+    },
+}
+
+impl Criterion {
+    /// The name `--criterion` takes and `identify.json` writes.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::OutputError => "output-error",
+            Criterion::PredictionError { .. } => "prediction-error",
+        }
+    }
+
+    /// The prediction horizon (samples), `None` for output error.
+    pub fn horizon(&self) -> Option<usize> {
+        match self {
+            Criterion::OutputError => None,
+            Criterion::PredictionError { horizon } => Some(*horizon),
+        }
+    }
+
+    /// From the criterion's name and its horizon (which only prediction error takes;
+    /// 1 sample when not given).
+    pub fn parse(name: &str, horizon: Option<usize>) -> Result<Criterion, IdentifyError> {
+        match (name, horizon) {
+            ("output-error", None) => Ok(Criterion::OutputError),
+            ("output-error", Some(_)) => Err(IdentifyError::field(
+                Field::Horizon,
+                "applies to the prediction-error criterion only (output error simulates \
+                 each window whole)",
+            )),
+            ("prediction-error", h) => {
+                let horizon = h.unwrap_or(1);
+                if horizon == 0 || horizon > MAX_HORIZON {
+                    return Err(IdentifyError::field(
+                        Field::Horizon,
+                        format!("{horizon}: must be 1 to {MAX_HORIZON} samples"),
+                    ));
+                }
+                Ok(Criterion::PredictionError { horizon })
+            }
+            (other, _) => Err(IdentifyError::field(
+                Field::Criterion,
+                format!("`{other}`: expected output-error or prediction-error"),
+            )),
+        }
     }
 }
 

@@ -1,6 +1,7 @@
-//! What a fit minimizes and a validation reports. Each criterion owns, in its own
-//! file, how the model's measurements of a window are produced and how their Jacobian
-//! is taken, and what it refuses; a third criterion is one file and one variant here.
+//! How each criterion (the `Criterion` of the spec) computes: in its own file, how the
+//! model's measurements of a window are produced, how their Jacobian is taken and what
+//! it refuses. A third criterion is one variant in `spec.rs`, one file here and its
+//! arm in each `match` below.
 
 mod output_error;
 mod prediction_error;
@@ -8,72 +9,10 @@ mod prediction_error;
 use nalgebra::DMatrix;
 
 use super::error::IdentifyError;
-use super::field::Field;
-use super::predictor::MAX_HORIZON;
 use super::problem::{Segment, Setup};
 use super::sensitivity::Arm;
-use super::spec::IdentifySpec;
+use super::spec::{Criterion, IdentifySpec};
 use crate::sensors::MeasurementModel;
-
-/// What a fit minimizes, and what a validation reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Criterion {
-    /// The model simulated over each window from its initial state, the measurements'
-    /// differences from the simulation.
-    #[default]
-    OutputError,
-    /// Each measurement predicted `horizon` samples ahead through the EKF on the
-    /// scenario's channels (the filter's noise: `[estimator] torque_noise_nm`).
-    PredictionError {
-        /// Samples ahead (1 to [`MAX_HORIZON`]).
-        horizon: usize,
-    },
-}
-
-impl Criterion {
-    /// The name `--criterion` takes and `identify.json` writes.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Criterion::OutputError => "output-error",
-            Criterion::PredictionError { .. } => "prediction-error",
-        }
-    }
-
-    /// The prediction horizon (samples), `None` for output error.
-    pub fn horizon(&self) -> Option<usize> {
-        match self {
-            Criterion::OutputError => None,
-            Criterion::PredictionError { horizon } => Some(*horizon),
-        }
-    }
-
-    /// From the criterion's name and its horizon (which only prediction error takes;
-    /// 1 sample when not given).
-    pub fn parse(name: &str, horizon: Option<usize>) -> Result<Criterion, IdentifyError> {
-        match (name, horizon) {
-            ("output-error", None) => Ok(Criterion::OutputError),
-            ("output-error", Some(_)) => Err(IdentifyError::field(
-                Field::Horizon,
-                "applies to the prediction-error criterion only (output error simulates \
-                 each window whole)",
-            )),
-            ("prediction-error", h) => {
-                let horizon = h.unwrap_or(1);
-                if horizon == 0 || horizon > MAX_HORIZON {
-                    return Err(IdentifyError::field(
-                        Field::Horizon,
-                        format!("{horizon}: must be 1 to {MAX_HORIZON} samples"),
-                    ));
-                }
-                Ok(Criterion::PredictionError { horizon })
-            }
-            (other, _) => Err(IdentifyError::field(
-                Field::Criterion,
-                format!("`{other}`: expected output-error or prediction-error"),
-            )),
-        }
-    }
-}
 
 impl Criterion {
     /// What the criterion refuses of a request on `channels` (named `names`).
@@ -119,5 +58,29 @@ impl Criterion {
             Criterion::OutputError => output_error::jacobian(setup, z),
             Criterion::PredictionError { .. } => prediction_error::jacobian(setup, z),
         }
+    }
+}
+
+impl Setup<'_> {
+    /// The model's measurements of every segment, concatenated (rows × channels):
+    /// simulated from the initial states `x0` (output error), or predicted through the
+    /// filter (prediction error; `x0` unused).
+    pub fn predict(&self, arm: &Arm, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
+        let m = self.weights.len();
+        let mut y = vec![0.0; self.n_residuals()];
+        let mut at = 0;
+        for (s, x0) in self.segments.iter().zip(x0) {
+            let rows = s.last - s.first;
+            let out = &mut y[at..at + rows * m];
+            self.criterion.predict_window(self, arm, s, x0, out)?;
+            at += rows * m;
+        }
+        Ok(y)
+    }
+
+    /// The weighted residuals' Jacobian by the unknowns `z` (rows × unknowns), dense:
+    /// as the criterion takes it.
+    pub fn jacobian(&self, z: &[f64]) -> Result<DMatrix<f64>, IdentifyError> {
+        self.criterion.jacobian(self, z)
     }
 }
