@@ -83,8 +83,8 @@ pub fn json(id: &Identification, validation: Option<&Prediction>) -> serde_json:
         "converged": id.converged,
         "termination": id.termination,
         "samples": p.t.len(),
-        "windows": id.windows.iter().map(|(a, b, x0)| serde_json::json!({
-            "t_start_s": a, "t_end_s": b, "initial_state": x0,
+        "windows": id.windows.iter().map(|w| serde_json::json!({
+            "t_start_s": w.start_s, "t_end_s": w.end_s, "initial_state": w.x0,
         })).collect::<Vec<_>>(),
         "validation": validation.map(channels),
         "criterion": id.criterion.name(),

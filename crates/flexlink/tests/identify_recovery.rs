@@ -1,7 +1,7 @@
 //! Identification against known truth: logs simulated from a plant whose parameters
 //! differ from the scenario's, with white noise of stated size, are fitted back.
 
-use flexlink::identify::{self, Arm, ExperimentLog, IdentifySpec, Window};
+use flexlink::identify::{self, ExperimentLog, IdentifySpec, SensedPlant, Window};
 use flexlink::scenario::Scenario;
 use flexlink::sensors::MeasurementModel;
 use rand::SeedableRng;
@@ -35,7 +35,7 @@ fn clean_log(text: &str, seconds: f64) -> ExperimentLog {
 fn clean_log_under(text: &str, seconds: f64, input: impl Fn(f64) -> f64) -> ExperimentLog {
     let s = Scenario::from_toml_str(text).unwrap();
     let channels = MeasurementModel::new(s.sensors().unwrap(), &s.plant);
-    let arm = Arm {
+    let arm = SensedPlant {
         plant: s.plant.clone(),
         channels,
         torque_noise_nm: 0.1,
@@ -254,7 +254,7 @@ fn forward_sensitivities_match_finite_differences_of_the_simulation() {
         );
         let s = Scenario::from_toml_str(&t).unwrap();
         let channels = MeasurementModel::new(s.sensors().unwrap(), &s.plant);
-        Arm {
+        SensedPlant {
             plant: s.plant,
             channels,
             torque_noise_nm: 0.1,
@@ -278,7 +278,7 @@ fn forward_sensitivities_match_finite_differences_of_the_simulation() {
         delta: 2e-4,
     };
     identify::simulate_with_sensitivity(&arm_of(k), &[p], true, &w, &mut y, &mut jac).unwrap();
-    let sim = |arm: &Arm, x0: &[f64]| {
+    let sim = |arm: &SensedPlant, x0: &[f64]| {
         let mut out = vec![0.0; rows * m];
         identify::simulate(
             arm,

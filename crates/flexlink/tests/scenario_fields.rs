@@ -68,12 +68,17 @@ fn each_table_names_its_own_keys() {
 
 #[test]
 fn a_kind_is_one_of_the_listed_kinds() {
-    use flexlink::scenario::{KINDS, Kind};
-    for (kind, name) in Kind::ALL.into_iter().zip(KINDS) {
+    use flexlink::scenario::{ControllerName, KINDS};
+    for (kind, name) in ControllerName::ALL.into_iter().zip(KINDS) {
         assert_eq!(kind.name(), name);
-        assert_eq!(name.parse::<Kind>(), Ok(kind));
+        assert_eq!(name.parse::<ControllerName>(), Ok(kind));
     }
-    assert!("mpc".parse::<Kind>().unwrap_err().contains("\"shaped-pd\""));
+    assert!(
+        "mpc"
+            .parse::<ControllerName>()
+            .unwrap_err()
+            .contains("\"shaped-pd\"")
+    );
 }
 
 #[test]

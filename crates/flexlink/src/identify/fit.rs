@@ -7,7 +7,7 @@ use super::error::IdentifyError;
 use super::field::Field;
 use super::log::ExperimentLog;
 use super::problem::Setup;
-use super::result::Identification;
+use super::result::{FittedWindow, Identification};
 use super::setup::setup;
 use super::solve::{Solved, solve};
 use super::spec::{Criterion, IdentifySpec};
@@ -75,7 +75,11 @@ pub(super) fn identify_continuous(
             } else {
                 Vec::new()
             };
-            (log.t[s.first], log.t[s.last - 1], x0)
+            FittedWindow {
+                start_s: log.t[s.first],
+                end_s: log.t[s.last - 1],
+                x0,
+            }
         })
         .collect();
     Ok(Identification {

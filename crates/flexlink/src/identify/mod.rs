@@ -40,8 +40,8 @@ pub use log::{ColumnMap, ExperimentLog, parse_column_map, parse_range};
 pub use log_check::{LogCheck, SignCheck, check_log};
 pub use predictor::MAX_HORIZON;
 pub use request::{Holdout, IdentifyRequest};
-pub use result::{Identification, Prediction};
-pub use sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+pub use result::{FittedWindow, Identification, Prediction};
+pub use sensitivity::{Perturbed, SensedPlant, Window, simulate, simulate_with_sensitivity};
 pub use setup::{MAX_JACOBIAN_ENTRIES, MAX_WINDOWS};
 pub use spec::{
     Criterion, DEFAULT_MAX_EVALUATIONS, DELAY_KEY, IdentifySpec, InitialState, MAX_FIT_DELAY,

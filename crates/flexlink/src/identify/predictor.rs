@@ -15,7 +15,7 @@ use crate::control::Ekf;
 use crate::numerics::Rk4;
 
 use super::IdentifyError;
-use super::sensitivity::Arm;
+use super::sensitivity::SensedPlant;
 
 /// Longest prediction horizon (samples): a window costs `rows x H` model steps.
 pub const MAX_HORIZON: usize = 10_000;
@@ -25,8 +25,8 @@ pub const MAX_HORIZON: usize = 10_000;
 /// written with a millisecond's rounding in a text column stay well inside this.
 const SPACING_TOLERANCE: f64 = 0.01;
 
-/// What a window's predictions need besides the arm.
-pub struct Observed<'a> {
+/// The window of the log a prediction runs on: its times, inputs and measurements.
+pub struct LogWindow<'a> {
     /// Sample times.
     pub t: &'a [f64],
     /// The input at each sample, held to the next.
@@ -66,9 +66,9 @@ pub fn even_interval(t: &[f64]) -> Result<f64, IdentifyError> {
 /// stepping the filtered estimate of row `k - horizon` through the logged input; the
 /// first `horizon` rows, which have no such estimate, step from the first row's.
 pub fn predict_ahead(
-    arm: &Arm,
+    arm: &SensedPlant,
     horizon: usize,
-    w: &Observed,
+    w: &LogWindow,
     y: &mut [f64],
 ) -> Result<(), IdentifyError> {
     let failed = |reason: String| IdentifyError::Model { reason };

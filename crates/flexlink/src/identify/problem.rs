@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
 use super::IdentifyError;
 use super::log::ExperimentLog;
-use super::sensitivity::Arm;
+use super::sensitivity::SensedPlant;
 use super::spec::Criterion;
 use crate::scenario::FitKey;
 use crate::scenario::Scenario;
@@ -76,7 +76,7 @@ impl Setup<'_> {
     }
 
     /// The arm at parameter values `theta` (in the keys' units).
-    pub fn arm(&self, theta: &[f64]) -> Result<Arm, IdentifyError> {
+    pub fn arm(&self, theta: &[f64]) -> Result<SensedPlant, IdentifyError> {
         let mut table = self.table.clone();
         for (k, v) in self.keys.iter().zip(theta) {
             k.write(&mut table, *v, self.scenario)?;
@@ -86,7 +86,7 @@ impl Setup<'_> {
             reason: "the scenario has no [sensors] channels".to_string(),
         })?;
         let channels = MeasurementModel::new(sensors, &s.plant);
-        Ok(Arm {
+        Ok(SensedPlant {
             torque_noise_nm: torque_noise_nm(&s),
             plant: s.plant,
             channels,

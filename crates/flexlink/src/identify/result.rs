@@ -6,6 +6,18 @@ use super::spectrum::{BandShare, Spectrum, band_shares, welch};
 use super::termination::Termination;
 use crate::scenario::{FitKey, Scenario};
 
+/// One window of a fit: its span and the initial state it started from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedWindow {
+    /// Its first sample's time (s).
+    pub start_s: f64,
+    /// Its last sample's time (s).
+    pub end_s: f64,
+    /// Its initial state, estimated or the scenario's (the model's layout); empty for a
+    /// prediction-error fit, whose filter estimates the states itself.
+    pub x0: Vec<f64>,
+}
+
 /// Measured and simulated channels over the fitted windows.
 #[derive(Debug, Clone)]
 pub struct Prediction {
@@ -111,8 +123,8 @@ pub struct Identification {
     pub simulations: usize,
     /// `1/2 sum r^2` of the weighted residuals at the estimate.
     pub cost: f64,
-    /// Each window's span (s) and its initial state (estimated or the scenario's).
-    pub windows: Vec<(f64, f64, Vec<f64>)>,
+    /// Each window's span and its initial state.
+    pub windows: Vec<FittedWindow>,
     /// Per channel, the weight's sigma (channel unit).
     pub sigma: Vec<f64>,
     /// The fitted data against the model at the estimate.

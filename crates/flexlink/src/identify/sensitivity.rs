@@ -14,9 +14,10 @@
 use crate::model::{FlexibleLink, ModelError};
 use crate::sensors::MeasurementModel;
 
-/// The arm as one parameter vector makes it: the plant and its channels.
+/// The plant with its measurement channels, as one parameter vector makes them: the
+/// model a fit simulates.
 #[derive(Debug, Clone)]
-pub struct Arm {
+pub struct SensedPlant {
     /// The plant.
     pub plant: FlexibleLink,
     /// Its channels, noise-free and continuous (no quantization: the model predicts the
@@ -27,7 +28,7 @@ pub struct Arm {
     pub torque_noise_nm: f64,
 }
 
-impl Arm {
+impl SensedPlant {
     /// The channels' noise-free reading of state `x`.
     pub fn measure(&self, x: &[f64], y: &mut [f64]) {
         for (c, yi) in y.iter_mut().enumerate().take(self.channels.len()) {
@@ -57,10 +58,10 @@ impl Arm {
 #[derive(Debug, Clone)]
 pub struct Perturbed {
     /// The arm at the larger value.
-    pub plus: Arm,
+    pub plus: SensedPlant,
     /// The arm at the smaller value; `None`: the arm itself (a forward difference,
     /// which reuses the stage's own right-hand side and costs one evaluation, not two).
-    pub minus: Option<Arm>,
+    pub minus: Option<SensedPlant>,
     /// The difference of the two values, in the parameter's own unit.
     pub delta: f64,
 }
@@ -76,7 +77,7 @@ pub struct Window<'a> {
 }
 
 /// Simulate `arm` over the window: `y` gets `t.len() * channels` values, row-major.
-pub fn simulate(arm: &Arm, w: &Window, y: &mut [f64]) -> Result<(), ModelError> {
+pub fn simulate(arm: &SensedPlant, w: &Window, y: &mut [f64]) -> Result<(), ModelError> {
     run(arm, &[], false, w, y, None)
 }
 
@@ -84,7 +85,7 @@ pub fn simulate(arm: &Arm, w: &Window, y: &mut [f64]) -> Result<(), ModelError> 
 /// derivative by each parameter of `params` then (when `initial_state` is true) by each
 /// initial state component: `y.len() * (params.len() + n)` values, row-major.
 pub fn simulate_with_sensitivity(
-    arm: &Arm,
+    arm: &SensedPlant,
     params: &[Perturbed],
     initial_state: bool,
     w: &Window,
@@ -100,7 +101,7 @@ fn columns(params: usize, initial_state: bool, n: usize) -> usize {
 }
 
 fn run(
-    arm: &Arm,
+    arm: &SensedPlant,
     params: &[Perturbed],
     initial_state: bool,
     w: &Window,
@@ -204,7 +205,7 @@ impl Stepper {
     #[allow(clippy::needless_range_loop)]
     fn step(
         &mut self,
-        arm: &Arm,
+        arm: &SensedPlant,
         params: &[Perturbed],
         x: &mut [f64],
         s: &mut [f64],

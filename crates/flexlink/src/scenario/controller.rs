@@ -14,9 +14,10 @@ use nalgebra::{DMatrix, DVector};
 /// The controller kinds, as `controller.kind` spells them.
 pub const KINDS: [&str; 4] = ["ampc", "lqr", "pd", "shaped-pd"];
 
-/// Which controller `controller.kind` names (its gains come with [`ControllerKind`]).
+/// The controller `controller.kind` names, without its gains ([`ControllerKind`] carries
+/// them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
+pub enum ControllerName {
     /// The paper's adaptive MPC.
     Ampc,
     /// LQR on the link linearized at rest.
@@ -27,30 +28,38 @@ pub enum Kind {
     ShapedPd,
 }
 
-impl Kind {
+impl ControllerName {
     /// Every kind, in the order of [`KINDS`].
-    pub const ALL: [Kind; 4] = [Kind::Ampc, Kind::Lqr, Kind::Pd, Kind::ShapedPd];
+    pub const ALL: [ControllerName; 4] = [
+        ControllerName::Ampc,
+        ControllerName::Lqr,
+        ControllerName::Pd,
+        ControllerName::ShapedPd,
+    ];
 
     /// As `controller.kind` spells it.
     pub fn name(self) -> &'static str {
-        KINDS[Kind::ALL.iter().position(|k| *k == self).unwrap_or(0)]
+        KINDS[ControllerName::ALL
+            .iter()
+            .position(|k| *k == self)
+            .unwrap_or(0)]
     }
 }
 
-impl crate::names::Named for Kind {
+impl crate::names::Named for ControllerName {
     const WHAT: &'static str = "controller kind";
     const NAMES: &'static [(Self, &'static str)] = &[
-        (Kind::Ampc, KINDS[0]),
-        (Kind::Lqr, KINDS[1]),
-        (Kind::Pd, KINDS[2]),
-        (Kind::ShapedPd, KINDS[3]),
+        (ControllerName::Ampc, KINDS[0]),
+        (ControllerName::Lqr, KINDS[1]),
+        (ControllerName::Pd, KINDS[2]),
+        (ControllerName::ShapedPd, KINDS[3]),
     ];
 }
 
-impl std::str::FromStr for Kind {
+impl std::str::FromStr for ControllerName {
     type Err = String;
 
-    fn from_str(s: &str) -> Result<Kind, String> {
+    fn from_str(s: &str) -> Result<ControllerName, String> {
         crate::names::parse(s)
     }
 }
@@ -110,12 +119,12 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Which kind it is, without its gains.
-    pub fn kind(&self) -> Kind {
+    pub fn kind(&self) -> ControllerName {
         match self {
-            ControllerKind::Ampc => Kind::Ampc,
-            ControllerKind::Lqr(_) => Kind::Lqr,
-            ControllerKind::Pd(_) => Kind::Pd,
-            ControllerKind::ShapedPd(_) => Kind::ShapedPd,
+            ControllerKind::Ampc => ControllerName::Ampc,
+            ControllerKind::Lqr(_) => ControllerName::Lqr,
+            ControllerKind::Pd(_) => ControllerName::Pd,
+            ControllerKind::ShapedPd(_) => ControllerName::ShapedPd,
         }
     }
 }
@@ -161,9 +170,9 @@ fn positive(field: &str, v: f64) -> Result<f64, ScenarioError> {
 
 impl ControllerSpec {
     /// `controller.kind` (the AMPC when absent).
-    pub(super) fn kind(&self) -> Result<Kind, ScenarioError> {
+    pub(super) fn kind(&self) -> Result<ControllerName, ScenarioError> {
         match &self.kind {
-            None => Ok(Kind::Ampc),
+            None => Ok(ControllerName::Ampc),
             Some(name) => name
                 .parse()
                 .map_err(|reason| invalid("controller.kind", reason)),
@@ -196,17 +205,17 @@ impl ControllerSpec {
     ) -> Result<ControllerChoice, ScenarioError> {
         let kind = self.kind()?;
         let applies: &[&str] = match kind {
-            Kind::Ampc => &["shaper", "command_filter_hz"],
-            Kind::Lqr => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
-            Kind::Pd => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
-            Kind::ShapedPd => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],
+            ControllerName::Ampc => &["shaper", "command_filter_hz"],
+            ControllerName::Lqr => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
+            ControllerName::Pd => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
+            ControllerName::ShapedPd => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],
         };
         if let Some((key, _)) = self
             .given()
             .into_iter()
             .find(|(key, given)| *given && !applies.contains(key))
         {
-            let hint = if key == "shaper" && kind == Kind::Pd {
+            let hint = if key == "shaper" && kind == ControllerName::Pd {
                 " (a shaped PD is kind = \"shaped-pd\")"
             } else {
                 ""
@@ -221,15 +230,17 @@ impl ControllerSpec {
                 s.parse::<ShaperKind>()
                     .map_err(|reason| invalid("controller.shaper", reason))?,
             ),
-            (None, Kind::ShapedPd) => Some(ShaperKind::Zvd),
+            (None, ControllerName::ShapedPd) => Some(ShaperKind::Zvd),
             (None, _) => None,
         };
         let mut tuning = Vec::new();
         let kind = match kind {
-            Kind::Ampc => ControllerKind::Ampc,
-            Kind::Lqr => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
-            Kind::Pd => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
-            Kind::ShapedPd => ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?),
+            ControllerName::Ampc => ControllerKind::Ampc,
+            ControllerName::Lqr => ControllerKind::Lqr(self.lqr(model, ampc, &mut tuning)?),
+            ControllerName::Pd => ControllerKind::Pd(self.pd(model, ampc, false, &mut tuning)?),
+            ControllerName::ShapedPd => {
+                ControllerKind::ShapedPd(self.pd(model, ampc, true, &mut tuning)?)
+            }
         };
         let shaper = match shaper_kind {
             None => None,

@@ -35,7 +35,7 @@ use crate::model::{COEFFICIENTS, DcMotor, FlexibleLink, MAX_STATES};
 use crate::sensors::SensorConfig;
 use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate_into};
 
-pub use controller::{ControllerChoice, ControllerKind, KINDS, Kind, nominal_controller};
+pub use controller::{ControllerChoice, ControllerKind, ControllerName, KINDS, nominal_controller};
 pub use error::{RunError, ScenarioError};
 pub use fit_key::{FitKey, KeyError, MAX_FIT_KEYS, lookup};
 pub use key_unit::unit_of_key;
@@ -189,7 +189,7 @@ impl Scenario {
 
         let controller_spec = file.controller.clone().unwrap_or_default();
         let kind = controller_spec.kind()?;
-        if file.ampc.is_some() && kind != Kind::Ampc {
+        if file.ampc.is_some() && kind != ControllerName::Ampc {
             return Err(invalid(
                 "ampc",
                 format!(
@@ -213,7 +213,7 @@ impl Scenario {
         ampc.command_filter_hz = controller_spec.command_filter_hz();
         // Building the controller validates the tuning against the model (outputs).
         let controller_choice = controller_spec.build(&model, &ampc)?;
-        let table = if kind == Kind::Ampc {
+        let table = if kind == ControllerName::Ampc {
             "ampc"
         } else {
             "controller"

@@ -10,7 +10,7 @@ use nalgebra::DMatrix;
 
 use super::error::IdentifyError;
 use super::problem::{Segment, Setup};
-use super::sensitivity::Arm;
+use super::sensitivity::SensedPlant;
 use super::spec::{Criterion, IdentifySpec};
 use crate::sensors::MeasurementModel;
 
@@ -39,7 +39,7 @@ impl Criterion {
     pub(super) fn predict_window(
         &self,
         setup: &Setup,
-        arm: &Arm,
+        arm: &SensedPlant,
         s: &Segment,
         x0: &[f64],
         out: &mut [f64],
@@ -65,7 +65,7 @@ impl Setup<'_> {
     /// The model's measurements of every segment, concatenated (rows × channels):
     /// simulated from the initial states `x0` (output error), or predicted through the
     /// filter (prediction error; `x0` unused).
-    pub fn predict(&self, arm: &Arm, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
+    pub fn predict(&self, arm: &SensedPlant, x0: &[Vec<f64>]) -> Result<Vec<f64>, IdentifyError> {
         let m = self.weights.len();
         let mut y = vec![0.0; self.n_residuals()];
         let mut at = 0;

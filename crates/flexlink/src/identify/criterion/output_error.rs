@@ -6,7 +6,9 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::identify::IdentifyError;
 use crate::identify::problem::{Block, Segment, Setup, model_failed};
-use crate::identify::sensitivity::{Arm, Perturbed, Window, simulate, simulate_with_sensitivity};
+use crate::identify::sensitivity::{
+    Perturbed, SensedPlant, Window, simulate, simulate_with_sensitivity,
+};
 
 /// Relative step of the forward differences of the right-hand side: a few times the
 /// square root of the machine epsilon, where truncation (`~step`) and rounding
@@ -16,7 +18,7 @@ const RELATIVE_STEP: f64 = 1e-7;
 /// The simulated measurements of window `s` from `x0`.
 pub(super) fn predict_window(
     setup: &Setup,
-    arm: &Arm,
+    arm: &SensedPlant,
     s: &Segment,
     x0: &[f64],
     out: &mut [f64],

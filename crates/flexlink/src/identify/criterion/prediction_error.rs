@@ -6,9 +6,9 @@ use nalgebra::DMatrix;
 
 use crate::identify::error::IdentifyError;
 use crate::identify::field::Field;
-use crate::identify::predictor::{Observed, predict_ahead};
+use crate::identify::predictor::{LogWindow, predict_ahead};
 use crate::identify::problem::{Segment, Setup};
-use crate::identify::sensitivity::Arm;
+use crate::identify::sensitivity::SensedPlant;
 use crate::identify::spec::{IdentifySpec, InitialState};
 use crate::sensors::MeasurementModel;
 
@@ -48,13 +48,13 @@ pub(super) fn check(
 /// The measurements of window `s`, each predicted `horizon` samples ahead.
 pub(super) fn predict_window(
     setup: &Setup,
-    arm: &Arm,
+    arm: &SensedPlant,
     horizon: usize,
     s: &Segment,
     out: &mut [f64],
 ) -> Result<(), IdentifyError> {
     let m = setup.weights.len();
-    let measured = Observed {
+    let measured = LogWindow {
         t: &setup.log.t[s.first..s.last],
         u: &setup.log.u[s.first..s.last],
         y: (0..m)
