@@ -13,6 +13,8 @@ use std::io::Write;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use flexlink::output::OutputDir;
+use flexlink_report::ReportDir;
 
 use commands::{
     animate, bench as bench_cmd, check, compare, emulate, excite, fmu, identify, montecarlo, paper,
@@ -48,13 +50,19 @@ pub struct Figures {
 }
 
 impl Figures {
-    /// Draw this command's figures in the style asked for.
-    fn apply(&self) {
-        flexlink_report::plot::set_style(match self.figure_style {
+    /// The report folder of a command that draws figures: `dir`, its figures in the
+    /// style asked for, its pages quoting this command line.
+    pub fn report<'a>(&self, dir: &'a OutputDir) -> ReportDir<'a> {
+        report_dir(dir).styled(match self.figure_style {
             FigureStyle::Screen => flexlink_report::plot::Style::Screen,
             FigureStyle::Paper => flexlink_report::plot::Style::Paper,
-        });
+        })
     }
+}
+
+/// The report folder of a command: `dir`, its pages quoting this command line.
+pub fn report_dir(dir: &OutputDir) -> ReportDir<'_> {
+    ReportDir::new(dir).made_by(invocation(std::env::args().collect()))
 }
 
 /// `--figure-style`.
@@ -157,7 +165,6 @@ fn invocation(args: Vec<String>) -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    flexlink_report::html::set_invocation(&invocation(std::env::args().collect()));
     // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
     // fastest kernel, which is not what someone pinning `portable` wants).
     let result = flexlink::numerics::kernel::Kernel::activate_from_env()
@@ -181,49 +188,22 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Paper(a) => {
-            a.figures.apply();
-            paper::run(a)
-        }
+        Command::Paper(a) => paper::run(a),
         Command::Fmu(a) => fmu::run(a),
         Command::Sdk(a) => sdk::run(a),
-        Command::Rig(a) => {
-            a.figures.apply();
-            rig::run(a)
-        }
+        Command::Rig(a) => rig::run(a),
         Command::Emulate(a) => emulate::run(a),
         Command::Animate(a) => animate::run(a),
-        Command::Run(a) => {
-            a.figures.apply();
-            run::run(a)
-        }
+        Command::Run(a) => run::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Montecarlo(a) => montecarlo::run(a),
-        Command::Compare(a) => {
-            a.figures.apply();
-            compare::run(a)
-        }
-        Command::Excite(a) => {
-            a.figures.apply();
-            excite::run(a)
-        }
-        Command::Identify(a) => {
-            a.figures.apply();
-            identify::run(a)
-        }
-        Command::Validate(a) => {
-            a.figures.apply();
-            validate::run(a)
-        }
-        Command::Tune(a) => {
-            a.figures.apply();
-            tune::run(a)
-        }
+        Command::Compare(a) => compare::run(a),
+        Command::Excite(a) => excite::run(a),
+        Command::Identify(a) => identify::run(a),
+        Command::Validate(a) => validate::run(a),
+        Command::Tune(a) => tune::run(a),
         Command::Check(a) => check::run(a),
-        Command::Simulate(a) => {
-            a.figures.apply();
-            simulate::run(a)
-        }
+        Command::Simulate(a) => simulate::run(a),
         Command::Bench(a) => bench_cmd::run(a),
     }
 }

@@ -54,7 +54,7 @@ fn a_chattering_series_stays_inside_the_frame() {
         x_label: None,
         series: vec![line("s", &t, &y, 0, false)],
     };
-    let (svg, frame) = plot::render_svg(&fig).unwrap();
+    let (svg, frame) = plot::render_svg(&fig, plot::Style::Screen).unwrap();
     assert!(
         frame.x1 > frame.x0 + 500 && frame.y1 > frame.y0 + 300,
         "{frame:?}"
@@ -95,7 +95,7 @@ fn the_png_is_the_svg_rasterized_and_fig3_stays_in_its_axes() {
         x_label: None,
         series: (0..4).map(|i| line("x", &t, &y, i, false)).collect(),
     };
-    let (_, frame) = plot::render_svg(&same_layout).unwrap();
+    let (_, frame) = plot::render_svg(&same_layout, plot::Style::Screen).unwrap();
     // The three curves (the grey reference line is the colour of antialiased text).
     assert_eq!(strays(&svg, frame, &[0, 1, 2], 3), 0);
 }

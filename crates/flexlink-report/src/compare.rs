@@ -5,7 +5,7 @@
 use std::fmt::Write;
 
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError, html};
+use crate::{ReportDir, ReportError, html};
 use flexlink::metrics::Metrics;
 use flexlink::studies::compare::{Cell, Comparison, csv_of, json_rows};
 
@@ -158,7 +158,7 @@ pub fn slug(label: &str) -> String {
 
 /// Per condition (numbered, so names never collide): `NN_<slug>_theta`,
 /// `NN_<slug>_tip` and `NN_<slug>_torque`, one curve per controller.
-pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
+pub fn figures(out: &ReportDir, c: &Comparison) -> Result<(), ReportError> {
     for (n, condition) in c.conditions.iter().enumerate() {
         let rows: Vec<&Cell> = c
             .cells
@@ -215,17 +215,17 @@ pub fn figures(out: &OutputDir, c: &Comparison) -> Result<(), ReportError> {
 }
 
 /// `report.html`: the table, the tuning, the figures.
-pub fn page(out: &OutputDir, md: &str) -> Result<String, ReportError> {
+pub fn page(out: &ReportDir, md: &str) -> Result<String, ReportError> {
     let body = format!(
         "{}{}",
         html::section("table", "Controllers × conditions", &html::markdown(md)),
         html::section("figures", "Figures", &html::figures(out)?)
     );
-    Ok(html::page("flexlink compare", &body))
+    Ok(html::page(out, "flexlink compare", &body))
 }
 
 /// Write every file of the comparison into `out` (not committed).
-pub fn write(out: &OutputDir, c: &Comparison, plots: bool) -> Result<String, ReportError> {
+pub fn write(out: &ReportDir, c: &Comparison, plots: bool) -> Result<String, ReportError> {
     let md = markdown(c);
     out.write(
         "compare.md",

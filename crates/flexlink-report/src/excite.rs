@@ -3,8 +3,8 @@
 
 use std::fmt::Write as _;
 
+use crate::{ReportDir, ReportError};
 use flexlink::identify::{ExcitationSpec, ExperimentLog, limit_of};
-use flexlink::output::{OutputDir, ReportError};
 use flexlink::scenario::Scenario;
 
 use crate::plot::{self, Figure, line};
@@ -12,7 +12,7 @@ use crate::plot::{self, Figure, line};
 /// Write the excitation `(t, u)` designed by `spec` and the experiment `log` it drove
 /// into `dir` (figures when `plots`).
 pub fn write(
-    dir: &OutputDir,
+    dir: &ReportDir,
     scenario: &Scenario,
     spec: &ExcitationSpec,
     (t, u): (&[f64], &[f64]),

@@ -12,7 +12,7 @@ use serde::ser::SerializeMap;
 
 use crate::html;
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Most points a figure's curve is drawn with: a 60 s log at 1 kHz is decimated by
 /// striding (the figure is a picture, the CSV-level data stay in the log).
@@ -140,7 +140,7 @@ fn every<T: Copy>(v: &[T], step: usize) -> Vec<T> {
 
 /// The figures of a prediction, stems prefixed by `prefix` (`fit`, `validation`).
 pub fn prediction_figures(
-    out: &OutputDir,
+    out: &ReportDir,
     pred: &Prediction,
     prefix: &str,
 ) -> Result<(), ReportError> {
@@ -173,7 +173,7 @@ pub fn prediction_figures(
 
 /// Every file of a fit into `out`.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     id: &Identification,
     validation: Option<&Prediction>,
     source: &str,
@@ -224,7 +224,7 @@ pub fn write(
     body.push_str(&html::section("figures", "Figures", &html::figures(out)?));
     out.write(
         "report.html",
-        html::page("flexlink identify", &body).as_bytes(),
+        html::page(out, "flexlink identify", &body).as_bytes(),
     )?;
     Ok(())
 }
@@ -238,7 +238,7 @@ const SPECTRUM_SHOWN_HZ: f64 = 100.0;
 /// (`frequency_hz`, then `<ch>_residual` and `<ch>_measured` per channel), and the
 /// share of each one's power in `BANDS_HZ` (`None` for windows too short).
 pub fn spectra(
-    out: &OutputDir,
+    out: &ReportDir,
     pred: &Prediction,
     prefix: &str,
     plots: bool,
@@ -369,7 +369,7 @@ fn spectrum_section(pred: &Prediction, shares: Option<&[BandShares]>) -> String 
 
 /// Per channel: the residual (measured − model) and its autocorrelation with the 95 %
 /// band of white noise, as `{prefix}residuals_<ch>` and `{prefix}autocorrelation_<ch>`.
-fn residual_figures(out: &OutputDir, pred: &Prediction, prefix: &str) -> Result<(), ReportError> {
+fn residual_figures(out: &ReportDir, pred: &Prediction, prefix: &str) -> Result<(), ReportError> {
     let step = stride(pred.t.len());
     let t = every(&pred.t, step);
     let dt = if pred.t.len() > 1 {
@@ -458,7 +458,7 @@ fn estimates_table(id: &Identification) -> String {
 /// model, residuals, their autocorrelation) and `report.html`, which says what was
 /// checked against what.
 pub fn write_validation(
-    out: &OutputDir,
+    out: &ReportDir,
     pred: &Prediction,
     windows: usize,
     source: &str,
@@ -507,7 +507,7 @@ pub fn write_validation(
     body.push_str(&html::section("figures", "Figures", &html::figures(out)?));
     out.write(
         "report.html",
-        html::page("flexlink validate", &body).as_bytes(),
+        html::page(out, "flexlink validate", &body).as_bytes(),
     )?;
     Ok(())
 }

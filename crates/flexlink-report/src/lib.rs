@@ -1,7 +1,8 @@
 //! Reports: CSV trajectories, JSON metrics, Markdown tables and figures.
 //!
-//! A run's files are written through one [`OutputDir`] (of the core crate), which makes
-//! them appear together or not at all.
+//! A run's files are written through one [`ReportDir`]: the core's output folder (its
+//! files appear together or not at all) with the figures' style and the command line
+//! the pages quote.
 
 #![warn(missing_docs)]
 
@@ -15,12 +16,14 @@ pub mod motion;
 pub mod open_loop;
 pub mod paper;
 pub mod plot;
+mod report_dir;
 pub mod rig;
 pub mod run;
 pub mod study;
 pub mod tune;
 
-pub use flexlink::output::{OutputDir, ReportError, printable};
+pub use flexlink::output::{ReportError, printable};
+pub use report_dir::ReportDir;
 
 use flexlink::model::FlexibleLink;
 use flexlink::sim::{Column, Trajectory, closed_loop_columns, open_loop_columns};

@@ -4,12 +4,12 @@ use flexlink::model::FlexibleLink;
 use flexlink::sim::Trajectory;
 
 use crate::plot::{self, Figure, PALETTE, Series};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// `trajectory.csv` of an open-loop run and (with `plots`) its tip-deflection figure
 /// under `title`.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     plant: &FlexibleLink,
     traj: &Trajectory,
     title: &str,

@@ -12,7 +12,7 @@ use flexlink::sim::Trajectory;
 
 use crate::html::{figures, key_values, page, section};
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// The estimate as a trajectory of the controller's model (or the measured state when
 /// the rig sends the full state); `None` when there is neither (an experiment played
@@ -47,7 +47,7 @@ fn seen(scenario: &Scenario, log: &RigLog) -> Option<Trajectory> {
 /// Every file of a served session: `granted` is what the operating system granted the
 /// loop (real-time priority, core).
 pub fn session(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     log: &RigLog,
     report: &ServeReport,
@@ -97,7 +97,7 @@ fn safety_json(log: &RigLog, report: &ServeReport) -> serde_json::Value {
 /// `metrics.json`, the figures and `report.html` of a session; `timing` and `safety`
 /// are what `timing.json` and `safety.json` hold.
 fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     log: &RigLog,
     timing: &serde_json::Value,
@@ -121,7 +121,7 @@ fn write(
     .concat();
     out.write(
         "report.html",
-        page(&format!("flexlink rig: {}", scenario.name), &body).as_bytes(),
+        page(out, &format!("flexlink rig: {}", scenario.name), &body).as_bytes(),
     )
 }
 
@@ -150,7 +150,7 @@ fn metrics_json(scenario: &Scenario, log: &RigLog) -> Result<serde_json::Value, 
 }
 
 /// The figures of a session: each channel, the applied command, the controller's step.
-fn save_figures(out: &OutputDir, scenario: &Scenario, log: &RigLog) -> Result<(), ReportError> {
+fn save_figures(out: &ReportDir, scenario: &Scenario, log: &RigLog) -> Result<(), ReportError> {
     let m = log.names.len();
     for (i, name) in log.names.iter().enumerate() {
         let y: Vec<f64> = (0..log.t.len()).map(|k| log.y[k * m + i]).collect();

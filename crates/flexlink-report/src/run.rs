@@ -5,11 +5,11 @@ use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Figures of a single run: theta, q, torques and (with a sliding-mode layer) `s`.
 pub fn run_figures(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     traj: &Trajectory,
     nominal: Option<&Trajectory>,
@@ -92,7 +92,7 @@ pub fn run_figures(
 /// `torque`: the nominal command, the sliding-mode part and the applied input (volts
 /// for a motor), the disturbance, and the input limits drawn.
 fn input_figure(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     traj: &Trajectory,
 ) -> Result<(), ReportError> {
@@ -155,7 +155,7 @@ fn input_figure(
 /// Per `[[ampc.constraint]]` `i`: `constraint_<i>_<output>`, the plant's output with the
 /// bounds drawn.
 fn constraint_figures(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     traj: &Trajectory,
 ) -> Result<(), ReportError> {
@@ -194,7 +194,7 @@ fn constraint_figures(
 /// Every file of `flexlink run` into `out`: `trajectory.csv`, `metrics.json`, the
 /// figures (with `plots`) and `report.html`; `toml` is the scenario's text as given.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     toml: &str,
     outcome: &flexlink::studies::run::RunOutcome,
@@ -217,7 +217,7 @@ pub fn write(
 /// the failure and `failure.json` (`error`, `t_s`: the time it stopped, or null,
 /// `samples`, `warnings`). No `metrics.json`: a cut-short run has none worth the name.
 pub fn write_failure(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     failure: &flexlink::studies::run::RunFailure,
     warnings: &[String],

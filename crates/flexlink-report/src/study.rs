@@ -3,7 +3,7 @@
 
 use flexlink::studies::sweep::{self, SweepPoint};
 
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Which study a table belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,7 +28,7 @@ impl Study {
 /// `(name, text)` the study ran, `inputs` what it varied and how, in words (shown first
 /// in the report). Returns the Markdown table.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     study: Study,
     points: &[SweepPoint],
     scenarios: &[(String, String)],
@@ -46,6 +46,7 @@ pub fn write(
     })?;
     out.write(&format!("{stem}.csv"), &csv)?;
     let html = crate::html::study_page(
+        out,
         &format!("flexlink {stem}"),
         &md,
         points,

@@ -6,7 +6,7 @@ use flexlink::tune::{Evaluation, Judged, Problem, Tuned};
 
 use crate::html::{escape, figures, page, section};
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 fn params(e: &Evaluation) -> serde_json::Value {
     serde_json::Value::Object(
@@ -94,7 +94,7 @@ pub fn nearby_sentence(tuned: &Tuned) -> String {
 
 /// Every file of a tuning into `out`.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     problem: &Problem,
     tuned: &Tuned,
     seconds: f64,
@@ -134,7 +134,7 @@ pub fn write(
         section("figures", "Figures", &figures(out)?),
     ]
     .concat();
-    out.write("report.html", page("flexlink tune", &body).as_bytes())
+    out.write("report.html", page(out, "flexlink tune", &body).as_bytes())
 }
 
 /// The head of `tuned.toml`: the tuned values and the objective, as comments.
@@ -157,7 +157,7 @@ fn tuned_header(tuned: &Tuned) -> String {
 }
 
 /// Each evaluation's objective and the best so far.
-fn objective_figure(out: &OutputDir, tuned: &Tuned) -> Result<(), ReportError> {
+fn objective_figure(out: &ReportDir, tuned: &Tuned) -> Result<(), ReportError> {
     let n: Vec<f64> = (1..=tuned.history.len()).map(|i| i as f64).collect();
     let f: Vec<f64> = tuned.history.iter().map(|e| e.objective).collect();
     let mut best_so_far = Vec::with_capacity(f.len());
@@ -189,7 +189,7 @@ fn objective_figure(out: &OutputDir, tuned: &Tuned) -> Result<(), ReportError> {
 
 /// Per condition (Monte Carlo draws aside), θ, the tip and the input of the tuned
 /// controller against the start.
-fn condition_figures(out: &OutputDir, problem: &Problem, tuned: &Tuned) -> Result<(), ReportError> {
+fn condition_figures(out: &ReportDir, problem: &Problem, tuned: &Tuned) -> Result<(), ReportError> {
     let best: Vec<f64> = tuned.best.evaluation.params.iter().map(|p| p.1).collect();
     let start: Vec<f64> = tuned.start.evaluation.params.iter().map(|p| p.1).collect();
     for (i, label) in tuned.labels.iter().enumerate() {

@@ -54,7 +54,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let comparison =
         compare::run(compare::BASE, &controllers, &conditions, &|| bar.inc(1)).map_err(invalid)?;
     bar.finish_and_clear();
-    let md = flexlink_report::compare::write(&dir, &comparison, !args.no_plots).map_err(invalid)?;
+    let md =
+        flexlink_report::compare::write(&args.figures.report(&dir), &comparison, !args.no_plots)
+            .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", args.out.display())

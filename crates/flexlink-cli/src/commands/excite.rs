@@ -65,8 +65,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let log =
         simulate_experiment(&scenario, &t, &u, spec.closed_loop_kp).map_err(identify_failure)?;
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
-    flexlink_report::excite::write(&dir, &scenario, &spec, (&t, &u), &log, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::excite::write(
+        &args.figures.report(&dir),
+        &scenario,
+        &spec,
+        (&t, &u),
+        &log,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     let unit = scenario.input_unit();
     let path = dir.commit().map_err(invalid)?;
     let peak = log.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));

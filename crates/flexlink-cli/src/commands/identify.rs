@@ -117,8 +117,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let seconds = started.elapsed().as_secs_f64();
     let validation = request.check(&id).map_err(identify_failure)?;
     let source_log = format!("{} with {}", args.log.display(), source);
-    flexlink_report::identify::write(&dir, &id, validation.as_ref(), &source_log, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::identify::write(
+        &args.figures.report(&dir),
+        &id,
+        validation.as_ref(),
+        &source_log,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
     let text = summary(&id, validation.as_ref(), seconds);
     say!("{text}wrote {}", path.display())?;

@@ -67,8 +67,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         "{samples} draws per scenario, seed {} (ChaCha8; draw i from stream i)",
         args.seed
     ));
-    let md =
-        study::write(&dir, Study::MonteCarlo, &points, &scenarios, &inputs).map_err(invalid)?;
+    let md = study::write(
+        &crate::report_dir(&dir),
+        Study::MonteCarlo,
+        &points,
+        &scenarios,
+        &inputs,
+    )
+    .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", args.out.display())

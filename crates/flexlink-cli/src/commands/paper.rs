@@ -37,13 +37,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let total = flexlink::studies::paper::total_study_steps().map_err(failed)?;
     let bar = progress_bar(total, "paper");
-    let summary =
-        flexlink_report::paper::write(&dir, !args.no_plots, args.damping_ratio, &|n| bar.inc(n))
-            .map_err(|e| match e {
-                // An output that cannot be written is the user's directory: exit 2.
-                PaperError::Report(e) => invalid(e),
-                PaperError::Study(e) => failed(e),
-            })?;
+    let summary = flexlink_report::paper::write(
+        &args.figures.report(&dir),
+        !args.no_plots,
+        args.damping_ratio,
+        &|n| bar.inc(n),
+    )
+    .map_err(|e| match e {
+        // An output that cannot be written is the user's directory: exit 2.
+        PaperError::Report(e) => invalid(e),
+        PaperError::Study(e) => failed(e),
+    })?;
     bar.finish_and_clear();
     dir.commit().map_err(invalid)?;
     emit(&summary)?;

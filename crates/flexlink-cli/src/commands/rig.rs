@@ -111,7 +111,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         None => server.serve(&scenario, &cfg, &mut log),
     }
     .map_err(failed)?;
-    flexlink_report::rig::session(&out, &scenario, &log, &report, &granted).map_err(failed)?;
+    flexlink_report::rig::session(
+        &args.figures.report(&out),
+        &scenario,
+        &log,
+        &report,
+        &granted,
+    )
+    .map_err(failed)?;
     let dir = out.commit().map_err(failed)?;
     say!(
         "{} samples answered; stopped: {}; wrote {}",

@@ -50,8 +50,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         Err(failure) => {
             // What it did up to the failure, and what may explain it, marked as failed.
             let warnings = warnings(&scenario, &failure.partial);
-            flexlink_report::run::write_failure(&dir, &scenario, &failure, &warnings)
-                .map_err(invalid)?;
+            flexlink_report::run::write_failure(
+                &args.figures.report(&dir),
+                &scenario,
+                &failure,
+                &warnings,
+            )
+            .map_err(invalid)?;
             dir.commit().map_err(invalid)?;
             let hints: String = warnings.iter().map(|w| format!("\n  hint: {w}")).collect();
             return Err(failed(format!(
@@ -61,8 +66,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
             )));
         }
     };
-    flexlink_report::run::write(&dir, &scenario, &text, &outcome, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::run::write(
+        &args.figures.report(&dir),
+        &scenario,
+        &text,
+        &outcome,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     for w in warnings(&scenario, &outcome.trajectory) {
         eprintln!("warning: {}", printable(&w));

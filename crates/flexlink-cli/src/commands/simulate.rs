@@ -104,8 +104,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         &mut |_| {},
     )
     .map_err(failed)?;
-    flexlink_report::open_loop::write(&dir, &plant, &traj, &title, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::open_loop::write(
+        &args.figures.report(&dir),
+        &plant,
+        &traj,
+        &title,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     let last = traj.state(traj.len() - 1);
     let p = plant.n_coords();

@@ -43,7 +43,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
             "{total} runs (every scenario at every point of the grid)"
         )))
         .collect();
-    let md = study::write(&dir, Study::Sweep, &points, &scenarios, &inputs).map_err(invalid)?;
+    let md = study::write(
+        &crate::report_dir(&dir),
+        Study::Sweep,
+        &points,
+        &scenarios,
+        &inputs,
+    )
+    .map_err(invalid)?;
     dir.commit().map_err(invalid)?;
     emit(&md)?;
     say!("wrote {}", args.out.display())

@@ -55,8 +55,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map_err(invalid)?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
-    flexlink_report::tune::write(&dir, &problem, &tuned, seconds, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::tune::write(
+        &args.figures.report(&dir),
+        &problem,
+        &tuned,
+        seconds,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
     // Each objective with its unit, and why it is infeasible when it is.
     let judged = |e: &flexlink::tune::Evaluation| match (&e.reason, e.feasible) {

@@ -68,8 +68,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let dir = OutputDir::create(&args.out).map_err(invalid)?;
     let pred = identify::validate(&table, &log, &spec).map_err(identify_failure)?;
     let source = args.scenario.display().to_string();
-    flexlink_report::identify::write_validation(&dir, &pred, spec.windows, &source, !args.no_plots)
-        .map_err(invalid)?;
+    flexlink_report::identify::write_validation(
+        &args.figures.report(&dir),
+        &pred,
+        spec.windows,
+        &source,
+        !args.no_plots,
+    )
+    .map_err(invalid)?;
     let path = dir.commit().map_err(invalid)?;
     let mut text = format!(
         "{source} on {} ({} samples, {} window(s)):\n",

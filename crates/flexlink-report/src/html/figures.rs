@@ -3,10 +3,10 @@
 use std::fmt::Write;
 
 use super::escape;
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Every SVG this run wrote into `out`, inline, in name order.
-pub fn figures(out: &OutputDir) -> Result<String, ReportError> {
+pub fn figures(out: &ReportDir) -> Result<String, ReportError> {
     let mut html = String::new();
     // Captions from figures.md (`- `stem` (.svg, .png, .pdf): caption`).
     let captions = out

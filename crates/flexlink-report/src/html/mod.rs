@@ -17,7 +17,7 @@ pub use animation::animation;
 pub use figures::{figures, scenario};
 pub use histograms::histograms;
 pub use markdown::markdown;
-pub use page::{escape, page, section, set_invocation, shell_line};
+pub use page::{escape, page, section, shell_line};
 pub use pages::{paper_page, run_page, study_page};
 pub use tables::{key_values, metrics_table};
 

@@ -1,6 +1,8 @@
 //! The page around a report's sections: its head (styles, script, a Content-Security-
 //! Policy), the command line that made it, and text escaped for HTML.
 
+use crate::ReportDir;
+
 /// The stylesheet every report carries inline.
 const STYLE: &str = include_str!("style.css");
 /// The script every report carries inline (publishing and the self-test).
@@ -12,15 +14,6 @@ pub fn escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
-}
-
-/// The whole page around `body`.
-static INVOCATION: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-
-/// Record the command line that makes this process's reports (the CLI's own), so that
-/// every report says how to reproduce it. Later calls are ignored.
-pub fn set_invocation(command: &str) {
-    let _ = INVOCATION.set(command.to_string());
 }
 
 /// The command line, each argument shell-quoted where it needs it.
@@ -40,10 +33,10 @@ pub fn shell_line(args: &[String]) -> String {
         .join(" ")
 }
 
-/// A report page: `body` under the title, and how it was made (the command line, when
-/// recorded, and flexlink's version).
-pub fn page(title: &str, body: &str) -> String {
-    let made = match INVOCATION.get() {
+/// A report page of `out`: `body` under the title, and how it was made (`out`'s
+/// command line, when it has one, and flexlink's version).
+pub fn page(out: &ReportDir, title: &str, body: &str) -> String {
+    let made = match out.invocation() {
         Some(cmd) => format!(
             "<section id=\"made\">\n<h2>How this was made</h2>\n<p>Reproduce with \
              <code>{} --out DIR</code> (flexlink {}).</p>\n</section>\n",

@@ -4,13 +4,13 @@ use std::fmt::Write;
 
 use super::markdown::inline;
 use super::{animation, figures, histograms, markdown, metrics_table, page, scenario, section};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
 /// `report.html` of `flexlink run`.
 pub fn run_page(
-    out: &OutputDir,
+    out: &ReportDir,
     scenario: &Scenario,
     toml: &str,
     report: &flexlink::studies::run::RunReport,
@@ -39,11 +39,15 @@ pub fn run_page(
         ),
     ]
     .concat();
-    Ok(page(&format!("flexlink run: {}", scenario.name), &body))
+    Ok(page(
+        out,
+        &format!("flexlink run: {}", scenario.name),
+        &body,
+    ))
 }
 
 /// `report.html` of `flexlink paper`: its tables, figures and scenarios.
-pub fn paper_page(out: &OutputDir, scenarios: &[Scenario]) -> Result<String, ReportError> {
+pub fn paper_page(out: &ReportDir, scenarios: &[Scenario]) -> Result<String, ReportError> {
     let text = |name: &str| -> Result<String, ReportError> {
         Ok(String::from_utf8_lossy(&out.read(name)?).into_owned())
     };
@@ -71,6 +75,7 @@ pub fn paper_page(out: &OutputDir, scenarios: &[Scenario]) -> Result<String, Rep
     ]
     .concat();
     Ok(page(
+        out,
         "flexlink paper: Table 3 and Figs. 3–9 reproduced",
         &body,
     ))
@@ -79,6 +84,7 @@ pub fn paper_page(out: &OutputDir, scenarios: &[Scenario]) -> Result<String, Rep
 /// `report.html` of a study (`sweep` or `montecarlo`): its table, the distribution of
 /// each metric (Monte Carlo), and the scenarios.
 pub fn study_page(
+    out: &ReportDir,
     title: &str,
     table_md: &str,
     points: &[flexlink::studies::sweep::SweepPoint],
@@ -131,5 +137,5 @@ pub fn study_page(
         "Scenarios as resolved",
         &scenario(&resolved, None),
     ));
-    page(title, &body)
+    page(out, title, &body)
 }

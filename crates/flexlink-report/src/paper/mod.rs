@@ -13,7 +13,7 @@ use flexlink::studies::run::RunReport;
 
 use crate::plot::{self, Figure, PALETTE, Series};
 
-use crate::{OutputDir, ReportError, fmt_opt};
+use crate::{ReportDir, ReportError, fmt_opt};
 
 mod robustness;
 
@@ -149,7 +149,7 @@ pub fn table3_markdown(results: &[CaseResult]) -> String {
 }
 
 /// Figs. 3–5: theta, q and torque for the three horizons on shared axes.
-pub fn horizon_figures(out: &OutputDir, results: &[CaseResult]) -> Result<(), ReportError> {
+pub fn horizon_figures(out: &ReportDir, results: &[CaseResult]) -> Result<(), ReportError> {
     let thetas: Vec<Vec<f64>> = results.iter().map(|r| r.trajectory.theta()).collect();
     let qs: Vec<Vec<f64>> = results.iter().map(|r| r.trajectory.q()).collect();
     fn series<'a>(results: &'a [CaseResult], data: &'a [Vec<f64>]) -> Vec<Series<'a>> {
@@ -242,7 +242,7 @@ pub struct RobustRow {
 /// `damping_ratio` replaces the shipped scenarios' modal damping ratio (0.045) in plant
 /// and model alike.
 pub fn reproduce(
-    out: &OutputDir,
+    out: &ReportDir,
     plots: bool,
     damping_ratio: Option<f64>,
     tick: &(dyn Fn(u64) + Sync),
@@ -412,7 +412,7 @@ fn ratio(x: f64) -> String {
 /// Every file of `flexlink paper` into `out` (tables, figures with `plots`, and
 /// `report.html`). Returns the text it prints.
 pub fn write(
-    out: &OutputDir,
+    out: &ReportDir,
     plots: bool,
     damping_ratio: Option<f64>,
     tick: &(dyn Fn(u64) + Sync),

@@ -5,7 +5,7 @@ use flexlink::sim::Trajectory;
 use flexlink::studies::paper::CaseResult;
 
 use crate::plot::{self, Figure, line};
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Samples per window of the deviation envelope (50 ms at the paper's 1 ms step).
 const ENVELOPE_WINDOW: usize = 50;
@@ -28,7 +28,7 @@ fn log_deviation_envelope(t: &[f64], a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64
 /// Companions to Figs. 8–9, which the eye cannot tell apart: the deviation from the
 /// nominal run, on a log scale, for every disturbed case without mismatch.
 fn deviation_figures(
-    out: &OutputDir,
+    out: &ReportDir,
     nominal: &CaseResult,
     runs: &[CaseResult],
 ) -> Result<(), ReportError> {
@@ -76,7 +76,7 @@ fn deviation_figures(
 
 /// Figs. 6–9 of the paper.
 pub(super) fn robustness_figures(
-    out: &OutputDir,
+    out: &ReportDir,
     nominal: &CaseResult,
     runs: &[CaseResult],
 ) -> Result<(), ReportError> {
@@ -92,7 +92,7 @@ pub(super) fn robustness_figures(
 }
 
 /// Fig. 6: the nominal and the disturbed control of the STISMC Eq. (34) run.
-fn fig6(out: &OutputDir, stismc: &CaseResult) -> Result<(), ReportError> {
+fn fig6(out: &ReportDir, stismc: &CaseResult) -> Result<(), ReportError> {
     let t = &stismc.trajectory.t;
     let disturbed_torque: Vec<f64> = stismc
         .trajectory
@@ -134,7 +134,7 @@ fn fig6(out: &OutputDir, stismc: &CaseResult) -> Result<(), ReportError> {
 
 /// Fig. 7: each ISM variant's torque against the negated disturbance, and Fig. 7b, what
 /// each leaves uncompensated.
-fn fig7(out: &OutputDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<(), ReportError> {
+fn fig7(out: &ReportDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<(), ReportError> {
     let by_file = |needle: &str| runs.iter().find(|r| r.scenario.name.contains(needle));
     let t = &stismc.trajectory.t;
     let minus_v: Vec<f64> = stismc.trajectory.disturbance.iter().map(|v| -v).collect();
@@ -181,7 +181,7 @@ fn fig7(out: &OutputDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<(),
 /// Fig. 7b: what each ISM variant leaves uncompensated, `u_ism + v`. Fig. 7's curves
 /// coincide with `-v` where the layer works: the remainder is the message, on a panel
 /// and a scale of its own.
-fn fig7b(out: &OutputDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<(), ReportError> {
+fn fig7b(out: &ReportDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<(), ReportError> {
     let by_file = |needle: &str| runs.iter().find(|r| r.scenario.name.contains(needle));
     let t = &stismc.trajectory.t;
     let variants: Vec<(&str, &CaseResult)> = [
@@ -228,7 +228,7 @@ fn fig7b(out: &OutputDir, stismc: &CaseResult, runs: &[CaseResult]) -> Result<()
 /// Figs. 8 and 9: the angle and the first mode, nominal, disturbed without ISM and with
 /// the STISMC, with their setpoints.
 fn fig8_and_9(
-    out: &OutputDir,
+    out: &ReportDir,
     nominal: &CaseResult,
     open: &CaseResult,
     stismc: &CaseResult,

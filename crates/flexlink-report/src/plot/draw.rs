@@ -5,7 +5,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::curves::{Marker, curve_styles, decimate, range, tick_label};
-use super::figure::Figure;
+use super::figure::{Figure, Style};
 use super::layout::{FONT_FAMILY, Layout, font, register_font};
 
 /// Legend entries per row: up to four, fewer when the labels are long (about 0.55 em
@@ -231,9 +231,9 @@ fn hex(c: RGBColor) -> String {
 /// The figure as SVG text, and where its plot frame is (CSS pixels). The SVG names its
 /// font with fallbacks, and carries each curve's (colour, dash, marker) in a
 /// `<metadata>` element, one line per curve.
-pub fn render_svg(fig: &Figure) -> Result<(String, Frame), String> {
+pub fn render_svg(fig: &Figure, style: Style) -> Result<(String, Frame), String> {
     register_font();
-    let k = Layout::of(fig);
+    let k = Layout::of(fig, style);
     let mut svg = String::new();
     let frame = draw(
         SVGBackend::with_string(&mut svg, k.size).into_drawing_area(),

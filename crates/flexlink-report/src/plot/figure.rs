@@ -1,7 +1,5 @@
 //! What a figure holds: its series, labels and the figure style (screen or print).
 
-use std::sync::atomic::{AtomicU8, Ordering};
-
 use plotters::prelude::*;
 
 /// One line of a figure.
@@ -74,19 +72,4 @@ pub enum Style {
     Screen,
     /// For print.
     Paper,
-}
-
-static STYLE: AtomicU8 = AtomicU8::new(0);
-
-/// Set the style of every figure drawn from now on (the CLI's `--figure-style`).
-pub fn set_style(style: Style) {
-    STYLE.store(style as u8, Ordering::Relaxed);
-}
-
-/// The style figures are drawn in.
-pub fn style() -> Style {
-    match STYLE.load(Ordering::Relaxed) {
-        1 => Style::Paper,
-        _ => Style::Screen,
-    }
 }

@@ -4,7 +4,7 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
-use super::figure::{Figure, Style, style};
+use super::figure::{Figure, Style};
 
 /// The screen figure's size in CSS pixels.
 const SCREEN: (f64, f64) = (960.0, 540.0);
@@ -43,8 +43,8 @@ pub(super) struct Layout {
 }
 
 impl Layout {
-    pub(super) fn of(fig: &Figure) -> Layout {
-        match style() {
+    pub(super) fn of(fig: &Figure, style: Style) -> Layout {
+        match style {
             Style::Screen => {
                 let u = FINE;
                 Layout {

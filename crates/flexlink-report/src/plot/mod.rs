@@ -11,7 +11,7 @@ mod save;
 
 pub use curves::{CurveStyle, Dash, MARKERS, Marker, curve_styles, tick_label};
 pub use draw::{Frame, render_svg};
-pub use figure::{Figure, PALETTE, Series, Style, curve_color, line, set_style, style};
+pub use figure::{Figure, PALETTE, Series, Style, curve_color, line};
 pub use layout::{FONT_FAMILY, PNG_MIN_WIDTH, PNG_SCALE};
 pub use pdf::pdf;
 pub use raster::rasterize;

@@ -5,12 +5,12 @@ use super::figure::Figure;
 use super::layout::Layout;
 use super::pdf::pdf;
 use super::raster::rasterize;
-use crate::{OutputDir, ReportError};
+use crate::{ReportDir, ReportError};
 
 /// Write `stem.svg`, `stem.png` (rasterized from it, at least [`PNG_MIN_WIDTH`] wide)
 /// and `stem.pdf` (converted from it) into `out`, and the figure's caption (its title)
 /// into `out`'s `figures.md`.
-pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
+pub fn save(out: &ReportDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {
     let failed = |ext: &str, reason: String| ReportError::Plot {
         path: out
             .target()
@@ -19,8 +19,8 @@ pub fn save(out: &OutputDir, stem: &str, fig: &Figure) -> Result<(), ReportError
             .to_string(),
         reason,
     };
-    let (svg, _) = render_svg(fig).map_err(|r| failed("svg", r))?;
-    let png = rasterize(&svg, Layout::of(fig).png_scale())
+    let (svg, _) = render_svg(fig, out.style()).map_err(|r| failed("svg", r))?;
+    let png = rasterize(&svg, Layout::of(fig, out.style()).png_scale())
         .and_then(|p| p.encode_png().map_err(|e| e.to_string()))
         .map_err(|r| failed("png", r))?;
     let pdf = pdf(&svg).map_err(|r| failed("pdf", r))?;
