@@ -1,7 +1,7 @@
 //! The link's motion for pictures: the hub angle and the deflected beam
 //! `w(x, t) = sum phi_i(x) q_i(t)` at evenly spaced frames (the HTML animation, the GIF).
 
-use flexlink::model::beam::{ModeShape, clamped_free_root};
+use flexlink::model::{ModeShape, clamped_free_root};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 

@@ -27,6 +27,12 @@
 
 #![warn(missing_docs)]
 
+// Each item has one path: a module's `mod.rs` re-exports its files' public items and
+// keeps the files private. The submodules that stay public are namespaces of their
+// own, not re-exported: `control::linear` (the linear-model helpers), `numerics::kernel`
+// (the SIMD kernel choice), `rig::protocol` (the datagram layout), `sim::interrupt`
+// (the process-wide stop request) and `studies::{compare, paper, run, sweep}`.
+
 pub mod control;
 pub mod identify;
 pub mod metrics;

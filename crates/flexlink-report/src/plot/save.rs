@@ -7,7 +7,7 @@ use super::pdf::pdf;
 use super::raster::rasterize;
 use crate::{ReportDir, ReportError};
 
-/// Write `stem.svg`, `stem.png` (rasterized from it, at least [`PNG_MIN_WIDTH`] wide)
+/// Write `stem.svg`, `stem.png` (rasterized from it, at least [`PNG_MIN_WIDTH`](super::PNG_MIN_WIDTH) wide)
 /// and `stem.pdf` (converted from it) into `out`, and the figure's caption (its title)
 /// into `out`'s `figures.md`.
 pub fn save(out: &ReportDir, stem: &str, fig: &Figure) -> Result<(), ReportError> {

@@ -95,7 +95,7 @@ pub fn sampled_modes(m: &DMatrix<f64>, sample_time_s: f64) -> Result<Vec<Mode>, 
     sampled_radius_and_modes(m, sample_time_s).map(|(_, modes)| modes)
 }
 
-/// [`spectral_radius`] and [`sampled_modes`] of `m` from one eigenvalue computation.
+/// [`spectral_radius`](crate::numerics::spectral_radius) and [`sampled_modes`] of `m` from one eigenvalue computation.
 pub fn sampled_radius_and_modes(
     m: &DMatrix<f64>,
     sample_time_s: f64,

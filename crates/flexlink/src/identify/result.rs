@@ -86,7 +86,7 @@ impl Prediction {
         welch(&self.windows_of(&self.measured[c]), self.interval())
     }
 
-    /// Channel `c`'s residual and measured power by band ([`BANDS_HZ`]); `None` for
+    /// Channel `c`'s residual and measured power by band ([`BANDS_HZ`](super::BANDS_HZ)); `None` for
     /// windows under 4 samples.
     pub fn band_shares(&self, c: usize) -> Option<Vec<BandShare>> {
         Some(band_shares(

@@ -271,7 +271,7 @@ impl FlexibleLink {
     }
 
     /// `x_dot = f(x) + g(x) u`, written into `xdot`; `u` is the plant's input (a torque
-    /// in N m, or a voltage in V for a motor: see [`ActuatorModel`]).
+    /// in N m, or a voltage in V for a motor: see [`ActuatorModel`](super::ActuatorModel)).
     pub fn dynamics(&self, x: &[f64], u: f64, xdot: &mut [f64]) -> Result<(), ModelError> {
         self.check_state(x)?;
         let p = self.n_coords();

@@ -14,7 +14,7 @@
 //! solve is a closed-form Schur complement in O(N): nothing here allocates.
 
 mod actuator;
-pub mod beam;
+mod beam;
 mod coefficient;
 mod error;
 mod flexible_link;
@@ -22,7 +22,9 @@ mod link_coefficients;
 mod motor;
 
 pub use actuator::ActuatorModel;
-pub use beam::{BeamParameters, ModeNormalization};
+pub use beam::{
+    APPENDIX_MODE_SCALE, BeamParameters, ModeNormalization, ModeShape, clamped_free_root, integrate,
+};
 pub use coefficient::{COEFFICIENTS, Coefficient, CoefficientInfo};
 pub use error::ModelError;
 pub(crate) use error::{blame, invalid, require_non_negative, require_positive};

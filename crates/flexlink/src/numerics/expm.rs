@@ -8,7 +8,7 @@ use nalgebra::{DefaultAllocator, DimMin, DimMinimum, OMatrix};
 use super::discretize::{DiscretizeError, MAX_SQUARINGS};
 
 /// `e^m`, refused when `m` has a NaN or an infinity, or when `||m||_1` is beyond the
-/// norm whose squarings [`MAX_SQUARINGS`] bounds (the same limit as the controllers'
+/// norm whose squarings `MAX_SQUARINGS` (64) bounds (the same limit as the controllers'
 /// own ZOH). Below it the result is nalgebra's, bit for bit.
 pub fn checked_exp<D>(m: &OMatrix<f64, D, D>) -> Result<OMatrix<f64, D, D>, DiscretizeError>
 where

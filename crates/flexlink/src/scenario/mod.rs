@@ -57,7 +57,6 @@ use stack::project_state;
 pub const MAX_STEP_S: f64 = 0.1;
 /// Longest accepted simulated duration (s).
 pub const MAX_DURATION_S: f64 = 3600.0;
-pub use crate::sim::MAX_STEPS;
 
 /// The setpoints of a scenario (`[reference]`).
 #[derive(Debug, Clone, Copy, PartialEq)]

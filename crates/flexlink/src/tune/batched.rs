@@ -9,8 +9,8 @@ use super::ledger::{Ledger, Tuned};
 use super::problem::Problem;
 use super::search::{check_budget, search};
 
-/// [`tune`], with every generation's runs handed to `runner` in one batch (a cluster's
-/// map): the same search, history and best as [`tune`] for the same seed.
+/// [`tune`](super::tune), with every generation's runs handed to `runner` in one batch (a cluster's
+/// map): the same search, history and best as [`tune`](super::tune) for the same seed.
 ///
 /// The `cmaes` crate asks for one point at a time, so a generation's points are found
 /// ahead by a probe — a second CMA-ES from the same seed replayed through the objective

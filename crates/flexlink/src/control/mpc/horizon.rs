@@ -175,6 +175,8 @@ pub enum HorizonError {
 /// Floating-point operations of [`FastHorizon::assemble_incremental`] for `nx` model
 /// states, control horizon `nc` and prediction horizon `np` (a multiply-add counts 2),
 /// counted operation by operation from the code below: for the bench's GFLOP/s.
+// Public for the bench and the horizon's tests, not part of the API.
+#[doc(hidden)]
 pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
     let (x, c, m) = (nx as u64, nc as u64, nx as u64 + 2);
     let matvec = 2 * m * m;
@@ -193,12 +195,16 @@ pub fn incremental_flops(nx: usize, nc: usize, np: usize) -> u64 {
 }
 
 /// Floating-point operations of [`FastHorizon::first_move`]'s Cholesky solve.
+// Public for the bench and the horizon's tests, not part of the API.
+#[doc(hidden)]
 pub fn solve_flops(nc: usize) -> u64 {
     let c = nc as u64;
     (2 * c * c * c).div_ceil(3) + 2 * c * c
 }
 
 /// Workspace of the fast horizon for control horizon `nc`; sized once, reused.
+// Public for the bench and the horizon's tests, not part of the API.
+#[doc(hidden)]
 #[derive(Debug, Clone)]
 pub struct FastHorizon<const M: usize> {
     nc: usize,
@@ -412,6 +418,8 @@ impl<const M: usize> FastHorizon<M> {
 
 /// Solve `H z = g` for symmetric positive definite `H` (row-major `n x n`), in place:
 /// `H` is overwritten by its Cholesky factor and `g` by `z`.
+// Public for the bench and the horizon's tests, not part of the API.
+#[doc(hidden)]
 pub fn solve_spd_in_place(h: &mut [f64], g: &mut [f64], n: usize) -> Result<(), HorizonError> {
     if !(h[..n * n].iter().all(|v| v.is_finite()) && g[..n].iter().all(|v| v.is_finite())) {
         return Err(HorizonError::NonFinite);
@@ -425,7 +433,10 @@ pub fn solve_spd_in_place(h: &mut [f64], g: &mut [f64], n: usize) -> Result<(), 
 /// The dense textbook construction (test oracle and benchmark baseline): builds
 /// `F = [Ca Aa; Ca Aa^2; ...]` and the block-Toeplitz `Phi` explicitly and returns
 /// `(Phi' Qbar Phi + Rbar, Phi' Qbar F xa)`. Allocates `O(Np)` memory.
-#[allow(clippy::too_many_arguments)] // the textbook's symbols, one argument each
+#[allow(clippy::too_many_arguments)]
+// the textbook's symbols, one argument each
+// Public for the bench and the horizon's tests, not part of the API.
+#[doc(hidden)]
 pub fn dense_hessian_gradient(
     a: &DMatrix<f64>,
     b: &DVector<f64>,

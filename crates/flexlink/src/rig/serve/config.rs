@@ -31,7 +31,7 @@ pub const DEFAULT_FIRST_PACKET_S: u64 = 600;
 
 impl ServeConfig {
     /// The watchdog for `scenario`: the flag, else the scenario's
-    /// ([`SafetyLimits::watchdog_samples_at`]).
+    /// ([`SafetyLimits::watchdog_samples_at`](crate::scenario::SafetyLimits::watchdog_samples_at)).
     pub fn watchdog_for(&self, scenario: &Scenario) -> Duration {
         let step = scenario.settings.step_s;
         let samples = scenario.safety_limits().watchdog_samples_at(step);

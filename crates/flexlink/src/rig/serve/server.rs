@@ -38,7 +38,7 @@ pub struct ServeReport {
     /// Repeats of the last sample (answered again, not stepped: not rejections).
     pub repeated: u64,
     /// The socket's receive buffer as the kernel granted it (bytes; `None` where it
-    /// cannot be asked), sized for [`super::RECEIVE_BUFFER_S`] of the rig's samples.
+    /// cannot be asked), sized for [`RECEIVE_BUFFER_S`](crate::rig::socket::RECEIVE_BUFFER_S) of the rig's samples.
     pub receive_buffer_bytes: Option<u64>,
 }
 

@@ -4,7 +4,7 @@ use super::Comparison;
 use crate::output::ReportError;
 
 /// One JSON object per cell: `controller` (the kind), `label`, `condition`, every
-/// metric of [`Metrics`] by its field name, and `error` (null if the run finished).
+/// metric of [`Metrics`](crate::metrics::Metrics) by its field name, and `error` (null if the run finished).
 pub fn json_rows(c: &Comparison) -> serde_json::Value {
     let rows = c
         .cells
@@ -36,7 +36,7 @@ pub fn csv(c: &Comparison) -> Result<Vec<u8>, ReportError> {
     csv_of(&json_rows(c))
 }
 
-/// [`csv`] of rows already made by [`json_rows`].
+/// [`csv`](fn@csv) of rows already made by [`json_rows`].
 pub fn csv_of(rows: &serde_json::Value) -> Result<Vec<u8>, ReportError> {
     let encode = |e: csv::Error| ReportError::Encode {
         path: "compare.csv".to_string(),
