@@ -3,7 +3,7 @@
 
 use flexlink::model::{
     BeamParameters, FlexibleLink, LinkCoefficients, ModeNormalization, ModelError,
-    beam::clamped_free_root,
+    clamped_free_root,
 };
 use flexlink::numerics::Rk4;
 use nalgebra::DMatrix;
