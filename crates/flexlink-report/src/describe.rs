@@ -104,7 +104,7 @@ pub fn resolved(scenario: &Scenario) -> String {
         }
     }
     controller(&mut out, scenario);
-    if let Some(l) = scenario.torque_limit_nm {
+    if let (None, Some(l)) = (&scenario.motor, scenario.input_limit) {
         line!(out, "  actuator: torque limited to ±{l} N m");
     }
     if let Some(m) = &scenario.motor {

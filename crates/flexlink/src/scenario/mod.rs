@@ -87,9 +87,6 @@ pub struct Scenario {
     pub ampc: AmpcConfig,
     /// The nominal controller (`[controller]`): the AMPC or a baseline.
     pub controller_choice: ControllerChoice,
-    /// The actuator's torque limit (N m) of a torque actuator: every command is
-    /// clipped to it.
-    pub torque_limit_nm: Option<f64>,
     /// The DC motor (`[actuator] kind = "dc-motor"`): the input is then its voltage.
     pub motor: Option<DcMotor>,
     /// The limit on the plant's input in its unit (the torque limit, or the motor's
@@ -197,9 +194,9 @@ impl Scenario {
                 ),
             ));
         }
-        let (torque_limit_nm, motor) = match actuator {
-            actuator::Actuator::Torque(limit) => (limit, None),
-            actuator::Actuator::DcMotor(m) => (None, Some(m)),
+        let motor = match actuator {
+            actuator::Actuator::Torque(_) => None,
+            actuator::Actuator::DcMotor(m) => Some(m),
         };
         let input_limit = actuator.input_limit();
         let delay_samples = controller_spec.delay_samples()?;
@@ -244,7 +241,6 @@ impl Scenario {
             },
             ampc,
             controller_choice,
-            torque_limit_nm,
             motor,
             input_limit,
             delay_samples,
