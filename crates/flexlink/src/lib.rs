@@ -33,6 +33,10 @@
 // (the SIMD kernel choice), `rig::protocol` (the datagram layout), `sim::interrupt`
 // (the process-wide stop request) and `studies::{compare, paper, run, sweep}`.
 
+/// The `no_std` core the controller is moving onto (numerics generic over `f32` and
+/// `f64`, for microcontrollers).
+pub use flexlink_core;
+
 pub mod control;
 pub mod identify;
 pub mod metrics;

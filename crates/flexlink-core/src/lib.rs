@@ -1,0 +1,18 @@
+//! flexlink's `no_std` core: what the controller needs at every sample, without `std`
+//! or an allocator, generic over the scalar ([`Real`]: `f32` or `f64`), so that the
+//! same code runs in `flexlink` on a PC and in firmware on a Cortex-M.
+//!
+//! This is the floor the rest moves onto (issue 35): the scalar and the Cholesky
+//! solves of the MPC move so far. The `flexlink` crate calls these, so its outputs are
+//! the core's.
+
+#![no_std]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod cholesky;
+mod real;
+
+pub use real::Real;
