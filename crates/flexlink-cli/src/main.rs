@@ -12,7 +12,7 @@ mod terminal;
 use std::io::Write;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use flexlink::output::OutputDir;
 use flexlink_report::ReportDir;
 
@@ -163,8 +163,15 @@ fn invocation(args: Vec<String>) -> String {
     flexlink_report::html::shell_line(&kept)
 }
 
+/// The command line as clap reads it, a negative number taken as an option's value: the
+/// command then refuses `--duration -1` naming the flag and the reason, where clap alone
+/// would call `-1` an unknown argument.
+fn command() -> clap::Command {
+    Cli::command().mut_subcommands(|s| s.mut_args(|a| a.allow_negative_numbers(true)))
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = Cli::from_arg_matches(&command().get_matches()).unwrap_or_else(|e| e.exit());
     // A malformed FLEXLINK_KERNEL is refused here (the library would fall back to the
     // fastest kernel, which is not what someone pinning `portable` wants).
     let result = flexlink::numerics::kernel::Kernel::activate_from_env()

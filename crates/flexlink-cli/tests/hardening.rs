@@ -435,3 +435,27 @@ fn planted_symlinks_are_never_followed() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
 }
+
+#[test]
+fn a_negative_number_is_an_options_value_refused_by_name() {
+    // clap alone called `-1` an unknown argument and suggested `-- -1`.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let o = flexlink(&[
+        "rig",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper_case3.toml"
+        ),
+        "--duration",
+        "-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_refused(&o, "--duration", &out);
+    assert!(
+        !stderr(&o).contains("unexpected argument"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -91,5 +91,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     text.push_str(&format!("wrote {}", path.display()));
     say!("{text}")?;
+    if spec.windows == 1 && pred.fit_percent.iter().any(|f| *f < 0.0) {
+        let span = pred
+            .t
+            .last()
+            .zip(pred.t.first())
+            .map_or(0.0, |(b, a)| b - a);
+        eprintln!(
+            "hint: one window lets the simulation drift from the log over all {span:.1} s \
+             (an integrating hub does); --windows N starts each of N windows from its own \
+             estimated state, as flexlink identify's validation does"
+        );
+    }
     Ok(())
 }
