@@ -66,6 +66,7 @@ pub unsafe extern "C" fn flexlink_plant_new(
                 &s.initial_state,
                 s.settings.divergence_bound,
             )
+            .and_then(|p| p.with_changes(&s.plant_changes))
             .map_err(|e| e.to_string())?;
             Ok(FlexlinkPlant {
                 stepper,
@@ -74,7 +75,7 @@ pub unsafe extern "C" fn flexlink_plant_new(
                     .sensors()
                     .filter(|_| s.sensors_declared)
                     .map(|cfg| SensorSet::new(cfg, &s.plant)),
-                disturbance: DisturbanceSignal::new(&s.disturbances, s.settings.step_s),
+                disturbance: s.disturbance_signal(),
                 step_s: s.settings.step_s,
                 n_steps: s.settings.n_steps(),
                 torque_per_input: s.plant.coefficients().actuator.torque_per_input,

@@ -262,11 +262,21 @@ fn layers(out: &mut String, scenario: &Scenario) {
             scenario.safety_limits().watchdog_samples_at(s.step_s)
         ),
     }
-    if scenario.disturbances.is_empty() {
+    if scenario.disturbances.is_empty() && scenario.plant_changes.is_empty() {
         line!(out, "  disturbances: none");
     }
     for d in &scenario.disturbances {
         line!(out, "  disturbance: {}", disturbance(d));
+    }
+    for c in &scenario.plant_changes {
+        let p = c.plant.coefficients().payload;
+        line!(
+            out,
+            "  disturbance: payload step at t = {} s: the plant's tip mass becomes {} kg \
+             (the controller's model keeps its own)",
+            c.t_s,
+            p.mass_kg
+        );
     }
 }
 

@@ -51,9 +51,8 @@ impl EmulateConfig {
 /// The scenario's plant as a rig: its socket to the controller, the plant, its sensors
 /// and disturbances, and the buffers of one sample (shared by the lockstep and the
 /// paced emulators).
-pub(super) struct EmulatedRig<'a> {
+pub(super) struct EmulatedRig {
     pub(super) socket: UdpSocket,
-    pub(super) plant: &'a crate::model::FlexibleLink,
     pub(super) stepper: PlantStepper,
     sensors: Option<SensorSet>,
     pub(super) disturbance: DisturbanceSignal,
@@ -67,11 +66,11 @@ pub(super) struct EmulatedRig<'a> {
     pub(super) answer: [u8; 2 * COMMAND_BYTES],
 }
 
-impl<'a> EmulatedRig<'a> {
+impl EmulatedRig {
     /// Bind, connect to the controller, set the plant at its initial state, and start
     /// `log` for it.
     pub(super) fn new(
-        scenario: &'a Scenario,
+        scenario: &Scenario,
         cfg: &EmulateConfig,
         read_timeout: Duration,
         log: &mut Trajectory,
@@ -103,6 +102,7 @@ impl<'a> EmulatedRig<'a> {
             &scenario.initial_state,
             settings.divergence_bound,
         )
+        .and_then(|s| s.with_changes(&scenario.plant_changes))
         .map_err(|e| RigError::Setup(e.to_string()))?;
         let names = scenario.measurement_names();
         let m = if names.is_empty() {
@@ -117,13 +117,12 @@ impl<'a> EmulatedRig<'a> {
         };
         Ok(EmulatedRig {
             socket,
-            plant,
             stepper,
             sensors: scenario
                 .sensors()
                 .filter(|_| scenario.sensors_declared)
                 .map(|cfg| SensorSet::new(cfg, plant)),
-            disturbance: DisturbanceSignal::new(&scenario.disturbances, settings.step_s),
+            disturbance: scenario.disturbance_signal(),
             k_u: plant.coefficients().actuator.torque_per_input,
             m,
             steps: settings.n_steps(),
@@ -151,7 +150,7 @@ impl<'a> EmulatedRig<'a> {
 
     /// Log sample `k`: the state, the command's parts, the input `u` applied, `y`.
     pub(super) fn log(&self, log: &mut Trajectory, t: f64, cmd: &Command, u: f64, d: f64) {
-        log.push(t, self.stepper.state(), cmd, d, self.plant);
+        log.push(t, self.stepper.state(), cmd, d, self.stepper.plant());
         // What the rig applies is the packet's `u` (the controller's safety layer may
         // have changed it from u_nom + u_ism).
         if let Some(last) = log.u.last_mut() {

@@ -1,8 +1,10 @@
-//! The `[[disturbance]]` tables: sines, steps and band-limited noise on the torque.
+//! The `[[disturbance]]` tables: sines, steps and band-limited noise on the torque, and
+//! payload steps of the true plant.
 
 use serde::Deserialize;
 
 use super::error::{ScenarioError, finite, invalid, non_negative};
+use crate::model::FlexibleLink;
 use crate::sim::Disturbance;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -24,6 +26,35 @@ pub(super) enum DisturbanceSpec {
         #[serde(default)]
         seed: u64,
     },
+    PayloadStep {
+        t_s: f64,
+        tip_mass_kg: f64,
+    },
+}
+
+/// What a `[[disturbance]]` table is once built.
+pub(super) enum Built {
+    /// A torque on the hub.
+    Torque(Disturbance),
+    /// The plant's tip mass from `t_s` on.
+    Payload {
+        /// When (s).
+        t_s: f64,
+        /// The tip mass from then on (kg).
+        tip_mass_kg: f64,
+    },
+}
+
+/// The true plant with its tip mass set to `tip_mass_kg`, for disturbance `i`.
+pub(super) fn with_payload(
+    plant: &FlexibleLink,
+    tip_mass_kg: f64,
+    i: usize,
+) -> Result<FlexibleLink, ScenarioError> {
+    let mut c = plant.coefficients().clone();
+    c.payload.mass_kg = tip_mass_kg;
+    FlexibleLink::new(c)
+        .map_err(|e| invalid(format!("disturbance[{i}].tip_mass_kg"), e.to_string()))
 }
 
 impl DisturbanceSpec {
@@ -36,7 +67,7 @@ impl DisturbanceSpec {
         i: usize,
         step_s: f64,
         max_torque_nm: f64,
-    ) -> Result<Disturbance, ScenarioError> {
+    ) -> Result<Built, ScenarioError> {
         let field = |k: &str| format!("disturbance[{i}].{k}");
         let bounded = |key: &str, v: f64| {
             if v.abs() > max_torque_nm {
@@ -65,7 +96,13 @@ impl DisturbanceSpec {
                 Ok(f)
             }
         };
-        Ok(match *self {
+        Ok(Built::Torque(match *self {
+            DisturbanceSpec::PayloadStep { t_s, tip_mass_kg } => {
+                return Ok(Built::Payload {
+                    t_s: non_negative(&field("t_s"), t_s)?,
+                    tip_mass_kg: non_negative(&field("tip_mass_kg"), tip_mass_kg)?,
+                });
+            }
             DisturbanceSpec::Sine {
                 amplitude_nm,
                 frequency_hz,
@@ -100,6 +137,6 @@ impl DisturbanceSpec {
                     seed,
                 }
             }
-        })
+        }))
     }
 }

@@ -33,7 +33,9 @@ use std::path::Path;
 use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, input_gain};
 use crate::model::{COEFFICIENTS, DcMotor, FlexibleLink, MAX_STATES};
 use crate::sensors::SensorConfig;
-use crate::sim::{Disturbance, DisturbanceSignal, SimSettings, Trajectory, simulate_into};
+use crate::sim::{
+    Disturbance, DisturbanceSignal, PlantChange, SimSettings, Trajectory, simulate_into,
+};
 
 pub use controller::{ControllerChoice, ControllerKind, ControllerName, KINDS, nominal_controller};
 pub use error::{RunError, ScenarioError};
@@ -107,6 +109,9 @@ pub struct Scenario {
     pub estimator: Option<EstimatorConfig>,
     /// The disturbance torques, summed.
     pub disturbances: Vec<Disturbance>,
+    /// The true plant's changes (`kind = "payload-step"`), in time order; the
+    /// controller's model does not follow them.
+    pub plant_changes: Vec<PlantChange>,
     /// What `flexlink rig` enforces whatever the controller says (`[safety]`).
     pub safety: Option<SafetyLimits>,
 }
@@ -223,12 +228,20 @@ impl Scenario {
         let volts = plant.coefficients().actuator.is_voltage();
         let safety = file.safety.as_ref().map(|s| s.build(volts)).transpose()?;
         let max_torque_nm = settings.divergence_bound * plant.hub_inertia() / step_s;
-        let disturbances = file
-            .disturbance
-            .iter()
-            .enumerate()
-            .map(|(i, d)| d.build(i, step_s, max_torque_nm))
-            .collect::<Result<Vec<_>, _>>()?;
+        let (mut disturbances, mut plant_changes) = (Vec::new(), Vec::new());
+        for (i, d) in file.disturbance.iter().enumerate() {
+            match d.build(i, step_s, max_torque_nm)? {
+                disturbance::Built::Torque(d) => disturbances.push(d),
+                disturbance::Built::Payload { t_s, tip_mass_kg } => {
+                    plant_changes.push(PlantChange {
+                        t_s,
+                        plant: disturbance::with_payload(&plant, tip_mass_kg, i)?,
+                    })
+                }
+            }
+        }
+        // In time order (a stable sort: two changes at one time apply as written).
+        plant_changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         Ok(Scenario {
             name,
             settings,
@@ -248,6 +261,7 @@ impl Scenario {
             ism,
             estimator,
             disturbances,
+            plant_changes,
             safety,
         })
     }
@@ -310,6 +324,7 @@ impl Scenario {
         s.ism = None;
         s.estimator = None;
         s.disturbances.clear();
+        s.plant_changes.clear();
         s
     }
 
@@ -353,7 +368,7 @@ impl Scenario {
         log: &mut Trajectory,
     ) -> Result<(), RunError> {
         let mut controller = self.controller()?;
-        let mut disturbance = DisturbanceSignal::new(&self.disturbances, self.settings.step_s);
+        let mut disturbance = self.disturbance_signal();
         simulate_into(
             &self.plant,
             controller.as_mut(),
@@ -364,6 +379,13 @@ impl Scenario {
             log,
         )?;
         Ok(())
+    }
+
+    /// The disturbance torques and the plant's changes, as every door that steps the
+    /// true plant applies them.
+    pub fn disturbance_signal(&self) -> DisturbanceSignal {
+        DisturbanceSignal::new(&self.disturbances, self.settings.step_s)
+            .with_plant_changes(&self.plant_changes)
     }
 
     /// What looks wrong in the scenario without being invalid, in words: a setpoint

@@ -5,6 +5,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 
+use super::PlantChange;
+
 /// One disturbance component; the configured components are summed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum Disturbance {
@@ -64,12 +66,14 @@ impl Disturbance {
     }
 }
 
-/// The sum of several disturbances, sampled once per step (held over the step).
+/// The sum of several disturbances, sampled once per step (held over the step), and the
+/// changes of the true plant (payload steps), which the doors' plant steppers apply.
 #[derive(Debug, Clone)]
 pub struct DisturbanceSignal {
     parts: Vec<Disturbance>,
     noise: Vec<NoiseState>,
     step_s: f64,
+    plant_changes: Vec<PlantChange>,
 }
 
 #[derive(Debug, Clone)]
@@ -107,7 +111,21 @@ impl DisturbanceSignal {
             parts: parts.to_vec(),
             noise,
             step_s,
+            plant_changes: Vec::new(),
         }
+    }
+
+    /// The same torques, with the true plant changing as `changes` say (in time order).
+    pub fn with_plant_changes(self, changes: &[PlantChange]) -> Self {
+        DisturbanceSignal {
+            plant_changes: changes.to_vec(),
+            ..self
+        }
+    }
+
+    /// The changes of the true plant, in time order.
+    pub fn plant_changes(&self) -> &[PlantChange] {
+        &self.plant_changes
     }
 
     /// No disturbance.

@@ -3,6 +3,7 @@
 mod disturbance;
 mod input_profile;
 pub mod interrupt;
+mod plant_change;
 mod signals;
 mod stepper;
 
@@ -12,6 +13,7 @@ use crate::control::{Command, ControlError, Controller};
 use crate::model::{FlexibleLink, ModelError};
 pub use disturbance::{Disturbance, DisturbanceSignal};
 pub use input_profile::{InputProfile, MAX_PROFILE_ROWS, ProfileError};
+pub use plant_change::PlantChange;
 pub use signals::{COMMAND_SIGNALS, Column, closed_loop_columns, open_loop_columns, state_columns};
 pub(crate) use signals::{channel_unit_and_meaning, state_unit_and_meaning};
 pub use stepper::PlantStepper;
@@ -264,7 +266,8 @@ pub fn simulate_into(
 ) -> Result<(), SimError> {
     settings.validate()?;
     // Checks the initial state (length, bound) before anything is allocated for it.
-    let mut plant_state = PlantStepper::new(plant.clone(), x0, settings.divergence_bound)?;
+    let mut plant_state = PlantStepper::new(plant.clone(), x0, settings.divergence_bound)?
+        .with_changes(disturbance.plant_changes())?;
     let n = plant.n_states();
     let steps = settings.n_steps();
     *log = Trajectory {
@@ -308,7 +311,7 @@ pub fn simulate_into(
                 ),
             });
         }
-        log.push(t, x, &cmd, d, plant);
+        log.push(t, x, &cmd, d, plant_state.plant());
         if let Some(e) = controller.estimate() {
             if log.n_estimate == 0 {
                 log.n_estimate = e.len();

@@ -2,7 +2,8 @@
 //! RK4 step and the same divergence check for `simulate`, the FMI plant unit and (when
 //! it exists) the rig emulator, so that the doors behave alike on the same input.
 
-use super::SimError;
+use super::plant_change::is_due;
+use super::{PlantChange, SimError};
 use crate::model::FlexibleLink;
 use crate::numerics::Rk4;
 
@@ -13,6 +14,8 @@ pub struct PlantStepper {
     x: Vec<f64>,
     rk: Rk4,
     divergence_bound: f64,
+    /// The plant's changes not yet applied, the next last.
+    pending: Vec<PlantChange>,
 }
 
 impl PlantStepper {
@@ -35,7 +38,25 @@ impl PlantStepper {
             x: x0.to_vec(),
             rk: Rk4::new(n),
             divergence_bound,
+            pending: Vec::new(),
         })
+    }
+
+    /// The plant changing as `changes` say (in time order); each must have the plant's
+    /// states.
+    pub fn with_changes(mut self, changes: &[PlantChange]) -> Result<Self, SimError> {
+        if let Some(c) = changes.iter().find(|c| c.plant.n_states() != self.x.len()) {
+            return Err(SimError::InvalidSettings {
+                reason: format!(
+                    "the plant changing at t = {} s has {} states, the plant {}",
+                    c.t_s,
+                    c.plant.n_states(),
+                    self.x.len()
+                ),
+            });
+        }
+        self.pending = changes.iter().rev().cloned().collect();
+        Ok(self)
     }
 
     /// The current state.
@@ -49,9 +70,12 @@ impl PlantStepper {
     }
 
     /// One RK4 step of `dt` under the torque `tau` (N m), from time `t_s` to `t_next_s`
-    /// (the times name the failure). The state is checked after the step: non-finite or
+    /// (the times name the failure), on the plant as changed by then. The state is checked after the step: non-finite or
     /// beyond the bound is [`SimError::Diverged`].
     pub fn step(&mut self, tau: f64, dt: f64, t_s: f64, t_next_s: f64) -> Result<(), SimError> {
+        while let Some(change) = self.pending.pop_if(|c| is_due(c, t_s, dt)) {
+            self.plant = change.plant;
+        }
         let plant = &self.plant;
         self.rk
             .step(&mut self.x, dt, |state, dot| {
