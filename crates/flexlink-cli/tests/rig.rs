@@ -53,9 +53,24 @@ fn lockstep_emulation_of_the_identified_quanser_link_equals_run() {
     lockstep_equals_run("quanser_rfl_identified.toml");
 }
 
+/// A changing arm (issue 37): the rig's plant picks up 50 g at 2 s, in the emulator
+/// exactly as in `flexlink run`.
+#[test]
+fn lockstep_emulation_with_a_payload_step_equals_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario("quanser_rfl.toml")).unwrap()
+        + "\n[[disturbance]]\nkind = \"payload-step\"\nt_s = 2.0\ntip_mass_kg = 0.05\n";
+    let path = scenario_file(dir.path(), "payload.toml", &text);
+    lockstep_equals_run_at(&path);
+}
+
 fn lockstep_equals_run(name: &str) {
+    lockstep_equals_run_at(&scenario(name));
+}
+
+fn lockstep_equals_run_at(s: &str) {
     let tmp = tempfile::tempdir().unwrap();
-    let s = scenario(name);
+    let s = s.to_string();
     let (mut rig, addr) = start_rig(&s, &tmp.path().join("rig"), PATIENT);
     let emu = tmp.path().join("emu");
     let o = emulate(&s, &addr, &emu, &["--lockstep"]);

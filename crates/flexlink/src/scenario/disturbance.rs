@@ -5,7 +5,7 @@ use serde::Deserialize;
 
 use super::error::{ScenarioError, finite, invalid, non_negative};
 use crate::model::FlexibleLink;
-use crate::sim::Disturbance;
+use crate::sim::{Disturbance, PlantChange};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
@@ -33,7 +33,7 @@ pub(super) enum DisturbanceSpec {
 }
 
 /// What a `[[disturbance]]` table is once built.
-pub(super) enum Built {
+enum Built {
     /// A torque on the hub.
     Torque(Disturbance),
     /// The plant's tip mass from `t_s` on.
@@ -45,8 +45,31 @@ pub(super) enum Built {
     },
 }
 
+/// The `[[disturbance]]` tables of a scenario on `plant` sampled every `step_s`: the
+/// torques, and the plant's changes in time order (a stable sort: two changes at one
+/// time apply as written).
+pub(super) fn build_all(
+    specs: &[DisturbanceSpec],
+    plant: &FlexibleLink,
+    step_s: f64,
+    max_torque_nm: f64,
+) -> Result<(Vec<Disturbance>, Vec<PlantChange>), ScenarioError> {
+    let (mut torques, mut changes) = (Vec::new(), Vec::new());
+    for (i, d) in specs.iter().enumerate() {
+        match d.build(i, step_s, max_torque_nm)? {
+            Built::Torque(d) => torques.push(d),
+            Built::Payload { t_s, tip_mass_kg } => changes.push(PlantChange {
+                t_s,
+                plant: with_payload(plant, tip_mass_kg, i)?,
+            }),
+        }
+    }
+    changes.sort_by(|a: &PlantChange, b: &PlantChange| a.t_s.total_cmp(&b.t_s));
+    Ok((torques, changes))
+}
+
 /// The true plant with its tip mass set to `tip_mass_kg`, for disturbance `i`.
-pub(super) fn with_payload(
+fn with_payload(
     plant: &FlexibleLink,
     tip_mass_kg: f64,
     i: usize,
@@ -62,12 +85,7 @@ impl DisturbanceSpec {
     /// torque that in one sample turns the hub faster than the divergence bound: a
     /// disturbance of that size (its amplitude, size, or one standard deviation) could
     /// only make the run fail at its first samples, so it is refused here.
-    pub(super) fn build(
-        &self,
-        i: usize,
-        step_s: f64,
-        max_torque_nm: f64,
-    ) -> Result<Built, ScenarioError> {
+    fn build(&self, i: usize, step_s: f64, max_torque_nm: f64) -> Result<Built, ScenarioError> {
         let field = |k: &str| format!("disturbance[{i}].{k}");
         let bounded = |key: &str, v: f64| {
             if v.abs() > max_torque_nm {

@@ -228,20 +228,8 @@ impl Scenario {
         let volts = plant.coefficients().actuator.is_voltage();
         let safety = file.safety.as_ref().map(|s| s.build(volts)).transpose()?;
         let max_torque_nm = settings.divergence_bound * plant.hub_inertia() / step_s;
-        let (mut disturbances, mut plant_changes) = (Vec::new(), Vec::new());
-        for (i, d) in file.disturbance.iter().enumerate() {
-            match d.build(i, step_s, max_torque_nm)? {
-                disturbance::Built::Torque(d) => disturbances.push(d),
-                disturbance::Built::Payload { t_s, tip_mass_kg } => {
-                    plant_changes.push(PlantChange {
-                        t_s,
-                        plant: disturbance::with_payload(&plant, tip_mass_kg, i)?,
-                    })
-                }
-            }
-        }
-        // In time order (a stable sort: two changes at one time apply as written).
-        plant_changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        let (disturbances, plant_changes) =
+            disturbance::build_all(&file.disturbance, &plant, step_s, max_torque_nm)?;
         Ok(Scenario {
             name,
             settings,
