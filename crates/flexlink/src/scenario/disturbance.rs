@@ -64,7 +64,7 @@ pub(super) fn build_all(
             }),
         }
     }
-    changes.sort_by(|a: &PlantChange, b: &PlantChange| a.t_s.total_cmp(&b.t_s));
+    changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     Ok((torques, changes))
 }
 

@@ -133,7 +133,7 @@ impl DisturbanceSignal {
         Self::new(&[], 1.0)
     }
 
-    /// Whether no component is configured.
+    /// Whether no torque is configured (plant changes aside).
     pub fn is_empty(&self) -> bool {
         self.parts.is_empty()
     }
