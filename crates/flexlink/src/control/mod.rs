@@ -11,7 +11,7 @@ mod zoh_on_the_link;
 
 use thiserror::Error;
 
-use crate::model::ModelError;
+use crate::model::{FlexibleLink, ModelError};
 use crate::numerics::{DiscretizeError, QpError};
 
 pub use baselines::*;
@@ -59,6 +59,32 @@ pub trait Controller {
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
         None
     }
+
+    /// Follow the arm as the estimator now sees it (`[estimator] adapt`): `model` is the
+    /// controller's model at the adapted keys' estimate, `input_bias` the estimated
+    /// constant disturbance at the input (in its unit). Called after every estimator
+    /// step; the AMPC re-linearizes on `model` and takes `input_bias` off its command,
+    /// the sliding-mode layer predicts with it. A fixed-model controller ignores it.
+    fn follow(&mut self, _model: &FlexibleLink, _input_bias: f64) {}
+
+    /// The adapted keys' estimates, when the controller's estimator adapts any (for
+    /// logging).
+    fn parameters(&self) -> Option<Parameters<'_>> {
+        None
+    }
+}
+
+/// The adapted keys' names, estimates and standard deviations, in order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parameters<'a> {
+    /// The keys as written (`plant.tip_mass_kg`).
+    pub names: &'a [String],
+    /// Their units.
+    pub units: &'a [&'static str],
+    /// Their estimates.
+    pub values: &'a [f64],
+    /// Their standard deviations.
+    pub std: &'a [f64],
 }
 
 /// A boxed controller stack is a controller, so that layers can wrap trait objects.
@@ -73,6 +99,14 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
 
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
         (**self).measurement()
+    }
+
+    fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
+        (**self).follow(model, input_bias)
+    }
+
+    fn parameters(&self) -> Option<Parameters<'_>> {
+        (**self).parameters()
     }
 }
 

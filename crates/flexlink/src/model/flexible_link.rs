@@ -2,7 +2,9 @@
 //! Jacobian, the energy and the tip, with every solve a closed-form Schur complement.
 
 use super::error::{ModelError, blame, invalid, require_non_negative, require_positive};
-use super::link_coefficients::{COULOMB_SMOOTHING_RAD_S, LinkCoefficients, ModeCoefficients};
+use super::link_coefficients::{
+    COULOMB_SMOOTHING_RAD_S, LinkCoefficients, MAX_COEFFICIENT_NUMBERS, ModeCoefficients,
+};
 use super::{MAX_COORDS, MAX_MODES};
 
 type ModeMatrix = [[f64; MAX_MODES]; MAX_MODES];
@@ -69,6 +71,27 @@ impl FlexibleLink {
     /// friction, damping and payload, 1..=MAX_MODES modes, and a positive definite mass
     /// matrix.
     pub fn new(coeffs: LinkCoefficients) -> Result<Self, ModelError> {
+        let mut link = FlexibleLink {
+            coeffs,
+            hub_inertia: 0.0,
+            coupling: [0.0; MAX_MODES],
+            transverse: [[0.0; MAX_MODES]; MAX_MODES],
+            modal_inverse: [[0.0; MAX_MODES]; MAX_MODES],
+            modal_inverse_c: [0.0; MAX_MODES],
+            modal_mass: [[0.0; MAX_MODES]; MAX_MODES],
+            damping: [0.0; MAX_MODES],
+            schur_at_rest: 0.0,
+            hub_damping: 0.0,
+        };
+        link.rederive()?;
+        Ok(link)
+    }
+
+    /// Validate `self.coeffs` and derive the matrices from them, in place (an adapted
+    /// model is re-derived every sample: nothing here allocates unless it refuses).
+    /// On a refusal the derived fields are left as they were.
+    fn rederive(&mut self) -> Result<(), ModelError> {
+        let coeffs = &self.coeffs;
         let n = coeffs.modes.len();
         if n == 0 || n > MAX_MODES {
             return Err(invalid(
@@ -129,18 +152,71 @@ impl FlexibleLink {
         }
         // With a torque input the back-EMF term is 0.0 and the sum is the friction exactly.
         let hub_damping = coeffs.viscous_friction + coeffs.actuator.back_emf_damping;
-        Ok(FlexibleLink {
-            coeffs,
-            hub_inertia,
-            coupling: masses.coupling,
-            transverse: masses.transverse,
-            modal_inverse,
-            modal_inverse_c,
-            modal_mass: masses.modal_mass,
-            damping,
-            schur_at_rest,
-            hub_damping,
-        })
+        self.hub_inertia = hub_inertia;
+        self.coupling = masses.coupling;
+        self.transverse = masses.transverse;
+        self.modal_inverse = modal_inverse;
+        self.modal_inverse_c = modal_inverse_c;
+        self.modal_mass = masses.modal_mass;
+        self.damping = damping;
+        self.schur_at_rest = schur_at_rest;
+        self.hub_damping = hub_damping;
+        Ok(())
+    }
+
+    /// The coefficients as numbers, in [`LinkCoefficients::for_each_number`]'s order;
+    /// how many there are.
+    pub(crate) fn numbers(&self, out: &mut [f64; MAX_COEFFICIENT_NUMBERS]) -> usize {
+        let mut c = self.coeffs.clone();
+        let mut i = 0;
+        c.for_each_number(|v| {
+            out[i] = *v;
+            i += 1;
+        });
+        i
+    }
+
+    /// Set the coefficients from `numbers` (as [`FlexibleLink::numbers`] gives them) and
+    /// re-derive the model, without allocating; on a refusal the model is unchanged.
+    pub(crate) fn set_numbers(&mut self, numbers: &[f64]) -> Result<(), ModelError> {
+        let mut saved = [0.0; MAX_COEFFICIENT_NUMBERS];
+        let mut i = 0;
+        self.coeffs.for_each_number(|v| {
+            saved[i] = *v;
+            *v = numbers[i];
+            i += 1;
+        });
+        let result = self.rederive();
+        if result.is_err() {
+            let mut j = 0;
+            self.coeffs.for_each_number(|v| {
+                *v = saved[j];
+                j += 1;
+            });
+        }
+        result
+    }
+
+    /// Become `other` without allocating (both have the same number of modes).
+    pub(crate) fn assign(&mut self, other: &FlexibleLink) {
+        let c = &other.coeffs;
+        self.coeffs.modes.clear();
+        self.coeffs.modes.extend_from_slice(&c.modes);
+        self.coeffs.rigid_inertia = c.rigid_inertia;
+        self.coeffs.viscous_friction = c.viscous_friction;
+        self.coeffs.coulomb_friction_nm = c.coulomb_friction_nm;
+        self.coeffs.payload = c.payload;
+        self.coeffs.actuator = c.actuator;
+        self.coeffs.rotary_cross = c.rotary_cross;
+        self.hub_inertia = other.hub_inertia;
+        self.coupling = other.coupling;
+        self.transverse = other.transverse;
+        self.modal_inverse = other.modal_inverse;
+        self.modal_inverse_c = other.modal_inverse_c;
+        self.modal_mass = other.modal_mass;
+        self.damping = other.damping;
+        self.schur_at_rest = other.schur_at_rest;
+        self.hub_damping = other.hub_damping;
     }
 
     /// The paper preset (see [`LinkCoefficients::paper`]).

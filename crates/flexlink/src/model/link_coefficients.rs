@@ -80,6 +80,45 @@ pub struct LinkCoefficients {
     pub rotary_cross: [[f64; MAX_MODES]; MAX_MODES],
 }
 
+/// Most numbers [`LinkCoefficients::for_each_number`] visits: three of the hub's, seven
+/// per mode, three of the payload's, three of the actuator's and the rotary cross terms.
+pub(crate) const MAX_COEFFICIENT_NUMBERS: usize = 3 + 7 * MAX_MODES + 3 + 3 + MAX_MODES * MAX_MODES;
+
+impl LinkCoefficients {
+    /// Visit every number of the coefficients, always in the same order (what an
+    /// adapted key's effect on the model is written in: a slope per number).
+    pub(crate) fn for_each_number(&mut self, mut f: impl FnMut(&mut f64)) {
+        f(&mut self.rigid_inertia);
+        f(&mut self.viscous_friction);
+        f(&mut self.coulomb_friction_nm);
+        for m in &mut self.modes {
+            for v in [
+                &mut m.coupling,
+                &mut m.modal_mass,
+                &mut m.stiffness,
+                &mut m.damping_ratio,
+                &mut m.tip_shape,
+                &mut m.tip_slope,
+                &mut m.base_curvature,
+            ] {
+                f(v);
+            }
+        }
+        f(&mut self.payload.mass_kg);
+        f(&mut self.payload.inertia_kg_m2);
+        f(&mut self.payload.lever_m);
+        f(&mut self.actuator.torque_per_input);
+        f(&mut self.actuator.back_emf_damping);
+        f(&mut self.actuator.dead_zone);
+        let n = self.modes.len();
+        for row in self.rotary_cross.iter_mut().take(n) {
+            for v in row.iter_mut().take(n) {
+                f(v);
+            }
+        }
+    }
+}
+
 /// Hub rate over which the Coulomb friction turns from `-tau_c` to `+tau_c` (rad/s): the
 /// `tanh` smoothing that gives it a Jacobian for the in-loop linearization. It reaches
 /// 76 % of `tau_c` at 0.01 rad/s and 99.9 % at 0.04 rad/s, far below what a 4096-count

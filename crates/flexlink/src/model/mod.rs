@@ -29,6 +29,7 @@ pub use coefficient::{COEFFICIENTS, Coefficient, CoefficientInfo};
 pub use error::ModelError;
 pub(crate) use error::{blame, invalid, require_non_negative, require_positive};
 pub use flexible_link::FlexibleLink;
+pub(crate) use link_coefficients::MAX_COEFFICIENT_NUMBERS;
 pub use link_coefficients::{
     COULOMB_SMOOTHING_RAD_S, LinkCoefficients, ModeCoefficients, PAPER_DAMPING_RATIO, TipPayload,
 };

@@ -2,7 +2,11 @@
 //! Without `[sensors]`, it reads the encoder + tip pair its own `theta_noise_rad`,
 //! `tip_noise_m` and `seed` describe (the table's meaning before `[sensors]` existed).
 
+use std::collections::BTreeMap;
+
 use serde::Deserialize;
+
+use super::adapt::AdaptSpec;
 
 use super::error::{ScenarioError, control_error, invalid};
 use crate::control::{DEFAULT_TORQUE_NOISE_NM, EstimatorConfig, EstimatorKind};
@@ -30,9 +34,23 @@ pub(super) struct EstimatorSpec {
     seed: Option<u64>,
     cutoff_hz: Option<f64>,
     damping: Option<f64>,
+    adapt: Option<Vec<String>>,
+    adapt_noise: Option<BTreeMap<String, f64>>,
+    adapt_bounds: Option<BTreeMap<String, [f64; 2]>>,
+    adapt_std: Option<BTreeMap<String, f64>>,
 }
 
 impl EstimatorSpec {
+    /// The keys to adapt, as written (empty: none).
+    pub(super) fn adapt_spec(&self) -> AdaptSpec {
+        AdaptSpec {
+            adapt: self.adapt.clone().unwrap_or_default(),
+            adapt_noise: self.adapt_noise.clone().unwrap_or_default(),
+            adapt_bounds: self.adapt_bounds.clone().unwrap_or_default(),
+            adapt_std: self.adapt_std.clone().unwrap_or_default(),
+        }
+    }
+
     /// The estimator on the controller's `model`, reading `sensors` (or, without them,
     /// the encoder + tip pair of this table), at the sample time `step_s`, validated.
     /// `None`: the full state is measured.
@@ -59,12 +77,18 @@ impl EstimatorSpec {
                 if self.torque_noise_nm.is_some() {
                     return refuse("torque_noise_nm", "applies to kind = \"ekf\" only");
                 }
+                if self.adapt.is_some() {
+                    return refuse("adapt", "applies to kind = \"ekf\" only");
+                }
                 EstimatorKind::Differentiator {
                     cutoff_hz: self.cutoff_hz.unwrap_or(50.0),
                     damping: self.damping.unwrap_or(0.9),
                 }
             }
             KindSpec::FullState => {
+                if self.adapt.is_some() {
+                    return refuse("adapt", "applies to kind = \"ekf\" only");
+                }
                 if sensors.is_some() {
                     return Err(invalid(
                         "estimator.kind",
@@ -110,6 +134,7 @@ impl EstimatorSpec {
             kind,
             sensors,
             sample_time_s: step_s,
+            adapt: Vec::new(),
         };
         cfg.validate(model)
             .map_err(|e| control_error("estimator", e))?;

@@ -56,6 +56,13 @@ pub(super) struct ScenarioFile {
 pub(super) const MAX_NAME_CHARS: usize = 200;
 
 impl ScenarioFile {
+    /// Whether `[estimator]` lists keys to adapt.
+    pub(super) fn adapts(&self) -> bool {
+        self.estimator
+            .as_ref()
+            .is_some_and(|e| !e.adapt_spec().is_empty())
+    }
+
     /// `name`: at most [`MAX_NAME_CHARS`] characters, none of them a control character.
     pub(super) fn checked_name(&self) -> Result<String, ScenarioError> {
         let name = self.name.clone().unwrap_or_else(|| "unnamed".to_string());

@@ -5,6 +5,7 @@
 
 // One file per TOML table (named as in docs/scenario.md), then what is built from them.
 mod actuator;
+mod adapt;
 mod ampc;
 mod controller;
 mod disturbance;
@@ -120,6 +121,10 @@ impl Scenario {
     /// Parse and validate a scenario from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text).map_err(parse_error)?;
+        if file.adapts() {
+            // Adapted keys are resolved by rebuilding the scenario's table.
+            return Scenario::from_table(Scenario::parse_table(text)?);
+        }
         Scenario::from_file_spec(file).map_err(|e| match Scenario::parse_table(text) {
             Ok(table) => blame::attribute(&table, e),
             Err(_) => e,
@@ -146,9 +151,18 @@ impl Scenario {
     /// [`Scenario::from_table`] without looking for the key a refusal is about.
     fn validate_table(table: toml::Table) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = table
+            .clone()
             .try_into()
             .map_err(|e: toml::de::Error| parse_error(e))?;
-        Scenario::from_file_spec(file)
+        let adapt = file.estimator.as_ref().map(|e| e.adapt_spec());
+        let mut scenario = Scenario::from_file_spec(file)?;
+        if let Some(spec) = adapt.filter(|a| !a.is_empty()) {
+            let keys = spec.resolve(&table, &scenario)?;
+            if let Some(cfg) = scenario.estimator.as_mut() {
+                cfg.adapt = keys;
+            }
+        }
+        Ok(scenario)
     }
 
     /// Read, parse and validate a scenario file.

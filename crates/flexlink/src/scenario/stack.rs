@@ -120,4 +120,8 @@ impl Controller for ReducedMeasurement {
         let n = 2 * (self.model_modes + 1);
         self.inner.control(t_s, &self.buffer[..n])
     }
+
+    fn follow(&mut self, model: &crate::model::FlexibleLink, input_bias: f64) {
+        self.inner.follow(model, input_bias)
+    }
 }

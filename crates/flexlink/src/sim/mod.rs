@@ -153,6 +153,13 @@ pub struct Trajectory {
     pub measurements: Vec<f64>,
     /// The channels' names, in order (empty when it read the state).
     pub measurement_names: Vec<&'static str>,
+    /// The adapted keys' estimates (`[estimator] adapt`), row-major: per sample, each
+    /// key's estimate then its standard deviation (empty without).
+    pub parameters: Vec<f64>,
+    /// The adapted keys, in order.
+    pub parameter_names: Vec<String>,
+    /// Their units.
+    pub parameter_units: Vec<&'static str>,
 }
 
 impl Trajectory {
@@ -211,6 +218,21 @@ impl Trajectory {
             .step_by(self.n_estimate)
             .copied()
             .collect()
+    }
+
+    /// Log the adapted keys' estimates of one sample (nothing without any); the first
+    /// call names them and reserves `samples` rows.
+    pub fn push_parameters(&mut self, p: Option<crate::control::Parameters<'_>>, samples: usize) {
+        let Some(p) = p else { return };
+        if self.parameter_names.is_empty() {
+            self.parameter_names = p.names.to_vec();
+            self.parameter_units = p.units.to_vec();
+            self.parameters.reserve(samples * 2 * p.names.len());
+        }
+        for (v, s) in p.values.iter().zip(p.std) {
+            self.parameters.push(*v);
+            self.parameters.push(*s);
+        }
     }
 
     /// Log one sample: the time, the plant's state, the command applied from it, the
@@ -326,6 +348,7 @@ pub fn simulate_into(
             }
             log.measurements.extend_from_slice(y);
         }
+        log.push_parameters(controller.parameters(), steps + 1);
         if k == steps {
             break;
         }

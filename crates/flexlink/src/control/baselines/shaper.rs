@@ -165,6 +165,10 @@ impl<C: Tracking> Controller for ShapedReference<C> {
     fn estimate(&self) -> Option<&[f64]> {
         self.inner.estimate()
     }
+
+    fn follow(&mut self, model: &crate::model::FlexibleLink, input_bias: f64) {
+        self.inner.follow(model, input_bias)
+    }
 }
 
 #[cfg(test)]

@@ -43,4 +43,12 @@ impl<C: Controller> Controller for Delayed<C> {
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {
         self.inner.measurement()
     }
+
+    fn follow(&mut self, model: &crate::model::FlexibleLink, input_bias: f64) {
+        self.inner.follow(model, input_bias)
+    }
+
+    fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
+        self.inner.parameters()
+    }
 }

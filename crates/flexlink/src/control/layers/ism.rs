@@ -216,4 +216,10 @@ impl<C: Controller> Controller for SlidingModeLayer<C> {
             ..nominal
         })
     }
+
+    fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
+        // The nominal integral predicts with the model the filter now believes.
+        self.model.assign(model);
+        self.inner.follow(model, input_bias)
+    }
 }

@@ -75,9 +75,24 @@ impl<C: Controller> Measured<C> {
         }
         self.clock.advance(t_s)?;
         self.estimator.step(y, self.applied)?;
+        if let Some(adaptive) = self.estimator.adaptive() {
+            self.inner.follow(adaptive.model(), adaptive.input_bias());
+        }
         let cmd = self.inner.control(t_s, self.estimator.estimate())?;
         self.applied = Some(cmd.torque());
         Ok(cmd)
+    }
+
+    /// The adapted keys' estimates, when the estimator adapts any.
+    pub fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
+        self.estimator
+            .adaptive()
+            .map(|a| crate::control::Parameters {
+                names: a.parameter_names(),
+                units: a.parameter_units(),
+                values: a.parameters(),
+                std: a.parameter_std(),
+            })
     }
 
     /// The state the controller acted on, when it was estimated.
@@ -116,6 +131,10 @@ impl<C: Controller> Controller for Observed<C> {
 
     fn estimate(&self) -> Option<&[f64]> {
         self.measured.estimate()
+    }
+
+    fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
+        self.measured.parameters()
     }
 
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {

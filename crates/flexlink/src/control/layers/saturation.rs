@@ -33,6 +33,10 @@ impl<C: Controller> Controller for Saturated<C> {
     fn estimate(&self) -> Option<&[f64]> {
         self.inner.estimate()
     }
+
+    fn follow(&mut self, model: &crate::model::FlexibleLink, input_bias: f64) {
+        self.inner.follow(model, input_bias)
+    }
 }
 
 #[cfg(test)]

@@ -569,6 +569,9 @@ macro_rules! with_ampc {
 #[derive(Debug, Clone)]
 pub struct Ampc {
     dim: Dim,
+    /// The estimated constant disturbance at the input (`[estimator] adapt`), taken off
+    /// every command: the AMPC plans the input the link feels.
+    input_bias: f64,
 }
 
 impl Ampc {
@@ -588,7 +591,10 @@ impl Ampc {
             (5, false) => Dim::M5(Core::new(model, cfg)?),
             (n, _) => return Err(config_error("modes", format!("unsupported mode count {n}"))),
         };
-        Ok(Ampc { dim })
+        Ok(Ampc {
+            dim,
+            input_bias: 0.0,
+        })
     }
 
     /// The configuration the controller was built with.
@@ -626,8 +632,14 @@ impl Ampc {
 }
 
 impl Controller for Ampc {
+    fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
+        // Re-linearized and discretized at the estimate from the next step on.
+        with_ampc!(&mut self.dim, c => c.model.assign(model));
+        self.input_bias = input_bias;
+    }
+
     fn control(&mut self, _t_s: f64, x: &[f64]) -> Result<Command, ControlError> {
-        let u_nom = self.step(x)?;
+        let u_nom = self.step(x)? - self.input_bias;
         let qp = self.constrained_move();
         Ok(Command {
             u_nom,

@@ -149,7 +149,7 @@ impl<const NX: usize, const NY: usize> Core<NX, NY> {
 /// The start's uncertainty of modal coordinate `i` (1-based state index): the first
 /// deflection channel's noise mapped through its row; a millimetre at the tip when no
 /// channel sees the mode.
-fn deflection_std(channels: &MeasurementModel, model: &FlexibleLink, i: usize) -> f64 {
+pub(super) fn deflection_std(channels: &MeasurementModel, model: &FlexibleLink, i: usize) -> f64 {
     channels
         .channels
         .iter()

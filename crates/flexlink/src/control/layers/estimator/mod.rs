@@ -4,9 +4,13 @@
 //! acts on: the [`Ekf`] on the controller's model, the model-free [`Differentiator`],
 //! or nothing when the measurement is the full state.
 
+mod adapt;
+mod adaptive_ekf;
 mod differentiator;
 mod ekf;
 
+pub use adapt::{AdaptedKey, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS};
+pub use adaptive_ekf::AdaptiveEkf;
 pub use differentiator::Differentiator;
 pub use ekf::Ekf;
 
@@ -45,6 +49,8 @@ pub struct EstimatorConfig {
     pub sensors: SensorConfig,
     /// Sample time of the estimator (s).
     pub sample_time_s: f64,
+    /// The keys the EKF estimates beside the state (`[estimator] adapt`; empty: none).
+    pub adapt: Vec<AdaptedKey>,
 }
 
 impl EstimatorConfig {
@@ -163,6 +169,8 @@ fn positive(field: &str, v: f64) -> Result<(), ControlError> {
 pub enum Estimator {
     /// The EKF.
     Ekf(Ekf),
+    /// The EKF with adapted keys.
+    Adaptive(Box<AdaptiveEkf>),
     /// The filtered differentiator.
     Differentiator(Differentiator),
     /// The full state, measured (a plant of more modes than the model is projected).
@@ -187,6 +195,15 @@ impl Estimator {
         cfg.validate(model)?;
         let channels = MeasurementModel::new(&cfg.sensors, model);
         Ok(match cfg.kind {
+            EstimatorKind::Ekf { torque_noise_nm } if !cfg.adapt.is_empty() => {
+                Estimator::Adaptive(Box::new(AdaptiveEkf::new(
+                    model.clone(),
+                    &channels,
+                    torque_noise_nm,
+                    cfg.sample_time_s,
+                    &cfg.adapt,
+                )?))
+            }
             EstimatorKind::Ekf { torque_noise_nm } => Estimator::Ekf(Ekf::new(
                 model.clone(),
                 &channels,
@@ -222,6 +239,7 @@ impl Estimator {
     pub fn step(&mut self, y: &[f64], applied: Option<f64>) -> Result<(), ControlError> {
         match self {
             Estimator::Ekf(ekf) => ekf.step(y, applied),
+            Estimator::Adaptive(ekf) => ekf.step(y, applied),
             Estimator::Differentiator(d) => {
                 d.step(y);
                 Ok(())
@@ -243,8 +261,17 @@ impl Estimator {
     pub fn estimate(&self) -> &[f64] {
         match self {
             Estimator::Ekf(ekf) => ekf.estimate(),
+            Estimator::Adaptive(ekf) => ekf.estimate(),
             Estimator::Differentiator(d) => d.estimate(),
             Estimator::FullState { model_modes, x, .. } => &x[..2 * (model_modes + 1)],
+        }
+    }
+
+    /// The filter with adapted keys, if this is one.
+    pub fn adaptive(&self) -> Option<&AdaptiveEkf> {
+        match self {
+            Estimator::Adaptive(ekf) => Some(ekf),
+            _ => None,
         }
     }
 
