@@ -101,6 +101,19 @@ impl AdaptSpec {
             (0.0, effect, 0.05 * scenario.input_limit.unwrap_or(1.0))
         } else {
             let key = FitKey::parse(name).map_err(|e| invalid("estimator.adapt", e.to_string()))?;
+            if let ["sensors", channel, _] = key.path.split('.').collect::<Vec<_>>()[..] {
+                let read = scenario
+                    .sensors()
+                    .is_some_and(|s| s.names().contains(&channel));
+                if !read {
+                    return Err(invalid(
+                        "estimator.adapt",
+                        format!(
+                            "`{name}` is unobservable: the filter reads no \"{channel}\" channel"
+                        ),
+                    ));
+                }
+            }
             let nominal = key
                 .start_value(base, scenario)
                 .map_err(|e| invalid("estimator.adapt", e.to_string()))?;
@@ -348,5 +361,22 @@ fn full_column_rank(columns: &[Vec<f64>]) -> bool {
             rows >= columns.len() && s.iter().all(|v| *v > RANK_TOLERANCE * max)
         }
         None => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rank_test_tells_a_repeated_direction_from_a_new_one() {
+        let a = vec![1.0, 0.0, 2.0];
+        let b = vec![0.0, 1.0, 0.0];
+        assert!(full_column_rank(&[a.clone(), b.clone()]));
+        // A scaled copy (an offset that reads like the angle) is no new direction.
+        assert!(!full_column_rank(&[a.clone(), b, vec![-3.0, 0.0, -6.0]]));
+        assert!(!full_column_rank(&[a.clone(), vec![0.0; 3]]));
+        // More keys than rows can never all be told apart.
+        assert!(!full_column_rank(&[vec![1.0], vec![2.0]]));
     }
 }

@@ -1,0 +1,264 @@
+//! `[estimator] adapt`: the EKF estimates scenario keys while the loop runs, and the
+//! controllers follow its model. Checked against the truth the simulation knows (the
+//! payload the plant took on, the disturbance it was given), against the filter's own
+//! claim about its error (NEES), and against the fixed-model controller.
+
+use flexlink::scenario::Scenario;
+use flexlink::sim::Trajectory;
+use rayon::prelude::*;
+
+/// The identified Quanser arm (encoder + strain, EKF, STISMC), in a simulation.
+const IDENTIFIED: &str = include_str!("../../../scenarios/quanser_rfl_identified.toml");
+
+/// The payload joins at this time, mid-move (the hub settles at 1.4 s).
+const PAYLOAD_AT_S: f64 = 0.5;
+/// An estimate is locked once it stays within 5 % of the truth this long (s): two
+/// periods of the loaded arm's flexible mode (4.4 Hz with 50 g).
+const LOCK_S: f64 = 0.5;
+
+/// The encoder of the Monte Carlo: 2^22 counts per revolution (1.5 urad), so that its
+/// quantization is the white noise of variance `Delta^2 / 12` the EKF assumes. With the
+/// rig's 4096 counts it is not: at rest the rounding error is constant, and the tip-mass
+/// estimate of a 70 g payload settles 5 % low, 8 of its standard deviations away.
+const FINE_COUNTS: u64 = 4_194_304;
+
+/// The identified arm (its encoder [`FINE_COUNTS`]), `seconds` long, with a payload of `payload_kg` from
+/// [`PAYLOAD_AT_S`] (none if 0), noise seed `seed`, and `estimator` added to its
+/// `[estimator]` table.
+fn arm(seconds: f64, payload_kg: f64, seed: u64, estimator: &str) -> Scenario {
+    let mut text = IDENTIFIED
+        .replace("duration_s = 5.0", &format!("duration_s = {seconds}"))
+        .replace("seed = 1", &format!("seed = {seed}"))
+        .replace(
+            "counts_per_rev = 4096",
+            &format!("counts_per_rev = {FINE_COUNTS}"),
+        )
+        .replace(
+            "torque_noise_nm = 0.0021",
+            &format!("torque_noise_nm = 0.0021\n{estimator}"),
+        );
+    if payload_kg > 0.0 {
+        text.push_str(&format!(
+            "\n[[disturbance]]\nkind = \"payload-step\"\nt_s = {PAYLOAD_AT_S}\ntip_mass_kg = {payload_kg}\n"
+        ));
+    }
+    Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+const TIP_MASS: &str = "adapt = [\"plant.tip_mass_kg\"]\n\
+    adapt_std = { \"plant.tip_mass_kg\" = 0.05 }\n\
+    adapt_noise = { \"plant.tip_mass_kg\" = 0.0005 }\n";
+
+fn column(traj: &Trajectory, k: usize) -> Vec<f64> {
+    let keys = traj.parameter_names.len();
+    traj.parameters
+        .iter()
+        .skip(k)
+        .step_by(2 * keys)
+        .copied()
+        .collect()
+}
+
+/// What one draw of the payload step shows: how long the estimate took to come within
+/// 5 % of the truth and stay there to the end (s after the step; `None`: never), the
+/// NEES `(p - p_true)^2 / sigma^2` at the end, and whether any estimate left its bounds.
+struct Draw {
+    settle_s: Option<f64>,
+    final_nees: f64,
+    out_of_bounds: bool,
+}
+
+fn draw(payload_kg: f64, seed: u64) -> Draw {
+    let s = arm(4.0, payload_kg, seed, TIP_MASS);
+    let traj = s.run(&mut |_| {}).unwrap();
+    assert_eq!(traj.parameter_names, ["plant.tip_mass_kg"]);
+    let (p, std) = (column(&traj, 0), column(&traj, 1));
+    let bounds = s.estimator.as_ref().unwrap().adapt[0].bounds;
+    let within = |v: f64| (v - payload_kg).abs() <= 0.05 * payload_kg;
+    // Locked: within 5 % and staying there for the next LOCK_S.
+    let hold = (LOCK_S / s.settings.step_s).round() as usize;
+    let settle_s = (0..p.len().saturating_sub(hold))
+        .filter(|&k| traj.t[k] >= PAYLOAD_AT_S)
+        .find(|&k| p[k..=k + hold].iter().all(|v| within(*v)))
+        .map(|k| traj.t[k] - PAYLOAD_AT_S);
+    let end = p.len() - 1;
+    Draw {
+        settle_s,
+        final_nees: ((p[end] - payload_kg) / std[end]).powi(2),
+        out_of_bounds: p.iter().any(|v| *v < bounds.0 || *v > bounds.1),
+    }
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// 100 draws: payloads 20..80 g, a noise seed each. The estimate must come within 5 %
+/// of the truth and stay there; its error must be as large as its covariance says (the
+/// NEES of a consistent one-parameter filter is chi-square with 1 degree of freedom:
+/// below 3.84 in 95 % of draws, a band of 90-99 % allowing the draws' own scatter, a
+/// binomial standard deviation of 2.2 %); the projection keeps it inside its bounds.
+#[test]
+fn a_monte_carlo_of_payload_steps_finds_the_tip_mass() {
+    let draws: Vec<(f64, Draw)> = (0..100u64)
+        .into_par_iter()
+        .map(|i| {
+            let payload = 0.02 + 0.06 * (i as f64 + 0.5) / 100.0;
+            (payload, draw(payload, 1000 + i))
+        })
+        .collect();
+    let mut settle: Vec<f64> = draws
+        .iter()
+        .map(|(m, d)| {
+            d.settle_s
+                .unwrap_or_else(|| panic!("{m} kg: never locked within 5 %"))
+        })
+        .collect();
+    settle.sort_by(f64::total_cmp);
+    let (median, p95) = (percentile(&settle, 0.5), percentile(&settle, 0.95));
+    let consistent = draws.iter().filter(|(_, d)| d.final_nees <= 3.84).count();
+    eprintln!(
+        "time to within 5 %: median {median:.3} s, p95 {p95:.3} s; NEES <= 3.84 in \
+         {consistent} of 100 draws"
+    );
+    // Three periods of the loaded arm's slowest mode (4.4 Hz with 50 g: 0.23 s each)
+    // for the median, a second for nearly all.
+    assert!(median <= 0.7, "median {median} s");
+    assert!(p95 <= 1.5, "p95 {p95} s");
+    assert!((90..=99).contains(&consistent), "{consistent} of 100");
+    assert!(draws.iter().all(|(_, d)| !d.out_of_bounds));
+}
+
+/// RMS of the tip deflection from `from_s` on (m).
+fn tip_rms(traj: &Trajectory, from_s: f64) -> f64 {
+    let tips: Vec<f64> = (0..traj.len())
+        .filter(|&k| traj.t[k] >= from_s)
+        .map(|k| traj.tip_deflection[k])
+        .collect();
+    (tips.iter().map(|v| v * v).sum::<f64>() / tips.len() as f64).sqrt()
+}
+
+/// With 80 g joining mid-move, the AMPC that follows the estimate rings less after the
+/// change than the one that keeps the bare arm's model; with nothing changing, adapting
+/// costs nothing (within 2 % of the fixed AMPC's tip RMS, the issue's bound).
+#[test]
+fn the_self_calibrating_ampc_follows_a_payload_and_costs_nothing_without_one() {
+    let run =
+        |payload: f64, estimator: &str| arm(4.0, payload, 7, estimator).run(&mut |_| {}).unwrap();
+    let (fixed, adapted) = (run(0.08, ""), run(0.08, TIP_MASS));
+    let (f, a) = (
+        tip_rms(&fixed, PAYLOAD_AT_S),
+        tip_rms(&adapted, PAYLOAD_AT_S),
+    );
+    eprintln!(
+        "80 g at {PAYLOAD_AT_S} s: tip RMS after it {:.3} mm fixed, {:.3} mm adapted",
+        1e3 * f,
+        1e3 * a
+    );
+    assert!(a < f, "adapted {a} m vs fixed {f} m");
+    let (fixed, adapted) = (run(0.0, ""), run(0.0, TIP_MASS));
+    let (f, a) = (tip_rms(&fixed, 0.0), tip_rms(&adapted, 0.0));
+    eprintln!(
+        "no payload: tip RMS {:.4} mm fixed, {:.4} mm adapted",
+        1e3 * f,
+        1e3 * a
+    );
+    assert!((a / f - 1.0).abs() <= 0.02, "adapted {a} m vs fixed {f} m");
+}
+
+/// A constant torque on the hub is an input bias of `torque / k_u` volts: the adapted
+/// `disturbance.input_bias` finds it (the arm without Coulomb friction, which at rest is
+/// a second constant torque the bias would absorb), and the hub ends on its setpoint.
+#[test]
+fn the_input_bias_estimate_finds_a_constant_disturbance() {
+    let text = IDENTIFIED
+        .replace("duration_s = 5.0", "duration_s = 6.0")
+        .replace(
+            "coulomb_friction_nm = 0.013874989702926274",
+            "coulomb_friction_nm = 0.0",
+        )
+        .replace(
+            "torque_noise_nm = 0.0021",
+            "torque_noise_nm = 0.0021\nadapt = [\"disturbance.input_bias\"]",
+        )
+        + "\n[[disturbance]]\nkind = \"step\"\ntime_s = 0.0\nsize_nm = 0.02\n";
+    let s = Scenario::from_toml_str(&text).unwrap();
+    let k_u = s.plant.coefficients().actuator.torque_per_input;
+    let traj = s.run(&mut |_| {}).unwrap();
+    let (bias, std) = (column(&traj, 0), column(&traj, 1));
+    let end = bias.len() - 1;
+    let truth = 0.02 / k_u;
+    eprintln!(
+        "input bias {:.5} +- {:.5} V, truth {truth:.5} V",
+        bias[end], std[end]
+    );
+    // Three standard deviations of the filter's own claim, and 5 % of the truth.
+    assert!(
+        (bias[end] - truth).abs() <= (3.0 * std[end]).max(0.05 * truth),
+        "{} vs {truth}",
+        bias[end]
+    );
+    let theta = traj.state(end)[0];
+    assert!(
+        (theta - s.reference.theta_rad).abs() <= 1e-3,
+        "hub ends at {theta}"
+    );
+}
+
+fn refusal(estimator: &str, extra: &str) -> String {
+    let text = IDENTIFIED.replace(
+        "torque_noise_nm = 0.0021",
+        &format!("torque_noise_nm = 0.0021\n{estimator}"),
+    ) + extra;
+    Scenario::from_toml_str(&text)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn keys_the_filter_cannot_follow_are_refused_by_name() {
+    for (estimator, extra, says) in [
+        // A strain gain without a strain channel.
+        (
+            "adapt = [\"sensors.tip.gain\"]",
+            "",
+            "`sensors.tip.gain` is unobservable: the filter reads no \"tip\" channel",
+        ),
+        // The beam's length bends every coefficient.
+        ("adapt = [\"plant.beam.length_m\"]", "", "nonlinearly"),
+        // The sliding-mode gains are not in the filter's world.
+        ("adapt = [\"ism.alpha\"]", "", "`ism.alpha` is unobservable"),
+        (
+            "adapt = [\"plant.tip_mass_kg\"]",
+            "",
+            "estimator.adapt_std.\"plant.tip_mass_kg\"",
+        ),
+        (
+            "adapt = [\"disturbance.input_bias\"]\nadapt_noise = { \"plant.ei\" = 1.0 }",
+            "",
+            "estimator.adapt_noise.\"plant.ei\"",
+        ),
+        (
+            "adapt = [\"disturbance.input_bias\"]\nadapt_bounds = { \"disturbance.input_bias\" = [1.0, 2.0] }",
+            "",
+            "does not hold the scenario's value",
+        ),
+        (
+            "adapt = [\"disturbance.input_bias\", \"disturbance.input_bias\"]",
+            "",
+            "listed twice",
+        ),
+    ] {
+        let e = refusal(estimator, extra);
+        assert!(e.contains(says), "{estimator}: {e}");
+    }
+    let text = IDENTIFIED
+        .replace(
+            "kind = \"ekf\"",
+            "kind = \"differentiator\"\nadapt = [\"disturbance.input_bias\"]",
+        )
+        .replace("torque_noise_nm = 0.0021", "");
+    let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
+    assert!(e.contains("estimator.adapt") && e.contains("ekf"), "{e}");
+}
