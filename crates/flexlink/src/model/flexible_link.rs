@@ -5,6 +5,7 @@ use super::error::{ModelError, blame, invalid, require_non_negative, require_pos
 use super::link_coefficients::{
     COULOMB_SMOOTHING_RAD_S, LinkCoefficients, MAX_COEFFICIENT_NUMBERS, ModeCoefficients,
 };
+use super::masses::Masses;
 use super::{MAX_COORDS, MAX_MODES};
 
 type ModeMatrix = [[f64; MAX_MODES]; MAX_MODES];
@@ -121,11 +122,11 @@ impl FlexibleLink {
             };
             damping[i] = mode_damping(mode, field)?;
         }
-        let masses = Masses::of(&coeffs);
+        let masses = Masses::of(coeffs);
         let modal_inverse = match invert_spd(&masses.modal_mass, n) {
             Some(m) => m,
             None => {
-                return Err(payload_blame(&coeffs).unwrap_or_else(|| {
+                return Err(payload_blame(coeffs).unwrap_or_else(|| {
                     invalid(
                         "modal_mass",
                         "the modal mass matrix is not positive definite",
@@ -138,7 +139,7 @@ impl FlexibleLink {
         let hub_inertia = coeffs.rigid_inertia + mt * lever * lever + jt;
         let schur_at_rest = hub_inertia - coupling_share;
         if schur_at_rest.is_nan() || schur_at_rest <= 1e-12 * hub_inertia {
-            if let Some(e) = payload_blame(&coeffs) {
+            if let Some(e) = payload_blame(coeffs) {
                 return Err(e);
             }
             return Err(invalid(
@@ -634,59 +635,6 @@ fn mode_damping(
         ));
     }
     Ok(damping)
-}
-
-/// The payload's share of the mass matrices: `c'`, `G` and `Mq`.
-struct Masses {
-    coupling: [f64; MAX_MODES],
-    transverse: ModeMatrix,
-    modal_mass: ModeMatrix,
-}
-
-impl Masses {
-    fn of(coeffs: &LinkCoefficients) -> Masses {
-        let payload = coeffs.payload;
-        let (mt, jt, lever) = (payload.mass_kg, payload.inertia_kg_m2, payload.lever_m);
-        let modes = &coeffs.modes;
-        let n = modes.len();
-        let mut coupling = [0.0; MAX_MODES];
-        let mut transverse = [[0.0; MAX_MODES]; MAX_MODES];
-        let mut modal_mass = [[0.0; MAX_MODES]; MAX_MODES];
-        for i in 0..n {
-            coupling[i] =
-                modes[i].coupling + mt * lever * modes[i].tip_shape + jt * modes[i].tip_slope;
-            for j in 0..n {
-                let diagonal = if i == j { modes[i].modal_mass } else { 0.0 };
-                transverse[i][j] = diagonal + mt * modes[i].tip_shape * modes[j].tip_shape;
-                // The rotary inertia moves with the slope, not the deflection: Mq, not G.
-                let rotary = if i == j {
-                    0.0
-                } else {
-                    coeffs.rotary_cross[i][j]
-                };
-                modal_mass[i][j] =
-                    transverse[i][j] + jt * modes[i].tip_slope * modes[j].tip_slope + rotary;
-            }
-        }
-        Masses {
-            coupling,
-            transverse,
-            modal_mass,
-        }
-    }
-}
-
-impl Masses {
-    /// `Mq^-1 c'` and `c' Mq^-1 c'` (the coupling's share of the hub inertia).
-    fn coupling_through(&self, modal_inverse: &ModeMatrix, n: usize) -> ([f64; MAX_MODES], f64) {
-        let mut inverse_c = [0.0; MAX_MODES];
-        let mut share = 0.0;
-        for i in 0..n {
-            inverse_c[i] = (0..n).map(|j| modal_inverse[i][j] * self.coupling[j]).sum();
-            share += self.coupling[i] * inverse_c[i];
-        }
-        (inverse_c, share)
-    }
 }
 
 /// A payload so heavy that the matrices are singular to rounding is the payload's

@@ -19,6 +19,7 @@ mod coefficient;
 mod error;
 mod flexible_link;
 mod link_coefficients;
+mod masses;
 mod motor;
 
 pub use actuator::ActuatorModel;

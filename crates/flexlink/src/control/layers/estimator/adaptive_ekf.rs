@@ -284,8 +284,8 @@ impl AdaptiveEkf {
                 upper[..n].copy_from_slice(&self.probe[..n]);
                 self.set_model(Some((k, below)))?;
                 self.advance(u + input * below)?;
-                for i in 0..n {
-                    self.f[i * nz + n + k] = (upper[i] - self.probe[i]) / (above - below);
+                for (i, (hi, lo)) in upper[..n].iter().zip(&self.probe[..n]).enumerate() {
+                    self.f[i * nz + n + k] = (hi - lo) / (above - below);
                 }
             } else {
                 for i in 0..n {
