@@ -88,6 +88,51 @@ impl AdaptSpec {
         Ok(keys)
     }
 
+    /// The key's value in the scenario, its effect, and its default initial std.
+    fn effect_of(
+        &self,
+        name: &str,
+        base: &toml::Table,
+        scenario: &Scenario,
+    ) -> Result<(f64, KeyEffect, f64), ScenarioError> {
+        let field = |table: &str| format!("estimator.{table}.\"{name}\"");
+        if name == INPUT_BIAS_KEY {
+            let mut effect = KeyEffect::none();
+            effect.input = 1.0;
+            return Ok((0.0, effect, 0.05 * scenario.input_limit.unwrap_or(1.0)));
+        }
+        let key = FitKey::parse(name).map_err(|e| invalid("estimator.adapt", e.to_string()))?;
+        if let ["sensors", channel, _] = key.path.split('.').collect::<Vec<_>>()[..] {
+            let read = scenario
+                .sensors()
+                .is_some_and(|s| s.names().contains(&channel));
+            if !read {
+                return Err(invalid(
+                    "estimator.adapt",
+                    format!("`{name}` is unobservable: the filter reads no \"{channel}\" channel"),
+                ));
+            }
+        }
+        let nominal = key
+            .start_value(base, scenario)
+            .map_err(|e| invalid("estimator.adapt", e.to_string()))?;
+        let std = self.adapt_std.get(name).copied();
+        let default_std = 0.2 * nominal.abs();
+        let step = if nominal != 0.0 {
+            0.1 * nominal.abs()
+        } else {
+            std.ok_or_else(|| {
+                invalid(
+                    field("adapt_std"),
+                    "the scenario's value is 0, so the filter needs its initial \
+                     uncertainty: give a positive standard deviation",
+                )
+            })?
+        };
+        let effect = measure_effect(&key, nominal, step, base, scenario)?;
+        Ok((nominal, effect, default_std))
+    }
+
     fn resolve_key(
         &self,
         name: &str,
@@ -95,44 +140,7 @@ impl AdaptSpec {
         scenario: &Scenario,
     ) -> Result<AdaptedKey, ScenarioError> {
         let field = |table: &str| format!("estimator.{table}.\"{name}\"");
-        let (nominal, effect, default_std) = if name == INPUT_BIAS_KEY {
-            let mut effect = KeyEffect::none();
-            effect.input = 1.0;
-            (0.0, effect, 0.05 * scenario.input_limit.unwrap_or(1.0))
-        } else {
-            let key = FitKey::parse(name).map_err(|e| invalid("estimator.adapt", e.to_string()))?;
-            if let ["sensors", channel, _] = key.path.split('.').collect::<Vec<_>>()[..] {
-                let read = scenario
-                    .sensors()
-                    .is_some_and(|s| s.names().contains(&channel));
-                if !read {
-                    return Err(invalid(
-                        "estimator.adapt",
-                        format!(
-                            "`{name}` is unobservable: the filter reads no \"{channel}\" channel"
-                        ),
-                    ));
-                }
-            }
-            let nominal = key
-                .start_value(base, scenario)
-                .map_err(|e| invalid("estimator.adapt", e.to_string()))?;
-            let std = self.adapt_std.get(name).copied();
-            let default_std = 0.2 * nominal.abs();
-            let step = if nominal != 0.0 {
-                0.1 * nominal.abs()
-            } else {
-                std.ok_or_else(|| {
-                    invalid(
-                        field("adapt_std"),
-                        "the scenario's value is 0, so the filter needs its initial \
-                         uncertainty: give a positive standard deviation",
-                    )
-                })?
-            };
-            let effect = measure_effect(&key, nominal, step, base, scenario)?;
-            (nominal, effect, default_std)
-        };
+        let (nominal, effect, default_std) = self.effect_of(name, base, scenario)?;
         if effect.is_none() {
             return Err(invalid(
                 "estimator.adapt",

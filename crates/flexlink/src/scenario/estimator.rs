@@ -41,6 +41,14 @@ pub(super) struct EstimatorSpec {
 }
 
 impl EstimatorSpec {
+    /// Only the EKF adapts keys.
+    pub(super) fn check_adapt_kind(&self) -> Result<(), ScenarioError> {
+        if self.adapt.is_some() && self.kind != KindSpec::Ekf {
+            return Err(invalid("estimator.adapt", "applies to kind = \"ekf\" only"));
+        }
+        Ok(())
+    }
+
     /// The keys to adapt, as written (empty: none).
     pub(super) fn adapt_spec(&self) -> AdaptSpec {
         AdaptSpec {
@@ -77,18 +85,12 @@ impl EstimatorSpec {
                 if self.torque_noise_nm.is_some() {
                     return refuse("torque_noise_nm", "applies to kind = \"ekf\" only");
                 }
-                if self.adapt.is_some() {
-                    return refuse("adapt", "applies to kind = \"ekf\" only");
-                }
                 EstimatorKind::Differentiator {
                     cutoff_hz: self.cutoff_hz.unwrap_or(50.0),
                     damping: self.damping.unwrap_or(0.9),
                 }
             }
             KindSpec::FullState => {
-                if self.adapt.is_some() {
-                    return refuse("adapt", "applies to kind = \"ekf\" only");
-                }
                 if sensors.is_some() {
                     return Err(invalid(
                         "estimator.kind",

@@ -447,7 +447,10 @@ fn estimator(
     step_s: f64,
 ) -> Result<Option<EstimatorConfig>, ScenarioError> {
     Ok(match (&file.estimator, sensors) {
-        (Some(e), _) => e.build(sensors, model, step_s)?,
+        (Some(e), _) => {
+            e.check_adapt_kind()?;
+            e.build(sensors, model, step_s)?
+        }
         (None, Some(_)) => {
             return Err(invalid(
                 "sensors",
