@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use nalgebra::DMatrix;
 
 use super::error::{ScenarioError, invalid};
+use super::estimator::EstimatorSpec;
 use super::{FitKey, Scenario};
 use crate::control::{AdaptedKey, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS};
 use crate::model::{FlexibleLink, MAX_COEFFICIENT_NUMBERS};
@@ -38,6 +39,16 @@ const AFFINE_TOLERANCE: f64 = 1e-9;
 const RANK_TOLERANCE: f64 = 1e-9;
 
 impl AdaptSpec {
+    /// The keys `[estimator]` adapts, as written (empty: none).
+    pub(super) fn of(e: &EstimatorSpec) -> AdaptSpec {
+        AdaptSpec {
+            adapt: e.adapt.clone().unwrap_or_default(),
+            adapt_noise: e.adapt_noise.clone().unwrap_or_default(),
+            adapt_bounds: e.adapt_bounds.clone().unwrap_or_default(),
+            adapt_std: e.adapt_std.clone().unwrap_or_default(),
+        }
+    }
+
     /// Whether any key is adapted.
     pub(super) fn is_empty(&self) -> bool {
         self.adapt.is_empty()

@@ -6,8 +6,6 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::adapt::AdaptSpec;
-
 use super::error::{ScenarioError, control_error, invalid};
 use crate::control::{DEFAULT_TORQUE_NOISE_NM, EstimatorConfig, EstimatorKind};
 use crate::model::FlexibleLink;
@@ -34,10 +32,10 @@ pub(super) struct EstimatorSpec {
     seed: Option<u64>,
     cutoff_hz: Option<f64>,
     damping: Option<f64>,
-    adapt: Option<Vec<String>>,
-    adapt_noise: Option<BTreeMap<String, f64>>,
-    adapt_bounds: Option<BTreeMap<String, [f64; 2]>>,
-    adapt_std: Option<BTreeMap<String, f64>>,
+    pub(super) adapt: Option<Vec<String>>,
+    pub(super) adapt_noise: Option<BTreeMap<String, f64>>,
+    pub(super) adapt_bounds: Option<BTreeMap<String, [f64; 2]>>,
+    pub(super) adapt_std: Option<BTreeMap<String, f64>>,
 }
 
 impl EstimatorSpec {
@@ -49,14 +47,9 @@ impl EstimatorSpec {
         Ok(())
     }
 
-    /// The keys to adapt, as written (empty: none).
-    pub(super) fn adapt_spec(&self) -> AdaptSpec {
-        AdaptSpec {
-            adapt: self.adapt.clone().unwrap_or_default(),
-            adapt_noise: self.adapt_noise.clone().unwrap_or_default(),
-            adapt_bounds: self.adapt_bounds.clone().unwrap_or_default(),
-            adapt_std: self.adapt_std.clone().unwrap_or_default(),
-        }
+    /// Whether the table lists keys to adapt.
+    pub(super) fn adapts(&self) -> bool {
+        self.adapt.as_ref().is_some_and(|a| !a.is_empty())
     }
 
     /// The estimator on the controller's `model`, reading `sensors` (or, without them,

@@ -58,9 +58,7 @@ pub(super) const MAX_NAME_CHARS: usize = 200;
 impl ScenarioFile {
     /// Whether `[estimator]` lists keys to adapt.
     pub(super) fn adapts(&self) -> bool {
-        self.estimator
-            .as_ref()
-            .is_some_and(|e| !e.adapt_spec().is_empty())
+        self.estimator.as_ref().is_some_and(|e| e.adapts())
     }
 
     /// `name`: at most [`MAX_NAME_CHARS`] characters, none of them a control character.

@@ -154,7 +154,7 @@ impl Scenario {
             .clone()
             .try_into()
             .map_err(|e: toml::de::Error| parse_error(e))?;
-        let adapt = file.estimator.as_ref().map(|e| e.adapt_spec());
+        let adapt = file.estimator.as_ref().map(adapt::AdaptSpec::of);
         let mut scenario = Scenario::from_file_spec(file)?;
         if let Some(spec) = adapt.filter(|a| !a.is_empty()) {
             let keys = spec.resolve(&table, &scenario)?;
