@@ -1,6 +1,6 @@
 //! The figures of a single `flexlink run` (its `metrics.json` is the core's `RunReport`).
 
-use flexlink::metrics::constrained_output;
+use flexlink::metrics::{constrained_output, parameter_series};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
@@ -73,16 +73,72 @@ pub fn run_figures(
     )?;
     input_figure(out, scenario, traj)?;
     constraint_figures(out, scenario, traj)?;
+    estimate_figures(out, scenario, traj)?;
     if scenario.ism.is_some() {
+        sliding_figure(out, scenario, traj)?;
+    }
+    Ok(())
+}
+
+/// `sliding_variable`: the integral sliding variable `s`.
+fn sliding_figure(
+    out: &ReportDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    plot::save(
+        out,
+        "sliding_variable",
+        &Figure {
+            title: format!("{}: integral sliding variable", scenario.name),
+            y_label: "integral sliding variable s".to_string(),
+            y_log10: false,
+            x_label: None,
+            series: vec![line("s", &traj.t, &traj.s, 0, false)],
+        },
+    )
+}
+
+/// `estimate_<key>` per adapted key (`[estimator] adapt`): the EKF's estimate with its
+/// ±2σ band, and the truth when the simulation knows it (a tip mass).
+fn estimate_figures(
+    out: &ReportDir,
+    scenario: &Scenario,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    let t = &traj.t;
+    for (k, key) in traj.parameter_names.iter().enumerate() {
+        let (p, std) = parameter_series(traj, k);
+        let band = |sign: f64| -> Vec<f64> {
+            p.iter()
+                .zip(&std)
+                .map(|(v, s)| v + sign * 2.0 * s)
+                .collect()
+        };
+        let (upper, lower) = (band(1.0), band(-1.0));
+        let truth = scenario.true_value_over(key, t);
+        let mut series = vec![
+            line("estimate", t, &p, 0, false),
+            line("estimate + 2σ", t, &upper, 1, true),
+            line("estimate − 2σ", t, &lower, 1, true),
+        ];
+        if let Some(truth) = &truth {
+            series.push(line("truth", t, truth, 4, false));
+        }
+        let unit = traj.parameter_units.get(k).copied().unwrap_or("");
         plot::save(
             out,
-            "sliding_variable",
+            &format!("estimate_{}", key.replace(['.', '[', ']'], "_")),
             &Figure {
-                title: format!("{}: integral sliding variable", scenario.name),
-                y_label: "integral sliding variable s".to_string(),
+                title: format!("the EKF's estimate of {key}, ±2σ"),
+                y_label: if unit.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{key} ({unit})")
+                },
                 y_log10: false,
                 x_label: None,
-                series: vec![line("s", t, &traj.s, 0, false)],
+                series,
             },
         )?;
     }

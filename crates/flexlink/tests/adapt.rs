@@ -46,8 +46,8 @@ fn arm(seconds: f64, payload_kg: f64, seed: u64, estimator: &str) -> Scenario {
 }
 
 const TIP_MASS: &str = "adapt = [\"plant.tip_mass_kg\"]\n\
-    adapt_std = { \"plant.tip_mass_kg\" = 0.05 }\n\
-    adapt_noise = { \"plant.tip_mass_kg\" = 0.0005 }\n";
+    adapt_std = { plant.tip_mass_kg = 0.05 }\n\
+    adapt_noise = { plant.tip_mass_kg = 0.0005 }\n";
 
 fn column(traj: &Trajectory, k: usize) -> Vec<f64> {
     let keys = traj.parameter_names.len();
@@ -146,16 +146,21 @@ fn the_self_calibrating_ampc_follows_a_payload_and_costs_nothing_without_one() {
     let run =
         |payload: f64, estimator: &str| arm(4.0, payload, 7, estimator).run(&mut |_| {}).unwrap();
     let (fixed, adapted) = (run(0.08, ""), run(0.08, TIP_MASS));
-    let (f, a) = (
-        tip_rms(&fixed, PAYLOAD_AT_S),
-        tip_rms(&adapted, PAYLOAD_AT_S),
-    );
+    let mut told = arm(4.0, 0.08, 7, "");
+    told.oracle = true;
+    let oracle = told.run(&mut |_| {}).unwrap();
+    let after = |t: &Trajectory| tip_rms(t, PAYLOAD_AT_S);
+    let (f, a, o) = (after(&fixed), after(&adapted), after(&oracle));
     eprintln!(
-        "80 g at {PAYLOAD_AT_S} s: tip RMS after it {:.3} mm fixed, {:.3} mm adapted",
+        "80 g at {PAYLOAD_AT_S} s: tip RMS after it {:.3} mm fixed, {:.3} mm adapted, \
+         {:.3} mm oracle",
         1e3 * f,
-        1e3 * a
+        1e3 * a,
+        1e3 * o
     );
     assert!(a < f, "adapted {a} m vs fixed {f} m");
+    // The issue's bound: within 1.2x of the controller told the payload when it joins.
+    assert!(a <= 1.2 * o, "adapted {a} m vs oracle {o} m");
     let (fixed, adapted) = (run(0.0, ""), run(0.0, TIP_MASS));
     let (f, a) = (tip_rms(&fixed, 0.0), tip_rms(&adapted, 0.0));
     eprintln!(
@@ -232,15 +237,15 @@ fn keys_the_filter_cannot_follow_are_refused_by_name() {
         (
             "adapt = [\"plant.tip_mass_kg\"]",
             "",
-            "estimator.adapt_std.\"plant.tip_mass_kg\"",
+            "estimator.adapt_std.plant.tip_mass_kg",
         ),
         (
-            "adapt = [\"disturbance.input_bias\"]\nadapt_noise = { \"plant.ei\" = 1.0 }",
+            "adapt = [\"disturbance.input_bias\"]\nadapt_noise = { plant.ei = 1.0 }",
             "",
-            "estimator.adapt_noise.\"plant.ei\"",
+            "estimator.adapt_noise.plant.ei",
         ),
         (
-            "adapt = [\"disturbance.input_bias\"]\nadapt_bounds = { \"disturbance.input_bias\" = [1.0, 2.0] }",
+            "adapt = [\"disturbance.input_bias\"]\nadapt_bounds = { disturbance.input_bias = [1.0, 2.0] }",
             "",
             "does not hold the scenario's value",
         ),
@@ -248,6 +253,12 @@ fn keys_the_filter_cannot_follow_are_refused_by_name() {
             "adapt = [\"disturbance.input_bias\", \"disturbance.input_bias\"]",
             "",
             "listed twice",
+        ),
+        (
+            "adapt = [\"plant.tip_mass_kg\"]\n\
+             adapt_std = { plant.tip_mass_kg = 0.05, \"plant.tip_mass_kg\" = 0.05 }",
+            "",
+            "estimator.adapt_std.plant.tip_mass_kg`: is given twice",
         ),
     ] {
         let e = refusal(estimator, extra);
@@ -261,4 +272,44 @@ fn keys_the_filter_cannot_follow_are_refused_by_name() {
         .replace("torque_noise_nm = 0.0021", "");
     let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
     assert!(e.contains("estimator.adapt") && e.contains("ekf"), "{e}");
+}
+
+/// Offset-free on the identified arm under its own Coulomb friction (0.0139 N m): with
+/// the input bias adapted the hub ends within 1 mrad of its setpoint (the issue's bound;
+/// one count of its 4096-count encoder is 1.53 mrad).
+#[test]
+fn with_the_input_bias_adapted_the_identified_arm_ends_on_its_setpoint() {
+    let s = Scenario::from_toml_str(&IDENTIFIED.replace(
+        "torque_noise_nm = 0.0021",
+        "torque_noise_nm = 0.0021\nadapt = [\"disturbance.input_bias\"]",
+    ))
+    .unwrap();
+    let traj = s.run(&mut |_| {}).unwrap();
+    let theta = traj.state(traj.len() - 1)[0];
+    let error = theta - s.reference.theta_rad;
+    eprintln!("final hub error {:.3} mrad", 1e3 * error);
+    assert!(error.abs() <= 1e-3, "{error} rad");
+}
+
+/// A per-key table may quote the key or nest it (TOML's dotted key, what `--set` writes):
+/// both resolve to the same adapted key.
+#[test]
+fn a_quoted_key_and_a_dotted_key_are_the_same_key() {
+    let with = |table: &str| {
+        arm(
+            1.0,
+            0.0,
+            1,
+            &format!("adapt = [\"plant.tip_mass_kg\"]\nadapt_std = {table}"),
+        )
+        .estimator
+        .unwrap()
+        .adapt
+    };
+    let (dotted, quoted) = (
+        with("{ plant.tip_mass_kg = 0.03 }"),
+        with("{ \"plant.tip_mass_kg\" = 0.03 }"),
+    );
+    assert_eq!(dotted, quoted);
+    assert_eq!(dotted[0].initial_std, 0.03);
 }

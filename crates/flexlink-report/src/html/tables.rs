@@ -45,6 +45,24 @@ pub fn metrics_table(value: &serde_json::Value, input_unit: &str) -> String {
         }
     }
     fn rows_of(prefix: &str, v: &serde_json::Value, input_unit: &str, rows: &mut String) {
+        // An array of objects (the adapted keys) gets rows per element, named by its
+        // `key` (or its index).
+        if let Some(items) = v
+            .as_array()
+            .filter(|a| !a.is_empty() && a.iter().all(|i| i.is_object()))
+        {
+            for (i, item) in items.iter().enumerate() {
+                let label = item["key"]
+                    .as_str()
+                    .map_or_else(|| i.to_string(), str::to_string);
+                for (k, field) in item.as_object().into_iter().flatten() {
+                    if k != "key" {
+                        rows_of(&format!("{prefix}.{label}.{k}"), field, input_unit, rows);
+                    }
+                }
+            }
+            return;
+        }
         match v.as_object() {
             Some(map) => {
                 for (k, v) in map {

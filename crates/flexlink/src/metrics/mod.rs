@@ -2,8 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+mod adaptation;
 mod table;
 
+pub use adaptation::{ARRIVAL_BAND, AdaptationMetrics, adaptation_metrics, parameter_series};
 pub use table::{METRICS, Metric, UnitClass};
 
 use crate::control::OutputConstraint;

@@ -39,14 +39,46 @@ const AFFINE_TOLERANCE: f64 = 1e-9;
 const RANK_TOLERANCE: f64 = 1e-9;
 
 impl AdaptSpec {
-    /// The keys `[estimator]` adapts, as written (empty: none).
-    pub(super) fn of(e: &EstimatorSpec) -> AdaptSpec {
-        AdaptSpec {
-            adapt: e.adapt.clone().unwrap_or_default(),
-            adapt_noise: e.adapt_noise.clone().unwrap_or_default(),
-            adapt_bounds: e.adapt_bounds.clone().unwrap_or_default(),
-            adapt_std: e.adapt_std.clone().unwrap_or_default(),
+    /// The keys `[estimator]` adapts, as written (empty: none). A per-key table may
+    /// quote a key (`"plant.tip_mass_kg" = 0.05`) or nest it (`plant.tip_mass_kg =
+    /// 0.05`, TOML's dotted key, which `--set estimator.adapt_std.plant.tip_mass_kg=…`
+    /// also writes): both name the same key.
+    pub(super) fn of(e: &EstimatorSpec) -> Result<AdaptSpec, ScenarioError> {
+        let numbers =
+            |name: &str, t: &Option<toml::Table>| -> Result<BTreeMap<String, f64>, ScenarioError> {
+                let mut out = BTreeMap::new();
+                for (key, v) in flatten(t.as_ref()) {
+                    let n = number(&v).ok_or_else(|| {
+                        invalid(format!("estimator.{name}.{key}"), "must be a number")
+                    })?;
+                    if out.insert(key.clone(), n).is_some() {
+                        return Err(twice(name, &key));
+                    }
+                }
+                Ok(out)
+            };
+        let mut bounds = BTreeMap::new();
+        for (key, v) in flatten(e.adapt_bounds.as_ref()) {
+            let pair = v
+                .as_array()
+                .filter(|a| a.len() == 2)
+                .and_then(|a| Some([number(&a[0])?, number(&a[1])?]));
+            let pair = pair.ok_or_else(|| {
+                invalid(
+                    format!("estimator.adapt_bounds.{key}"),
+                    "must be [lo, hi], two numbers",
+                )
+            })?;
+            if bounds.insert(key.clone(), pair).is_some() {
+                return Err(twice("adapt_bounds", &key));
+            }
         }
+        Ok(AdaptSpec {
+            adapt: e.adapt.clone().unwrap_or_default(),
+            adapt_noise: numbers("adapt_noise", &e.adapt_noise)?,
+            adapt_bounds: bounds,
+            adapt_std: numbers("adapt_std", &e.adapt_std)?,
+        })
     }
 
     /// Whether any key is adapted.
@@ -84,7 +116,7 @@ impl AdaptSpec {
         ] {
             if let Some(k) = keys.into_iter().find(|k| !self.adapt.contains(k)) {
                 return Err(invalid(
-                    format!("estimator.{table_name}.\"{k}\""),
+                    format!("estimator.{table_name}.{k}"),
                     "names a key that `estimator.adapt` does not list",
                 ));
             }
@@ -106,7 +138,7 @@ impl AdaptSpec {
         base: &toml::Table,
         scenario: &Scenario,
     ) -> Result<(f64, KeyEffect, f64), ScenarioError> {
-        let field = |table: &str| format!("estimator.{table}.\"{name}\"");
+        let field = |table: &str| format!("estimator.{table}.{name}");
         if name == INPUT_BIAS_KEY {
             let mut effect = KeyEffect::none();
             effect.input = 1.0;
@@ -140,6 +172,15 @@ impl AdaptSpec {
                 )
             })?
         };
+        if !step.is_normal() {
+            return Err(invalid(
+                "estimator.adapt",
+                format!(
+                    "`{name}` = {nominal:e} is too close to 0 to measure what a change of it \
+                     does (a step of {step:e}): set it to 0, or to a value of its scale"
+                ),
+            ));
+        }
         let effect = measure_effect(&key, nominal, step, base, scenario)?;
         Ok((nominal, effect, default_std))
     }
@@ -150,7 +191,7 @@ impl AdaptSpec {
         base: &toml::Table,
         scenario: &Scenario,
     ) -> Result<AdaptedKey, ScenarioError> {
-        let field = |table: &str| format!("estimator.{table}.\"{name}\"");
+        let field = |table: &str| format!("estimator.{table}.{name}");
         let (nominal, effect, default_std) = self.effect_of(name, base, scenario)?;
         if effect.is_none() {
             return Err(invalid(
@@ -217,6 +258,43 @@ impl AdaptSpec {
             bounds,
             effect,
         })
+    }
+}
+
+/// Every leaf of a per-key table under its dotted path (nested tables joined by dots).
+fn flatten(table: Option<&toml::Table>) -> Vec<(String, toml::Value)> {
+    fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(inner) => walk(&key, inner, out),
+                other => out.push((key, other.clone())),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    if let Some(t) = table {
+        walk("", t, &mut out);
+    }
+    out
+}
+
+fn twice(table: &str, key: &str) -> ScenarioError {
+    invalid(
+        format!("estimator.{table}.{key}"),
+        "is given twice (quoted and as a dotted key): keep one",
+    )
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
     }
 }
 
@@ -303,6 +381,21 @@ fn measure_effect(
             effect.rows[c][j] = bend(c0.row[j], c1.row[j], c2.row[j]);
         }
         effect.offsets[c] = bend(c0.offset, c1.offset, c2.offset);
+    }
+    let finite = effect
+        .coefficients
+        .iter()
+        .chain(effect.rows.iter().flatten())
+        .chain(&effect.offsets)
+        .all(|v| v.is_finite());
+    if !finite || !worst.is_finite() {
+        return Err(invalid(
+            "estimator.adapt",
+            format!(
+                "`{}`: what a change of it does is not finite at {nominal:e}",
+                key.name
+            ),
+        ));
     }
     if worst > AFFINE_TOLERANCE {
         return Err(invalid(

@@ -83,6 +83,7 @@ pub(super) struct ControllerSpec {
     bandwidth_rad_s: Option<f64>,
     delay_samples: Option<usize>,
     command_filter_hz: Option<f64>,
+    oracle: Option<bool>,
 }
 
 impl ControllerSpec {
@@ -96,6 +97,11 @@ impl ControllerSpec {
             ));
         }
         Ok(d)
+    }
+
+    /// `controller.oracle`: false by default.
+    pub(super) fn oracle(&self) -> bool {
+        self.oracle.unwrap_or(false)
     }
 
     /// `controller.command_filter_hz`: none by default (checked with the AMPC's tuning).
@@ -180,8 +186,9 @@ impl ControllerSpec {
     }
 
     /// The keys given, by name, for the wrong-kind check.
-    fn given(&self) -> [(&'static str, bool); 10] {
+    fn given(&self) -> [(&'static str, bool); 11] {
         [
+            ("oracle", self.oracle.is_some()),
             ("command_filter_hz", self.command_filter_hz.is_some()),
             ("shaper", self.shaper.is_some()),
             ("q_weights", self.q_weights.is_some()),
@@ -205,7 +212,7 @@ impl ControllerSpec {
     ) -> Result<ControllerChoice, ScenarioError> {
         let kind = self.kind()?;
         let applies: &[&str] = match kind {
-            ControllerName::Ampc => &["shaper", "command_filter_hz"],
+            ControllerName::Ampc => &["shaper", "command_filter_hz", "oracle"],
             ControllerName::Lqr => &["shaper", "q_weights", "r_weight", "integral", "q_integral"],
             ControllerName::Pd => &["kp", "kd", "k_strain", "bandwidth_rad_s"],
             ControllerName::ShapedPd => &["shaper", "kp", "kd", "k_strain", "bandwidth_rad_s"],

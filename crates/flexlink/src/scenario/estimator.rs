@@ -2,8 +2,6 @@
 //! Without `[sensors]`, it reads the encoder + tip pair its own `theta_noise_rad`,
 //! `tip_noise_m` and `seed` describe (the table's meaning before `[sensors]` existed).
 
-use std::collections::BTreeMap;
-
 use serde::Deserialize;
 
 use super::error::{ScenarioError, control_error, invalid};
@@ -33,9 +31,9 @@ pub(super) struct EstimatorSpec {
     cutoff_hz: Option<f64>,
     damping: Option<f64>,
     pub(super) adapt: Option<Vec<String>>,
-    pub(super) adapt_noise: Option<BTreeMap<String, f64>>,
-    pub(super) adapt_bounds: Option<BTreeMap<String, [f64; 2]>>,
-    pub(super) adapt_std: Option<BTreeMap<String, f64>>,
+    pub(super) adapt_noise: Option<toml::Table>,
+    pub(super) adapt_bounds: Option<toml::Table>,
+    pub(super) adapt_std: Option<toml::Table>,
 }
 
 impl EstimatorSpec {

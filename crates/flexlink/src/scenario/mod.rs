@@ -98,6 +98,9 @@ pub struct Scenario {
     /// Samples between the measurement a command is computed from and the sample it is
     /// applied from (`[controller] delay_samples`).
     pub delay_samples: usize,
+    /// Whether the controller is told each change of the true plant when it happens
+    /// (`[controller] oracle = true`, in a simulation): the bound adaptation aims at.
+    pub oracle: bool,
     /// Whether the scenario declares the rig's channels (`[sensors]`): the measurement a
     /// rig hands the controller is then those channels; otherwise the full state (with a
     /// bare `[estimator]`, its encoder + tip pair is simulated inside the controller).
@@ -154,7 +157,11 @@ impl Scenario {
             .clone()
             .try_into()
             .map_err(|e: toml::de::Error| parse_error(e))?;
-        let adapt = file.estimator.as_ref().map(adapt::AdaptSpec::of);
+        let adapt = file
+            .estimator
+            .as_ref()
+            .map(adapt::AdaptSpec::of)
+            .transpose()?;
         let mut scenario = Scenario::from_file_spec(file)?;
         if let Some(spec) = adapt.filter(|a| !a.is_empty()) {
             let keys = spec.resolve(&table, &scenario)?;
@@ -259,6 +266,7 @@ impl Scenario {
             motor,
             input_limit,
             delay_samples,
+            oracle: controller_spec.oracle(),
             sensors_declared: sensors.is_some(),
             ism,
             estimator,
@@ -333,6 +341,25 @@ impl Scenario {
     /// The rig's channels, when the controller reads sensors rather than the state.
     pub fn sensors(&self) -> Option<&SensorConfig> {
         self.estimator.as_ref().map(|e| &e.sensors)
+    }
+
+    /// The true value of a scenario key at each of `times` when the simulation changes
+    /// it and so knows it: the plant's tip mass (`plant.tip_mass_kg`, with its
+    /// `payload-step`s). `None` for any other key.
+    pub fn true_value_over(&self, key: &str, times: &[f64]) -> Option<Vec<f64>> {
+        (key == "plant.tip_mass_kg").then(|| {
+            times
+                .iter()
+                .map(|&t| {
+                    let in_force = self.plant_changes.iter().rev().find(|c| c.t_s <= t);
+                    in_force
+                        .map_or(&self.plant, |c| &c.plant)
+                        .coefficients()
+                        .payload
+                        .mass_kg
+                })
+                .collect()
+        })
     }
 
     /// The names of the measurement vector `y` a rig hands the controller, in order:

@@ -4,7 +4,7 @@
 use super::{Scenario, nominal_controller};
 use crate::control::{
     Command, ControlError, Controller, Delayed, Estimator, Measured, Observed, Saturated,
-    SlidingModeLayer,
+    SlidingModeLayer, ToldChanges,
 };
 use crate::model::MAX_STATES;
 
@@ -19,11 +19,27 @@ impl Scenario {
     /// late, unknown to the controller (its estimator predicts with its own commands):
     /// what a rig answering late, or a fixed-step Jacobi co-simulation (d = 1), does.
     pub fn controller(&self) -> Result<Stack, ControlError> {
-        let stack = self.undelayed_controller()?;
+        let mut stack = self.undelayed_controller()?;
+        if self.oracle && !self.plant_changes.is_empty() {
+            stack = Box::new(ToldChanges::new(stack, self.oracle_models()?));
+        }
         if self.delay_samples > 0 {
             return Ok(Box::new(Delayed::new(stack, self.delay_samples)));
         }
         Ok(stack)
+    }
+
+    /// The controller's model at each plant change: its tip mass the plant's.
+    fn oracle_models(&self) -> Result<Vec<(f64, crate::model::FlexibleLink)>, ControlError> {
+        self.plant_changes
+            .iter()
+            .map(|change| {
+                let mut c = self.model.coefficients().clone();
+                c.payload = change.plant.coefficients().payload;
+                let model = crate::model::FlexibleLink::new(c)?;
+                Ok((change.t_s, model))
+            })
+            .collect()
     }
 
     fn undelayed_controller(&self) -> Result<Stack, ControlError> {

@@ -3,7 +3,10 @@
 use serde::Serialize;
 
 use crate::control::GainCheck;
-use crate::metrics::{Metrics, active_fraction, constraint_violation, max_abs_deviation};
+use crate::metrics::{
+    AdaptationMetrics, Metrics, active_fraction, adaptation_metrics, constraint_violation,
+    max_abs_deviation,
+};
 use crate::scenario::{RunError, Scenario};
 use crate::sim::Trajectory;
 
@@ -30,6 +33,9 @@ pub struct RunReport {
     /// Gain guidance for the sliding-mode layer, if there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gain_check: Option<GainCheck>,
+    /// Each adapted key's estimate (`[estimator] adapt`), against the truth when known.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub adaptation: Vec<AdaptationMetrics>,
 }
 
 impl RunReport {
@@ -57,6 +63,7 @@ impl RunReport {
                     scenario.perturbation_bounds(nominal.unwrap_or(traj)),
                 )
             }),
+            adaptation: adaptation_metrics(traj, |key| scenario.true_value_over(key, &traj.t)),
         }
     }
 }

@@ -83,6 +83,13 @@ impl<C: Controller> Measured<C> {
         Ok(cmd)
     }
 
+    /// Tell the estimator and the controller stack the arm is now `model` (an oracle's
+    /// knowledge; an adapting estimator keeps its own).
+    pub fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
+        self.estimator.follow(model);
+        self.inner.follow(model, input_bias);
+    }
+
     /// The adapted keys' estimates, when the estimator adapts any.
     pub fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
         self.estimator
@@ -135,6 +142,10 @@ impl<C: Controller> Controller for Observed<C> {
 
     fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
         self.measured.parameters()
+    }
+
+    fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
+        self.measured.follow(model, input_bias)
     }
 
     fn measurement(&self) -> Option<(&[&'static str], &[f64])> {

@@ -9,6 +9,7 @@ mod ism;
 mod measured;
 mod sample_clock;
 mod saturation;
+mod told;
 
 pub use delayed::{Delayed, MAX_DELAY_SAMPLES};
 pub use estimator::{
@@ -20,3 +21,4 @@ pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwisting
 pub use measured::{Measured, Observed};
 pub use sample_clock::SampleClock;
 pub use saturation::Saturated;
+pub use told::ToldChanges;

@@ -237,6 +237,11 @@ impl Ekf {
         with_ekf!(&mut self.dim, c => c.step(y, applied))
     }
 
+    /// Filter on `model` from the next prediction on (same modes; no allocation).
+    pub fn follow(&mut self, model: &FlexibleLink) {
+        with_ekf!(&mut self.dim, c => c.model.assign(model))
+    }
+
     /// The current estimate, in the model's state layout.
     pub fn estimate(&self) -> &[f64] {
         with_ekf!(&self.dim, c => c.x.as_slice())

@@ -267,6 +267,14 @@ impl Estimator {
         }
     }
 
+    /// Filter on `model` from now on (an oracle's knowledge of the arm); the adaptive
+    /// filter keeps its own estimate, and the model-free ones have no model.
+    pub fn follow(&mut self, model: &FlexibleLink) {
+        if let Estimator::Ekf(ekf) = self {
+            ekf.follow(model);
+        }
+    }
+
     /// The filter with adapted keys, if this is one.
     pub fn adaptive(&self) -> Option<&AdaptiveEkf> {
         match self {
