@@ -90,6 +90,30 @@ size_t flexlink_controller_measurement_len(const struct FlexlinkController *ctrl
 // `ctrl` is null or from `flexlink_controller_new`.
 const char *flexlink_controller_measurement_name(const struct FlexlinkController *ctrl, size_t i);
 
+// How many keys the controller's EKF adapts (`[estimator] adapt`; 0 without).
+//
+// # Safety
+// `ctrl` is null (0 is returned) or from `flexlink_controller_new`.
+size_t flexlink_controller_parameter_count(const struct FlexlinkController *ctrl);
+
+// The estimate of adapted key `i` (in `[estimator] adapt`'s order) after the last
+// step, and its standard deviation (either pointer may be null to skip it). Status:
+// `FLEXLINK_ERR_NULL` for a null `ctrl`, `FLEXLINK_ERR_INVALID` for an `i` out of range.
+//
+// # Safety
+// `ctrl` is null or from `flexlink_controller_new`; `value` and `std` null or writable.
+int flexlink_controller_parameter(const struct FlexlinkController *ctrl,
+                                  size_t i,
+                                  double *value,
+                                  double *std);
+
+// The name of adapted key `i` (`"plant.tip_mass_kg"`), NUL-terminated, owned by
+// `ctrl`; null when `i` is out of range.
+//
+// # Safety
+// `ctrl` is null or from `flexlink_controller_new`.
+const char *flexlink_controller_parameter_name(const struct FlexlinkController *ctrl, size_t i);
+
 // The command's unit, `"N m"` or `"V"`, owned by `ctrl`; null for a null `ctrl`.
 //
 // # Safety

@@ -13,6 +13,7 @@ pub struct FlexlinkController {
     scenario: Scenario,
     measured: Measured<Stack>,
     names: Vec<CString>,
+    parameter_names: Vec<CString>,
     unit: CString,
     last: Command,
     failed: bool,
@@ -62,11 +63,16 @@ pub unsafe extern "C" fn flexlink_controller_new(
                     .map(c_string)
                     .collect(),
             };
+            let parameter_names = (scenario.estimator.iter())
+                .flat_map(|e| &e.adapt)
+                .map(|k| c_string(k.name.clone()))
+                .collect();
             Ok(FlexlinkController {
                 unit: c_string(scenario.input_unit()),
                 scenario,
                 measured,
                 names,
+                parameter_names,
                 last: Command::default(),
                 failed: false,
                 last_error: CString::default(),
@@ -189,6 +195,70 @@ pub unsafe extern "C" fn flexlink_controller_measurement_name(
 ) -> *const c_char {
     // SAFETY: null or ours, by the contract.
     match unsafe { ctrl.as_ref() }.and_then(|c| c.names.get(i)) {
+        Some(n) => n.as_ptr(),
+        None => std::ptr::null(),
+    }
+}
+
+/// How many keys the controller's EKF adapts (`[estimator] adapt`; 0 without).
+///
+/// # Safety
+/// `ctrl` is null (0 is returned) or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_parameter_count(
+    ctrl: *const FlexlinkController,
+) -> usize {
+    // SAFETY: null or ours, by the contract.
+    unsafe { ctrl.as_ref() }
+        .and_then(|c| c.measured.parameters())
+        .map_or(0, |p| p.values.len())
+}
+
+/// The estimate of adapted key `i` (in `[estimator] adapt`'s order) after the last
+/// step, and its standard deviation (either pointer may be null to skip it). Status:
+/// `FLEXLINK_ERR_NULL` for a null `ctrl`, `FLEXLINK_ERR_INVALID` for an `i` out of range.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`; `value` and `std` null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_parameter(
+    ctrl: *const FlexlinkController,
+    i: usize,
+    value: *mut f64,
+    std: *mut f64,
+) -> c_int {
+    // SAFETY: null or ours, by the contract.
+    let Some(c) = (unsafe { ctrl.as_ref() }) else {
+        return FLEXLINK_ERR_NULL;
+    };
+    let Some((v, s)) = c
+        .measured
+        .parameters()
+        .and_then(|p| Some((*p.values.get(i)?, *p.std.get(i)?)))
+    else {
+        return FLEXLINK_ERR_INVALID;
+    };
+    for (p, x) in [(value, v), (std, s)] {
+        if !p.is_null() {
+            // SAFETY: writable by the contract.
+            unsafe { *p = x };
+        }
+    }
+    FLEXLINK_OK
+}
+
+/// The name of adapted key `i` (`"plant.tip_mass_kg"`), NUL-terminated, owned by
+/// `ctrl`; null when `i` is out of range.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_parameter_name(
+    ctrl: *const FlexlinkController,
+    i: usize,
+) -> *const c_char {
+    // SAFETY: null or ours, by the contract.
+    match unsafe { ctrl.as_ref() }.and_then(|c| c.parameter_names.get(i)) {
         Some(n) => n.as_ptr(),
         None => std::ptr::null(),
     }

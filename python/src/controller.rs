@@ -56,6 +56,26 @@ impl PyController {
             .map_err(|_| PyRuntimeError::new_err("the controller failed in another thread"))
     }
 
+    /// `{key: pick(parameters, i)}` of the stack this instance is driven through.
+    fn parameter_dict<'py>(
+        &self,
+        py: Python<'py>,
+        pick: impl Fn(&flexlink::control::Parameters<'_>, usize) -> f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let stack = self.lock()?;
+        let d = PyDict::new(py);
+        let p = match stack.driven_by {
+            Some("step") => stack.controller.parameters(),
+            _ => stack.measured.parameters(),
+        };
+        if let Some(p) = p {
+            for (i, name) in p.names.iter().enumerate() {
+                d.set_item(name, pick(&p, i))?;
+            }
+        }
+        Ok(d)
+    }
+
     /// One step through `how` ("step" or "step_measured"), with the poisoning and the
     /// one-door-per-instance rule both share.
     fn step_with(
@@ -152,6 +172,20 @@ impl PyController {
             names if !names.is_empty() => names.into_iter().map(String::from).collect(),
             _ => self.scenario.plant.state_names(),
         }
+    }
+
+    /// The EKF's estimates of the adapted keys (`[estimator] adapt`) after the last
+    /// step, `{key: estimate}` (empty without); their standard deviations in
+    /// `parameter_std`.
+    #[getter]
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.parameter_dict(py, |p, i| p.values[i])
+    }
+
+    /// The standard deviations of `parameters`, `{key: std}`.
+    #[getter]
+    fn parameter_std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.parameter_dict(py, |p, i| p.std[i])
     }
 
     /// The unit of the command: `"N m"` (a torque) or `"V"` (a motor's voltage).

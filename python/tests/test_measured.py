@@ -86,3 +86,17 @@ def test_time_going_back_is_refused_naming_both_times_and_the_stack_steps_on(doo
             step(t, [0.0] * n)
     # A refusal, not a failure: the next sample steps.
     assert np.isfinite(step(0.202, [0.0] * n))
+
+
+def test_the_adapted_keys_estimates_are_controller_parameters(cli, tmp_path):
+    """`Controller.parameters` is what `flexlink run` logs as p_<key>, sample for sample."""
+    payload = REPO / "scenarios" / "quanser_rfl_payload.toml"
+    rows = trajectory(cli, payload, tmp_path)[:1000]
+    ctrl = flexlink.Controller.from_scenario(flexlink.Scenario.from_toml(payload))
+    assert ctrl.parameters == {"plant.tip_mass_kg": 0.0}
+    for row in rows:
+        ctrl.step_measured(float(row["t"]), [float(row["y_encoder"]), float(row["y_strain"])])
+        assert ctrl.parameters["plant.tip_mass_kg"] == float(row["p_plant.tip_mass_kg"])
+        assert ctrl.parameter_std["plant.tip_mass_kg"] == float(row["p_plant.tip_mass_kg_std"])
+    without = flexlink.Controller.from_scenario(flexlink.Scenario.from_toml(QUANSER))
+    assert without.parameters == {}

@@ -313,3 +313,32 @@ fn a_quoted_key_and_a_dotted_key_are_the_same_key() {
     assert_eq!(dotted, quoted);
     assert_eq!(dotted[0].initial_std, 0.03);
 }
+
+/// The identified arm's EI drifting 19 % softer over a second mid-move (its clamped mode
+/// 10 % lower): the adapted `plant.beam.ei` follows it to within three of its standard
+/// deviations (or 5 %) of the truth, `0.81 EI`.
+#[test]
+fn the_ei_estimate_follows_a_stiffness_drift() {
+    let text = IDENTIFIED
+        .replace("duration_s = 5.0", "duration_s = 6.0")
+        .replace(
+            "torque_noise_nm = 0.0021",
+            "torque_noise_nm = 0.0021\nadapt = [\"plant.beam.ei\"]",
+        )
+        + "\n[[disturbance]]\nkind = \"stiffness-drift\"\nt_s = 0.5\nduration_s = 1.0\nfraction = -0.19\n";
+    let s = Scenario::from_toml_str(&text).unwrap();
+    let ei = s.estimator.as_ref().unwrap().adapt[0].nominal;
+    let traj = s.run(&mut |_| {}).unwrap();
+    let (p, std) = (column(&traj, 0), column(&traj, 1));
+    let end = p.len() - 1;
+    let truth = 0.81 * ei;
+    eprintln!(
+        "EI {:.5} +- {:.5}, truth {truth:.5} N m^2",
+        p[end], std[end]
+    );
+    assert!(
+        (p[end] - truth).abs() <= (3.0 * std[end]).max(0.05 * truth),
+        "{} vs {truth}",
+        p[end]
+    );
+}

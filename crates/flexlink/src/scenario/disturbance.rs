@@ -30,19 +30,32 @@ pub(super) enum DisturbanceSpec {
         t_s: f64,
         tip_mass_kg: f64,
     },
+    StiffnessDrift {
+        t_s: f64,
+        duration_s: f64,
+        fraction: f64,
+    },
 }
+
+/// Stairs a `stiffness-drift` ramp is applied in (each a change of the true plant): at
+/// 1 kHz over 10 s a stair per 10 ms, each 0.1 % of the fraction.
+pub const DRIFT_STAIRS: usize = 1000;
 
 /// What a `[[disturbance]]` table is once built.
 enum Built {
     /// A torque on the hub.
     Torque(Disturbance),
-    /// The plant's tip mass from `t_s` on.
-    Payload {
-        /// When (s).
-        t_s: f64,
-        /// The tip mass from then on (kg).
-        tip_mass_kg: f64,
-    },
+    /// Changes of the true plant.
+    Plant(Vec<(f64, Change)>),
+}
+
+/// One change of the true plant's coefficients, applied over those before it.
+#[derive(Debug, Clone, Copy)]
+enum Change {
+    /// The tip mass from then on (kg).
+    TipMass(f64),
+    /// Every mode's stiffness, as a multiple of the scenario's.
+    Stiffness(f64),
 }
 
 /// The `[[disturbance]]` tables of a scenario on `plant` sampled every `step_s`: the
@@ -54,30 +67,50 @@ pub(super) fn build_all(
     step_s: f64,
     max_torque_nm: f64,
 ) -> Result<(Vec<Disturbance>, Vec<PlantChange>), ScenarioError> {
-    let (mut torques, mut changes) = (Vec::new(), Vec::new());
+    let (mut torques, mut timed) = (Vec::new(), Vec::new());
     for (i, d) in specs.iter().enumerate() {
         match d.build(i, step_s, max_torque_nm)? {
             Built::Torque(d) => torques.push(d),
-            Built::Payload { t_s, tip_mass_kg } => changes.push(PlantChange {
-                t_s,
-                plant: with_payload(plant, tip_mass_kg, i)?,
-            }),
+            Built::Plant(changes) => timed.extend(changes.into_iter().map(|(t, c)| (t, c, i))),
         }
     }
-    changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    // Stable: two changes at one time apply as written.
+    timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Each change applies over those before it (a payload, then a drift, compose).
+    let mut coefficients = plant.coefficients().clone();
+    let stiffness: Vec<f64> = coefficients.modes.iter().map(|m| m.stiffness).collect();
+    let mut changes = Vec::with_capacity(timed.len());
+    for (t_s, change, i) in timed {
+        let key = match change {
+            Change::TipMass(m) => {
+                coefficients.payload.mass_kg = m;
+                "tip_mass_kg"
+            }
+            Change::Stiffness(scale) => {
+                for (mode, k) in coefficients.modes.iter_mut().zip(&stiffness) {
+                    mode.stiffness = k * scale;
+                }
+                "fraction"
+            }
+        };
+        let plant = FlexibleLink::new(coefficients.clone())
+            .map_err(|e| invalid(format!("disturbance[{i}].{key}"), e.to_string()))?;
+        changes.push(PlantChange { t_s, plant });
+    }
     Ok((torques, changes))
 }
 
-/// The true plant with its tip mass set to `tip_mass_kg`, for disturbance `i`.
-fn with_payload(
-    plant: &FlexibleLink,
-    tip_mass_kg: f64,
-    i: usize,
-) -> Result<FlexibleLink, ScenarioError> {
-    let mut c = plant.coefficients().clone();
-    c.payload.mass_kg = tip_mass_kg;
-    FlexibleLink::new(c)
-        .map_err(|e| invalid(format!("disturbance[{i}].tip_mass_kg"), e.to_string()))
+/// The stairs of a stiffness ramp by `fraction` over `duration_s` from `t_s`.
+fn drift_stairs(t_s: f64, duration_s: f64, fraction: f64) -> Vec<(f64, Change)> {
+    (1..=DRIFT_STAIRS)
+        .map(|j| {
+            let share = j as f64 / DRIFT_STAIRS as f64;
+            (
+                t_s + duration_s * share,
+                Change::Stiffness(1.0 + fraction * share),
+            )
+        })
+        .collect()
 }
 
 impl DisturbanceSpec {
@@ -116,10 +149,29 @@ impl DisturbanceSpec {
         };
         Ok(Built::Torque(match *self {
             DisturbanceSpec::PayloadStep { t_s, tip_mass_kg } => {
-                return Ok(Built::Payload {
-                    t_s: non_negative(&field("t_s"), t_s)?,
-                    tip_mass_kg: non_negative(&field("tip_mass_kg"), tip_mass_kg)?,
-                });
+                return Ok(Built::Plant(vec![(
+                    non_negative(&field("t_s"), t_s)?,
+                    Change::TipMass(non_negative(&field("tip_mass_kg"), tip_mass_kg)?),
+                )]));
+            }
+            DisturbanceSpec::StiffnessDrift {
+                t_s,
+                duration_s,
+                fraction,
+            } => {
+                let t_s = non_negative(&field("t_s"), t_s)?;
+                let duration_s = non_negative(&field("duration_s"), duration_s)?;
+                let fraction = finite(&field("fraction"), fraction)?;
+                if fraction <= -1.0 {
+                    return Err(invalid(
+                        field("fraction"),
+                        format!("{fraction} would leave no stiffness: must be above -1"),
+                    ));
+                }
+                if !(t_s + duration_s).is_finite() {
+                    return Err(invalid(field("duration_s"), "the ramp's end is not finite"));
+                }
+                return Ok(Built::Plant(drift_stairs(t_s, duration_s, fraction)));
             }
             DisturbanceSpec::Sine {
                 amplitude_nm,

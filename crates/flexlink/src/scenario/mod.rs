@@ -113,8 +113,9 @@ pub struct Scenario {
     pub estimator: Option<EstimatorConfig>,
     /// The disturbance torques, summed.
     pub disturbances: Vec<Disturbance>,
-    /// The true plant's changes (`kind = "payload-step"`), in time order; the
-    /// controller's model does not follow them.
+    /// The true plant's changes (`kind = "payload-step"`, the stairs of a
+    /// `"stiffness-drift"`), in time order, each over those before it; the controller's
+    /// model does not follow them (unless `oracle`).
     pub plant_changes: Vec<PlantChange>,
     /// What `flexlink rig` enforces whatever the controller says (`[safety]`).
     pub safety: Option<SafetyLimits>,

@@ -29,13 +29,19 @@ impl Scenario {
         Ok(stack)
     }
 
-    /// The controller's model at each plant change: its tip mass the plant's.
+    /// The controller's model at each plant change: its tip mass the plant's, its
+    /// stiffness scaled as the plant's (a drift).
     fn oracle_models(&self) -> Result<Vec<(f64, crate::model::FlexibleLink)>, ControlError> {
+        let initial = self.plant.coefficients();
         self.plant_changes
             .iter()
             .map(|change| {
                 let mut c = self.model.coefficients().clone();
-                c.payload = change.plant.coefficients().payload;
+                let now = change.plant.coefficients();
+                c.payload = now.payload;
+                for (i, mode) in c.modes.iter_mut().enumerate() {
+                    mode.stiffness *= now.modes[i].stiffness / initial.modes[i].stiffness;
+                }
                 let model = crate::model::FlexibleLink::new(c)?;
                 Ok((change.t_s, model))
             })
