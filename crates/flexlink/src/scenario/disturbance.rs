@@ -100,6 +100,28 @@ pub(super) fn build_all(
     Ok((torques, changes))
 }
 
+/// A `stiffness-drift`, checked (`field` names its keys), as its stairs.
+fn drift(
+    field: &dyn Fn(&str) -> String,
+    t_s: f64,
+    duration_s: f64,
+    fraction: f64,
+) -> Result<Built, ScenarioError> {
+    let t_s = non_negative(&field("t_s"), t_s)?;
+    let duration_s = non_negative(&field("duration_s"), duration_s)?;
+    let fraction = finite(&field("fraction"), fraction)?;
+    if fraction <= -1.0 {
+        return Err(invalid(
+            field("fraction"),
+            format!("{fraction} would leave no stiffness: must be above -1"),
+        ));
+    }
+    if !(t_s + duration_s).is_finite() {
+        return Err(invalid(field("duration_s"), "the ramp's end is not finite"));
+    }
+    Ok(Built::Plant(drift_stairs(t_s, duration_s, fraction)))
+}
+
 /// The stairs of a stiffness ramp by `fraction` over `duration_s` from `t_s`.
 fn drift_stairs(t_s: f64, duration_s: f64, fraction: f64) -> Vec<(f64, Change)> {
     (1..=DRIFT_STAIRS)
@@ -158,21 +180,7 @@ impl DisturbanceSpec {
                 t_s,
                 duration_s,
                 fraction,
-            } => {
-                let t_s = non_negative(&field("t_s"), t_s)?;
-                let duration_s = non_negative(&field("duration_s"), duration_s)?;
-                let fraction = finite(&field("fraction"), fraction)?;
-                if fraction <= -1.0 {
-                    return Err(invalid(
-                        field("fraction"),
-                        format!("{fraction} would leave no stiffness: must be above -1"),
-                    ));
-                }
-                if !(t_s + duration_s).is_finite() {
-                    return Err(invalid(field("duration_s"), "the ramp's end is not finite"));
-                }
-                return Ok(Built::Plant(drift_stairs(t_s, duration_s, fraction)));
-            }
+            } => return drift(&field, t_s, duration_s, fraction),
             DisturbanceSpec::Sine {
                 amplitude_nm,
                 frequency_hz,
