@@ -118,6 +118,43 @@ pub fn c_api_overhead(steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
     ((c_us - rust_us) * 1e3).round() / 1e3
 }
 
+/// Keys a bench controller adapts, in order: the first `k` of them for `k` keys.
+const ADAPTED: [&str; 3] = [
+    "\"disturbance.input_bias\"",
+    "\"plant.tip_mass_kg\"",
+    "\"plant.beam.ei\"",
+];
+
+/// The whole measured step (EKF on encoder + strain with `keys` adapted keys, then the
+/// AMPC at Np = 2000), 1 mode, over the closed loop's own measurements (µs, median).
+pub fn adapt_step(keys: usize, steps: usize, median: fn(Vec<f64>) -> f64) -> f64 {
+    // A tip mass of 0 needs its initial uncertainty.
+    let std = if keys >= 2 {
+        "adapt_std = { plant.tip_mass_kg = 0.01 }\n"
+    } else {
+        ""
+    };
+    let adapt = format!("adapt = [{}]\n{std}", ADAPTED[..keys].join(", "));
+    let text = scenario_text(1, true).replace(
+        "kind = \"ekf\"\n",
+        &format!(
+            "kind = \"ekf\"\n{}",
+            if keys > 0 { adapt } else { String::new() }
+        ),
+    );
+    let s = Scenario::from_toml_str(&text).expect("bench scenario");
+    // Its own closed loop's measurements: the replay is that loop again, sample for
+    // sample (another loop's would drive the estimates where no arm goes).
+    let traj = s.run(&mut |_| {}).expect("bench run");
+    let ys: Vec<Vec<f64>> = (0..traj.len().min(steps))
+        .map(|k| traj.measurements[2 * k..2 * k + 2].to_vec())
+        .collect();
+    let mut measured = s.measured_controller().expect("bench controller");
+    median(times(&ys, s.settings.step_s, |t, y| {
+        black_box(measured.step_measured(t, y)).expect("bench step");
+    }))
+}
+
 /// The measured part's figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct MeasuredBench {
@@ -127,16 +164,31 @@ pub struct MeasuredBench {
     /// The C ABI's step minus the Rust step on the same controller and inputs (µs per
     /// call, difference of medians in the same run; 1 mode).
     pub c_api_step_overhead_us: f64,
+    /// The whole measured step (EKF + AMPC, 1 mode, encoder + strain) with 0 to 3 keys
+    /// adapted (`[estimator] adapt`: the input bias, the tip mass, the beam's EI), keys
+    /// "0".."3" (µs, medians in the same run).
+    pub ekf_adapt_step_us: std::collections::BTreeMap<String, f64>,
+    /// `ekf_adapt_step_us["2"] / ekf_adapt_step_us["0"]` (the target: at most 2).
+    pub ekf_adapt_two_keys_ratio: f64,
 }
 
 /// Run the measured part.
 pub fn run(effort: super::Effort) -> MeasuredBench {
     let steps = effort.pick(1000, 300);
+    let adapt: Vec<f64> = (0..=3)
+        .map(|k| adapt_step(k, steps, super::median))
+        .collect();
     MeasuredBench {
         controller_step_measured_us: [1, 5]
             .into_iter()
             .map(|m| (m.to_string(), measured_step(m, steps, super::median)))
             .collect(),
         c_api_step_overhead_us: c_api_overhead(steps, super::median),
+        ekf_adapt_two_keys_ratio: (adapt[2] / adapt[0] * 1e3).round() / 1e3,
+        ekf_adapt_step_us: adapt
+            .iter()
+            .enumerate()
+            .map(|(k, us)| (k.to_string(), *us))
+            .collect(),
     }
 }

@@ -5,7 +5,7 @@
 //! `c0 + sum D_k (p_k - nominal_k)`, re-derived in place), the input it feels
 //! `u + sum input_k (p_k - nominal_k)`; `x- = Phi_RK4(x, u; p)`, and
 //! `P- = F P F' + Q` with `F = [[Ad, G], [0, I]]`: `Ad` the ZOH of the Jacobian (as the
-//! plain [`super::Ekf`]), `G`'s column `k` the central difference of the discrete model
+//! plain [`super::Ekf`]), `G`'s column `k` the forward difference of the discrete model
 //! `Phi_RK4` in `p_k` (exact, `Bd input_k`, for a key that only moves the input).
 //! Update: `y = H(p) x + offset(p)`, both affine in `p`, in Joseph form; then each
 //! estimate is projected into its bounds. Everything lives in fixed arrays: a step
@@ -108,6 +108,9 @@ pub struct AdaptiveEkf {
     // Workspace, reused every step.
     f: [f64; MAX_Z * MAX_Z],
     tmp: [f64; MAX_Z * MAX_Z],
+    hz: [f64; MAX_Z * MAX_CHANNELS],
+    /// Whether any key moves the model (it is re-derived after each update only then).
+    moves_model: bool,
     jac_a: [f64; MAX_STATES * MAX_STATES],
     jac_b: [f64; MAX_STATES],
     bd: [f64; MAX_STATES],
@@ -189,6 +192,8 @@ impl AdaptiveEkf {
             std: [0.0; MAX_ADAPTED_KEYS],
             f: [0.0; MAX_Z * MAX_Z],
             tmp: [0.0; MAX_Z * MAX_Z],
+            hz: [0.0; MAX_Z * MAX_CHANNELS],
+            moves_model: keys.iter().any(|k| k.effect.moves_model()),
             jac_a: [0.0; MAX_STATES * MAX_STATES],
             jac_b: [0.0; MAX_STATES],
             bd: [0.0; MAX_STATES],
@@ -266,26 +271,29 @@ impl AdaptiveEkf {
         for i in 0..n {
             self.f[i * nz..i * nz + n].copy_from_slice(&ad[i * n..(i + 1) * n]);
         }
+        // The prediction itself, at the estimate (the model is there after each update).
+        self.advance(u)?;
+        let mut predicted = [0.0; MAX_STATES];
+        predicted[..n].copy_from_slice(&self.probe[..n]);
+        let mut moved = false;
         for k in 0..self.keys.len() {
             self.f[(n + k) * nz + n + k] = 1.0;
             let effect = &self.keys[k].effect;
             let input = effect.input;
             if effect.moves_model() {
-                // Central where the bounds allow it, one-sided at a bound (a tip mass
-                // at 0 cannot be probed below).
+                // A forward difference from the prediction (backward at the upper
+                // bound): one more RK4 sample per key. Its O(h) error, 1e-6 of the
+                // key's scale, is far below what the filter's linearization neglects.
                 let p = self.z[n + k];
-                let h = 1e-6 * p.abs().max(self.keys[k].initial_std);
-                let (lo, hi) = self.keys[k].bounds;
-                let below = if p - h >= lo { -h } else { 0.0 };
-                let above = if p + h <= hi { h } else { 0.0 };
-                let mut upper = [0.0; MAX_STATES];
-                self.set_model(Some((k, above)))?;
-                self.advance(u + input * above)?;
-                upper[..n].copy_from_slice(&self.probe[..n]);
-                self.set_model(Some((k, below)))?;
-                self.advance(u + input * below)?;
-                for (i, (hi, lo)) in upper[..n].iter().zip(&self.probe[..n]).enumerate() {
-                    self.f[i * nz + n + k] = (hi - lo) / (above - below);
+                let mut h = 1e-6 * p.abs().max(self.keys[k].initial_std);
+                if p + h > self.keys[k].bounds.1 {
+                    h = -h;
+                }
+                self.set_model(Some((k, h)))?;
+                moved = true;
+                self.advance(u + input * h)?;
+                for (i, (shifted, x)) in self.probe[..n].iter().zip(&predicted[..n]).enumerate() {
+                    self.f[i * nz + n + k] = (shifted - x) / h;
                 }
             } else {
                 for i in 0..n {
@@ -293,9 +301,10 @@ impl AdaptiveEkf {
                 }
             }
         }
-        self.set_model(None)?;
-        self.advance(u)?;
-        self.z[..n].copy_from_slice(&self.probe[..n]);
+        if moved {
+            self.set_model(None)?;
+        }
+        self.z[..n].copy_from_slice(&predicted[..n]);
         // P = F P F' + Q.
         mul(&self.f, &self.p, &mut self.tmp, nz, false);
         mul(&self.tmp, &self.f, &mut self.p, nz, true);
@@ -310,7 +319,7 @@ impl AdaptiveEkf {
         Ok(())
     }
 
-    /// The measurement Jacobian `H_z` (row-major, `ny x nz`, into `tmp`) and the
+    /// The measurement Jacobian `H_z` (row-major, `ny x nz`, into `hz`) and the
     /// innovation `y - H(p) x - offset(p)`.
     fn measurement(&mut self, y: &[f64], innovation: &mut [f64; MAX_CHANNELS]) {
         let (n, nz) = (self.n, self.nz());
@@ -321,14 +330,14 @@ impl AdaptiveEkf {
                 for (k, key) in self.keys.iter().enumerate() {
                     h += key.effect.rows[c][j] * (self.z[n + k] - key.nominal);
                 }
-                self.tmp[c * nz + j] = h;
+                self.hz[c * nz + j] = h;
                 predicted += h * self.z[j];
             }
             for (k, key) in self.keys.iter().enumerate() {
                 let e = &key.effect;
                 let slope: f64 =
                     e.offsets[c] + (0..n).map(|j| e.rows[c][j] * self.z[j]).sum::<f64>();
-                self.tmp[c * nz + n + k] = slope;
+                self.hz[c * nz + n + k] = slope;
                 predicted += e.offsets[c] * (self.z[n + k] - key.nominal);
             }
             innovation[c] = y[c] - predicted;
@@ -339,7 +348,7 @@ impl AdaptiveEkf {
         let (n, nz, ny) = (self.n, self.nz(), self.ny);
         let mut innovation = [0.0; MAX_CHANNELS];
         self.measurement(y, &mut innovation);
-        let h = self.tmp;
+        let h = &self.hz;
         // PH' (nz x ny) and S = H P H' + R (ny x ny).
         let mut ph = [0.0; MAX_Z * MAX_CHANNELS];
         for i in 0..nz {
@@ -399,7 +408,9 @@ impl AdaptiveEkf {
                 reason: "the estimate or its covariance went non-finite",
             });
         }
-        self.set_model(None)?;
+        if self.moves_model {
+            self.set_model(None)?;
+        }
         self.refresh_std();
         Ok(())
     }
@@ -464,17 +475,17 @@ impl AdaptiveEkf {
 /// `out = a b` (`transpose_b`: `a b'`) for `n x n` row-major blocks.
 fn mul(a: &[f64], b: &[f64], out: &mut [f64], n: usize, transpose_b: bool) {
     for i in 0..n {
+        let row = &a[i * n..(i + 1) * n];
         for j in 0..n {
-            out[i * n + j] = (0..n)
-                .map(|k| {
-                    let bkj = if transpose_b {
-                        b[j * n + k]
-                    } else {
-                        b[k * n + j]
-                    };
-                    a[i * n + k] * bkj
-                })
-                .sum();
+            out[i * n + j] = if transpose_b {
+                // Row j of b is column j of b'.
+                row.iter()
+                    .zip(&b[j * n..(j + 1) * n])
+                    .map(|(x, y)| x * y)
+                    .sum()
+            } else {
+                row.iter().enumerate().map(|(k, x)| x * b[k * n + j]).sum()
+            };
         }
     }
 }
