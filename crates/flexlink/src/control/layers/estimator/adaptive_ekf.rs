@@ -150,23 +150,7 @@ impl AdaptiveEkf {
             offsets[c] = ch.offset;
             r[c] = ch.std.powi(2);
         }
-        let nz = n + keys.len();
-        let mut p = [0.0; MAX_Z * MAX_Z];
-        let angle_std = channels.channels[encoder].std;
-        for i in 0..n {
-            p[i * nz + i] = if i == 0 {
-                angle_std.powi(2)
-            } else if i < model.n_coords() {
-                deflection_std(channels, &model, i).powi(2)
-            } else {
-                (angle_std / dt).powi(2).min(1e-4)
-            };
-        }
-        let mut z = [0.0; MAX_Z];
-        for (k, key) in keys.iter().enumerate() {
-            p[(n + k) * nz + n + k] = key.initial_std.powi(2);
-            z[n + k] = key.initial;
-        }
+        let (z, p) = start(channels, &model, encoder, dt, keys);
         let mut nominal_numbers = [0.0; MAX_COEFFICIENT_NUMBERS];
         let numbers_len = model.numbers(&mut nominal_numbers);
         let k_u = model.coefficients().actuator.torque_per_input;
@@ -470,6 +454,36 @@ impl AdaptiveEkf {
     pub fn input_bias(&self) -> f64 {
         self.felt_input(0.0)
     }
+}
+
+/// The start: the state at rest (the angle set by the first measurement) with the plain
+/// EKF's uncertainty, each key at its initial value with its initial std.
+fn start(
+    channels: &MeasurementModel,
+    model: &FlexibleLink,
+    encoder: usize,
+    dt: f64,
+    keys: &[AdaptedKey],
+) -> ([f64; MAX_Z], [f64; MAX_Z * MAX_Z]) {
+    let n = model.n_states();
+    let nz = n + keys.len();
+    let mut p = [0.0; MAX_Z * MAX_Z];
+    let angle_std = channels.channels[encoder].std;
+    for i in 0..n {
+        p[i * nz + i] = if i == 0 {
+            angle_std.powi(2)
+        } else if i < model.n_coords() {
+            deflection_std(channels, model, i).powi(2)
+        } else {
+            (angle_std / dt).powi(2).min(1e-4)
+        };
+    }
+    let mut z = [0.0; MAX_Z];
+    for (k, key) in keys.iter().enumerate() {
+        p[(n + k) * nz + n + k] = key.initial_std.powi(2);
+        z[n + k] = key.initial;
+    }
+    (z, p)
 }
 
 /// `out = a b` (`transpose_b`: `a b'`) for `n x n` row-major blocks.
