@@ -260,6 +260,11 @@ fn keys_the_filter_cannot_follow_are_refused_by_name() {
             "",
             "estimator.adapt_std.plant.tip_mass_kg`: is given twice",
         ),
+        (
+            "adapt = [\"disturbance.input_bias\"]\nadapt_freeze = -1.0",
+            "",
+            "estimator.adapt_freeze",
+        ),
     ] {
         let e = refusal(estimator, extra);
         assert!(e.contains(says), "{estimator}: {e}");
@@ -341,4 +346,41 @@ fn the_ei_estimate_follows_a_stiffness_drift() {
         "{} vs {truth}",
         p[end]
     );
+}
+
+/// `adapt_freeze`: with a walk fast enough to follow a change (0.005 kg/√s), the tip
+/// mass wanders at rest, where nothing shows it (the rig's own scenario: 80 g settles
+/// near 95 g by 8 s); frozen below 0.002 noise deviations of excitation it is held once
+/// the arm rests, exactly, its standard deviation too, and stays within 5 % of the truth.
+#[test]
+fn a_frozen_estimate_holds_while_the_arm_rests() {
+    let payload = include_str!("../../../scenarios/quanser_rfl_payload.toml")
+        .replace("duration_s = 5.0", "duration_s = 8.0")
+        .replace("plant.tip_mass_kg = 0.0005", "plant.tip_mass_kg = 0.005");
+    let run = |freeze: &str| {
+        let text = payload.replace(
+            "adapt = [\"plant.tip_mass_kg\"]",
+            &format!("adapt = [\"plant.tip_mass_kg\"]\nadapt_freeze = {freeze}"),
+        );
+        let s = Scenario::from_toml_str(&text).unwrap();
+        let traj = s.run(&mut |_| {}).unwrap();
+        let rest = traj.t.iter().position(|t| *t >= 3.0).unwrap();
+        let (p, std) = (column(&traj, 0), column(&traj, 1));
+        (p[rest..].to_vec(), std[rest..].to_vec())
+    };
+    let (wandering, _) = run("0.0");
+    let (held, held_std) = run("0.002");
+    let spread = |v: &[f64]| {
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    eprintln!(
+        "at rest: the estimate spans {:.4} kg unfrozen, {:.4} kg frozen at {:.4} kg",
+        spread(&wandering),
+        spread(&held),
+        held[0]
+    );
+    assert!(spread(&wandering) > 0.01, "{}", spread(&wandering));
+    assert_eq!(spread(&held), 0.0);
+    assert_eq!(spread(&held_std), 0.0);
+    assert!((held[0] - 0.08).abs() <= 0.05 * 0.08, "{} kg", held[0]);
 }

@@ -29,6 +29,8 @@ pub(super) struct AdaptSpec {
     pub(super) adapt_bounds: BTreeMap<String, [f64; 2]>,
     /// Initial standard deviation per key.
     pub(super) adapt_std: BTreeMap<String, f64>,
+    /// `adapt_freeze` (0: never).
+    pub(super) adapt_freeze: f64,
 }
 
 /// The random walk covers the initial uncertainty in this time when no noise is given (s).
@@ -78,6 +80,16 @@ impl AdaptSpec {
             adapt_noise: numbers("adapt_noise", &e.adapt_noise)?,
             adapt_bounds: bounds,
             adapt_std: numbers("adapt_std", &e.adapt_std)?,
+            adapt_freeze: match e.adapt_freeze {
+                None => 0.0,
+                Some(v) if v.is_finite() && v >= 0.0 => v,
+                Some(v) => {
+                    return Err(invalid(
+                        "estimator.adapt_freeze",
+                        format!("must be a non-negative number of noise deviations, got {v}"),
+                    ));
+                }
+            },
         })
     }
 
@@ -257,6 +269,7 @@ impl AdaptSpec {
             noise_per_sqrt_s: noise,
             bounds,
             effect,
+            freeze_below: self.adapt_freeze,
         })
     }
 }
@@ -302,7 +315,13 @@ fn number(v: &toml::Value) -> Option<f64> {
 fn without_adaptation(table: &toml::Table) -> toml::Table {
     let mut t = table.clone();
     if let Some(toml::Value::Table(e)) = t.get_mut("estimator") {
-        for k in ["adapt", "adapt_noise", "adapt_bounds", "adapt_std"] {
+        for k in [
+            "adapt",
+            "adapt_noise",
+            "adapt_bounds",
+            "adapt_std",
+            "adapt_freeze",
+        ] {
             e.remove(k);
         }
     }

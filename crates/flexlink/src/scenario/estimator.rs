@@ -34,6 +34,7 @@ pub(super) struct EstimatorSpec {
     pub(super) adapt_noise: Option<toml::Table>,
     pub(super) adapt_bounds: Option<toml::Table>,
     pub(super) adapt_std: Option<toml::Table>,
+    pub(super) adapt_freeze: Option<f64>,
 }
 
 impl EstimatorSpec {

@@ -75,6 +75,11 @@ pub struct AdaptedKey {
     pub bounds: (f64, f64),
     /// What a unit change does.
     pub effect: KeyEffect,
+    /// `[estimator] adapt_freeze` (0: never): the estimate is held (no update, no
+    /// random-walk growth) at a sample where a change of its initial standard deviation
+    /// would move the next measurement by less than this many of its noise's standard
+    /// deviations, `sigma0_k sqrt(sum_c (dy_c/dp_k)^2 / R_c)`.
+    pub freeze_below: f64,
 }
 
 impl AdaptedKey {

@@ -105,6 +105,8 @@ pub struct AdaptiveEkf {
     z: [f64; MAX_Z],
     p: [f64; MAX_Z * MAX_Z],
     std: [f64; MAX_ADAPTED_KEYS],
+    /// Which keys are held at this sample (`freeze_below`).
+    frozen: [bool; MAX_ADAPTED_KEYS],
     // Workspace, reused every step.
     f: [f64; MAX_Z * MAX_Z],
     tmp: [f64; MAX_Z * MAX_Z],
@@ -174,6 +176,7 @@ impl AdaptiveEkf {
             z,
             p,
             std: [0.0; MAX_ADAPTED_KEYS],
+            frozen: [false; MAX_ADAPTED_KEYS],
             f: [0.0; MAX_Z * MAX_Z],
             tmp: [0.0; MAX_Z * MAX_Z],
             hz: [0.0; MAX_Z * MAX_CHANNELS],
@@ -297,10 +300,35 @@ impl AdaptiveEkf {
                 self.p[i * nz + j] += self.bd[i] * self.bd[j] * self.input_var;
             }
         }
+        self.judge_excitation();
         for (k, key) in self.keys.iter().enumerate() {
-            self.p[(n + k) * nz + n + k] += key.noise_per_sqrt_s.powi(2) * self.dt;
+            if !self.frozen[k] {
+                self.p[(n + k) * nz + n + k] += key.noise_per_sqrt_s.powi(2) * self.dt;
+            }
         }
         Ok(())
+    }
+
+    /// Hold the keys whose excitation is below their `freeze_below`: how many noise
+    /// standard deviations a change of the key by its *initial* std moves the next
+    /// measurement, through the transition `F` and the last measurement Jacobian (the
+    /// initial, not the current, std: a confident estimate must not lock itself).
+    fn judge_excitation(&mut self) {
+        let (n, nz) = (self.n, self.nz());
+        for (k, key) in self.keys.iter().enumerate() {
+            if key.freeze_below <= 0.0 {
+                continue;
+            }
+            let mut seen = 0.0;
+            for c in 0..self.ny {
+                let through_state: f64 = (0..n)
+                    .map(|j| self.hz[c * nz + j] * self.f[j * nz + n + k])
+                    .sum();
+                let dy = through_state + self.hz[c * nz + n + k];
+                seen += dy * dy / self.r[c];
+            }
+            self.frozen[k] = key.initial_std * seen.sqrt() < key.freeze_below;
+        }
     }
 
     /// The measurement Jacobian `H_z` (row-major, `ny x nz`, into `hz`) and the
@@ -358,6 +386,11 @@ impl AdaptiveEkf {
             let row = &mut gain[i * ny..(i + 1) * ny];
             row.copy_from_slice(&ph[i * ny..(i + 1) * ny]);
             crate::numerics::cholesky::cholesky_solve(&s[..ny * ny], ny, row);
+        }
+        for k in 0..self.keys.len() {
+            if self.frozen[k] {
+                gain[(n + k) * ny..(n + k + 1) * ny].fill(0.0);
+            }
         }
         for i in 0..nz {
             self.z[i] += (0..ny)
@@ -437,6 +470,11 @@ impl AdaptiveEkf {
     /// The keys' estimates.
     pub fn parameters(&self) -> &[f64] {
         &self.z[self.n..self.nz()]
+    }
+
+    /// Which keys were held at the last step (`adapt_freeze`).
+    pub fn parameter_frozen(&self) -> &[bool] {
+        &self.frozen[..self.keys.len()]
     }
 
     /// Their standard deviations.
