@@ -1,6 +1,6 @@
 //! The figures of a single `flexlink run` (its `metrics.json` is the core's `RunReport`).
 
-use flexlink::metrics::{constrained_output, parameter_series};
+use flexlink::metrics::constrained_output;
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
 
@@ -108,7 +108,7 @@ fn estimate_figures(
 ) -> Result<(), ReportError> {
     let t = &traj.t;
     for (k, key) in traj.parameter_names.iter().enumerate() {
-        let (p, std) = parameter_series(traj, k);
+        let (p, std) = traj.parameter_component(k);
         let band = |sign: f64| -> Vec<f64> {
             p.iter()
                 .zip(&std)

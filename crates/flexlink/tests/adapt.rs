@@ -49,16 +49,6 @@ const TIP_MASS: &str = "adapt = [\"plant.tip_mass_kg\"]\n\
     adapt_std = { plant.tip_mass_kg = 0.05 }\n\
     adapt_noise = { plant.tip_mass_kg = 0.0005 }\n";
 
-fn column(traj: &Trajectory, k: usize) -> Vec<f64> {
-    let keys = traj.parameter_names.len();
-    traj.parameters
-        .iter()
-        .skip(k)
-        .step_by(2 * keys)
-        .copied()
-        .collect()
-}
-
 /// What one draw of the payload step shows: how long the estimate took to come within
 /// 5 % of the truth and stay there to the end (s after the step; `None`: never), the
 /// NEES `(p - p_true)^2 / sigma^2` at the end, and whether any estimate left its bounds.
@@ -72,7 +62,7 @@ fn draw(payload_kg: f64, seed: u64) -> Draw {
     let s = arm(4.0, payload_kg, seed, TIP_MASS);
     let traj = s.run(&mut |_| {}).unwrap();
     assert_eq!(traj.parameter_names, ["plant.tip_mass_kg"]);
-    let (p, std) = (column(&traj, 0), column(&traj, 1));
+    let (p, std) = traj.parameter_component(0);
     let bounds = s.estimator.as_ref().unwrap().adapt[0].bounds;
     let within = |v: f64| (v - payload_kg).abs() <= 0.05 * payload_kg;
     // Locked: within 5 % and staying there for the next LOCK_S.
@@ -190,7 +180,7 @@ fn the_input_bias_estimate_finds_a_constant_disturbance() {
     let s = Scenario::from_toml_str(&text).unwrap();
     let k_u = s.plant.coefficients().actuator.torque_per_input;
     let traj = s.run(&mut |_| {}).unwrap();
-    let (bias, std) = (column(&traj, 0), column(&traj, 1));
+    let (bias, std) = traj.parameter_component(0);
     let end = bias.len() - 1;
     let truth = 0.02 / k_u;
     eprintln!(
@@ -334,7 +324,7 @@ fn the_ei_estimate_follows_a_stiffness_drift() {
     let s = Scenario::from_toml_str(&text).unwrap();
     let ei = s.estimator.as_ref().unwrap().adapt[0].nominal;
     let traj = s.run(&mut |_| {}).unwrap();
-    let (p, std) = (column(&traj, 0), column(&traj, 1));
+    let (p, std) = traj.parameter_component(0);
     let end = p.len() - 1;
     let truth = 0.81 * ei;
     eprintln!(
@@ -365,7 +355,7 @@ fn a_frozen_estimate_holds_while_the_arm_rests() {
         let s = Scenario::from_toml_str(&text).unwrap();
         let traj = s.run(&mut |_| {}).unwrap();
         let rest = traj.t.iter().position(|t| *t >= 3.0).unwrap();
-        let (p, std) = (column(&traj, 0), column(&traj, 1));
+        let (p, std) = traj.parameter_component(0);
         (p[rest..].to_vec(), std[rest..].to_vec())
     };
     let (wandering, _) = run("0.0");

@@ -35,20 +35,6 @@ pub struct AdaptationMetrics {
     pub nees_mean: Option<f64>,
 }
 
-/// Key `k`'s estimates and standard deviations over the run.
-pub fn parameter_series(traj: &Trajectory, k: usize) -> (Vec<f64>, Vec<f64>) {
-    let keys = traj.parameter_names.len();
-    let take = |offset: usize| -> Vec<f64> {
-        traj.parameters
-            .iter()
-            .skip(2 * k + offset)
-            .step_by(2 * keys.max(1))
-            .copied()
-            .collect()
-    };
-    (take(0), take(1))
-}
-
 /// The metrics of every adapted key; `truth(key)` gives the true value at each sample
 /// when it is known.
 pub fn adaptation_metrics(
@@ -59,7 +45,7 @@ pub fn adaptation_metrics(
         .iter()
         .enumerate()
         .filter_map(|(k, key)| {
-            let (p, std) = parameter_series(traj, k);
+            let (p, std) = traj.parameter_component(k);
             let end = p.len().checked_sub(1)?;
             let mut m = AdaptationMetrics {
                 key: key.clone(),

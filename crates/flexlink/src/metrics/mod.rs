@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 mod adaptation;
 mod table;
 
-pub use adaptation::{ARRIVAL_BAND, AdaptationMetrics, adaptation_metrics, parameter_series};
+pub use adaptation::{ARRIVAL_BAND, AdaptationMetrics, adaptation_metrics};
 pub use table::{METRICS, Metric, UnitClass};
 
 use crate::control::OutputConstraint;

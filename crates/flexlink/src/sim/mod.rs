@@ -220,6 +220,24 @@ impl Trajectory {
             .collect()
     }
 
+    /// Adapted key `k`'s estimates and standard deviations over the run (empty without
+    /// `[estimator] adapt`).
+    pub fn parameter_component(&self, k: usize) -> (Vec<f64>, Vec<f64>) {
+        let stride = 2 * self.parameter_names.len();
+        if stride == 0 {
+            return (Vec::new(), Vec::new());
+        }
+        let take = |offset: usize| -> Vec<f64> {
+            self.parameters
+                .iter()
+                .skip(2 * k + offset)
+                .step_by(stride)
+                .copied()
+                .collect()
+        };
+        (take(0), take(1))
+    }
+
     /// Log the adapted keys' estimates of one sample (nothing without any); the first
     /// call names them and reserves `samples` rows.
     pub fn push_parameters(&mut self, p: Option<crate::control::Parameters<'_>>, samples: usize) {

@@ -146,29 +146,21 @@ pub fn closed_loop_columns(traj: &Trajectory, plant: &FlexibleLink) -> Vec<Colum
 
 /// `p_<key>` and `p_<key>_std` per adapted key (`[estimator] adapt`); none without.
 fn parameter_columns(traj: &Trajectory) -> Vec<Column> {
-    let keys = traj.parameter_names.len();
-    let mut out = Vec::with_capacity(2 * keys);
+    let mut out = Vec::with_capacity(2 * traj.parameter_names.len());
     for (k, name) in traj.parameter_names.iter().enumerate() {
-        let series = |offset: usize| -> Vec<f64> {
-            traj.parameters
-                .iter()
-                .skip(2 * k + offset)
-                .step_by(2 * keys)
-                .copied()
-                .collect()
-        };
+        let (values, std) = traj.parameter_component(k);
         let unit = traj.parameter_units[k];
         out.push(Column {
             name: format!("p_{name}"),
             unit,
             meaning: format!("the EKF's estimate of {name}"),
-            values: series(0),
+            values,
         });
         out.push(Column {
             name: format!("p_{name}_std"),
             unit,
             meaning: format!("the standard deviation of that estimate of {name}"),
-            values: series(1),
+            values: std,
         });
     }
     out

@@ -14,7 +14,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::adapt::{AdaptedKey, MAX_ADAPTED_KEYS};
-use super::ekf::deflection_std;
+use super::ekf::start_variance;
 use crate::control::ControlError;
 use crate::model::{FlexibleLink, MAX_COEFFICIENT_NUMBERS, MAX_STATES};
 use crate::numerics::{Balancing, Discretization, Rk4, discretize_balanced};
@@ -508,13 +508,7 @@ fn start(
     let mut p = [0.0; MAX_Z * MAX_Z];
     let angle_std = channels.channels[encoder].std;
     for i in 0..n {
-        p[i * nz + i] = if i == 0 {
-            angle_std.powi(2)
-        } else if i < model.n_coords() {
-            deflection_std(channels, model, i).powi(2)
-        } else {
-            (angle_std / dt).powi(2).min(1e-4)
-        };
+        p[i * nz + i] = start_variance(channels, model, angle_std, dt, i);
     }
     let mut z = [0.0; MAX_Z];
     for (k, key) in keys.iter().enumerate() {

@@ -44,7 +44,6 @@ impl<const NX: usize, const NY: usize> Core<NX, NY> {
     ) -> Result<Self, ControlError> {
         // Choose the kernel now (it may read the environment), not in the first step.
         crate::numerics::kernel::Kernel::active();
-        let p_coords = model.n_coords();
         let mut h = SMatrix::<f64, NY, NX>::zeros();
         let mut offset = SVector::<f64, NY>::zeros();
         let mut r = SMatrix::<f64, NY, NY>::zeros();
@@ -68,13 +67,7 @@ impl<const NX: usize, const NY: usize> Core<NX, NY> {
         // x(k) - x(k-1), answers a jump with a torque spike.
         let mut p = SMatrix::<f64, NX, NX>::zeros();
         for i in 0..NX {
-            p[(i, i)] = if i == 0 {
-                angle_std.powi(2)
-            } else if i < p_coords {
-                deflection_std(channels, &model, i).powi(2)
-            } else {
-                (angle_std / dt).powi(2).min(1e-4)
-            };
+            p[(i, i)] = start_variance(channels, &model, angle_std, dt, i);
         }
         let k_u = model.coefficients().actuator.torque_per_input;
         Ok(Core {
@@ -146,10 +139,28 @@ impl<const NX: usize, const NY: usize> Core<NX, NY> {
     }
 }
 
+/// The start's variance of state `i`: the angle's channel noise, each coordinate's
+/// deflection channel mapped through its row, and rates small (see `Core::new`).
+pub(super) fn start_variance(
+    channels: &MeasurementModel,
+    model: &FlexibleLink,
+    angle_std: f64,
+    dt: f64,
+    i: usize,
+) -> f64 {
+    if i == 0 {
+        angle_std.powi(2)
+    } else if i < model.n_coords() {
+        deflection_std(channels, model, i).powi(2)
+    } else {
+        (angle_std / dt).powi(2).min(1e-4)
+    }
+}
+
 /// The start's uncertainty of modal coordinate `i` (1-based state index): the first
 /// deflection channel's noise mapped through its row; a millimetre at the tip when no
 /// channel sees the mode.
-pub(super) fn deflection_std(channels: &MeasurementModel, model: &FlexibleLink, i: usize) -> f64 {
+fn deflection_std(channels: &MeasurementModel, model: &FlexibleLink, i: usize) -> f64 {
     channels
         .channels
         .iter()
