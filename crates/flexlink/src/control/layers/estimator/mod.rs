@@ -140,6 +140,17 @@ impl EstimatorConfig {
 
     /// One line for people.
     pub fn describe(&self) -> String {
+        let adapted: Vec<String> = (self.adapt.iter())
+            .map(|k| format!("{} (from {}, ±{})", k.name, k.initial, k.initial_std))
+            .collect();
+        if adapted.is_empty() {
+            self.describe_kind()
+        } else {
+            format!("{}; adapting {}", self.describe_kind(), adapted.join(", "))
+        }
+    }
+
+    fn describe_kind(&self) -> String {
         match self.kind {
             EstimatorKind::Ekf { torque_noise_nm } => {
                 format!("EKF, torque process noise {torque_noise_nm} N m")
