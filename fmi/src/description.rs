@@ -7,7 +7,7 @@ use flexlink::scenario::Scenario;
 use crate::variables::{Causality, Unit, Variable, variables};
 
 /// Units used by the variables, as SI base-unit exponents (kg, m, s, rad, A).
-const UNITS: [(&str, [i32; 5]); 13] = [
+const UNITS: [(&str, [i32; 5]); 14] = [
     ("rad", [0, 0, 0, 1, 0]),
     ("rad/s", [0, 0, -1, 1, 0]),
     ("1/s", [0, 0, -1, 0, 0]),
@@ -18,6 +18,7 @@ const UNITS: [(&str, [i32; 5]); 13] = [
     ("kg.m2", [1, 2, 0, 0, 0]),
     ("N.m", [1, 2, -2, 0, 0]),
     ("N/m", [1, 0, -2, 0, 0]),
+    ("N.m2", [1, 3, -2, 0, 0]),
     ("N.m.s/rad", [1, 2, -1, -1, 0]),
     ("J", [1, 2, -2, 0, 0]),
     ("V", [1, 2, -3, 0, -1]),

@@ -1,7 +1,7 @@
 //! One FMU instance: its variables' values, its lifecycle, and the plant or controller
 //! it runs. Everything here is safe Rust; [`crate::api`] only converts C arguments.
 
-use flexlink::control::{Command, Measured};
+use flexlink::control::{Command, Measured, Parameters};
 use flexlink::model::{FlexibleLink, LinkCoefficients};
 use flexlink::scenario::{ControllerKind, Scenario, Stack, set_dotted};
 use flexlink::sensors::{MAX_CHANNELS, SensorSet};
@@ -162,6 +162,7 @@ impl Instance {
             .step_measured(t, &c.y)
             .map_err(|e| format!("controller at t = {t}: {e}"))?;
         write_command(vars, values, &command);
+        write_estimates(vars, values, c.measured.parameters());
         c.computed_at = Some(t);
         c.inputs_set = false;
         Ok(())
@@ -425,6 +426,19 @@ fn write_plant_outputs(vars: &[Variable], values: &mut [f64], p: &mut PlantRun) 
             Role::Energy => *value = energy,
             Role::Measurement(i) => *value = p.y[i],
             _ => {}
+        }
+    }
+}
+
+/// The adapted keys' estimates and standard deviations after the step.
+fn write_estimates(vars: &[Variable], values: &mut [f64], p: Option<Parameters<'_>>) {
+    let Some(p) = p else { return };
+    for (v, value) in vars.iter().zip(values.iter_mut()) {
+        if let Role::Estimate { index, std } = v.role {
+            let series = if std { p.std } else { p.values };
+            if let Some(x) = series.get(index) {
+                *value = *x;
+            }
         }
     }
 }

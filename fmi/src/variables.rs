@@ -1,7 +1,7 @@
 //! The variables of each unit, derived from its scenario: the one table that both the
 //! model description and the runtime read, so that value references cannot drift apart.
 
-use flexlink::control::IsmLaw;
+use flexlink::control::{INPUT_BIAS_KEY, IsmLaw};
 use flexlink::model::{COEFFICIENTS, Coefficient, CoefficientInfo};
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::state_columns;
@@ -83,6 +83,13 @@ pub enum Role {
     },
     /// Controller output: a part of the command.
     Command(CommandPart),
+    /// Controller output: adapted key `index`'s estimate, or its standard deviation.
+    Estimate {
+        /// Which key of `[estimator] adapt`.
+        index: usize,
+        /// The standard deviation rather than the estimate.
+        std: bool,
+    },
 }
 
 /// Parts of the controller's command.
@@ -467,7 +474,61 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
                 }
                 None => {}
             }
+            push_estimates(scenario, &mut v);
         }
     }
     v
+}
+
+/// The adapted keys' estimates and standard deviations (`[estimator] adapt`), after
+/// every other variable so that the value references of a scenario without them stay.
+fn push_estimates(scenario: &Scenario, v: &mut Vec<Variable>) {
+    let keys = scenario.estimator.as_ref().map(|e| e.adapt.as_slice());
+    for (i, key) in keys.unwrap_or_default().iter().enumerate() {
+        let unit = if key.name == INPUT_BIAS_KEY {
+            if scenario.input_unit() == "V" {
+                Some("V")
+            } else {
+                Some("N.m")
+            }
+        } else {
+            fmi_unit(key.unit)
+        };
+        for std in [false, true] {
+            let (name, what) = if std {
+                (format!("{}_std", key.column()), "standard deviation of")
+            } else {
+                (key.column(), "estimate of")
+            };
+            v.push(Variable::real(
+                name,
+                Causality::Output,
+                if std { key.initial_std } else { key.initial },
+                unit,
+                format!("{what} the adapted key `{}`", key.name),
+                Role::Estimate { index: i, std },
+            ));
+        }
+    }
+}
+
+/// The model description's spelling of a scenario key's unit (`N m` is `N.m`), or none
+/// for a pure number or a unit the description does not declare.
+fn fmi_unit(key_unit: &str) -> Option<&'static str> {
+    const SPELLINGS: [(&str, &str); 10] = [
+        ("kg", "kg"),
+        ("kg m", "kg.m"),
+        ("kg m^2", "kg.m2"),
+        ("N m", "N.m"),
+        ("N/m", "N/m"),
+        ("N m s/rad", "N.m.s/rad"),
+        ("N m^2", "N.m2"),
+        ("V", "V"),
+        ("m", "m"),
+        ("rad", "rad"),
+    ];
+    SPELLINGS
+        .iter()
+        .find(|(k, _)| *k == key_unit)
+        .map(|(_, f)| *f)
 }

@@ -275,3 +275,33 @@ def test_a_malformed_kernel_pin_fails_instantiation_with_the_reason(units, tmp_p
     monkeypatch.setenv("FLEXLINK_KERNEL", "portable")
     plant.instantiate()
     plant.freeInstance()
+
+
+def test_the_adapted_keys_estimates_are_controller_outputs(packager, cli, tmp_path):
+    """p_<key> and p_<key>_std of a controller unit that adapts keys are what `flexlink
+    run` logs, sample for sample, when the unit reads that run's measurements."""
+    payload = REPO / "scenarios" / "quanser_rfl_payload.toml"
+    out = tmp_path / "fmus"
+    subprocess.run([packager, str(payload), "--out", str(out)], check=True, capture_output=True)
+    controller = str(out / "flexlink_controller.fmu")
+    assert validate_fmu(controller) == []
+    md = {v.name: v for v in read_model_description(controller).modelVariables}
+    key = "p_plant.tip_mass_kg"
+    assert md[key].causality == "output" and md[key].unit == "kg"
+    assert md[key + "_std"].causality == "output"
+    want = run_cli(cli, payload.read_text().replace("duration_s = 5.0", "duration_s = 1.0"),
+                   tmp_path, "payload")
+    ctrl, c = open_unit(controller, "controller", tmp_path / "u")
+    start(ctrl, refs=c)
+    h = 0.002
+    for k in range(len(want["t"])):
+        ctrl.setReal([c["encoder"], c["strain"]],
+                     [want["y_encoder"][k], want["y_strain"][k]])
+        ctrl.doStep(k * h, h)
+        got, std = ctrl.getReal([c[key], c[key + "_std"]])
+        # The same filter on the same doubles (the CSV prints them exactly).
+        assert got == want[key][k] and std == want[key + "_std"][k], k
+    ctrl.terminate()
+    ctrl.freeInstance()
+    # The estimate moved: the payload joined at 0.5 s.
+    assert want[key][-1] > 0.03

@@ -255,6 +255,17 @@ fn keys_the_filter_cannot_follow_are_refused_by_name() {
             "",
             "estimator.adapt_freeze",
         ),
+        // A guard rail without keys to guard is a mistake, not a no-op.
+        (
+            "adapt_freeze = 0.1",
+            "",
+            "`estimator.adapt_freeze`: applies to adapted keys",
+        ),
+        (
+            "adapt = []\nadapt_std = { plant.tip_mass_kg = 0.05 }",
+            "",
+            "`estimator.adapt_std`: applies to adapted keys",
+        ),
     ] {
         let e = refusal(estimator, extra);
         assert!(e.contains(says), "{estimator}: {e}");

@@ -163,3 +163,28 @@ fn foreign_senders_and_garbage_are_dropped_while_the_peer_is_answered() {
     assert_same("under attack", &traj, &want, false);
     assert!(report.foreign > 0, "{report:?}");
 }
+
+/// A controller that adapts keys logs their estimates at the rig as `run` does: the
+/// payload scenario's tip mass, sample for sample, with the plant's payload step.
+#[test]
+fn the_rig_log_has_the_adapted_keys_estimates_of_run() {
+    let scenario = shipped("quanser_rfl_payload.toml");
+    let want = scenario.run(&mut |_| {}).unwrap();
+    let (got, log, _) = lockstep(&scenario);
+    assert_same("payload", &got, &want, true);
+    let columns = log.columns(&scenario.model);
+    let column = |name: &str| {
+        columns
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+            .values
+            .clone()
+    };
+    let (value, std) = want.parameter_component(0);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&column("p_plant.tip_mass_kg")), bits(&value));
+    assert_eq!(bits(&column("p_plant.tip_mass_kg_std")), bits(&std));
+    // The estimate moved: 80 g joined at 0.5 s.
+    assert!(value.last().is_some_and(|m| *m > 0.03), "{value:?}");
+}

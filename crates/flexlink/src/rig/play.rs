@@ -3,7 +3,7 @@
 //! the proportional hub-angle loop the experiment was designed with, so that the
 //! experiment runs on the arm through the same safety layer as a controller would.
 
-use crate::control::{Command, ControlError, Measured};
+use crate::control::{Command, ControlError, Measured, Parameters};
 use crate::scenario::Scenario;
 use crate::sensors::ChannelKind;
 use crate::sim::InputProfile;
@@ -19,6 +19,11 @@ pub trait RigController {
     /// The state estimate behind the last command, if any (logged; `[safety]`'s
     /// `tip_limit_m` and rate limit read it).
     fn estimate(&self) -> Option<&[f64]>;
+    /// The adapted keys' estimates behind the last command (`[estimator] adapt`;
+    /// logged as `p_<key>`).
+    fn parameters(&self) -> Option<Parameters<'_>> {
+        None
+    }
 }
 
 impl<C: crate::control::Controller> RigController for Measured<C> {
@@ -30,6 +35,9 @@ impl<C: crate::control::Controller> RigController for Measured<C> {
     }
     fn estimate(&self) -> Option<&[f64]> {
         Measured::estimate(self)
+    }
+    fn parameters(&self) -> Option<Parameters<'_>> {
+        Measured::parameters(self)
     }
 }
 

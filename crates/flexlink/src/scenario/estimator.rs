@@ -38,10 +38,25 @@ pub(super) struct EstimatorSpec {
 }
 
 impl EstimatorSpec {
-    /// Only the EKF adapts keys.
-    pub(super) fn check_adapt_kind(&self) -> Result<(), ScenarioError> {
+    /// Only the EKF adapts keys, and the adaptation's tables need keys to apply to (a
+    /// guard rail without keys is a mistake, not a no-op).
+    pub(super) fn check_adapt(&self) -> Result<(), ScenarioError> {
         if self.adapt.is_some() && self.kind != KindSpec::Ekf {
             return Err(invalid("estimator.adapt", "applies to kind = \"ekf\" only"));
+        }
+        if !self.adapts() {
+            let stray = [
+                ("adapt_noise", self.adapt_noise.is_some()),
+                ("adapt_bounds", self.adapt_bounds.is_some()),
+                ("adapt_std", self.adapt_std.is_some()),
+                ("adapt_freeze", self.adapt_freeze.is_some()),
+            ];
+            if let Some((name, _)) = stray.into_iter().find(|(_, given)| *given) {
+                return Err(invalid(
+                    format!("estimator.{name}"),
+                    "applies to adapted keys, and `estimator.adapt` lists none",
+                ));
+            }
         }
         Ok(())
     }

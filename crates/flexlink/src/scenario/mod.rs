@@ -476,7 +476,7 @@ fn estimator(
 ) -> Result<Option<EstimatorConfig>, ScenarioError> {
     Ok(match (&file.estimator, sensors) {
         (Some(e), _) => {
-            e.check_adapt_kind()?;
+            e.check_adapt()?;
             e.build(sensors, model, step_s)?
         }
         (None, Some(_)) => {

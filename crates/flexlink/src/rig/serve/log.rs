@@ -1,7 +1,7 @@
 //! The served rig's log: every answered sample, with room reserved before the loop so
 //! that it does not allocate while it runs.
 
-use crate::control::Command;
+use crate::control::{Command, Parameters};
 use crate::model::FlexibleLink;
 use crate::sim::{Column, channel_unit_and_meaning, state_unit_and_meaning};
 
@@ -20,6 +20,11 @@ pub struct RigLog {
     pub estimates: Vec<f64>,
     /// Values per estimate.
     pub n_estimate: usize,
+    /// The adapted keys (`[estimator] adapt`) and their units.
+    pub parameter_names: Vec<(String, &'static str)>,
+    /// Their estimates then their standard deviations, row-major, twice
+    /// `parameter_names.len()` per sample (empty without adapted keys).
+    pub parameters: Vec<f64>,
     /// The commands the controller computed.
     pub commands: Vec<Command>,
     /// The input sent to the rig (after the `[safety]` clip, or the stop ramp).
@@ -40,6 +45,8 @@ pub(super) struct Answered<'a> {
     pub(super) y: &'a [f64],
     /// The state the controller acted on; `None` repeats the last one (a stop ramp).
     pub(super) estimate: Option<&'a [f64]>,
+    /// The adapted keys' estimates; `None` repeats the last ones.
+    pub(super) parameters: Option<Parameters<'a>>,
     pub(super) command: Command,
     pub(super) applied: f64,
     pub(super) rx_ns: u64,
@@ -64,6 +71,18 @@ impl RigLog {
             }
             None => {}
         }
+        let n = 2 * self.parameter_names.len();
+        match a.parameters {
+            Some(p) if n > 0 => {
+                self.parameters.extend_from_slice(p.values);
+                self.parameters.extend_from_slice(p.std);
+            }
+            _ if n > 0 && self.parameters.len() >= n => {
+                let last = self.parameters.len() - n;
+                self.parameters.extend_from_within(last..);
+            }
+            _ => {}
+        }
         self.commands.push(a.command);
         self.applied.push(a.applied);
         self.rx_ns.push(a.rx_ns);
@@ -74,15 +93,18 @@ impl RigLog {
 
 impl RigLog {
     /// An empty log of the channels `names` with room for `samples` samples of `m`
-    /// channels and `n_estimate` estimated states.
+    /// channels, `n_estimate` estimated states and the adapted keys `parameter_names`.
     pub(super) fn with_room(
         names: Vec<String>,
         samples: usize,
         m: usize,
         n_estimate: usize,
+        parameter_names: Vec<(String, &'static str)>,
     ) -> RigLog {
         RigLog {
             names,
+            parameters: Vec::with_capacity(samples * 2 * parameter_names.len()),
+            parameter_names,
             t: Vec::with_capacity(samples),
             seq: Vec::with_capacity(samples),
             y: Vec::with_capacity(samples * m),
@@ -134,6 +156,7 @@ impl RigLog {
             ));
         }
         out.extend(self.estimate_columns(model));
+        out.extend(self.parameter_columns());
         out.extend(self.command_columns(input));
         out
     }
@@ -163,6 +186,32 @@ impl RigLog {
                 format!("estimate of the {meaning}"),
                 values,
             ));
+        }
+        out
+    }
+
+    /// `p_<key>` and `p_<key>_std` of each adapted key, as `flexlink run` writes them.
+    fn parameter_columns(&self) -> Vec<Column> {
+        let n = self.parameter_names.len();
+        let series = |j: usize| -> Vec<f64> {
+            (0..self.t.len())
+                .filter_map(|k| self.parameters.get(k * 2 * n + j).copied())
+                .collect()
+        };
+        let mut out = Vec::with_capacity(2 * n);
+        for (i, (name, unit)) in self.parameter_names.iter().enumerate() {
+            out.push(Column {
+                name: format!("p_{name}"),
+                unit,
+                meaning: format!("the estimate of the adapted key `{name}`"),
+                values: series(i),
+            });
+            out.push(Column {
+                name: format!("p_{name}_std"),
+                unit,
+                meaning: format!("the standard deviation of `{name}`'s estimate"),
+                values: series(n + i),
+            });
         }
         out
     }

@@ -188,7 +188,19 @@ fn room_for(scenario: &Scenario, cfg: &ServeConfig, m: usize) -> RigLog {
     let duration = cfg.duration_s.unwrap_or(scenario.settings.duration_s);
     let samples =
         ((duration / scenario.settings.step_s).round() as usize + 1).min(MAX_STEPS as usize + 1);
-    RigLog::with_room(names, samples, m, scenario.model.n_states())
+    let adapted = scenario.estimator.as_ref().map(|e| e.adapt.as_slice());
+    let parameter_names = adapted
+        .unwrap_or_default()
+        .iter()
+        .map(|k| (k.name.clone(), k.unit))
+        .collect();
+    RigLog::with_room(
+        names,
+        samples,
+        m,
+        scenario.model.n_states(),
+        parameter_names,
+    )
 }
 
 /// Whether the controller answers, or a stop ramps the command down.
@@ -266,6 +278,7 @@ impl Serving<'_> {
             seq: s.seq,
             y: s.y,
             estimate: self.controller.estimate(),
+            parameters: self.controller.parameters(),
             command: cmd,
             applied: sent,
             rx_ns: s.rx_ns,
@@ -311,6 +324,7 @@ impl Serving<'_> {
             seq: s.seq,
             y: s.y,
             estimate: None,
+            parameters: None,
             command: Command::default(),
             applied: ramped,
             rx_ns: s.rx_ns,
