@@ -114,6 +114,15 @@ int flexlink_controller_parameter(const struct FlexlinkController *ctrl,
 // `ctrl` is null or from `flexlink_controller_new`.
 const char *flexlink_controller_parameter_name(const struct FlexlinkController *ctrl, size_t i);
 
+// Return the adapted keys' standard deviations to their start (`[estimator.adapt_std]`;
+// the estimates stay) before the next step: call it when the arm is known to have
+// changed (a payload picked up). Status: `FLEXLINK_ERR_NULL` for a null `ctrl`,
+// `FLEXLINK_ERR_INVALID` when the controller adapts no key.
+//
+// # Safety
+// `ctrl` is null or from `flexlink_controller_new`.
+int flexlink_controller_reset_adaptation(struct FlexlinkController *ctrl);
+
 // The command's unit, `"N m"` or `"V"`, owned by `ctrl`; null for a null `ctrl`.
 //
 // # Safety

@@ -264,6 +264,28 @@ pub unsafe extern "C" fn flexlink_controller_parameter_name(
     }
 }
 
+/// Return the adapted keys' standard deviations to their start (`[estimator.adapt_std]`;
+/// the estimates stay) before the next step: call it when the arm is known to have
+/// changed (a payload picked up). Status: `FLEXLINK_ERR_NULL` for a null `ctrl`,
+/// `FLEXLINK_ERR_INVALID` when the controller adapts no key.
+///
+/// # Safety
+/// `ctrl` is null or from `flexlink_controller_new`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexlink_controller_reset_adaptation(
+    ctrl: *mut FlexlinkController,
+) -> c_int {
+    // SAFETY: null or ours, by the contract.
+    let Some(c) = (unsafe { ctrl.as_mut() }) else {
+        return FLEXLINK_ERR_NULL;
+    };
+    if c.measured.reset_adaptation() {
+        FLEXLINK_OK
+    } else {
+        FLEXLINK_ERR_INVALID
+    }
+}
+
 /// The command's unit, `"N m"` or `"V"`, owned by `ctrl`; null for a null `ctrl`.
 ///
 /// # Safety

@@ -61,7 +61,24 @@ fn a_c_rig_reads_the_tip_mass_estimate_and_its_name() {
             FLEXLINK_ERR_NULL
         );
         assert_eq!(flexlink_controller_parameter_count(null()), 0);
+        // A reset returns the std to its start (0.05 kg) and keeps the estimate.
+        assert_eq!(flexlink_controller_reset_adaptation(ctrl), FLEXLINK_OK);
+        let (mut after, mut after_std) = (f64::NAN, f64::NAN);
+        flexlink_controller_parameter(ctrl, 0, &mut after, &mut after_std);
+        assert_eq!((after, after_std), (value, 0.05));
+        assert_eq!(
+            flexlink_controller_reset_adaptation(null_mut()),
+            FLEXLINK_ERR_NULL
+        );
         flexlink_controller_free(ctrl);
         flexlink_plant_free(plant);
+        // A controller that adapts nothing has nothing to reset.
+        let plain = include_str!("../../scenarios/quanser_rfl.toml");
+        let ctrl = flexlink_controller_new(plain.as_ptr().cast(), plain.len(), null_mut(), 0);
+        assert_eq!(
+            flexlink_controller_reset_adaptation(ctrl),
+            FLEXLINK_ERR_INVALID
+        );
+        flexlink_controller_free(ctrl);
     }
 }

@@ -138,6 +138,17 @@ class Controller:
     @property
     def last_command(self) -> dict[str, Any]:
         """u_nom, u_ism, s, slack, constraint_active of the last step."""
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The EKF's estimates of the adapted keys ([estimator] adapt) after the last
+        step, {key: estimate}; empty without adapted keys."""
+    @property
+    def parameter_std(self) -> dict[str, float]:
+        """The standard deviations of parameters, {key: std}."""
+    def reset_adaptation(self) -> bool:
+        """Return the adapted keys' standard deviations to their start before the next
+        step (the estimates stay), when the arm is known to have changed. False when
+        no key is adapted."""
     def reset(self) -> None: ...
 
 def montecarlo(

@@ -188,6 +188,17 @@ impl PyController {
         self.parameter_dict(py, |p, i| p.std[i])
     }
 
+    /// Return the adapted keys' standard deviations to their start before the next
+    /// step (`[estimator.adapt_std]`; the estimates stay): call it when the arm is known
+    /// to have changed (a payload picked up). `False` when no key is adapted.
+    fn reset_adaptation(&self) -> PyResult<bool> {
+        let mut stack = self.lock()?;
+        Ok(match stack.driven_by {
+            Some("step") => stack.controller.reset_adaptation(),
+            _ => stack.measured.reset_adaptation(),
+        })
+    }
+
     /// The unit of the command: `"N m"` (a torque) or `"V"` (a motor's voltage).
     #[getter]
     fn input_unit(&self) -> &'static str {

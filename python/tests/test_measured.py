@@ -100,3 +100,23 @@ def test_the_adapted_keys_estimates_are_controller_parameters(cli, tmp_path):
         assert ctrl.parameter_std["plant.tip_mass_kg"] == float(row["p_plant.tip_mass_kg_std"])
     without = flexlink.Controller.from_scenario(flexlink.Scenario.from_toml(QUANSER))
     assert without.parameters == {}
+
+
+def test_reset_adaptation_is_a_scheduled_reset_at_that_sample(cli, tmp_path):
+    """`Controller.reset_adaptation()` before the sample at 1.0 s gives what `flexlink run`
+    logs with `adapt_reset_s = [1.0]`, bit for bit; without adapted keys it says False."""
+    payload = (REPO / "scenarios" / "quanser_rfl_payload.toml").read_text()
+    scheduled = tmp_path / "reset.toml"
+    scheduled.write_text(payload.replace('adapt = ["plant.tip_mass_kg"]',
+                                         'adapt = ["plant.tip_mass_kg"]\nadapt_reset_s = [1.0]'))
+    rows = trajectory(cli, scheduled, tmp_path)[:1000]
+    ctrl = flexlink.Controller.from_scenario(
+        flexlink.Scenario.from_toml(REPO / "scenarios" / "quanser_rfl_payload.toml"))
+    for row in rows:
+        if float(row["t"]) == 1.0:
+            assert ctrl.reset_adaptation() is True
+        ctrl.step_measured(float(row["t"]), [float(row["y_encoder"]), float(row["y_strain"])])
+        assert ctrl.parameters["plant.tip_mass_kg"] == float(row["p_plant.tip_mass_kg"])
+        assert ctrl.parameter_std["plant.tip_mass_kg"] == float(row["p_plant.tip_mass_kg_std"])
+    without = flexlink.Controller.from_scenario(flexlink.Scenario.from_toml(QUANSER))
+    assert without.reset_adaptation() is False

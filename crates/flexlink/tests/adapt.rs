@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 /// The identified Quanser arm (encoder + strain, EKF, STISMC), in a simulation.
 const IDENTIFIED: &str = include_str!("../../../scenarios/quanser_rfl_identified.toml");
+const PAYLOAD: &str = include_str!("../../../scenarios/quanser_rfl_payload.toml");
 
 /// The payload joins at this time, mid-move (the hub settles at 1.4 s).
 const PAYLOAD_AT_S: f64 = 0.5;
@@ -384,4 +385,45 @@ fn a_frozen_estimate_holds_while_the_arm_rests() {
     assert_eq!(spread(&held), 0.0);
     assert_eq!(spread(&held_std), 0.0);
     assert!((held[0] - 0.08).abs() <= 0.05 * 0.08, "{} kg", held[0]);
+}
+
+/// `adapt_reset_s`: at the scheduled sample the tip mass's std returns to its start
+/// (0.05 kg; at rest the update barely informs, so it is read back to 1 %), the
+/// estimate does not jump, and the run is the same bit for bit until then.
+#[test]
+fn a_scheduled_reset_returns_the_keys_covariance_to_its_start() {
+    let base = Scenario::from_toml_str(PAYLOAD).unwrap();
+    let text = PAYLOAD.replace(
+        "adapt = [\"plant.tip_mass_kg\"]",
+        "adapt = [\"plant.tip_mass_kg\"]\nadapt_reset_s = [3.0]",
+    );
+    let reset = Scenario::from_toml_str(&text).unwrap();
+    let (a, b) = (
+        base.run(&mut |_| {}).unwrap(),
+        reset.run(&mut |_| {}).unwrap(),
+    );
+    let (pa, sa) = a.parameter_component(0);
+    let (pb, sb) = b.parameter_component(0);
+    let k = a.t.iter().position(|t| *t >= 3.0).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&pa[..k]), bits(&pb[..k]));
+    assert_eq!(bits(&sa[..k]), bits(&sb[..k]));
+    assert!(sa[k] < 0.005, "locked before the reset: {}", sa[k]);
+    assert!(
+        (sb[k] - 0.05).abs() <= 0.01 * 0.05,
+        "std at the reset {}",
+        sb[k]
+    );
+    assert!((pb[k] - pb[k - 1]).abs() < 1e-3, "the estimate jumped");
+    for (estimator, says) in [
+        ("adapt_reset_s = [2.0, 1.0]", "times must increase"),
+        ("adapt_reset_s = [-1.0]", "estimator.adapt_reset_s"),
+    ] {
+        let text = PAYLOAD.replace(
+            "adapt = [\"plant.tip_mass_kg\"]",
+            &format!("adapt = [\"plant.tip_mass_kg\"]\n{estimator}"),
+        );
+        let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains(says), "{estimator}: {e}");
+    }
 }

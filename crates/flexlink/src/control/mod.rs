@@ -72,6 +72,12 @@ pub trait Controller {
     fn parameters(&self) -> Option<Parameters<'_>> {
         None
     }
+
+    /// Return the adapted keys' covariance to its start (the arm is known to have
+    /// changed); `false` when the controller adapts no key.
+    fn reset_adaptation(&mut self) -> bool {
+        false
+    }
 }
 
 /// The adapted keys' names, estimates and standard deviations, in order.
@@ -107,6 +113,10 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
 
     fn parameters(&self) -> Option<Parameters<'_>> {
         (**self).parameters()
+    }
+
+    fn reset_adaptation(&mut self) -> bool {
+        (**self).reset_adaptation()
     }
 }
 

@@ -31,12 +31,16 @@ pub(super) struct AdaptSpec {
     pub(super) adapt_std: BTreeMap<String, f64>,
     /// `adapt_freeze` (0: never).
     pub(super) adapt_freeze: f64,
+    /// `adapt_reset_s`: when the keys' covariance returns to its start, in order.
+    pub(super) adapt_reset_s: Vec<f64>,
 }
 
 /// The random walk covers the initial uncertainty in this time when no noise is given (s).
 const DEFAULT_WANDER_S: f64 = 10.0;
 /// Relative second difference over two steps above which a key's effect is not affine.
 const AFFINE_TOLERANCE: f64 = 1e-9;
+/// The most covariance resets a scenario may schedule.
+pub const MAX_ADAPT_RESETS: usize = 64;
 /// Relative singular value below which the at-rest test counts a direction as unseen.
 const RANK_TOLERANCE: f64 = 1e-9;
 
@@ -76,6 +80,7 @@ impl AdaptSpec {
             }
         }
         Ok(AdaptSpec {
+            adapt_reset_s: reset_times(e.adapt_reset_s.as_deref().unwrap_or_default())?,
             adapt: e.adapt.clone().unwrap_or_default(),
             adapt_noise: numbers("adapt_noise", &e.adapt_noise)?,
             adapt_bounds: bounds,
@@ -303,6 +308,32 @@ fn twice(table: &str, key: &str) -> ScenarioError {
     )
 }
 
+/// `adapt_reset_s`: at most [`MAX_ADAPT_RESETS`] finite, non-negative times, increasing.
+fn reset_times(times: &[f64]) -> Result<Vec<f64>, ScenarioError> {
+    const FIELD: &str = "estimator.adapt_reset_s";
+    if times.len() > MAX_ADAPT_RESETS {
+        return Err(invalid(
+            FIELD,
+            format!("{} times: at most {MAX_ADAPT_RESETS}", times.len()),
+        ));
+    }
+    for (i, t) in times.iter().enumerate() {
+        if !(t.is_finite() && *t >= 0.0) {
+            return Err(invalid(
+                FIELD,
+                format!("time {i} must be a finite number of seconds >= 0, got {t}"),
+            ));
+        }
+        if i > 0 && *t <= times[i - 1] {
+            return Err(invalid(
+                FIELD,
+                format!("times must increase: {t} s follows {} s", times[i - 1]),
+            ));
+        }
+    }
+    Ok(times.to_vec())
+}
+
 fn number(v: &toml::Value) -> Option<f64> {
     match v {
         toml::Value::Float(f) => Some(*f),
@@ -321,6 +352,7 @@ fn without_adaptation(table: &toml::Table) -> toml::Table {
             "adapt_bounds",
             "adapt_std",
             "adapt_freeze",
+            "adapt_reset_s",
         ] {
             e.remove(k);
         }

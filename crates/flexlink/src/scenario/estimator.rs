@@ -35,6 +35,7 @@ pub(super) struct EstimatorSpec {
     pub(super) adapt_bounds: Option<toml::Table>,
     pub(super) adapt_std: Option<toml::Table>,
     pub(super) adapt_freeze: Option<f64>,
+    pub(super) adapt_reset_s: Option<Vec<f64>>,
 }
 
 impl EstimatorSpec {
@@ -50,6 +51,7 @@ impl EstimatorSpec {
                 ("adapt_bounds", self.adapt_bounds.is_some()),
                 ("adapt_std", self.adapt_std.is_some()),
                 ("adapt_freeze", self.adapt_freeze.is_some()),
+                ("adapt_reset_s", self.adapt_reset_s.is_some()),
             ];
             if let Some((name, _)) = stray.into_iter().find(|(_, given)| *given) {
                 return Err(invalid(
@@ -144,6 +146,7 @@ impl EstimatorSpec {
             sensors,
             sample_time_s: step_s,
             adapt: Vec::new(),
+            adapt_reset_s: Vec::new(),
         };
         cfg.validate(model)
             .map_err(|e| control_error("estimator", e))?;

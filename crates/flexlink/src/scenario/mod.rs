@@ -168,6 +168,7 @@ impl Scenario {
             let keys = spec.resolve(&table, &scenario)?;
             if let Some(cfg) = scenario.estimator.as_mut() {
                 cfg.adapt = keys;
+                cfg.adapt_reset_s = spec.adapt_reset_s;
             }
         }
         Ok(scenario)

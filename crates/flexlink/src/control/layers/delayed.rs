@@ -51,4 +51,8 @@ impl<C: Controller> Controller for Delayed<C> {
     fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
         self.inner.parameters()
     }
+
+    fn reset_adaptation(&mut self) -> bool {
+        self.inner.reset_adaptation()
+    }
 }

@@ -74,6 +74,7 @@ impl<C: Controller> Measured<C> {
             });
         }
         self.clock.advance(t_s)?;
+        self.estimator.reset_due(t_s);
         self.estimator.step(y, self.applied)?;
         if let Some(adaptive) = self.estimator.adaptive() {
             self.inner.follow(adaptive.model(), adaptive.input_bias());
@@ -100,6 +101,13 @@ impl<C: Controller> Measured<C> {
                 values: a.parameters(),
                 std: a.parameter_std(),
             })
+    }
+
+    /// Return the adapted keys' covariance to its start before the next sample (the
+    /// arm is known to have changed: a payload picked up); `false` when no key is
+    /// adapted.
+    pub fn reset_adaptation(&mut self) -> bool {
+        self.estimator.reset_adaptation()
     }
 
     /// The state the controller acted on, when it was estimated.
@@ -142,6 +150,10 @@ impl<C: Controller> Controller for Observed<C> {
 
     fn parameters(&self) -> Option<crate::control::Parameters<'_>> {
         self.measured.parameters()
+    }
+
+    fn reset_adaptation(&mut self) -> bool {
+        self.measured.reset_adaptation()
     }
 
     fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {

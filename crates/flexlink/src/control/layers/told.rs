@@ -49,4 +49,8 @@ impl<C: Controller> Controller for ToldChanges<C> {
     fn parameters(&self) -> Option<Parameters<'_>> {
         self.inner.parameters()
     }
+
+    fn reset_adaptation(&mut self) -> bool {
+        self.inner.reset_adaptation()
+    }
 }

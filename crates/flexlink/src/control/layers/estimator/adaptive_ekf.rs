@@ -121,6 +121,9 @@ pub struct AdaptiveEkf {
     rk: Rk4,
     zoh: StateZoh,
     started: bool,
+    /// Scheduled covariance resets (s, increasing) and the next one due.
+    resets: Vec<f64>,
+    next_reset: usize,
 }
 
 impl AdaptiveEkf {
@@ -187,10 +190,47 @@ impl AdaptiveEkf {
             numbers: [0.0; MAX_COEFFICIENT_NUMBERS],
             probe: [0.0; MAX_STATES],
             started: false,
+            resets: Vec::new(),
+            next_reset: 0,
         };
         ekf.set_model(None)?;
         ekf.refresh_std();
         Ok(ekf)
+    }
+
+    /// The filter with covariance resets scheduled at `times` (s, increasing).
+    pub fn with_resets(mut self, times: &[f64]) -> AdaptiveEkf {
+        self.resets = times.to_vec();
+        self
+    }
+
+    /// Return the keys' covariance to its start: each key's variance to its initial
+    /// std squared, its correlations with the state and the other keys to zero. The
+    /// estimates stay: they are the best guess, only no longer trusted (the arm is
+    /// known to have changed).
+    pub fn reset_covariance(&mut self) {
+        let (n, nz) = (self.n, self.nz());
+        for (k, key) in self.keys.iter().enumerate() {
+            let i = n + k;
+            for j in 0..nz {
+                self.p[i * nz + j] = 0.0;
+                self.p[j * nz + i] = 0.0;
+            }
+            self.p[i * nz + i] = key.initial_std.powi(2);
+        }
+        self.refresh_std();
+    }
+
+    /// Do the scheduled resets due at `t_s` (one, however many are due at once).
+    pub fn reset_due(&mut self, t_s: f64) {
+        let mut due = false;
+        while self.resets.get(self.next_reset).is_some_and(|t| *t <= t_s) {
+            self.next_reset += 1;
+            due = true;
+        }
+        if due {
+            self.reset_covariance();
+        }
     }
 
     fn nz(&self) -> usize {

@@ -51,6 +51,9 @@ pub struct EstimatorConfig {
     pub sample_time_s: f64,
     /// The keys the EKF estimates beside the state (`[estimator] adapt`; empty: none).
     pub adapt: Vec<AdaptedKey>,
+    /// When the keys' covariance returns to its start (`[estimator] adapt_reset_s`,
+    /// increasing): the arm is known to have changed then.
+    pub adapt_reset_s: Vec<f64>,
 }
 
 impl EstimatorConfig {
@@ -207,13 +210,16 @@ impl Estimator {
         let channels = MeasurementModel::new(&cfg.sensors, model);
         Ok(match cfg.kind {
             EstimatorKind::Ekf { torque_noise_nm } if !cfg.adapt.is_empty() => {
-                Estimator::Adaptive(Box::new(AdaptiveEkf::new(
-                    model.clone(),
-                    &channels,
-                    torque_noise_nm,
-                    cfg.sample_time_s,
-                    &cfg.adapt,
-                )?))
+                Estimator::Adaptive(Box::new(
+                    AdaptiveEkf::new(
+                        model.clone(),
+                        &channels,
+                        torque_noise_nm,
+                        cfg.sample_time_s,
+                        &cfg.adapt,
+                    )?
+                    .with_resets(&cfg.adapt_reset_s),
+                ))
             }
             EstimatorKind::Ekf { torque_noise_nm } => Estimator::Ekf(Ekf::new(
                 model.clone(),
@@ -283,6 +289,25 @@ impl Estimator {
     pub fn follow(&mut self, model: &FlexibleLink) {
         if let Estimator::Ekf(ekf) = self {
             ekf.follow(model);
+        }
+    }
+
+    /// Return the adapted keys' covariance to its start (the estimates stay); `false`
+    /// when no key is adapted.
+    pub fn reset_adaptation(&mut self) -> bool {
+        match self {
+            Estimator::Adaptive(ekf) => {
+                ekf.reset_covariance();
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The resets scheduled at or before `t_s` that have not happened yet, done.
+    pub fn reset_due(&mut self, t_s: f64) {
+        if let Estimator::Adaptive(ekf) = self {
+            ekf.reset_due(t_s);
         }
     }
 
