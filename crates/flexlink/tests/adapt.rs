@@ -427,3 +427,82 @@ fn a_scheduled_reset_returns_the_keys_covariance_to_its_start() {
         assert!(e.contains(says), "{estimator}: {e}");
     }
 }
+
+/// The sliding-mode gain check reads `F g(x)` of the model the layer follows: at the
+/// tip-mass estimate of each sample. At the last sample it equals `F g` of a scenario
+/// built with that tip mass (to 1e-9 relative: the slopes are exact for an affine
+/// key up to the affine test's own tolerance), and differs from the fixed model's.
+#[test]
+fn the_gain_check_reads_the_model_at_the_estimate() {
+    let adapted = Scenario::from_toml_str(PAYLOAD).unwrap();
+    let traj = adapted.run(&mut |_| {}).unwrap();
+    let f = adapted.ism.as_ref().unwrap().f.clone();
+    let fg = adapted.input_gains_along(&traj, &f);
+    assert_eq!(fg.len(), traj.len());
+    let end = traj.len() - 1;
+    let mass = traj.parameter_component(0).0[end];
+    assert!(mass > 0.05, "the estimate moved: {mass}");
+    let plain: String = PAYLOAD
+        .lines()
+        .filter(|l| !l.starts_with("adapt"))
+        .map(|l| {
+            if l.starts_with("preset = \"quanser-rfl\"") {
+                format!("{l}\ntip_mass_kg = {mass:?}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let at_estimate = Scenario::from_toml_str(&plain).unwrap();
+    let want = at_estimate.input_gains_along(&traj, &f)[end];
+    assert!(
+        (fg[end] - want).abs() <= 1e-9 * want.abs(),
+        "{} vs {want}",
+        fg[end]
+    );
+    let fixed = Scenario::from_toml_str(
+        &PAYLOAD
+            .replace("adapt = [", "# adapt = [")
+            .replace("adapt_std", "# adapt_std")
+            .replace("adapt_noise", "# adapt_noise"),
+    )
+    .unwrap();
+    let nominal = fixed.input_gains_along(&traj, &f)[end];
+    assert!(
+        (nominal - want).abs() > 0.01 * want.abs(),
+        "the payload must matter: {nominal} vs {want}"
+    );
+}
+
+/// The second Quanser rig (`scenarios/quanser_2dsfl_payload.toml`): 0.3 kg picked up by
+/// the 2DSFL's inner stage at 0.5 s, announced by a covariance reset. The estimate is
+/// within 5 % of the new 1.878 kg within 0.5 s (the lock time of the RFL's Monte Carlo
+/// median) and inside its ±2σ band at the end; without the reset the filter, confident
+/// after the first half second, stays more than 5 % off.
+#[test]
+fn the_2dsfl_stage_follows_an_announced_payload() {
+    let text = include_str!("../../../scenarios/quanser_2dsfl_payload.toml");
+    let s = Scenario::from_toml_str(text).unwrap();
+    let traj = s.run(&mut |_| {}).unwrap();
+    let (p, std) = traj.parameter_component(0);
+    let truth = 1.878;
+    let within = |v: f64| (v - truth).abs() <= 0.05 * truth;
+    let lock = traj
+        .t
+        .iter()
+        .zip(&p)
+        .position(|(t, v)| *t >= 0.5 && within(*v))
+        .map(|k| traj.t[k] - 0.5)
+        .unwrap();
+    assert!(lock <= 0.5, "locked {lock} s after the pick-up");
+    let end = p.len() - 1;
+    assert!(
+        (p[end] - truth).abs() <= 2.0 * std[end],
+        "{} ± {}",
+        p[end],
+        std[end]
+    );
+    let silent = Scenario::from_toml_str(&text.replace("adapt_reset_s = [0.5]", "")).unwrap();
+    let (q, _) = silent.run(&mut |_| {}).unwrap().parameter_component(0);
+    assert!(!within(q[end]), "without the reset: {}", q[end]);
+}

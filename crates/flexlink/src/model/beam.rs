@@ -106,6 +106,43 @@ impl BeamParameters {
     }
 }
 
+impl BeamParameters {
+    /// The inner link (stage 1) of Quanser's 2 DOF Serial Flexible Link, with the
+    /// outer stage as its tip load, from Quanser's `config_2dslf.m` (2DSFL courseware,
+    /// 2011): a steel strip (E = 30e6 psi = 206.8 GPa) of 3.0 x 0.050 in
+    /// (76.2 x 1.27 mm) and 0.202 m from the hub to the load, so EI = 2.690 N m^2 and
+    /// Quanser's lumped torsional spring `Ks1 = E w t^3 / (4 L) = 3 EI / L` = 39.96 N
+    /// m/rad (their "40"); a harmonic drive of ratio 100 reflects the motor's rotor
+    /// (6.28e-6 kg m^2) as 0.0628 kg m^2, with the fixture's 7.36e-4 kg m^2 a hub of
+    /// 0.0635 kg m^2, and B11 = 4.0 N m s/rad viscous friction at the drive's output
+    /// ("adjusted from open-loop step response"). The outer stage is a 1.578 kg load
+    /// of 0.17043 kg m^2 about the joint axis (CAD): 0.1060 kg m^2 about the tip once
+    /// its `M L^2` is taken off. Not published: the strip's density (steel's 7850
+    /// kg/m^3 here: 0.154 kg of strip) and the modal damping (0.02, as for the RFL).
+    /// The input is the torque at the drive's output (the rig's current amplifier
+    /// gives `0.75 Kt Kg` = 6.69 N m/A). Unit-tip mode shapes.
+    pub fn quanser_2dsfl_stage1() -> BeamParameters {
+        let (length_m, width_m, thickness_m): (f64, f64, f64) =
+            (0.202, 3.0 * 0.0254, 0.050 * 0.0254);
+        let (young_pa, density) = (2.068427e11, 7850.0);
+        let second_moment_m4 = width_m * thickness_m.powi(3) / 12.0;
+        let (load_kg, load_about_joint_kg_m2) = (1.578, 0.17043);
+        BeamParameters {
+            rho_a: density * width_m * thickness_m,
+            length_m,
+            ei: young_pa * second_moment_m4,
+            rho_i: density * second_moment_m4,
+            hub_inertia: 100.0_f64.powi(2) * 6.28e-6 + 0.00073616,
+            viscous_friction: 4.0,
+            damping_ratio: 0.02,
+            modes: 1,
+            normalization: ModeNormalization::UnitTip,
+            tip_mass_kg: load_kg,
+            tip_inertia_kg_m2: load_about_joint_kg_m2 - load_kg * length_m.powi(2),
+        }
+    }
+}
+
 /// The `i`-th root (0-based) of `1 + cos(x) cosh(x) = 0`.
 ///
 /// Written as `cos x + 1/cosh x = 0`, which has exactly one root in `[i pi, (i+1) pi]`;

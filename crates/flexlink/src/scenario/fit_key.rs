@@ -119,6 +119,7 @@ impl FitKey {
                 let preset = lookup(table, "plant.preset").and_then(|v| v.as_str());
                 let b = match preset {
                     Some("quanser-rfl") => BeamParameters::quanser_rfl(),
+                    Some("quanser-2dsfl-stage1") => BeamParameters::quanser_2dsfl_stage1(),
                     Some("beam") => BeamParameters::default(),
                     _ => return None,
                 };

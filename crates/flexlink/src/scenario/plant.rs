@@ -19,6 +19,10 @@ pub(super) enum Preset {
     Beam,
     /// Quanser's Rotary Flexible Link on the SRV02 (`BeamParameters::quanser_rfl`).
     QuanserRfl,
+    /// The inner link of Quanser's 2 DOF Serial Flexible Link, the outer stage its
+    /// tip load (`BeamParameters::quanser_2dsfl_stage1`).
+    #[serde(rename = "quanser-2dsfl-stage1")]
+    Quanser2dsflStage1,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -108,15 +112,17 @@ impl PlantSpec {
                 if self.beam.is_some() {
                     return Err(invalid(
                         format!("{table}.beam"),
-                        "a beam table needs preset = \"beam\" or \"quanser-rfl\"",
+                        "a beam table needs preset = \"beam\", \"quanser-rfl\" or \
+                         \"quanser-2dsfl-stage1\"",
                     ));
                 }
                 LinkCoefficients::paper(PAPER_DAMPING_RATIO)
             }
-            Preset::Beam | Preset::QuanserRfl => {
+            Preset::Beam | Preset::QuanserRfl | Preset::Quanser2dsflStage1 => {
                 let spec = self.beam.clone().unwrap_or_default();
                 let d = match preset {
                     Preset::QuanserRfl => BeamParameters::quanser_rfl(),
+                    Preset::Quanser2dsflStage1 => BeamParameters::quanser_2dsfl_stage1(),
                     _ => BeamParameters::default(),
                 };
                 let beam = BeamParameters {

@@ -14,7 +14,7 @@ mod told;
 pub use delayed::{Delayed, MAX_DELAY_SAMPLES};
 pub use estimator::{
     AdaptedKey, AdaptiveEkf, DEFAULT_TORQUE_NOISE_NM, Differentiator, Ekf, Estimator,
-    EstimatorConfig, EstimatorKind, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS,
+    EstimatorConfig, EstimatorKind, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS, move_numbers,
 };
 pub use gains::{GainCheck, PerturbationBounds, SuperTwistingGains, levant_k1_squared};
 pub use ism::{IsmConfig, IsmLaw, MIN_INPUT_GAIN, SlidingModeLayer, SuperTwistingForm, input_gain};

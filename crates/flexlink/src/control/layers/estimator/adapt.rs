@@ -82,6 +82,21 @@ pub struct AdaptedKey {
     pub freeze_below: f64,
 }
 
+/// Move the model's coefficient `numbers` (at the keys' nominal values) along each
+/// model key's slopes by `dp(k)`, key `k`'s distance from its nominal value: the model
+/// at an estimate, for the filter and for whoever checks what it did.
+pub fn move_numbers(keys: &[AdaptedKey], dp: impl Fn(usize) -> f64, numbers: &mut [f64]) {
+    for (k, key) in keys.iter().enumerate() {
+        if !key.effect.moves_model() {
+            continue;
+        }
+        let d = dp(k);
+        for (v, s) in numbers.iter_mut().zip(&key.effect.coefficients) {
+            *v += s * d;
+        }
+    }
+}
+
 impl AdaptedKey {
     /// The key's trajectory column (`p_<key>`).
     pub fn column(&self) -> String {

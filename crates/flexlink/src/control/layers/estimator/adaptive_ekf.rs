@@ -13,7 +13,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::adapt::{AdaptedKey, MAX_ADAPTED_KEYS};
+use super::adapt::{AdaptedKey, MAX_ADAPTED_KEYS, move_numbers};
 use super::ekf::start_variance;
 use crate::control::ControlError;
 use crate::model::{FlexibleLink, MAX_COEFFICIENT_NUMBERS, MAX_STATES};
@@ -241,20 +241,15 @@ impl AdaptiveEkf {
     fn set_model(&mut self, shift: Option<(usize, f64)>) -> Result<(), ControlError> {
         let len = self.numbers_len;
         self.numbers[..len].copy_from_slice(&self.nominal_numbers[..len]);
-        for (k, key) in self.keys.iter().enumerate() {
-            if !key.effect.moves_model() {
-                continue;
+        let (z, n) = (&self.z, self.n);
+        let dp = |k: usize| {
+            let d = z[n + k] - self.keys[k].nominal;
+            match shift {
+                Some((j, h)) if j == k => d + h,
+                _ => d,
             }
-            let mut dp = self.z[self.n + k] - key.nominal;
-            if let Some((j, h)) = shift
-                && j == k
-            {
-                dp += h;
-            }
-            for (v, s) in self.numbers[..len].iter_mut().zip(&key.effect.coefficients) {
-                *v += s * dp;
-            }
-        }
+        };
+        move_numbers(&self.keys, dp, &mut self.numbers[..len]);
         self.model
             .set_numbers(&self.numbers[..len])
             .map_err(|_| ControlError::Estimator {

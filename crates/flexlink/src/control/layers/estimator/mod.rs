@@ -9,7 +9,7 @@ mod adaptive_ekf;
 mod differentiator;
 mod ekf;
 
-pub use adapt::{AdaptedKey, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS};
+pub use adapt::{AdaptedKey, INPUT_BIAS_KEY, KeyEffect, MAX_ADAPTED_KEYS, move_numbers};
 pub use adaptive_ekf::AdaptiveEkf;
 pub use differentiator::Differentiator;
 pub use ekf::Ekf;
