@@ -110,7 +110,25 @@ impl EstimatorSpec {
                 return Ok(None);
             }
         };
-        let sensors = match sensors {
+        let sensors = self.channels(sensors)?;
+        let cfg = EstimatorConfig {
+            kind,
+            sensors,
+            sample_time_s: step_s,
+            adapt: Vec::new(),
+            adapt_reset_s: Vec::new(),
+        };
+        cfg.validate(model)
+            .map_err(|e| control_error("estimator", e))?;
+        Ok(Some(cfg))
+    }
+
+    /// The channels the estimator reads: the declared `[sensors]`, or without them this
+    /// table's simulated encoder + tip pair (whose keys `[sensors]` replaces).
+    fn channels(&self, sensors: Option<&SensorConfig>) -> Result<SensorConfig, ScenarioError> {
+        let refuse =
+            |key: &str, why: &str| Err(invalid(format!("estimator.{key}"), why.to_string()));
+        Ok(match sensors {
             Some(s) => {
                 for (key, given) in [
                     ("theta_noise_rad", self.theta_noise_rad.is_some()),
@@ -140,16 +158,6 @@ impl EstimatorSpec {
                 }
                 SensorConfig::encoder_and_tip(theta, tip, self.seed.unwrap_or(0))
             }
-        };
-        let cfg = EstimatorConfig {
-            kind,
-            sensors,
-            sample_time_s: step_s,
-            adapt: Vec::new(),
-            adapt_reset_s: Vec::new(),
-        };
-        cfg.validate(model)
-            .map_err(|e| control_error("estimator", e))?;
-        Ok(Some(cfg))
+        })
     }
 }

@@ -146,10 +146,20 @@ impl EstimatorConfig {
         let adapted: Vec<String> = (self.adapt.iter())
             .map(|k| format!("{} (from {}, ±{})", k.name, k.initial, k.initial_std))
             .collect();
-        if adapted.is_empty() {
-            self.describe_kind()
-        } else {
-            format!("{}; adapting {}", self.describe_kind(), adapted.join(", "))
+        let resets: Vec<String> = self
+            .adapt_reset_s
+            .iter()
+            .map(|t| format!("{t} s"))
+            .collect();
+        match (adapted.is_empty(), resets.is_empty()) {
+            (true, _) => self.describe_kind(),
+            (false, true) => format!("{}; adapting {}", self.describe_kind(), adapted.join(", ")),
+            (false, false) => format!(
+                "{}; adapting {}, their covariance reset at {}",
+                self.describe_kind(),
+                adapted.join(", "),
+                resets.join(", ")
+            ),
         }
     }
 
