@@ -168,7 +168,7 @@ pub fn figures(out: &ReportDir, c: &Comparison) -> Result<(), ReportError> {
         let stem = format!("{:02}_{}", n + 1, slug(condition));
         let reference = rows
             .first()
-            .map(|r| vec![c.theta_ref; r.t.len()])
+            .map(|r| r.theta_ref.clone())
             .unwrap_or_default();
         let mut theta: Vec<_> = rows
             .iter()

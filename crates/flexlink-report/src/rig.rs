@@ -5,7 +5,6 @@
 //! `metrics.json`, figures and `report.html`.
 
 use flexlink::control::Command;
-use flexlink::metrics::Metrics;
 use flexlink::rig::{Granted, LoopTiming, RigLog, ServeReport, StopReason};
 use flexlink::scenario::Scenario;
 use flexlink::sim::Trajectory;
@@ -129,7 +128,7 @@ fn write(
 fn metrics_json(scenario: &Scenario, log: &RigLog) -> Result<serde_json::Value, ReportError> {
     Ok(match seen(scenario, log) {
         Some(traj) if !traj.is_empty() => {
-            let m = Metrics::of(&traj, scenario.reference.theta_rad);
+            let m = scenario.metrics_of(&traj);
             let mut v = serde_json::to_value(m).map_err(|e| ReportError::Encode {
                 path: "metrics.json".into(),
                 reason: e.to_string(),

@@ -16,7 +16,7 @@ pub fn run_figures(
 ) -> Result<(), ReportError> {
     let t = &traj.t;
     let theta = traj.theta();
-    let reference = vec![scenario.reference.theta_rad; traj.len()];
+    let reference: Vec<f64> = t.iter().map(|t| scenario.theta_reference_at(*t)).collect();
     let (theta_nom, q_nom) = nominal.map_or((Vec::new(), Vec::new()), |n| (n.theta(), n.q()));
     let mut theta_series = vec![line("θ", t, &theta, 0, false)];
     // Every mode of the plant, then the nominal twin's and the estimate's first mode.

@@ -506,3 +506,52 @@ fn the_2dsfl_stage_follows_an_announced_payload() {
     let (q, _) = silent.run(&mut |_| {}).unwrap().parameter_component(0);
     assert!(!within(q[end]), "without the reset: {}", q[end]);
 }
+
+/// The compare condition "payload change" (the paper's link, 50 g joining at 2 s, back
+/// to 0 from 5 s with it): on the return move the self-calibrating AMPC's tip RMS is at
+/// most 1.2x the oracle's and below the fixed model's (the issue's bounds).
+#[test]
+fn the_return_move_with_the_payload_needs_the_estimate() {
+    // The condition over compare's base, table by table (as `flexlink compare` merges).
+    let mut table: toml::Table = include_str!("../../../scenarios/compare/base.toml")
+        .parse()
+        .unwrap();
+    let condition: toml::Table =
+        include_str!("../../../scenarios/compare/conditions/payload-change.toml")
+            .parse()
+            .unwrap();
+    for (key, value) in condition {
+        match (table.get_mut(&key), value) {
+            (Some(toml::Value::Table(mine)), toml::Value::Table(theirs)) => mine.extend(theirs),
+            (_, value) => {
+                table.insert(key, value);
+            }
+        }
+    }
+    let base = toml::to_string(&table).unwrap();
+    let ampc = "[ampc]\nnp = 2000\nnc = 2\nq_weights = [10.0, 5000.0]\nr_weight = 10.0\n";
+    let tip_rms_after_return = |extra_estimator: &str, controller: &str| {
+        let text = base.replace(
+            "torque_noise_nm = 0.0024",
+            &format!("torque_noise_nm = 0.0024\n{extra_estimator}"),
+        ) + ampc
+            + controller;
+        let s = Scenario::from_toml_str(&text).unwrap();
+        let traj = s.run(&mut |_| {}).unwrap();
+        let tip: Vec<f64> = (traj.t.iter().zip(&traj.tip_deflection))
+            .filter(|(t, _)| **t >= 5.0)
+            .map(|(_, w)| *w)
+            .collect();
+        (tip.iter().map(|w| w * w).sum::<f64>() / tip.len() as f64).sqrt()
+    };
+    let fixed = tip_rms_after_return("", "");
+    let adapted = tip_rms_after_return(
+        "adapt = [\"plant.tip_mass_kg\"]\nadapt_std = { plant.tip_mass_kg = 0.05 }\n\
+         adapt_noise = { plant.tip_mass_kg = 0.002 }",
+        "",
+    );
+    let oracle = tip_rms_after_return("", "[controller]\nkind = \"ampc\"\noracle = true\n");
+    println!("tip RMS after the return: fixed {fixed}, adapted {adapted}, oracle {oracle} m");
+    assert!(adapted <= 1.2 * oracle, "{adapted} vs oracle {oracle}");
+    assert!(adapted < fixed, "{adapted} vs fixed {fixed}");
+}

@@ -8,7 +8,6 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use flexlink::metrics::Metrics;
 use flexlink::names::Door;
 use flexlink::output::OutputDir;
 use flexlink::rig::{
@@ -98,11 +97,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     )
     .map_err(failed)?;
     if !traj.is_empty() {
-        out.write_json(
-            "metrics.json",
-            &Metrics::of(&traj, scenario.reference.theta_rad),
-        )
-        .map_err(failed)?;
+        out.write_json("metrics.json", &scenario.metrics_of(&traj))
+            .map_err(failed)?;
     }
     if !args.lockstep {
         out.write_json(

@@ -3,9 +3,11 @@
 use serde::{Deserialize, Serialize};
 
 mod adaptation;
+mod moves;
 mod table;
 
 pub use adaptation::{ARRIVAL_BAND, AdaptationMetrics, adaptation_metrics};
+pub use moves::{MoveMetrics, first_move, later_moves};
 pub use table::{METRICS, Metric, UnitClass};
 
 use crate::control::OutputConstraint;

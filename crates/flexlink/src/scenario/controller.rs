@@ -7,7 +7,7 @@ use super::error::{ScenarioError, control_error, invalid};
 use super::tuning_rules as tuning;
 use crate::control::linear::{SampledLink, close_loop, closed_loop_flexible_mode};
 use crate::control::{Ampc, ControlError, Lqr, MAX_DELAY_SAMPLES};
-use crate::control::{AmpcConfig, LqrConfig, PdConfig, Shaper, ShaperKind};
+use crate::control::{AmpcConfig, LqrConfig, PdConfig, ReferenceStep, Shaper, ShaperKind};
 use crate::model::FlexibleLink;
 use nalgebra::{DMatrix, DVector};
 
@@ -431,21 +431,34 @@ fn round4(v: f64) -> f64 {
     (v * 1e4).round() / 1e4
 }
 
-/// Build `choice`'s nominal controller on `model`: with its shaped reference, if any.
+/// Build `choice`'s nominal controller on `model`: with its shaped reference, if any,
+/// and the schedule `steps` of setpoints after the first.
 pub fn nominal_controller(
     choice: &ControllerChoice,
     model: &FlexibleLink,
     ampc: &AmpcConfig,
+    steps: &[ReferenceStep],
 ) -> Result<Box<dyn crate::control::Controller + Send>, ControlError> {
-    use crate::control::{Pd, ShapedReference, Tracking};
+    use crate::control::{Controller, Pd, ReferenceSteps, ShapedReference, Tracking};
+    fn scheduled<C: Tracking + Send + 'static>(
+        c: C,
+        steps: &[ReferenceStep],
+    ) -> Box<dyn Controller + Send> {
+        if steps.is_empty() {
+            Box::new(c)
+        } else {
+            Box::new(ReferenceSteps::new(c, steps))
+        }
+    }
     fn shaped<C: Tracking + Send + 'static>(
         c: C,
         shaper: Option<Shaper>,
         theta_ref: f64,
-    ) -> Box<dyn crate::control::Controller + Send> {
+        steps: &[ReferenceStep],
+    ) -> Box<dyn Controller + Send> {
         match shaper {
-            Some(s) => Box::new(ShapedReference::new(c, s, theta_ref)),
-            None => Box::new(c),
+            Some(s) => scheduled(ShapedReference::new(c, s, theta_ref), steps),
+            None => scheduled(c, steps),
         }
     }
     let theta_ref = ampc.reference[0];
@@ -454,10 +467,11 @@ pub fn nominal_controller(
             Ampc::new(model.clone(), ampc.clone())?,
             choice.shaper,
             theta_ref,
+            steps,
         ),
-        ControllerKind::Lqr(cfg) => shaped(Lqr::new(model, cfg)?, choice.shaper, theta_ref),
+        ControllerKind::Lqr(cfg) => shaped(Lqr::new(model, cfg)?, choice.shaper, theta_ref, steps),
         ControllerKind::Pd(cfg) | ControllerKind::ShapedPd(cfg) => {
-            shaped(Pd::new(model, cfg)?, choice.shaper, theta_ref)
+            shaped(Pd::new(model, cfg)?, choice.shaper, theta_ref, steps)
         }
     })
 }

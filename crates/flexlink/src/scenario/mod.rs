@@ -31,7 +31,7 @@ mod tuning_rules;
 
 use std::path::Path;
 
-use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, input_gain};
+use crate::control::{AmpcConfig, EstimatorConfig, IsmConfig, ReferenceStep, input_gain};
 use crate::model::{COEFFICIENTS, DcMotor, FlexibleLink, MAX_STATES};
 use crate::sensors::SensorConfig;
 use crate::sim::{
@@ -85,6 +85,8 @@ pub struct Scenario {
     pub initial_state: Vec<f64>,
     /// The setpoints (`[reference]`), whatever the controller.
     pub reference: Reference,
+    /// The hub-angle setpoints after the first (`[reference] steps`; empty: one move).
+    pub reference_steps: Vec<ReferenceStep>,
     /// The AMPC's tuning (`[ampc]`). Every kind has one: the baselines' tuning rules
     /// take the AMPC's bandwidth as their target.
     pub ampc: AmpcConfig,
@@ -229,6 +231,7 @@ impl Scenario {
         let input_limit = actuator.input_limit();
         let delay_samples = controller_spec.delay_samples()?;
         let reference = file.reference.build()?;
+        let reference_steps = file.reference.steps(settings.duration_s)?;
         let mut ampc =
             file.ampc
                 .clone()
@@ -242,7 +245,7 @@ impl Scenario {
         } else {
             "controller"
         };
-        nominal_controller(&controller_choice, &model, &ampc)
+        nominal_controller(&controller_choice, &model, &ampc, &reference_steps)
             .map_err(|e| control_error(table, e))?;
 
         let ism = sliding_mode(&file, &model, &initial_state, plant.n_modes(), step_s)?;
@@ -263,6 +266,7 @@ impl Scenario {
                 theta_rad: reference[0],
                 q: reference[1],
             },
+            reference_steps,
             ampc,
             controller_choice,
             motor,
@@ -343,6 +347,22 @@ impl Scenario {
     /// The rig's channels, when the controller reads sensors rather than the state.
     pub fn sensors(&self) -> Option<&SensorConfig> {
         self.estimator.as_ref().map(|e| &e.sensors)
+    }
+
+    /// The metrics of a run of this scenario: of its move to `reference.theta_rad`, on
+    /// the samples before the first of `reference_steps` when there are any.
+    pub fn metrics_of(&self, traj: &Trajectory) -> crate::metrics::Metrics {
+        crate::metrics::first_move(traj, self.reference.theta_rad, &self.reference_steps)
+    }
+
+    /// The hub-angle setpoint in force at `t_s`: `reference.theta_rad`, then each of
+    /// `reference_steps` from its time on.
+    pub fn theta_reference_at(&self, t_s: f64) -> f64 {
+        let due = self.reference_steps.partition_point(|s| s.t_s <= t_s);
+        match due.checked_sub(1) {
+            Some(i) => self.reference_steps[i].theta_rad,
+            None => self.reference.theta_rad,
+        }
     }
 
     /// The true value of a scenario key at each of `times` when the simulation changes

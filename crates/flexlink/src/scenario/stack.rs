@@ -97,7 +97,12 @@ impl Scenario {
     /// Nominal controller, sliding-mode layer and saturation: the controller of the
     /// model's state.
     fn state_stack(&self) -> Result<Stack, ControlError> {
-        let nominal = nominal_controller(&self.controller_choice, &self.model, &self.ampc)?;
+        let nominal = nominal_controller(
+            &self.controller_choice,
+            &self.model,
+            &self.ampc,
+            &self.reference_steps,
+        )?;
         let mut stack: Stack = match &self.ism {
             None => nominal,
             Some(cfg) => Box::new(SlidingModeLayer::new(

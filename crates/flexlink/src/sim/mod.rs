@@ -4,6 +4,7 @@ mod disturbance;
 mod input_profile;
 pub mod interrupt;
 mod plant_change;
+mod segment;
 mod signals;
 mod stepper;
 

@@ -118,7 +118,7 @@ pub fn run_all(
                     name: scenario.name.clone(),
                     source,
                 })?;
-            let metrics = Metrics::of(&trajectory, scenario.reference.theta_rad);
+            let metrics = scenario.metrics_of(&trajectory);
             Ok(CaseResult {
                 scenario,
                 trajectory,

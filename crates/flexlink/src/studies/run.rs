@@ -4,8 +4,8 @@ use serde::Serialize;
 
 use crate::control::GainCheck;
 use crate::metrics::{
-    AdaptationMetrics, Metrics, active_fraction, adaptation_metrics, constraint_violation,
-    max_abs_deviation,
+    AdaptationMetrics, Metrics, MoveMetrics, active_fraction, adaptation_metrics,
+    constraint_violation, later_moves, max_abs_deviation,
 };
 use crate::scenario::{RunError, Scenario};
 use crate::sim::Trajectory;
@@ -36,13 +36,16 @@ pub struct RunReport {
     /// Each adapted key's estimate (`[estimator] adapt`), against the truth when known.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub adaptation: Vec<AdaptationMetrics>,
+    /// Each later move of `[reference] steps` (the metrics above are the first move's).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub moves: Vec<MoveMetrics>,
 }
 
 impl RunReport {
     /// `nominal` is the nominal twin's run, if it was made; the gain check uses `F g`
     /// along it (or along the run itself).
     pub fn new(scenario: &Scenario, traj: &Trajectory, nominal: Option<&Trajectory>) -> Self {
-        let metrics = Metrics::of(traj, scenario.reference.theta_rad);
+        let metrics = scenario.metrics_of(traj);
         let deviation =
             |f: fn(&Trajectory) -> Vec<f64>| nominal.map(|n| max_abs_deviation(&f(traj), &f(n)));
         RunReport {
@@ -64,6 +67,7 @@ impl RunReport {
                 )
             }),
             adaptation: adaptation_metrics(traj, |key| scenario.true_value_over(key, &traj.t)),
+            moves: later_moves(traj, &scenario.reference_steps),
         }
     }
 }

@@ -181,7 +181,7 @@ impl Problem {
 pub fn run_condition(table: &toml::Table) -> Run {
     let s = Scenario::from_table(table.clone()).map_err(|e| e.to_string())?;
     let traj = s.run(&mut |_| {}).map_err(|e| e.to_string())?;
-    Ok(Metrics::of(&traj, s.reference.theta_rad))
+    Ok(s.metrics_of(&traj))
 }
 
 /// One condition's run: its metrics, or why it produced none.

@@ -133,13 +133,19 @@ impl Tracking for Ampc {
 }
 
 /// `inner` following the shaped step from the hub angle at the first sample to
-/// `theta_ref`.
+/// `theta_ref`; a new setpoint is shaped from the shaped one where it stands.
 #[derive(Debug, Clone)]
 pub struct ShapedReference<C> {
     inner: C,
     shaper: Shaper,
     theta_ref: f64,
     start: Option<f64>,
+    /// When the current step began (s).
+    began_s: f64,
+    /// The shaped setpoint of the last sample.
+    last: f64,
+    /// A new setpoint, taken at the next sample.
+    retarget: Option<f64>,
 }
 
 impl<C: Tracking> ShapedReference<C> {
@@ -150,14 +156,35 @@ impl<C: Tracking> ShapedReference<C> {
             shaper,
             theta_ref,
             start: None,
+            began_s: 0.0,
+            last: 0.0,
+            retarget: None,
         }
+    }
+}
+
+/// A shaped reference can be retargeted: the next step starts at the next sample.
+impl<C: Tracking> Tracking for ShapedReference<C> {
+    fn set_theta_reference(&mut self, theta_ref: f64) {
+        self.retarget = Some(theta_ref);
     }
 }
 
 impl<C: Tracking> Controller for ShapedReference<C> {
     fn control(&mut self, t_s: f64, x: &[f64]) -> Result<Command, ControlError> {
-        let start = *self.start.get_or_insert(x[0]);
-        let r = start + (self.theta_ref - start) * self.shaper.step_fraction(t_s);
+        let start = match (self.retarget.take(), self.start) {
+            (Some(theta_ref), from) => {
+                self.theta_ref = theta_ref;
+                self.began_s = t_s;
+                if from.is_some() { self.last } else { x[0] }
+            }
+            (None, Some(from)) => from,
+            (None, None) => x[0],
+        };
+        self.start = Some(start);
+        let fraction = self.shaper.step_fraction(t_s - self.began_s);
+        let r = start + (self.theta_ref - start) * fraction;
+        self.last = r;
         self.inner.set_theta_reference(r);
         self.inner.control(t_s, x)
     }

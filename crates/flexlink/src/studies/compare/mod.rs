@@ -209,6 +209,9 @@ pub struct Cell {
     #[serde(skip)]
     /// Applied torque (N m).
     pub u: Vec<f64>,
+    #[serde(skip)]
+    /// The hub-angle setpoint in force (rad).
+    pub theta_ref: Vec<f64>,
 }
 
 /// The matrix, controllers outer, conditions inner.
@@ -288,7 +291,7 @@ fn run_cell(scenario: &Scenario, controller: &Entry, condition: &Entry) -> Cell 
     let outcome = scenario.run(&mut |_| {});
     let (metrics, t, theta, tip, u) = match outcome {
         Ok(traj) => {
-            let metrics = Metrics::of(&traj, scenario.reference.theta_rad);
+            let metrics = scenario.metrics_of(&traj);
             let theta = traj.theta();
             (Ok(metrics), traj.t, theta, traj.tip_deflection, traj.u)
         }
@@ -309,6 +312,7 @@ fn run_cell(scenario: &Scenario, controller: &Entry, condition: &Entry) -> Cell 
         label: controller.label.clone(),
         condition: condition.label.clone(),
         metrics,
+        theta_ref: t.iter().map(|t| scenario.theta_reference_at(*t)).collect(),
         t,
         theta,
         tip,

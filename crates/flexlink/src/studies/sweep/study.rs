@@ -7,7 +7,6 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use super::{RandomAxis, SweepAxis, SweepPoint};
-use crate::metrics::Metrics;
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Most runs one study may have (points × scenarios); each row of the table is kept.
@@ -97,7 +96,7 @@ fn run_point(name: &str, table: &toml::Table, point: GridPoint) -> SweepPoint {
         .collect();
     let metrics = scenario_at(table, &point).and_then(|s| {
         s.run(&mut |_| {})
-            .map(|t| Metrics::of(&t, s.reference.theta_rad))
+            .map(|t| s.metrics_of(&t))
             .map_err(|e| e.to_string())
     });
     SweepPoint {
