@@ -21,8 +21,8 @@ fn frame_svg(m: &LinkMotion, i: usize, size: u32, title: &str) -> String {
          <line x2=\"{:.4}\" y2=\"{:.4}\" stroke=\"#999999\" stroke-width=\"0.012\" stroke-dasharray=\"0.04 0.03\"/>\
          <line x2=\"{:.4}\" y2=\"{:.4}\" stroke=\"#0072b2\" stroke-width=\"0.012\" stroke-dasharray=\"0.05 0.04\"/>\
          <polyline fill=\"none\" stroke=\"#d55e00\" stroke-width=\"0.035\" stroke-linecap=\"round\" points=\"",
-        m.theta_ref.cos(),
-        m.theta_ref.sin(),
+        m.theta_ref[i].cos(),
+        m.theta_ref[i].sin(),
         m.theta[i].cos(),
         m.theta[i].sin(),
     );

@@ -23,8 +23,8 @@ pub struct LinkMotion {
     pub w: Vec<Vec<f64>>,
     /// Drawing scale of the deflection: the largest shows as a quarter of `L`.
     pub exaggeration: f64,
-    /// The setpoint (rad).
-    pub theta_ref: f64,
+    /// The setpoint in force per frame (rad): `[reference] steps` move it.
+    pub theta_ref: Vec<f64>,
     /// Sample index of each frame in the trajectory.
     pub samples: Vec<usize>,
 }
@@ -91,7 +91,10 @@ impl LinkMotion {
             w,
             x,
             exaggeration,
-            theta_ref: scenario.reference.theta_rad,
+            theta_ref: samples
+                .iter()
+                .map(|&k| scenario.theta_reference_at(traj.t[k]))
+                .collect(),
             samples,
         }
     }
