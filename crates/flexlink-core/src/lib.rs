@@ -14,5 +14,6 @@ extern crate std;
 
 pub mod cholesky;
 mod real;
+pub mod selfcheck;
 
 pub use real::Real;
