@@ -2,8 +2,9 @@
 //! or an allocator, generic over the scalar ([`Real`]: `f32` or `f64`), so that the
 //! same code runs in `flexlink` on a PC and in firmware on a Cortex-M.
 //!
-//! This is the floor the rest moves onto (issue 35): the scalar and the Cholesky
-//! solves of the MPC move so far. The `flexlink` crate calls these, so its outputs are
+//! This is the floor the rest moves onto (issue 35): the scalar, the Cholesky solves
+//! of the MPC move and the RK4 step (of the plant, the EKF and the sliding-mode layer)
+//! so far. The `flexlink` crate calls these, so its outputs are
 //! the core's.
 
 #![no_std]
@@ -14,6 +15,7 @@ extern crate std;
 
 pub mod cholesky;
 mod real;
+pub mod rk4;
 pub mod selfcheck;
 
 pub use real::Real;

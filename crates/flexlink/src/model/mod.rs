@@ -42,3 +42,6 @@ pub const MAX_MODES: usize = 5;
 pub const MAX_COORDS: usize = MAX_MODES + 1;
 /// Largest state dimension.
 pub const MAX_STATES: usize = 2 * MAX_COORDS;
+
+// Every state the model has fits the workspace of the core's RK4 step.
+const _: () = assert!(MAX_STATES <= flexlink_core::rk4::MAX_DIM);
