@@ -1,7 +1,7 @@
 //! The variables of each unit, derived from its scenario: the one table that both the
 //! model description and the runtime read, so that value references cannot drift apart.
 
-use flexlink::control::{INPUT_BIAS_KEY, IsmLaw};
+use flexlink::control::IsmLaw;
 use flexlink::model::{COEFFICIENTS, Coefficient, CoefficientInfo};
 use flexlink::scenario::{ControllerKind, Scenario};
 use flexlink::sim::state_columns;
@@ -485,15 +485,8 @@ pub fn variables(unit: Unit, scenario: &Scenario) -> Vec<Variable> {
 fn push_estimates(scenario: &Scenario, v: &mut Vec<Variable>) {
     let keys = scenario.estimator.as_ref().map(|e| e.adapt.as_slice());
     for (i, key) in keys.unwrap_or_default().iter().enumerate() {
-        let unit = if key.name == INPUT_BIAS_KEY {
-            if scenario.input_unit() == "V" {
-                Some("V")
-            } else {
-                Some("N.m")
-            }
-        } else {
-            fmi_unit(key.unit)
-        };
+        // The input bias's unit is the input's ("N m" or "V"), as for every key.
+        let unit = fmi_unit(key.unit);
         for std in [false, true] {
             let (name, what) = if std {
                 (format!("{}_std", key.column()), "standard deviation of")

@@ -5,9 +5,19 @@ use std::fmt::Write;
 
 use super::escape;
 
-/// The unit of a `metrics.json` key (`input` is the plant input's unit: N m, or V).
+/// The unit of a `metrics.json` key (`input` is the plant input's unit: N m, or V): a
+/// top-level metric's, and a later move's (`moves.0.settling_time_s`) that of the run's
+/// own key; none for other nested keys (the gain check's bounds are in the units of `s`).
 fn metric_unit(key: &str, input: &str) -> String {
-    flexlink::metrics::unit_of(key, input).unwrap_or_default()
+    match key.strip_prefix("moves.") {
+        Some(rest) => match rest.rsplit('.').next().unwrap_or(rest) {
+            "t_s" => "s".into(),
+            "theta_rad" => "rad".into(),
+            field => metric_unit(field, input),
+        },
+        None if key.contains('.') => String::new(),
+        None => flexlink::metrics::unit_of(key, input).unwrap_or_default(),
+    }
 }
 
 /// Four significant digits, without a trail of zeros or a "−0".
@@ -75,12 +85,7 @@ pub fn metrics_table(value: &serde_json::Value, input_unit: &str) -> String {
                 }
             }
             None => {
-                let last = prefix.rsplit('.').next().unwrap_or(prefix);
-                let unit = if prefix.contains('.') {
-                    String::new()
-                } else {
-                    metric_unit(last, input_unit)
-                };
+                let unit = metric_unit(prefix, input_unit);
                 let _ = writeln!(
                     rows,
                     "<tr><th>{}</th><td>{}</td><td>{}</td></tr>",

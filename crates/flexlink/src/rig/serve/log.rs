@@ -22,8 +22,8 @@ pub struct RigLog {
     pub n_estimate: usize,
     /// The adapted keys (`[estimator] adapt`) and their units.
     pub parameter_names: Vec<(String, &'static str)>,
-    /// Their estimates then their standard deviations, row-major, twice
-    /// `parameter_names.len()` per sample (empty without adapted keys).
+    /// Per sample, each key's estimate then its standard deviation (the layout of
+    /// `Trajectory::parameters`; empty without adapted keys).
     pub parameters: Vec<f64>,
     /// The commands the controller computed.
     pub commands: Vec<Command>,
@@ -74,8 +74,9 @@ impl RigLog {
         let n = 2 * self.parameter_names.len();
         match a.parameters {
             Some(p) if n > 0 => {
-                self.parameters.extend_from_slice(p.values);
-                self.parameters.extend_from_slice(p.std);
+                for (v, s) in p.values.iter().zip(p.std) {
+                    self.parameters.extend_from_slice(&[*v, *s]);
+                }
             }
             _ if n > 0 && self.parameters.len() >= n => {
                 let last = self.parameters.len() - n;
@@ -204,13 +205,13 @@ impl RigLog {
                 name: format!("p_{name}"),
                 unit,
                 meaning: format!("the estimate of the adapted key `{name}`"),
-                values: series(i),
+                values: series(2 * i),
             });
             out.push(Column {
                 name: format!("p_{name}_std"),
                 unit,
                 meaning: format!("the standard deviation of `{name}`'s estimate"),
-                values: series(n + i),
+                values: series(2 * i + 1),
             });
         }
         out

@@ -146,21 +146,17 @@ impl EstimatorConfig {
         let adapted: Vec<String> = (self.adapt.iter())
             .map(|k| format!("{} (from {}, ±{})", k.name, k.initial, k.initial_std))
             .collect();
-        let resets: Vec<String> = self
-            .adapt_reset_s
-            .iter()
-            .map(|t| format!("{t} s"))
-            .collect();
-        match (adapted.is_empty(), resets.is_empty()) {
-            (true, _) => self.describe_kind(),
-            (false, true) => format!("{}; adapting {}", self.describe_kind(), adapted.join(", ")),
-            (false, false) => format!(
-                "{}; adapting {}, their covariance reset at {}",
-                self.describe_kind(),
-                adapted.join(", "),
-                resets.join(", ")
-            ),
+        let mut line = self.describe_kind();
+        if !adapted.is_empty() {
+            line += &format!("; adapting {}", adapted.join(", "));
+            let resets: Vec<String> = (self.adapt_reset_s.iter())
+                .map(|t| format!("{t} s"))
+                .collect();
+            if !resets.is_empty() {
+                line += &format!(", their covariance reset at {}", resets.join(", "));
+            }
         }
+        line
     }
 
     fn describe_kind(&self) -> String {
