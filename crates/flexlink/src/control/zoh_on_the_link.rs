@@ -37,7 +37,7 @@ fn balancing_saves_squarings_on_a_five_mode_beam_and_changes_nothing() {
         let (before, after) = (squarings_for(norm), squarings_for(inf_norm(&balanced) * t));
         assert!(after + 5 <= before, "squarings {before} -> {after}");
         let (ad, bd) = discretize(&a, &b, t, Discretization::Zoh).unwrap();
-        let (ad0, bd0) = zoh::<12, false>(&a, &b, t, norm);
+        let (ad0, bd0) = zoh::<12, false, f64>(&a, &b, t, norm);
         // Both are accurate to rounding amplified by their squarings (10 before):
         // relative 1e-12.
         assert!(
@@ -52,9 +52,10 @@ fn balancing_saves_squarings_on_a_five_mode_beam_and_changes_nothing() {
         );
         // The two kernel copies differ only in rounding (one per fused multiply-add
         // instead of two), amplified by the same squarings: the same 1e-12.
-        let (ad1, bd1) = discretize_with::<12, true>(&a, &b, t, Discretization::Zoh, None).unwrap();
+        let (ad1, bd1) =
+            discretize_with::<12, true, f64>(&a, &b, t, Discretization::Zoh, None).unwrap();
         let (ad2, bd2) =
-            discretize_with::<12, false>(&a, &b, t, Discretization::Zoh, None).unwrap();
+            discretize_with::<12, false, f64>(&a, &b, t, Discretization::Zoh, None).unwrap();
         assert!((ad1 - ad2).norm() < 1e-12 * ad2.norm());
         assert!((bd1 - bd2).norm() < 1e-12 * bd2.norm());
     }

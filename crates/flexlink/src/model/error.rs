@@ -37,6 +37,18 @@ pub enum ModelError {
     },
 }
 
+/// The core's evaluation errors are the model's.
+impl From<flexlink_core::link::LinkError> for ModelError {
+    fn from(e: flexlink_core::link::LinkError) -> Self {
+        use flexlink_core::link::LinkError;
+        match e {
+            LinkError::SingularMassMatrix { schur } => ModelError::SingularMassMatrix { schur },
+            LinkError::NonFiniteState { index } => ModelError::NonFiniteState { index },
+            LinkError::StateLength { got, expected } => ModelError::StateLength { got, expected },
+        }
+    }
+}
+
 pub(crate) fn invalid(name: impl Into<String>, reason: impl Into<String>) -> ModelError {
     ModelError::InvalidParameter {
         name: name.into(),

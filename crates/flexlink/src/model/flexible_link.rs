@@ -1,12 +1,13 @@
 //! The validated flexible link: its mass matrices built once, then `f(x) + g(x) u`, the
 //! Jacobian, the energy and the tip, with every solve a closed-form Schur complement.
 
+use super::MAX_MODES;
 use super::error::{ModelError, blame, invalid, require_non_negative, require_positive};
 use super::link_coefficients::{
     COULOMB_SMOOTHING_RAD_S, LinkCoefficients, MAX_COEFFICIENT_NUMBERS, ModeCoefficients,
 };
 use super::masses::Masses;
-use super::{MAX_COORDS, MAX_MODES};
+use flexlink_core::link::LinkDynamics;
 
 type ModeMatrix = [[f64; MAX_MODES]; MAX_MODES];
 
@@ -22,19 +23,11 @@ pub struct FlexibleLink {
     hub_inertia: f64,
     /// `c'_i = c_i + M_t L phi_i(L) + J_t phi_i'(L)`.
     coupling: [f64; MAX_MODES],
-    /// `G`, whose quadratic form `q'G q` adds to `M11`.
-    transverse: ModeMatrix,
-    /// `Mq^-1` and `Mq^-1 c'`.
-    modal_inverse: ModeMatrix,
-    modal_inverse_c: [f64; MAX_MODES],
     /// `Mq` itself, for the kinetic energy.
     modal_mass: ModeMatrix,
-    /// Cached `d_i = 2 xi_i m_i omega_i`.
-    damping: [f64; MAX_MODES],
-    /// `J' - c' Mq^-1 c'`, the Schur complement of `M` at `q = 0`.
-    schur_at_rest: f64,
-    /// Viscous damping at the hub, friction plus the motor's back-EMF (N m s/rad).
-    hub_damping: f64,
+    /// What `f`, `g` and the Jacobian are evaluated from (`G`, `Mq^-1`, `Mq^-1 c'`, the
+    /// damping, the Schur complement at rest): the `no_std` core's equations.
+    dynamics: LinkDynamics<f64>,
 }
 
 /// Invert a small symmetric positive definite matrix (Gauss–Jordan without pivoting,
@@ -76,13 +69,21 @@ impl FlexibleLink {
             coeffs,
             hub_inertia: 0.0,
             coupling: [0.0; MAX_MODES],
-            transverse: [[0.0; MAX_MODES]; MAX_MODES],
-            modal_inverse: [[0.0; MAX_MODES]; MAX_MODES],
-            modal_inverse_c: [0.0; MAX_MODES],
             modal_mass: [[0.0; MAX_MODES]; MAX_MODES],
-            damping: [0.0; MAX_MODES],
-            schur_at_rest: 0.0,
-            hub_damping: 0.0,
+            dynamics: LinkDynamics {
+                n_modes: 0,
+                transverse: [[0.0; MAX_MODES]; MAX_MODES],
+                modal_inverse: [[0.0; MAX_MODES]; MAX_MODES],
+                modal_inverse_c: [0.0; MAX_MODES],
+                damping: [0.0; MAX_MODES],
+                stiffness: [0.0; MAX_MODES],
+                schur_at_rest: 0.0,
+                hub_damping: 0.0,
+                coulomb_friction_nm: 0.0,
+                coulomb_smoothing_rad_s: COULOMB_SMOOTHING_RAD_S,
+                torque_per_input: 0.0,
+                dead_zone: 0.0,
+            },
         };
         link.rederive()?;
         Ok(link)
@@ -153,15 +154,27 @@ impl FlexibleLink {
         }
         // With a torque input the back-EMF term is 0.0 and the sum is the friction exactly.
         let hub_damping = coeffs.viscous_friction + coeffs.actuator.back_emf_damping;
+        let mut stiffness = [0.0; MAX_MODES];
+        for (k, mode) in stiffness.iter_mut().zip(&coeffs.modes) {
+            *k = mode.stiffness;
+        }
+        self.dynamics = LinkDynamics {
+            n_modes: n,
+            transverse: masses.transverse,
+            modal_inverse,
+            modal_inverse_c,
+            damping,
+            stiffness,
+            schur_at_rest,
+            hub_damping,
+            coulomb_friction_nm: coeffs.coulomb_friction_nm,
+            coulomb_smoothing_rad_s: COULOMB_SMOOTHING_RAD_S,
+            torque_per_input: coeffs.actuator.torque_per_input,
+            dead_zone: coeffs.actuator.dead_zone,
+        };
         self.hub_inertia = hub_inertia;
         self.coupling = masses.coupling;
-        self.transverse = masses.transverse;
-        self.modal_inverse = modal_inverse;
-        self.modal_inverse_c = modal_inverse_c;
         self.modal_mass = masses.modal_mass;
-        self.damping = damping;
-        self.schur_at_rest = schur_at_rest;
-        self.hub_damping = hub_damping;
         Ok(())
     }
 
@@ -211,13 +224,8 @@ impl FlexibleLink {
         self.coeffs.rotary_cross = c.rotary_cross;
         self.hub_inertia = other.hub_inertia;
         self.coupling = other.coupling;
-        self.transverse = other.transverse;
-        self.modal_inverse = other.modal_inverse;
-        self.modal_inverse_c = other.modal_inverse_c;
         self.modal_mass = other.modal_mass;
-        self.damping = other.damping;
-        self.schur_at_rest = other.schur_at_rest;
-        self.hub_damping = other.hub_damping;
+        self.dynamics = other.dynamics;
     }
 
     /// The paper preset (see [`LinkCoefficients::paper`]).
@@ -274,7 +282,8 @@ impl FlexibleLink {
             .iter()
             .map(|m| m.stiffness.sqrt())
             .collect();
-        let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| k[i] * self.modal_inverse[i][j] * k[j]);
+        let inverse = &self.dynamics.modal_inverse;
+        let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| k[i] * inverse[i][j] * k[j]);
         // NaN frequencies if the (bounded) iteration fails, which a validated model's
         // finite matrix does not make it do.
         let mut w: Vec<f64> = crate::numerics::symmetric_eigen(&sym).map_or_else(
@@ -285,94 +294,25 @@ impl FlexibleLink {
         w
     }
 
-    fn check_state(&self, x: &[f64]) -> Result<(), ModelError> {
-        if x.len() != self.n_states() {
-            return Err(ModelError::StateLength {
-                got: x.len(),
-                expected: self.n_states(),
-            });
-        }
-        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NonFiniteState { index });
-        }
-        Ok(())
+    /// The equations as the `no_std` core evaluates them (what a firmware compiles in).
+    pub fn dynamics_numbers(&self) -> &LinkDynamics<f64> {
+        &self.dynamics
     }
 
     /// `(G q)_i`.
     fn transverse_times(&self, q: &[f64], i: usize) -> f64 {
-        q.iter().zip(&self.transverse[i]).map(|(a, b)| a * b).sum()
-    }
-
-    /// Schur complement `M11(q) - c' Mq^-1 c` at modal coordinates `q`.
-    fn schur(&self, q: &[f64]) -> Result<f64, ModelError> {
-        let mut s = self.schur_at_rest;
-        for (i, qi) in q.iter().enumerate() {
-            s += qi * self.transverse_times(q, i);
-        }
-        if s.is_finite() && s > 0.0 {
-            Ok(s)
-        } else {
-            Err(ModelError::SingularMassMatrix { schur: s })
-        }
-    }
-
-    /// Solve `M(q) z = r` in place (`r` has `N + 1` entries), given the Schur complement.
-    fn solve_mass(&self, schur: f64, r: &mut [f64]) {
-        let n = self.n_modes();
-        let mut rq = [0.0; MAX_MODES];
-        rq[..n].copy_from_slice(&r[1..=n]);
-        let top = r[0] - (0..n).map(|i| self.modal_inverse_c[i] * rq[i]).sum::<f64>();
-        let z0 = top / schur;
-        r[0] = z0;
-        for i in 0..n {
-            let mq_inv_r: f64 = (0..n).map(|j| self.modal_inverse[i][j] * rq[j]).sum();
-            r[i + 1] = mq_inv_r - self.modal_inverse_c[i] * z0;
-        }
-    }
-
-    /// Generalized forces except the input: `-(Hd v + h + K p)`.
-    fn passive_forces(&self, x: &[f64], out: &mut [f64]) {
-        let p = self.n_coords();
-        let (pos, vel) = x.split_at(p);
-        let (q, qd) = (&pos[1..], &vel[1..]);
-        let theta_d = vel[0];
-        let mut gyro = 0.0; // q' G q_d
-        for (i, mode) in self.coeffs.modes.iter().enumerate() {
-            let gq = self.transverse_times(q, i);
-            gyro += gq * qd[i];
-            out[i + 1] = -self.damping[i] * qd[i] + gq * theta_d * theta_d - mode.stiffness * q[i];
-        }
-        out[0] = -self.hub_damping * theta_d
-            - self.coeffs.coulomb_friction_nm * (theta_d / COULOMB_SMOOTHING_RAD_S).tanh()
-            - 2.0 * theta_d * gyro;
+        self.dynamics.transverse_times(q, i)
     }
 
     /// `x_dot = f(x) + g(x) u`, written into `xdot`; `u` is the plant's input (a torque
     /// in N m, or a voltage in V for a motor: see [`ActuatorModel`](super::ActuatorModel)).
     pub fn dynamics(&self, x: &[f64], u: f64, xdot: &mut [f64]) -> Result<(), ModelError> {
-        self.check_state(x)?;
-        let p = self.n_coords();
-        let schur = self.schur(&x[1..p])?;
-        let mut acc = [0.0; MAX_COORDS];
-        self.passive_forces(x, &mut acc);
-        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
-        self.solve_mass(schur, &mut acc[..p]);
-        xdot[..p].copy_from_slice(&x[p..]);
-        xdot[p..2 * p].copy_from_slice(&acc[..p]);
-        Ok(())
+        Ok(self.dynamics.dynamics(x, u, xdot)?)
     }
 
     /// The input vector `g(x) = [0; M(q)^-1 e_1] k_u`, `k_u` the torque per unit input.
     pub fn input_vector(&self, x: &[f64], g: &mut [f64]) -> Result<(), ModelError> {
-        self.check_state(x)?;
-        let p = self.n_coords();
-        let schur = self.schur(&x[1..p])?;
-        g[..p].fill(0.0);
-        let lower = &mut g[p..2 * p];
-        lower.fill(0.0);
-        lower[0] = self.coeffs.actuator.torque_per_input;
-        self.solve_mass(schur, lower);
-        Ok(())
+        Ok(self.dynamics.input_vector(x, g)?)
     }
 
     /// Jacobians of `f(x) + g(x) u`: `a = d/dx` (row-major, `n x n`) and `b = g(x)`.
@@ -383,73 +323,7 @@ impl FlexibleLink {
         a: &mut [f64],
         b: &mut [f64],
     ) -> Result<(), ModelError> {
-        self.check_state(x)?;
-        let p = self.n_coords();
-        let n = 2 * p;
-        let nm = self.n_modes();
-        let schur = self.schur(&x[1..p])?;
-        let (pos, vel) = x.split_at(p);
-        let (q, qd) = (&pos[1..], &vel[1..]);
-        let theta_d = vel[0];
-        let modes = &self.coeffs.modes;
-
-        // Accelerations, needed for the derivative of M(q).
-        let mut acc = [0.0; MAX_COORDS];
-        self.passive_forces(x, &mut acc);
-        acc[0] += self.coeffs.actuator.torque_per_input * self.coeffs.actuator.effective_input(u);
-        self.solve_mass(schur, &mut acc[..p]);
-
-        let mut gq = [0.0; MAX_MODES]; // G q
-        let mut gqd = [0.0; MAX_MODES]; // G q_d
-        for i in 0..nm {
-            gq[i] = self.transverse_times(q, i);
-            gqd[i] = self.transverse_times(qd, i);
-        }
-        let gyro: f64 = (0..nm).map(|i| gq[i] * qd[i]).sum();
-
-        a[..n * n].fill(0.0);
-        for i in 0..p {
-            a[i * n + p + i] = 1.0;
-        }
-        // Column by column: d acc / d x_j = M^-1 (d rhs / d x_j - (d M / d x_j) acc),
-        // with d M / d q_j = 2 (G q)_j e1 e1'.
-        let mut col = [0.0; MAX_COORDS];
-        for j in 0..n {
-            col[..p].fill(0.0);
-            if j == 0 {
-                continue; // nothing depends on theta
-            } else if j < p {
-                let m = j - 1;
-                col[0] = -2.0 * theta_d * gqd[m] - 2.0 * gq[m] * acc[0];
-                for i in 0..nm {
-                    col[i + 1] = self.transverse[i][m] * theta_d * theta_d;
-                }
-                col[j] -= modes[m].stiffness;
-            } else if j == p {
-                let smooth = (theta_d / COULOMB_SMOOTHING_RAD_S).tanh();
-                col[0] = -self.hub_damping
-                    - self.coeffs.coulomb_friction_nm * (1.0 - smooth * smooth)
-                        / COULOMB_SMOOTHING_RAD_S
-                    - 2.0 * gyro;
-                for i in 0..nm {
-                    col[i + 1] = 2.0 * gq[i] * theta_d;
-                }
-            } else {
-                let m = j - p - 1;
-                col[0] = -2.0 * theta_d * gq[m];
-                col[m + 1] = -self.damping[m];
-            }
-            self.solve_mass(schur, &mut col[..p]);
-            for r in 0..p {
-                a[(p + r) * n + j] = col[r];
-            }
-        }
-        b[..p].fill(0.0);
-        let lower = &mut b[p..n];
-        lower.fill(0.0);
-        lower[0] = self.coeffs.actuator.torque_per_input;
-        self.solve_mass(schur, lower);
-        Ok(())
+        Ok(self.dynamics.jacobian(x, u, a, b)?)
     }
 
     /// A few lines describing the coefficients, for people.
@@ -542,7 +416,7 @@ impl FlexibleLink {
     /// Viscous damping at the hub: friction plus the motor's back-EMF (N m s/rad), what a
     /// rigid-body rule sees.
     pub fn hub_damping(&self) -> f64 {
-        self.hub_damping
+        self.dynamics.hub_damping
     }
 
     /// The torque the actuator puts on the hub at state `x` under the input `u`
@@ -569,7 +443,7 @@ impl FlexibleLink {
         let mut power = self.coeffs.viscous_friction * vel[0] * vel[0]
             + self.coeffs.coulomb_friction_nm * vel[0] * (vel[0] / COULOMB_SMOOTHING_RAD_S).tanh();
         for i in 0..self.n_modes() {
-            power += self.damping[i] * vel[i + 1] * vel[i + 1];
+            power += self.dynamics.damping[i] * vel[i + 1] * vel[i + 1];
         }
         power
     }
@@ -672,14 +546,15 @@ mod tests {
         let link = FlexibleLink::paper(0.0).unwrap();
         let q = 0.03;
         let m = [[0.13 + 0.2783 * q * q, 0.1162], [0.1162, 0.2783]];
-        let mut z = [0.7, -0.2];
-        let schur = link.schur(&[q]).unwrap();
-        link.solve_mass(schur, &mut z);
-        let back = [
+        // g(x) = [0; M(q)^-1 e_1] for a torque input: M(q) times its lower half is e_1.
+        let mut g = [0.0; 4];
+        link.input_vector(&[0.0, q, 0.0, 0.0], &mut g).unwrap();
+        let z = [g[2], g[3]];
+        let back: [f64; 2] = [
             m[0][0] * z[0] + m[0][1] * z[1],
             m[1][0] * z[0] + m[1][1] * z[1],
         ];
-        assert!((back[0] - 0.7).abs() < 1e-14 && (back[1] + 0.2).abs() < 1e-14);
+        assert!((back[0] - 1.0).abs() < 1e-14 && back[1].abs() < 1e-14);
     }
 
     #[test]

@@ -36,12 +36,9 @@ pub use link_coefficients::{
 };
 pub use motor::{DcMotor, PowerBalance};
 
-/// Largest number of assumed modes supported.
-pub const MAX_MODES: usize = 5;
-/// Largest number of generalized coordinates (`theta` plus the modes).
-pub const MAX_COORDS: usize = MAX_MODES + 1;
-/// Largest state dimension.
-pub const MAX_STATES: usize = 2 * MAX_COORDS;
+/// The sizes the core's equations are fixed at: at most 5 assumed modes, 6 generalized
+/// coordinates (`theta` plus the modes), 12 states.
+pub use flexlink_core::link::{MAX_COORDS, MAX_MODES, MAX_STATES};
 
 // Every state the model has fits the workspace of the core's RK4 step.
 const _: () = assert!(MAX_STATES <= flexlink_core::rk4::MAX_DIM);

@@ -1,6 +1,7 @@
 //! The small dense products of the hot loops (ZOH, horizon doubling, EKF covariance),
-//! written once and compiled twice: for baseline x86-64 (SSE2, separate multiply and
-//! add) and with AVX2 + FMA, the copy chosen once per process from what the CPU has.
+//! written once in the `no_std` core (`flexlink_core::kernel`) and compiled twice here:
+//! for baseline x86-64 (SSE2, separate multiply and add) and with AVX2 + FMA, the copy
+//! chosen once per process from what the CPU has.
 //!
 //! Binaries stay runnable on any x86-64; on a CPU with AVX2 and FMA (Intel since 2013,
 //! AMD since 2015) a 12x12 product runs about 1.7x faster (`flexlink bench`). The two
@@ -10,7 +11,8 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use nalgebra::{SMatrix, SVector};
+use flexlink_core::kernel::{mul, symmetric_sandwich};
+use nalgebra::SMatrix;
 
 /// Which compiled copy of the hot loops runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -108,53 +110,6 @@ impl Kernel {
             Kernel::Avx2Fma => "avx2+fma",
         }
     }
-}
-
-/// `a b + c`, fused into one rounding in the FMA copy.
-#[inline(always)]
-pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
-    if FMA { a.mul_add(b, c) } else { a * b + c }
-}
-
-/// `A B`, column by column as axpys of `A`'s columns (contiguous, so they vectorize).
-#[inline(always)]
-pub(crate) fn mul<const FMA: bool, const R: usize, const K: usize, const C: usize>(
-    a: &SMatrix<f64, R, K>,
-    b: &SMatrix<f64, K, C>,
-) -> SMatrix<f64, R, C> {
-    let mut out = SMatrix::<f64, R, C>::zeros();
-    let a = a.as_slice();
-    for j in 0..C {
-        let mut col = [0.0; R];
-        for k in 0..K {
-            let s = b[(k, j)];
-            let a_k = &a[k * R..(k + 1) * R];
-            for i in 0..R {
-                col[i] = madd::<FMA>(a_k[i], s, col[i]);
-            }
-        }
-        out.column_mut(j).copy_from_slice(&col);
-    }
-    out
-}
-
-/// `A x`.
-#[inline(always)]
-pub(crate) fn mul_vec<const FMA: bool, const R: usize, const K: usize>(
-    a: &SMatrix<f64, R, K>,
-    x: &SVector<f64, K>,
-) -> SVector<f64, R> {
-    mul::<FMA, R, K, 1>(a, x)
-}
-
-/// `P' G P` for a symmetric `G`: both products in full (faster than three quarters of
-/// them as dot products), the upper triangle mirrored so the result is exactly symmetric.
-#[inline(always)]
-pub(crate) fn symmetric_sandwich<const FMA: bool, const N: usize>(
-    p: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, N>,
-) -> SMatrix<f64, N, N> {
-    sandwich_transposed::<FMA, N>(&p.transpose(), p, g)
 }
 
 /// A computation written once for both kernel copies: `run::<FMA>` (marked
@@ -257,7 +212,7 @@ pub fn mul_active<const N: usize>(
         type Output = SMatrix<f64, N, N>;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> Self::Output {
-            mul::<FMA, N, N, N>(self.0, self.1)
+            mul::<FMA, N, N, N, f64>(self.0, self.1)
         }
     }
     dispatch(Product(a, b))
@@ -273,63 +228,15 @@ pub(crate) fn symmetric_sandwich_active<const N: usize>(
         type Output = SMatrix<f64, N, N>;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> Self::Output {
-            symmetric_sandwich::<FMA, N>(self.0, self.1)
+            symmetric_sandwich::<FMA, N, f64>(self.0, self.1)
         }
     }
     dispatch(Sandwich(p, g))
 }
 
-/// [`symmetric_sandwich`] with `P'` at hand.
-#[inline(always)]
-pub(crate) fn sandwich_transposed<const FMA: bool, const N: usize>(
-    p_t: &SMatrix<f64, N, N>,
-    p: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, N>,
-) -> SMatrix<f64, N, N> {
-    let gp = mul::<FMA, N, N, N>(g, p);
-    let mut out = mul::<FMA, N, N, N>(p_t, &gp);
-    for j in 0..N {
-        for i in 0..j {
-            out[(j, i)] = out[(i, j)];
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn sample<const R: usize, const C: usize>(seed: usize) -> SMatrix<f64, R, C> {
-        SMatrix::from_fn(|i, j| (((i * 7 + j * 3 + seed * 5) % 11) as f64 - 5.0) / 7.0)
-    }
-
-    /// Both copies equal nalgebra's product to rounding: each entry is a sum of `K`
-    /// products, so `K` ulps of the sum of magnitudes bound the difference.
-    fn check_mul<const FMA: bool>() {
-        let (a, b) = (sample::<5, 7>(1), sample::<7, 3>(2));
-        let bound = 7.0 * f64::EPSILON * (a.abs() * b.abs()).max();
-        assert!((mul::<FMA, 5, 7, 3>(&a, &b) - a * b).amax() <= bound);
-        let x = sample::<7, 1>(3);
-        assert!((mul_vec::<FMA, 5, 7>(&a, &x) - a * x).amax() <= bound);
-    }
-
-    #[test]
-    fn products_equal_nalgebra() {
-        check_mul::<false>();
-        check_mul::<true>();
-    }
-
-    #[test]
-    fn sandwich_is_symmetric_and_right() {
-        let p = sample::<6, 6>(4);
-        let g0 = sample::<6, 6>(5);
-        let g = g0 + g0.transpose();
-        let s = symmetric_sandwich::<false, 6>(&p, &g);
-        assert_eq!(s, s.transpose());
-        let exact = p.transpose() * g * p;
-        assert!((s - exact).amax() <= 1e-13 * exact.amax());
-    }
 
     #[test]
     fn only_a_supported_kernel_becomes_active() {

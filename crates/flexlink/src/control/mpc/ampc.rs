@@ -22,8 +22,9 @@ use crate::model::{FlexibleLink, MAX_STATES};
 use crate::numerics::{Balancing, Discretization, discretize_balanced};
 
 /// Largest accepted prediction horizon: far beyond any use (20 000 samples is 20 s), and
-/// small enough that the horizon sums stay finite for a marginally stable model.
-pub const MAX_NP: usize = 1_000_000;
+/// small enough that the horizon sums stay finite for a marginally stable model (the
+/// core's, whose binary doubling is sized for it).
+pub use flexlink_core::horizon::MAX_NP;
 /// Largest prediction horizon for the dense baseline, whose memory grows with `Np`.
 pub const MAX_NP_DENSE: usize = 100_000;
 /// Largest control horizon (the move is an `Nc x Nc` problem, solved every sample).

@@ -1,22 +1,15 @@
-//! The MPC horizon: the Hessian `Phi' Qbar Phi + Rbar` and gradient `Phi' Qbar F xa`
-//! of the unconstrained incremental MPC, without ever building `Phi` or `F`.
-//!
-//! For the augmented model `xa+ = Aa xa + Ba du`, `y = Ca xa`, with `W = Ca' Q Ca`,
-//! `v_d = Aa^d Ba` and the finite Lyapunov sum `L_N = sum_{p<N} (Aa')^p W Aa^p`:
-//!
-//! ```text
-//! H[i][l] = v_{l-i}' L_{Np-l} v_0 + R_i delta_il      (i <= l)
-//! g[i]    = v_0' L_{Np-i} Aa^(i+1) xa
-//! ```
-//!
-//! `L_{Np-Nc+1}` comes from binary doubling, `L_{a+b} = L_a + (Aa^a)' L_b Aa^a`, in
-//! O(log Np) small products; the other `Nc - 1` sums from `L_{N+1} = W + Aa' L_N Aa`.
-//! The setpoint is folded into `xa` (its output part is `y - r`), which is exact because
-//! `Aa [0; r] = [0; r]` for the incremental model.
+//! The MPC horizon: the Hessian and gradient of the unconstrained incremental MPC
+//! without ever building `Phi` or `F`, computed by the `no_std` core
+//! (`flexlink_core::horizon`, where the method is written down) on vectors sized for
+//! the control horizon, in the active kernel's copy; plus the generic doubling and the
+//! dense textbook construction, as test oracles and benchmark baselines.
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-use crate::numerics::kernel::{KernelWork, dispatch, mul, mul_vec, sandwich_transposed};
+use flexlink_core::horizon::{Buffers, MAX_BITS, Workspace};
+pub use flexlink_core::horizon::{HorizonError, solve_spd_in_place};
+
+use crate::numerics::kernel::{KernelWork, dispatch};
 
 /// `L_n = sum_{k<n} (A')^k W A^k` by binary doubling.
 pub fn lyapunov_sum<const M: usize>(
@@ -41,135 +34,6 @@ pub fn lyapunov_sum<const M: usize>(
         }
     }
     acc_sum
-}
-
-/// The Lyapunov sum `L_n` of an incremental model `Aa = [[Ad, 0], [M_1, I]]` with output
-/// weight `W = [[0, 0], [0, Q]]`, kept in blocks: with `M_k = C sum_{p=1..k} Ad^p` (the
-/// output part of `Aa^k`), `L_n = [[G_n, SM_n' Q], [Q SM_n, n Q]]`, `G_n = sum_{k<n} M_k' Q
-/// M_k`, `SM_n = sum_{k<n} M_k`. Doubling a run of terms costs three `NX x NX` products
-/// instead of six `(NX + 2)`-sized ones: the structure the generic doubling ignores.
-/// `M_n` and `SM_n` are kept transposed (`NX x 2`), so that every product has `NX` rows
-/// and vectorizes.
-#[derive(Debug, Clone, Copy)]
-struct IncrementalSum<const NX: usize> {
-    /// `Ad^n`.
-    power: SMatrix<f64, NX, NX>,
-    /// `M_n'`.
-    m_t: SMatrix<f64, NX, 2>,
-    /// `SM_n'`.
-    sm_t: SMatrix<f64, NX, 2>,
-    /// `G_n`.
-    g: SMatrix<f64, NX, NX>,
-    /// `n`.
-    n: f64,
-}
-
-impl<const NX: usize> IncrementalSum<NX> {
-    /// The first term, `L_1 = W`, of the model `Ad`, `M_1 = C Ad`.
-    fn one(ad: &SMatrix<f64, NX, NX>, c_ad: &SMatrix<f64, 2, NX>) -> Self {
-        IncrementalSum {
-            power: *ad,
-            m_t: c_ad.transpose(),
-            sm_t: SMatrix::zeros(),
-            g: SMatrix::zeros(),
-            n: 1.0,
-        }
-    }
-
-    /// The terms of `self` twice over: `L_2n = L_n + (Aa^n)' L_n Aa^n`, with `M_{n+k} =
-    /// M_n + M_k Ad^n`; `q` is the output weight (symmetric).
-    #[inline(always)] // compiled into each kernel's copy (see `kernel`)
-    fn doubled<const FMA: bool>(&self, q: &SMatrix<f64, 2, 2>) -> Self {
-        let p = &self.power;
-        let p_t = p.transpose();
-        let qm_t = mul::<FMA, NX, 2, 2>(&self.m_t, q); // (Q M)'
-        let shifted_sm_t = mul::<FMA, NX, NX, 2>(&p_t, &self.sm_t); // (SM Ad^n)'
-        let cross = mul::<FMA, NX, 2, NX>(&qm_t, &shifted_sm_t.transpose());
-        let own = mul::<FMA, NX, 2, NX>(&self.m_t, &(qm_t * self.n).transpose());
-        IncrementalSum {
-            power: mul::<FMA, NX, NX, NX>(p, p),
-            m_t: self.m_t + mul::<FMA, NX, NX, 2>(&p_t, &self.m_t),
-            sm_t: self.sm_t + self.m_t * self.n + shifted_sm_t,
-            g: self.g
-                + own
-                + cross
-                + cross.transpose()
-                + sandwich_transposed::<FMA, NX>(&p_t, p, &self.g),
-            n: 2.0 * self.n,
-        }
-    }
-
-    /// `L_n x` for `x = [x_top; x_out]` (state increment and outputs).
-    #[inline(always)]
-    fn apply<const FMA: bool, const NA: usize>(
-        &self,
-        x: &SVector<f64, NA>,
-        q: &SMatrix<f64, 2, 2>,
-    ) -> SVector<f64, NA> {
-        let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
-        let q_out = q * x.fixed_rows::<2>(NX);
-        let mut out = SVector::<f64, NA>::zeros();
-        out.fixed_rows_mut::<NX>(0).copy_from(
-            &(mul_vec::<FMA, NX, NX>(&self.g, &top) + mul_vec::<FMA, NX, 2>(&self.sm_t, &q_out)),
-        );
-        out.fixed_rows_mut::<2>(NX)
-            .copy_from(&(q * self.sm_t.tr_mul(&top) + q_out * self.n));
-        out
-    }
-
-    /// `Aa^n x = [Ad^n x_top; M_n x_top + x_out]`, by blocks.
-    #[inline(always)]
-    fn shift<const FMA: bool, const NA: usize>(&self, x: &SVector<f64, NA>) -> SVector<f64, NA> {
-        let top: SVector<f64, NX> = x.fixed_rows::<NX>(0).into_owned();
-        let mut out = *x;
-        out.fixed_rows_mut::<NX>(0)
-            .copy_from(&mul_vec::<FMA, NX, NX>(&self.power, &top));
-        let outputs = self.m_t.tr_mul(&top) + x.fixed_rows::<2>(NX);
-        out.fixed_rows_mut::<2>(NX).copy_from(&outputs);
-        out
-    }
-
-    /// `Aa^n` as a matrix, `[[Ad^n, 0], [M_n, I]]`.
-    fn power_matrix<const NA: usize>(&self) -> SMatrix<f64, NA, NA> {
-        let mut p = SMatrix::<f64, NA, NA>::identity();
-        p.fixed_view_mut::<NX, NX>(0, 0).copy_from(&self.power);
-        p.fixed_view_mut::<2, NX>(NX, 0)
-            .copy_from(&self.m_t.transpose());
-        p
-    }
-}
-
-/// `(Aa^n)' x = [(Ad^n)' x_top + M_n' x_out; x_out]` from `Aa^n` stored whole, by blocks.
-fn shift_back<const NX: usize, const M: usize>(
-    power: &SMatrix<f64, M, M>,
-    x: &SVector<f64, M>,
-) -> SVector<f64, M> {
-    let top = power
-        .fixed_view::<NX, NX>(0, 0)
-        .tr_mul(&x.fixed_rows::<NX>(0))
-        + power
-            .fixed_view::<2, NX>(NX, 0)
-            .tr_mul(&x.fixed_rows::<2>(NX));
-    let mut out = *x;
-    out.fixed_rows_mut::<NX>(0).copy_from(&top);
-    out
-}
-
-/// Most binary digits of a prediction horizon (`MAX_NP` < 2^20).
-const MAX_BITS: usize = 21;
-
-/// Why a horizon problem has no solution.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum HorizonError {
-    /// The Hessian is not numerically positive definite (pivot `pivot` at row `row`).
-    NotPositiveDefinite {
-        /// Row of the failing pivot.
-        row: usize,
-        /// The pivot.
-        pivot: f64,
-    },
-    /// An entry of the Hessian or the gradient is NaN or infinite.
-    NonFinite,
 }
 
 /// Floating-point operations of [`FastHorizon::assemble_incremental`] for `nx` model
@@ -214,8 +78,8 @@ pub struct FastHorizon<const M: usize> {
     moves: Vec<SVector<f64, M>>,
     /// `weighted[l] = L_{Np-l} Ba`, shared by a row of the Hessian and the gradient.
     weighted: Vec<SVector<f64, M>>,
-    /// Incremental path: per binary chunk of the horizon, `Aa^b` and `L_b` applied to the
-    /// shifted moves (`MAX_BITS x nc`); the moves shifted so far.
+    /// The core's incremental path: per binary chunk of the horizon, `Aa^b` and `L_b`
+    /// applied to the shifted moves (`MAX_BITS x nc`); the moves shifted so far.
     chunk_powers: Vec<SMatrix<f64, M, M>>,
     chunk_w: Vec<SVector<f64, M>>,
     shifted: Vec<SVector<f64, M>>,
@@ -264,11 +128,12 @@ impl<const M: usize> FastHorizon<M> {
         for l in (0..nc - 1).rev() {
             self.sums[l] = w + a.transpose() * self.sums[l + 1] * a;
         }
-        for (weighted, sum) in self.weighted.iter_mut().zip(&self.sums) {
-            *weighted = sum * b;
-        }
-        self.fill_moves(a, b);
-        self.products(a, r, xa);
+        let sums = std::mem::take(&mut self.sums); // (lent to the workspace's borrow)
+        let mut work = self.workspace();
+        work.weigh(&sums, b);
+        work.fill_moves(a, b);
+        work.products(a, r, xa);
+        self.sums = sums;
     }
 
     /// [`FastHorizon::assemble`] for an incremental model `Aa = [[Ad, 0], [C Ad, I]]`,
@@ -333,101 +198,29 @@ impl<const M: usize> FastHorizon<M> {
         xa: &SVector<f64, M>,
         np: usize,
     ) {
-        debug_assert_eq!(NX + 2, M);
-        let nc = self.nc;
-        let ad: SMatrix<f64, NX, NX> = a.fixed_view::<NX, NX>(0, 0).into_owned();
-        let c_ad: SMatrix<f64, 2, NX> = a.fixed_view::<2, NX>(NX, 0).into_owned();
-        let q: SMatrix<f64, 2, 2> = w.fixed_view::<2, 2>(NX, NX).into_owned();
-        // Only L_N applied to vectors is needed. With N0 = np - nc + 1 split into binary
-        // chunks b_1, b_2, ... (low bits first), L_N0 x = sum_i (Aa^s_i)' L_b_i Aa^s_i x,
-        // s_i the chunks before i: a forward pass of vectors through the chunks and a
-        // Horner pass back. Only the chunk blocks themselves are squared as matrices.
-        self.fill_moves(a, b);
-        self.shifted.copy_from_slice(&self.moves);
-        let n0 = np - nc + 1;
-        let (mut block, mut rest, mut chunks) = (IncrementalSum::one(&ad, &c_ad), n0, 0);
-        while rest > 0 {
-            if rest & 1 == 1 {
-                for d in 0..nc {
-                    self.chunk_w[chunks * nc + d] = block.apply::<FMA, M>(&self.shifted[d], &q);
-                }
-                for x in self.shifted.iter_mut() {
-                    *x = block.shift::<FMA, M>(x);
-                }
-                self.chunk_powers[chunks] = block.power_matrix::<M>();
-                chunks += 1;
-            }
-            rest >>= 1;
-            if rest > 0 {
-                block = block.doubled::<FMA>(&q);
-            }
-        }
-        // shifted[d] <- L_N0 moves[d], by Horner from the last chunk back.
-        for d in 0..nc {
-            let mut acc = self.chunk_w[(chunks - 1) * nc + d];
-            for i in (0..chunks - 1).rev() {
-                acc = self.chunk_w[i * nc + d] + shift_back::<NX, M>(&self.chunk_powers[i], &acc);
-            }
-            self.shifted[d] = acc;
-        }
-        // L_{N0+d} Ba = L_d Ba + (Aa^d)' L_N0 Aa^d Ba, with L_d Ba = sum_{k<d} (Aa^k)' W
-        // Aa^k Ba.
-        let mut power = SMatrix::<f64, M, M>::identity();
-        let mut short = SVector::<f64, M>::zeros();
-        for d in 0..nc {
-            self.weighted[nc - 1 - d] = short + power.tr_mul(&self.shifted[d]);
-            if d + 1 == nc {
-                break; // the last move needs neither the next sum nor the next power
-            }
-            short += power.tr_mul(&(w * self.moves[d]));
-            power *= a;
-        }
-        self.products(a, r, xa);
-    }
-
-    /// `moves[d] = Aa^d Ba`.
-    fn fill_moves(&mut self, a: &SMatrix<f64, M, M>, b: &SVector<f64, M>) {
-        self.moves[0] = *b;
-        for d in 1..self.nc {
-            self.moves[d] = a * self.moves[d - 1];
-        }
-    }
-
-    /// Hessian and gradient from `moves` and `weighted[l] = L_{Np-l} Ba`.
-    fn products(&mut self, a: &SMatrix<f64, M, M>, r: &[f64], xa: &SVector<f64, M>) {
-        let nc = self.nc;
-        let mut propagated = a * xa; // Aa^(i+1) xa
-        for (i, r_i) in r.iter().enumerate() {
-            self.gradient[i] = self.weighted[i].dot(&propagated);
-            propagated = a * propagated;
-            for l in i..nc {
-                let value = self.moves[l - i].dot(&self.weighted[l]);
-                self.hessian[i * nc + l] = value;
-                self.hessian[l * nc + i] = value;
-            }
-            self.hessian[i * nc + i] += r_i;
-        }
+        self.workspace()
+            .assemble_incremental::<NX, FMA>(a, b, w, r, xa, np);
     }
 
     /// First move of `dU = -H^-1 g` (Cholesky in place; destroys `hessian` and `gradient`).
     pub fn first_move(&mut self) -> Result<f64, HorizonError> {
-        solve_spd_in_place(&mut self.hessian, &mut self.gradient, self.nc)?;
-        Ok(-self.gradient[0])
+        self.workspace().first_move()
     }
-}
 
-/// Solve `H z = g` for symmetric positive definite `H` (row-major `n x n`), in place:
-/// `H` is overwritten by its Cholesky factor and `g` by `z`.
-// Public for the bench and the horizon's tests, not part of the API.
-#[doc(hidden)]
-pub fn solve_spd_in_place(h: &mut [f64], g: &mut [f64], n: usize) -> Result<(), HorizonError> {
-    if !(h[..n * n].iter().all(|v| v.is_finite()) && g[..n].iter().all(|v| v.is_finite())) {
-        return Err(HorizonError::NonFinite);
+    /// The core's workspace on these vectors.
+    fn workspace(&mut self) -> Workspace<'_, M, f64> {
+        let buffers = Buffers {
+            moves: &mut self.moves,
+            weighted: &mut self.weighted,
+            chunk_powers: &mut self.chunk_powers,
+            chunk_w: &mut self.chunk_w,
+            shifted: &mut self.shifted,
+            hessian: &mut self.hessian,
+            gradient: &mut self.gradient,
+        };
+        // `new` sized every vector for `nc >= 1` (the AMPC's configuration checks it).
+        Workspace::new(self.nc, buffers).expect("the horizon's vectors fit its nc")
     }
-    crate::numerics::cholesky::cholesky_in_place(h, n)
-        .map_err(|(row, pivot)| HorizonError::NotPositiveDefinite { row, pivot })?;
-    crate::numerics::cholesky::cholesky_solve(h, n, g);
-    Ok(())
 }
 
 /// The dense textbook construction (test oracle and benchmark baseline): builds
@@ -533,16 +326,5 @@ mod tests {
         assert!(close(&fused.hessian, &portable.hessian));
         assert!(close(&fused.gradient, &portable.gradient));
         assert_ne!(portable.hessian, vec![0.0; 9]);
-    }
-
-    #[test]
-    fn cholesky_solves_spd_system() {
-        let mut h = vec![4.0, 2.0, 2.0, 3.0];
-        let mut g = vec![2.0, 1.0];
-        solve_spd_in_place(&mut h, &mut g, 2).unwrap();
-        // [[4,2],[2,3]] z = [2,1]  =>  z = [0.5, 0]
-        assert!((g[0] - 0.5).abs() < 1e-15 && g[1].abs() < 1e-15);
-        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
-        assert!(solve_spd_in_place(&mut bad, &mut [0.0, 0.0], 2).is_err());
     }
 }
