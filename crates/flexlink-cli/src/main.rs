@@ -17,8 +17,8 @@ use flexlink::output::OutputDir;
 use flexlink_report::ReportDir;
 
 use commands::{
-    animate, bench as bench_cmd, check, compare, emulate, excite, fmu, identify, montecarlo, paper,
-    rig, run, sdk, simulate, sweep, tune, validate,
+    animate, bench as bench_cmd, check, compare, emulate, excite, firmware, fmu, identify,
+    montecarlo, paper, rig, run, sdk, simulate, sweep, tune, validate,
 };
 use terminal::{Failure, invalid};
 
@@ -81,6 +81,12 @@ enum Command {
     /// platform built (linux64, win64). A downloaded flexlink carries the libraries; from a
     /// checkout it runs the packager `flexlink-fmu` built beside it (building it first).
     Fmu(fmu::Args),
+    /// Write a standalone Cortex-M firmware project (cortex-m-rt, semihosting) running
+    /// SCENARIO's AMPC in the no_std core, its numbers compiled in: `--target cortex-m4f
+    /// | cortex-m7`, `--precision f32 | f64`; with `--replay TRAJECTORY.csv` (a `flexlink
+    /// run`) it replays that run's states and prints one `t,u` line per sample, checked
+    /// under QEMU against expected_output.txt (the host core's lines).
+    Firmware(firmware::Args),
     /// Write the C SDK: DIR/include/flexlink.h and, for Linux, DIR/lib/libflexlink.so and
     /// DIR/lib/pkgconfig/flexlink.pc (`cc rig.c $(pkg-config --cflags --libs flexlink)`);
     /// for Windows (`--platform windows`), DIR/lib/flexlink.dll and its MinGW import
@@ -197,6 +203,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
         Command::Paper(a) => paper::run(a),
         Command::Fmu(a) => fmu::run(a),
+        Command::Firmware(a) => firmware::run(a),
         Command::Sdk(a) => sdk::run(a),
         Command::Rig(a) => rig::run(a),
         Command::Emulate(a) => emulate::run(a),

@@ -14,6 +14,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod ampc;
 pub mod cholesky;
 pub mod discretize;
 pub mod horizon;

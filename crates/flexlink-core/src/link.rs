@@ -71,6 +71,27 @@ pub struct LinkDynamics<R> {
     pub dead_zone: R,
 }
 
+impl LinkDynamics<f64> {
+    /// The same numbers in the scalar `S` (each rounded once).
+    pub fn cast<S: Real>(&self) -> LinkDynamics<S> {
+        let v = |m: &[f64; MAX_MODES]| m.map(S::from_f64);
+        LinkDynamics {
+            n_modes: self.n_modes,
+            transverse: self.transverse.map(|row| v(&row)),
+            modal_inverse: self.modal_inverse.map(|row| v(&row)),
+            modal_inverse_c: v(&self.modal_inverse_c),
+            damping: v(&self.damping),
+            stiffness: v(&self.stiffness),
+            schur_at_rest: S::from_f64(self.schur_at_rest),
+            hub_damping: S::from_f64(self.hub_damping),
+            coulomb_friction_nm: S::from_f64(self.coulomb_friction_nm),
+            coulomb_smoothing_rad_s: S::from_f64(self.coulomb_smoothing_rad_s),
+            torque_per_input: S::from_f64(self.torque_per_input),
+            dead_zone: S::from_f64(self.dead_zone),
+        }
+    }
+}
+
 impl<R: Real> LinkDynamics<R> {
     /// `N + 1`.
     pub fn n_coords(&self) -> usize {

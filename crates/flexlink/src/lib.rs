@@ -38,6 +38,7 @@
 pub use flexlink_core;
 
 pub mod control;
+pub mod firmware;
 pub mod identify;
 pub mod metrics;
 pub mod model;

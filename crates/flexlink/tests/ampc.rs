@@ -43,7 +43,7 @@ fn augment<const NX: usize, const NA: usize>(
     b: &SVector<f64, NX>,
 ) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
     let c = SMatrix::<f64, 2, NX>::from_fn(|o, j| (o == j) as u8 as f64);
-    incremental_model::<NX, NA>(a, b, &c)
+    incremental_model::<NX, NA, f64>(a, b, &c)
 }
 
 /// The output weight `W = diag(0, .., 0, q_0, q_1)` of the augmented model.

@@ -101,7 +101,7 @@ pub(super) fn step_phases<const NX: usize, const NA: usize>(
     let r = vec![cfg.r_weights[0]; cfg.nc];
     let problems: Vec<_> = (0..n)
         .map(|k| {
-            let (aa, ba) = incremental_model::<NX, NA>(&sampled[k].0, &sampled[k].1, &c);
+            let (aa, ba) = incremental_model::<NX, NA, f64>(&sampled[k].0, &sampled[k].1, &c);
             let dx = if k == 0 {
                 SVector::zeros()
             } else {

@@ -7,6 +7,7 @@ pub mod check;
 pub mod compare;
 pub mod emulate;
 pub mod excite;
+pub mod firmware;
 pub mod fmu;
 pub mod identify;
 pub mod import_library;

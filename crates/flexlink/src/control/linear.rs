@@ -2,7 +2,7 @@
 //! design model of the linear baselines (LQR, PD, input shaping) and the ruler their
 //! tuning rules measure with. Design-time code: it allocates.
 
-use nalgebra::{Complex, DMatrix, DVector, SMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 use super::ControlError;
 use crate::model::{FlexibleLink, MAX_STATES};
@@ -146,11 +146,7 @@ pub fn close_loop(a: &DMatrix<f64>, b: &DVector<f64>, k: &DVector<f64>) -> DMatr
 
 /// The ZOH scaling for `model`: balancing its Jacobian at rest (none if that fails).
 pub fn at_rest_balancing<const NX: usize>(model: &FlexibleLink) -> Balancing<NX> {
-    let (mut a, mut b) = ([0.0; MAX_STATES * MAX_STATES], [0.0; MAX_STATES]);
-    match model.jacobian(&[0.0; NX], 0.0, &mut a, &mut b) {
-        Ok(()) => Balancing::of(&SMatrix::<f64, NX, NX>::from_row_slice(&a[..NX * NX])),
-        Err(_) => Balancing::none(),
-    }
+    flexlink_core::ampc::at_rest_balancing(model.dynamics_numbers())
 }
 
 #[cfg(test)]

@@ -252,6 +252,19 @@ pub(crate) fn scenario_config_error(
     }
 }
 
+impl From<flexlink_core::ampc::AmpcError> for ControlError {
+    fn from(e: flexlink_core::ampc::AmpcError) -> Self {
+        use flexlink_core::ampc::AmpcError;
+        match e {
+            AmpcError::Link(e) => ControlError::Model(e.into()),
+            AmpcError::Discretize(e) => ControlError::Discretize(e),
+            AmpcError::Horizon(e) => e.into(),
+            AmpcError::NonFinite => ControlError::NonFinite { what: "move" },
+            AmpcError::Setting(field) => config_error(field, "not supported by the core"),
+        }
+    }
+}
+
 impl From<mpc::HorizonError> for ControlError {
     fn from(e: mpc::HorizonError) -> Self {
         match e {

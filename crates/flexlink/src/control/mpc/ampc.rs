@@ -19,7 +19,10 @@ use crate::control::Output;
 use crate::control::linear::at_rest_balancing;
 use crate::control::{Command, ControlError, Controller, config_error, scenario_config_error};
 use crate::model::{FlexibleLink, MAX_STATES};
-use crate::numerics::{Balancing, Discretization, discretize_balanced};
+use crate::numerics::Discretization;
+use crate::numerics::kernel::{KernelWork, dispatch};
+pub use flexlink_core::ampc::incremental_model;
+use flexlink_core::ampc::{AmpcError, AmpcSpec, Augmented, Increments, Linearization, augment};
 
 /// Largest accepted prediction horizon: far beyond any use (20 000 samples is 20 s), and
 /// small enough that the horizon sums stay finite for a marginally stable model (the
@@ -232,65 +235,6 @@ impl AmpcConfig {
     }
 }
 
-/// `xa+ = Aa xa + Ba du`, the current `xa` (output part relative to the setpoint), and
-/// the model they come from: `x+ = Ad x + Bd u` at the measured `x`, `dx` its increment.
-struct Augmented<const NX: usize, const NA: usize> {
-    aa: SMatrix<f64, NA, NA>,
-    ba: SVector<f64, NA>,
-    xa: SVector<f64, NA>,
-    ad: SMatrix<f64, NX, NX>,
-    bd: SVector<f64, NX>,
-    x: SVector<f64, NX>,
-    dx: SVector<f64, NX>,
-}
-
-/// The incremental model of `x+ = ad x + bd u` with outputs `y = c x`:
-/// `Aa = [[Ad, 0], [C Ad, I]]`, `Ba = [Bd; C Bd]` (state `[x(k) - x(k-1); y(k)]`).
-pub fn incremental_model<const NX: usize, const NA: usize>(
-    ad: &SMatrix<f64, NX, NX>,
-    bd: &SVector<f64, NX>,
-    c: &SMatrix<f64, N_OUTPUTS, NX>,
-) -> (SMatrix<f64, NA, NA>, SVector<f64, NA>) {
-    let mut aa = SMatrix::<f64, NA, NA>::zeros();
-    aa.fixed_view_mut::<NX, NX>(0, 0).copy_from(ad);
-    let mut ba = SVector::<f64, NA>::zeros();
-    ba.fixed_rows_mut::<NX>(0).copy_from(bd);
-    let (c_ad, c_bd) = (c * ad, c * bd);
-    for o in 0..N_OUTPUTS {
-        for j in 0..NX {
-            aa[(NX + o, j)] = c_ad[(o, j)];
-        }
-        aa[(NX + o, NX + o)] = 1.0;
-        ba[NX + o] = c_bd[o];
-    }
-    (aa, ba)
-}
-
-/// The link `x+ = ad x + bd u` behind the command filter `u(k) = a u(k-1) + (1 - a) v(k)`,
-/// as a model of `z = [x; u(k-1)]` driven by the move's command `v`:
-/// `z+ = [[Ad, a Bd], [0, a]] z + [(1 - a) Bd; 1 - a] v`. Without a filter (`NZ = NX`)
-/// it is the link itself.
-fn behind_filter<const NX: usize, const NZ: usize>(
-    ad: &SMatrix<f64, NX, NX>,
-    bd: &SVector<f64, NX>,
-    a: f64,
-) -> (SMatrix<f64, NZ, NZ>, SVector<f64, NZ>) {
-    let mut az = SMatrix::<f64, NZ, NZ>::zeros();
-    let mut bz = SVector::<f64, NZ>::zeros();
-    az.fixed_view_mut::<NX, NX>(0, 0).copy_from(ad);
-    if NZ == NX {
-        bz.fixed_rows_mut::<NX>(0).copy_from(bd);
-        return (az, bz);
-    }
-    for i in 0..NX {
-        az[(i, NX)] = a * bd[i];
-        bz[i] = (1.0 - a) * bd[i];
-    }
-    az[(NX, NX)] = a;
-    bz[NX] = 1.0 - a;
-    (az, bz)
-}
-
 /// The AMPC for `NX` model states, `NZ` predicted states (`NX`, or `NX + 1` with the
 /// command filter's state) and `NA = NZ + 2` augmented states.
 #[derive(Debug, Clone)]
@@ -304,19 +248,11 @@ struct Core<const NX: usize, const NZ: usize, const NA: usize> {
     /// The predicted constrained outputs, with output constraints.
     prediction: Option<OutputPrediction<NX>>,
     w: SMatrix<f64, NA, NA>,
-    /// Output rows `y = C z` (zeros on the filter's state).
-    c_z: SMatrix<f64, N_OUTPUTS, NZ>,
-    z_prev: Option<SVector<f64, NZ>>,
-    /// The move's previous command (before the filter).
-    u_prev: f64,
-    /// The previous command the plant received (after the filter; `u_prev` without one).
-    u_applied: f64,
-    /// The command filter's pole (0 without a filter).
-    filter_pole: f64,
-    /// The ZOH's scaling, found once on the model at rest.
-    balancing: Balancing<NX>,
-    jac_a: [f64; MAX_STATES * MAX_STATES],
-    jac_b: [f64; MAX_STATES],
+    /// What the core's step linearizes with: `model`'s equations, the ZOH's scaling
+    /// (found once on the model at rest), the output rows, the setpoints, the filter.
+    lin: Linearization<NX, NZ, f64>,
+    /// The last sample's state and commands.
+    memory: Increments<NZ, f64>,
 }
 
 impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
@@ -360,71 +296,85 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
             }
             _ => None,
         };
-        let balancing = at_rest_balancing(&model);
+        let lin = Linearization {
+            link: *model.dynamics_numbers(),
+            balancing: at_rest_balancing(&model),
+            c_z,
+            reference: cfg.reference,
+            sample_time_s: cfg.sample_time_s,
+            discretization: cfg.discretization,
+            filter_pole: cfg.command_filter_pole(),
+        };
         Ok(Core {
-            balancing,
+            lin,
+            memory: Increments::default(),
             model,
             r: cfg.per_move_r(),
             horizon: FastHorizon::new(cfg.nc),
             constrained,
             prediction,
             w,
-            c_z,
-            z_prev: None,
-            u_prev: 0.0,
-            u_applied: 0.0,
-            filter_pole: cfg.command_filter_pole(),
-            jac_a: [0.0; MAX_STATES * MAX_STATES],
-            jac_b: [0.0; MAX_STATES],
             cfg,
         })
     }
 
-    /// The augmented incremental model at the measured state `x`, and `xa` with the
-    /// setpoint folded in.
-    fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NX, NA>, ControlError> {
-        // Linearized at the command the plant last received.
-        self.model
-            .jacobian(x, self.u_applied, &mut self.jac_a, &mut self.jac_b)?;
-        let a = SMatrix::<f64, NX, NX>::from_row_slice(&self.jac_a[..NX * NX]);
-        let b = SVector::<f64, NX>::from_column_slice(&self.jac_b[..NX]);
-        let (ad, bd) = discretize_balanced(
-            &a,
-            &b,
-            self.cfg.sample_time_s,
-            self.cfg.discretization,
-            &self.balancing,
-        )?;
-        let (az, bz) = behind_filter::<NX, NZ>(&ad, &bd, self.filter_pole);
-        let xk = SVector::<f64, NX>::from_column_slice(x);
-        let zk = SVector::<f64, NZ>::from_fn(|i, _| if i < NX { x[i] } else { self.u_applied });
-        let dz = self.z_prev.map_or(SVector::zeros(), |prev| zk - prev);
-        let dx = SVector::<f64, NX>::from_fn(|i, _| dz[i]);
-        let (aa, ba) = incremental_model::<NZ, NA>(&az, &bz, &self.c_z);
-        let mut xa = SVector::<f64, NA>::zeros();
-        xa.fixed_rows_mut::<NZ>(0).copy_from(&dz);
-        let y = self.c_z * zk;
-        for o in 0..N_OUTPUTS {
-            xa[NZ + o] = y[o] - self.cfg.reference[o];
+    /// The core's augmented incremental model at the measured state `x`, in the active
+    /// kernel's copy.
+    fn augmented(&mut self, x: &[f64]) -> Result<Augmented<NX, NA, f64>, ControlError> {
+        struct Augment<'a, const NX: usize, const NZ: usize, const NA: usize> {
+            lin: &'a Linearization<NX, NZ, f64>,
+            memory: &'a mut Increments<NZ, f64>,
+            x: &'a [f64],
         }
-        self.z_prev = Some(zk);
-        Ok(Augmented {
-            aa,
-            ba,
-            xa,
-            ad,
-            bd,
-            x: xk,
-            dx,
+        impl<const NX: usize, const NZ: usize, const NA: usize> KernelWork for Augment<'_, NX, NZ, NA> {
+            type Output = Result<Augmented<NX, NA, f64>, AmpcError>;
+            #[inline(always)]
+            fn run<const FMA: bool>(self) -> Self::Output {
+                augment::<NX, NZ, NA, FMA, f64>(self.lin, self.memory, self.x)
+            }
+        }
+        Ok(dispatch(Augment::<NX, NZ, NA> {
+            lin: &self.lin,
+            memory: &mut self.memory,
+            x,
+        })?)
+    }
+
+    /// See [`Ampc::core_spec`].
+    fn core_spec(&self) -> Result<AmpcSpec<'_, f64>, ControlError> {
+        let unsupported = |key: &str| config_error(key, "the no_std core has no such step yet");
+        if !self.cfg.constraints.is_empty() {
+            return Err(unsupported("ampc.u_min_nm, u_max_nm, du_max_nm"));
+        }
+        if !self.cfg.output_constraints.is_empty() {
+            return Err(unsupported("ampc.constraint"));
+        }
+        if self.cfg.horizon != HorizonMethod::Fast {
+            return Err(unsupported("ampc.horizon"));
+        }
+        let mut outputs = [[0.0; MAX_STATES]; N_OUTPUTS];
+        for (o, row) in outputs.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate().take(NX) {
+                *v = self.lin.c_z[(o, j)];
+            }
+        }
+        Ok(AmpcSpec {
+            link: self.lin.link,
+            outputs,
+            reference: self.lin.reference,
+            q_weights: self.cfg.q_weights,
+            r_weights: &self.r,
+            np: self.cfg.np,
+            sample_time_s: self.lin.sample_time_s,
+            discretization: self.lin.discretization,
+            filter_pole: self.lin.filter_pole,
         })
     }
 
     /// See [`Ampc::linear_feedback`].
     fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
         let mut probe = self.clone();
-        probe.z_prev = None;
-        probe.u_prev = 0.0;
-        probe.u_applied = 0.0;
+        probe.memory = Increments::default();
         let Augmented { aa, ba, .. } = probe.augmented(x)?;
         let mut gain = DVector::zeros(NA);
         for j in 0..NA {
@@ -479,18 +429,12 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
                 if let Some(prediction) = &mut self.prediction {
                     prediction.predict(&ad, &bd, &x, &dx, qp);
                 }
-                qp.next_torque(&self.horizon.hessian, &self.horizon.gradient, self.u_prev)?
+                let u_prev = self.memory.u_prev;
+                qp.next_torque(&self.horizon.hessian, &self.horizon.gradient, u_prev)?
             }
-            None => self.u_prev + self.horizon.first_move()?,
+            None => self.memory.u_prev + self.horizon.first_move()?,
         };
-        let a = self.filter_pole;
-        let u = a * self.u_applied + (1.0 - a) * v;
-        if !u.is_finite() {
-            return Err(ControlError::NonFinite { what: "move" });
-        }
-        self.u_prev = v;
-        self.u_applied = u;
-        Ok(u)
+        Ok(self.memory.apply(v, self.lin.filter_pole)?)
     }
 }
 
@@ -615,7 +559,10 @@ impl Ampc {
 
     /// Move the hub-angle setpoint (the first output's, for a shaped reference).
     pub fn set_theta_reference(&mut self, theta_ref: f64) {
-        with_ampc!(&mut self.dim, c => c.cfg.reference[0] = theta_ref)
+        with_ampc!(&mut self.dim, c => {
+            c.cfg.reference[0] = theta_ref;
+            c.lin.reference[0] = theta_ref;
+        })
     }
 
     /// The unconstrained AMPC as a linear law at the measured state `x`, starting from
@@ -624,6 +571,14 @@ impl Ampc {
     /// For analysis and tuning rules; allocates, leaves the controller untouched.
     pub fn linear_feedback(&self, x: &[f64]) -> Result<LinearFeedback, ControlError> {
         with_ampc!(&self.dim, c => c.linear_feedback(x))
+    }
+
+    /// The unconstrained step's settings as the `no_std` core takes them (what
+    /// `flexlink firmware` compiles in), borrowing the per-move weights; refused, naming
+    /// the key, for what the core has no step for (input or output constraints, the
+    /// dense baseline).
+    pub fn core_spec(&self) -> Result<AmpcSpec<'_, f64>, ControlError> {
+        with_ampc!(&self.dim, c => c.core_spec())
     }
 
     /// The constrained move of the last step, if constraints are configured.
@@ -635,7 +590,10 @@ impl Ampc {
 impl Controller for Ampc {
     fn follow(&mut self, model: &FlexibleLink, input_bias: f64) {
         // Re-linearized and discretized at the estimate from the next step on.
-        with_ampc!(&mut self.dim, c => c.model.assign(model));
+        with_ampc!(&mut self.dim, c => {
+            c.model.assign(model);
+            c.lin.link = *c.model.dynamics_numbers();
+        });
         self.input_bias = input_bias;
     }
 
@@ -662,7 +620,7 @@ mod tests {
         let ad = SMatrix::<f64, 2, 2>::new(0.9, 0.1, -0.2, 0.95);
         let bd = SVector::<f64, 2>::new(0.3, -0.7);
         let a = 0.8;
-        let (az, bz) = behind_filter::<2, 3>(&ad, &bd, a);
+        let (az, bz) = flexlink_core::ampc::behind_filter::<2, 3, f64>(&ad, &bd, a);
         let (mut x, mut u) = (SVector::<f64, 2>::new(0.5, -0.1), 0.25);
         let mut z = SVector::<f64, 3>::new(x[0], x[1], u);
         for k in 0..50 {
@@ -676,7 +634,7 @@ mod tests {
             assert!((z[2] - u).abs() < 1e-12);
         }
         // Without a filter the model is the link itself.
-        let (a2, b2) = behind_filter::<2, 2>(&ad, &bd, 0.0);
+        let (a2, b2) = flexlink_core::ampc::behind_filter::<2, 2, f64>(&ad, &bd, 0.0);
         assert_eq!((a2, b2), (ad, bd));
     }
 }
