@@ -19,7 +19,7 @@ const LAYERS: &[&[&str]] = &[
     &["sim"],
     &["metrics"],
     &["scenario"],
-    &["studies", "identify"],
+    &["studies", "identify", "firmware"],
     &["rig", "tune"],
 ];
 

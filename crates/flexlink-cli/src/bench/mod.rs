@@ -5,6 +5,7 @@
 mod ampc;
 mod compare;
 mod ekf;
+mod firmware;
 mod identify;
 mod measured;
 mod phases;
@@ -34,10 +35,15 @@ pub enum Part {
     Rig,
     /// `flexlink compare`'s default matrix.
     Compare,
+    /// The controller on a Cortex-M4F and M7 under QEMU, f32 and f64 (builds 36
+    /// firmwares, some minutes; only when named, and only with the Rust target
+    /// thumbv7em-none-eabihf and qemu-system-arm installed).
+    Firmware,
 }
 
 impl Part {
-    /// Every part, in the order of the report.
+    /// Every part run when none is named, in the order of the report (the firmware
+    /// part builds firmwares for minutes: it runs when named).
     pub const ALL: [Part; 7] = [
         Part::Ampc,
         Part::Ekf,
@@ -58,6 +64,7 @@ impl Part {
             Part::Tune => "tune",
             Part::Rig => "rig",
             Part::Compare => "compare",
+            Part::Firmware => "firmware",
         }
     }
 }
@@ -100,6 +107,8 @@ pub struct BenchReport {
     pub rig: Option<rig::RigBench>,
     #[serde(flatten)]
     pub compare: Option<compare::CompareBench>,
+    #[serde(flatten)]
+    pub firmware: Option<firmware::FirmwareBench>,
 }
 
 /// The median, rounded to 3 decimals (the clock and the machine are not better).
@@ -136,5 +145,6 @@ pub fn run(parts: &[Part], quick: bool) -> BenchReport {
         tune: runs(Part::Tune).then(|| tune::run(effort)),
         rig: runs(Part::Rig).then(|| rig::run(effort)),
         compare: runs(Part::Compare).then(|| compare::run(effort)),
+        firmware: runs(Part::Firmware).then(|| firmware::run(effort)),
     }
 }

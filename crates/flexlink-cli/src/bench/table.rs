@@ -45,6 +45,9 @@ impl BenchReport {
         if let Some(r) = &self.rig {
             s.push_str(&r.table());
         }
+        if let Some(f) = &self.firmware {
+            s.push_str(&f.table());
+        }
         s
     }
 }

@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
-use flexlink::firmware::{ELF_NAME, Precision, Replay, Target, read_replay, write_project};
+use flexlink::firmware::{
+    ELF_NAME, Options, Precision, Replay, Target, read_replay, write_project,
+};
 use flexlink::scenario::Scenario;
 
 use crate::say;
@@ -25,6 +27,10 @@ pub struct Args {
     /// at the scenario's initial state.
     #[arg(long)]
     replay: Option<PathBuf>,
+    /// Measure instead of printing commands: instructions per step (run under QEMU with
+    /// `-icount shift=0,align=off`), the step's stack, the controller's memory.
+    #[arg(long)]
+    measure: bool,
     /// Output directory (the project).
     #[arg(long, default_value = "flexlink-firmware")]
     out: PathBuf,
@@ -42,20 +48,22 @@ pub fn run(args: Args) -> Result<(), Failure> {
             n_states: core.n_states(),
         },
     };
-    let dir = write_project(
-        &args.out,
-        &scenario.name,
-        &core,
-        args.target,
-        args.precision,
-        &replay,
-        args.replay.is_some(),
-    )
-    .map_err(invalid)?;
+    let options = Options {
+        target: args.target,
+        precision: args.precision,
+        replayed: args.replay.is_some(),
+        measure: args.measure,
+    };
+    let dir = write_project(&args.out, &scenario.name, &core, &replay, options).map_err(invalid)?;
     let (board, cpu) = args.target.qemu();
+    let icount = if args.measure {
+        " -icount shift=0,align=off"
+    } else {
+        ""
+    };
     say!(
         "wrote {} ({} in {}, {} samples): cd there, `cargo build --release`, then \
-         qemu-system-arm -M {board} -cpu {cpu} -nographic -semihosting-config \
+         qemu-system-arm -M {board} -cpu {cpu}{icount} -nographic -semihosting-config \
          enable=on,target=native -kernel target/thumbv7em-none-eabihf/release/{ELF_NAME}",
         flexlink::output::shown_path(&dir),
         args.target.name(),

@@ -11,7 +11,7 @@
 mod project;
 mod replay;
 
-pub use project::{ELF_NAME, core_source_names, write_project};
+pub use project::{ELF_NAME, Options, core_source_names, write_project};
 pub use replay::{MAX_REPLAY_SAMPLES, Replay, read_replay};
 
 use flexlink_core::Real;

@@ -55,6 +55,7 @@ pub fn core_source_names() -> impl Iterator<Item = &'static str> {
 
 const CORE_MANIFEST: &str = include_str!("../../../flexlink-core/Cargo.toml");
 const MAIN: &str = include_str!("template/main.rs");
+const MEASURE: &str = include_str!("template/measure.rs");
 const MANIFEST: &str = include_str!("template/Cargo.toml");
 const LOCK: &str = include_str!("template/Cargo.lock");
 const BUILD: &str = include_str!("../../../../firmware/qemu-check/build.rs");
@@ -167,11 +168,13 @@ fn controller_source(core: &CoreController, precision: Precision) -> String {
 }
 
 /// `src/replay.rs`: the samples, one line each.
-fn replay_source(replay: &Replay) -> String {
+fn replay_source(replay: &Replay, measure: bool) -> String {
     let n = replay.len();
     let mut s = format!(
-        "//! The samples the firmware replays (from `flexlink firmware --replay`).\n\n\
+        "//! The samples the firmware replays (the run `flexlink firmware` was given, or the initial state).\n\n\
          use crate::controller::NX;\n\n\
+         /// Whether the firmware measures its steps instead of printing their commands.\n\
+         pub const MEASURE: bool = {measure};\n\n\
          /// Number of samples.\npub const SAMPLES: usize = {n};\n\n\
          /// Their times (s).\npub static T: [f64; SAMPLES] = [\n"
     );
@@ -186,13 +189,34 @@ fn replay_source(replay: &Replay) -> String {
     s
 }
 
-fn readme(target: Target, precision: Precision, scenario: &str, replayed: bool) -> String {
+/// What a project is written for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// The microcontroller.
+    pub target: Target,
+    /// The scalar.
+    pub precision: Precision,
+    /// Whether the samples are a run's or the initial state alone.
+    pub replayed: bool,
+    /// Whether the firmware measures its steps instead of printing their commands.
+    pub measure: bool,
+}
+
+fn readme(options: Options, scenario: &str) -> String {
+    let Options {
+        target, precision, ..
+    } = options;
     let (board, cpu) = target.qemu();
-    let what = if replayed {
-        "replays the measurements of `--replay` and prints one `t,u` line per sample"
+    let what = if options.measure {
+        "measures its steps over the replayed samples (at most 1000) and prints \
+         `key=value` lines: instructions per step (median and maximum), the step's stack \
+         and the controller's memory; run it under QEMU with `-icount shift=0,align=off` \
+         (the figures are instructions, not cycles)"
+    } else if options.replayed {
+        "replays the measurements of a run and prints one `t,u` line per sample"
     } else {
         "steps once at the scenario's initial state and prints that `t,u` line (give \
-         `--replay TRAJECTORY.csv` to replay a run)"
+         it a run's trajectory to replay)"
     };
     format!(
         "# flexlink firmware: {scenario}\n\n\
@@ -219,11 +243,12 @@ pub fn write_project(
     out: &std::path::Path,
     scenario_name: &str,
     core: &CoreController,
-    target: Target,
-    precision: Precision,
     replay: &Replay,
-    replayed: bool,
+    options: Options,
 ) -> Result<std::path::PathBuf, String> {
+    let Options {
+        target, precision, ..
+    } = options;
     let expected = core.host_lines(precision, replay)?;
     let write = || -> Result<std::path::PathBuf, ReportError> {
         let dir = OutputDir::create(out)?;
@@ -233,20 +258,23 @@ pub fn write_project(
         dir.write("memory.x", MEMORY.as_bytes())?;
         dir.write(".cargo/config.toml", cargo_config(target).as_bytes())?;
         dir.write("src/main.rs", MAIN.as_bytes())?;
+        dir.write("src/measure.rs", MEASURE.as_bytes())?;
         dir.write(
             "src/controller.rs",
             controller_source(core, precision).as_bytes(),
         )?;
-        dir.write("src/replay.rs", replay_source(replay).as_bytes())?;
+        dir.write(
+            "src/replay.rs",
+            replay_source(replay, options.measure).as_bytes(),
+        )?;
         dir.write("flexlink-core/Cargo.toml", core_manifest().as_bytes())?;
         for (name, text) in CORE_SOURCES {
             dir.write(&format!("flexlink-core/{name}"), text.as_bytes())?;
         }
-        dir.write("expected_output.txt", expected.as_bytes())?;
-        dir.write(
-            "README.md",
-            readme(target, precision, scenario_name, replayed).as_bytes(),
-        )?;
+        if !options.measure {
+            dir.write("expected_output.txt", expected.as_bytes())?;
+        }
+        dir.write("README.md", readme(options, scenario_name).as_bytes())?;
         dir.commit()
     };
     write().map_err(|e| e.to_string())

@@ -94,24 +94,9 @@ impl FlexibleLink {
     /// On a refusal the derived fields are left as they were.
     fn rederive(&mut self) -> Result<(), ModelError> {
         let coeffs = &self.coeffs;
+        check_link(coeffs)?;
         let n = coeffs.modes.len();
-        if n == 0 || n > MAX_MODES {
-            return Err(invalid(
-                "modes",
-                format!("number of modes must be between 1 and {MAX_MODES}, got {n}"),
-            ));
-        }
-        require_positive("rigid_inertia", coeffs.rigid_inertia)?;
-        require_non_negative("viscous_friction", coeffs.viscous_friction)?;
-        require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
-        coeffs.actuator.validate()?;
-        check_rotary_cross(&coeffs.rotary_cross, n)?;
         let payload = coeffs.payload;
-        require_non_negative("tip_mass_kg", payload.mass_kg)?;
-        require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
-        if !payload.is_none() {
-            require_positive("length_m", payload.lever_m)?;
-        }
         let mut damping = [0.0; MAX_MODES];
         for (i, mode) in coeffs.modes.iter().enumerate() {
             let field = |f: &str| {
@@ -447,6 +432,30 @@ impl FlexibleLink {
         }
         power
     }
+}
+
+/// The coefficients of the hub, the actuator and the payload in range, and 1 to
+/// `MAX_MODES` modes.
+fn check_link(coeffs: &LinkCoefficients) -> Result<(), ModelError> {
+    let n = coeffs.modes.len();
+    if n == 0 || n > MAX_MODES {
+        return Err(invalid(
+            "modes",
+            format!("number of modes must be between 1 and {MAX_MODES}, got {n}"),
+        ));
+    }
+    require_positive("rigid_inertia", coeffs.rigid_inertia)?;
+    require_non_negative("viscous_friction", coeffs.viscous_friction)?;
+    require_non_negative("coulomb_friction_nm", coeffs.coulomb_friction_nm)?;
+    coeffs.actuator.validate()?;
+    check_rotary_cross(&coeffs.rotary_cross, n)?;
+    let payload = coeffs.payload;
+    require_non_negative("tip_mass_kg", payload.mass_kg)?;
+    require_non_negative("tip_inertia_kg_m2", payload.inertia_kg_m2)?;
+    if !payload.is_none() {
+        require_positive("length_m", payload.lever_m)?;
+    }
+    Ok(())
 }
 
 /// The beam's rotary cross terms: finite and symmetric over the `n` modes.

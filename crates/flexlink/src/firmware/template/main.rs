@@ -3,11 +3,16 @@
 //! `replay.rs` and prints one `t,u` line per sample (17 significant digits) on
 //! semihosting stdout, then exits through semihosting (failure on an error, which it
 //! prints first), so that QEMU ends by itself.
+//!
+//! Built to measure, it prints what a step costs instead (`measure.rs`): run it
+//! under `qemu-system-arm -icount shift=0,align=off`, whose virtual clock advances one
+//! nanosecond per instruction.
 
 #![no_std]
 #![no_main]
 
 mod controller;
+mod measure;
 mod replay;
 
 use core::fmt::Write;
@@ -22,6 +27,7 @@ use controller::{NX, Scalar};
 #[entry]
 fn main() -> ! {
     let ok = match hio::hstdout() {
+        Ok(mut out) if replay::MEASURE => measure::run(&mut out).is_ok(),
         Ok(mut out) => run(&mut out).is_ok(),
         Err(()) => false,
     };
