@@ -628,3 +628,56 @@ fn a_malformed_set_is_named_as_the_setting_not_a_file_line() {
         }
     }
 }
+
+#[test]
+fn firmware_writes_a_whole_project_or_refuses_by_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fw");
+    let scenarios = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let o = flexlink(&[
+        "firmware",
+        &format!("{scenarios}/paper_case3.toml"),
+        "--target",
+        "cortex-m4f",
+        "--precision",
+        "f32",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for file in [
+        "Cargo.toml",
+        "Cargo.lock",
+        ".cargo/config.toml",
+        "src/main.rs",
+        "src/controller.rs",
+        "src/replay.rs",
+        "flexlink-core/lib.rs",
+        "flexlink-core/Cargo.toml",
+        "README.md",
+    ] {
+        assert!(out.join(file).is_file(), "{file}: {:?}", listing(&out));
+    }
+    // Without a replay: one step at the initial state, and the host core's line of it.
+    let expected = std::fs::read_to_string(out.join("expected_output.txt")).unwrap();
+    assert_eq!(expected.lines().count(), 1, "{expected}");
+    assert!(
+        std::fs::read_to_string(out.join(".cargo/config.toml"))
+            .unwrap()
+            .contains("cortex-m4")
+    );
+    let refused = tmp.path().join("refused");
+    let o = flexlink(&[
+        "firmware",
+        &format!("{scenarios}/quanser_rfl.toml"),
+        "--target",
+        "cortex-m7",
+        "--precision",
+        "f64",
+        "--out",
+        refused.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`ism`"), "{}", stderr(&o));
+    assert!(!refused.exists(), "a refused project leaves nothing");
+}

@@ -144,20 +144,33 @@ fn the_vendored_core_is_every_source_of_the_core() {
 #[test]
 fn a_replay_names_the_column_or_row_it_cannot_read() {
     let dir = tempfile::tempdir().unwrap();
-    let names: Vec<String> = ["theta", "q"].map(String::from).to_vec();
+    let names: Vec<String> = ["theta", "q", "theta_dot", "q_dot"]
+        .map(String::from)
+        .to_vec();
     let write = |text: &str| {
         let path = dir.path().join("trajectory.csv");
         std::fs::write(&path, text).unwrap();
         path
     };
-    let missing = read_replay(&write("t,theta\n0,1\n"), &names).unwrap_err();
-    assert!(missing.contains("no column `q`"), "{missing}");
-    let bad = read_replay(&write("t,theta,q\n0,1,2\n0.1,nan,2\n"), &names).unwrap_err();
+    let head = "t,theta,q,theta_dot,q_dot";
+    let missing = read_replay(&write("t,theta,q\n0,1,2\n"), &names).unwrap_err();
+    assert!(missing.contains("no column `theta_dot`"), "{missing}");
+    let bad = read_replay(
+        &write(&format!("{head}\n0,1,2,0,0\n0.1,nan,2,0,0\n")),
+        &names,
+    )
+    .unwrap_err();
     assert!(bad.contains("row 3, column `theta`"), "{bad}");
-    let back = read_replay(&write("t,theta,q\n0,1,2\n0,1,2\n"), &names).unwrap_err();
+    let back = read_replay(&write(&format!("{head}\n0,1,2,0,0\n0,1,2,0,0\n")), &names).unwrap_err();
     assert!(back.contains("time must increase"), "{back}");
-    let ok: Replay = read_replay(&write("t,theta,q,u\n0,1,2,9\n0.1,3,4,9\n"), &names).unwrap();
-    assert_eq!((ok.len(), ok.state(1)), (2, &[3.0, 4.0][..]));
+    let more = read_replay(&write(&format!("{head},q2\n0,1,2,0,0,3\n")), &names).unwrap_err();
+    assert!(more.contains("column `q2`"), "{more}");
+    let ok: Replay = read_replay(
+        &write(&format!("{head},u\n0,1,2,0,0,9\n0.1,3,4,5,6,9\n")),
+        &names,
+    )
+    .unwrap();
+    assert_eq!((ok.len(), ok.state(1)), (2, &[3.0, 4.0, 5.0, 6.0][..]));
     // The host's lines are one per sample.
     let sc = scenario("paper_case3.toml");
     let core = sc.core_controller().unwrap();

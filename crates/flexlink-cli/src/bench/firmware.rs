@@ -47,9 +47,13 @@ pub struct HorizonFigures {
     pub modes: usize,
     /// Prediction horizon.
     pub np: usize,
-    /// The figures.
-    #[serde(flatten)]
-    pub figures: FirmwareFigures,
+    /// The figures, if the controller could step at this horizon.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub figures: Option<FirmwareFigures>,
+    /// Why it could not (in f32 the Hessian of a long horizon may lose its positive
+    /// definiteness).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// Figures by target, precision and mode count (`"1"`..`"5"`).
@@ -313,22 +317,15 @@ pub fn run(effort: Effort) -> FirmwareBench {
             }
             for m in effort.pick(vec![1, 5], vec![]) {
                 for np in [200, 20_000] {
-                    match measure(work.path(), target, precision, m, np) {
-                        Ok(figures) => by_np.push(HorizonFigures {
-                            target: target.name(),
-                            precision: precision.name(),
-                            modes: m,
-                            np,
-                            figures,
-                        }),
-                        Err(e) => {
-                            return skipped(format!(
-                                "{} {} Np = {np}: {e}",
-                                target.name(),
-                                precision.name()
-                            ));
-                        }
-                    }
+                    let measured = measure(work.path(), target, precision, m, np);
+                    by_np.push(HorizonFigures {
+                        target: target.name(),
+                        precision: precision.name(),
+                        modes: m,
+                        np,
+                        error: measured.as_ref().err().cloned(),
+                        figures: measured.ok(),
+                    });
                 }
             }
         }
@@ -368,9 +365,16 @@ impl FirmwareBench {
             }
         }
         for h in &self.firmware_np {
+            let what = match (&h.figures, &h.error) {
+                (Some(f), _) => format!(
+                    "{} instructions per step, stack {} B, controller {} B",
+                    f.instructions_per_step, f.stack_bytes, f.controller_bytes
+                ),
+                (None, e) => format!("no step: {}", e.as_deref().unwrap_or("?")),
+            };
             s.push_str(&format!(
-                "  {} {} {} modes, Np = {}: {} instructions per step, stack {} B, controller {} B\n",
-                h.target, h.precision, h.modes, h.np, h.figures.instructions_per_step, h.figures.stack_bytes, h.figures.controller_bytes
+                "  {} {} {} modes, Np = {}: {what}\n",
+                h.target, h.precision, h.modes, h.np
             ));
         }
         s

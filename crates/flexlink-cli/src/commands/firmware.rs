@@ -62,13 +62,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ""
     };
     say!(
-        "wrote {} ({} in {}, {} samples): cd there, `cargo build --release`, then \
+        "wrote {} ({} in {}, {} sample{}): cd there, `cargo build --release`, then \
          qemu-system-arm -M {board} -cpu {cpu}{icount} -nographic -semihosting-config \
          enable=on,target=native -kernel target/thumbv7em-none-eabihf/release/{ELF_NAME}",
         flexlink::output::shown_path(&dir),
         args.target.name(),
         args.precision.name(),
-        replay.len()
+        replay.len(),
+        if replay.len() == 1 { "" } else { "s" }
     )?;
     Ok(())
 }

@@ -58,6 +58,15 @@ pub fn read_replay(path: &Path, state_names: &[String]) -> Result<Replay, String
             )
         })
     };
+    // A run of a model with more modes has all of these columns too, and more.
+    let modes = (state_names.len() / 2).saturating_sub(1);
+    let next_mode = format!("q{}", modes + 1);
+    if header.iter().any(|h| h == next_mode) {
+        return Err(format!(
+            "{shown}: has a column `{next_mode}`: a run of a model with more modes than the \
+             scenario's {modes} (replay a `flexlink run` of the same scenario)"
+        ));
+    }
     let t_column = column("t")?;
     let columns = state_names
         .iter()
