@@ -226,10 +226,14 @@ pub fn augment<const NX: usize, const NZ: usize, const NA: usize, const FMA: boo
     })
 }
 
+/// Most moves an [`AmpcSpec`] holds (a firmware's horizon buffers are sized by the
+/// control horizon; `Nc = 2` is the paper's).
+pub const MAX_SPEC_MOVES: usize = 16;
+
 /// The unconstrained AMPC's settings, as `flexlink` resolves them from a scenario (and a
 /// firmware has them compiled in).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AmpcSpec<'a, R> {
+pub struct AmpcSpec<R> {
     /// The controller's model.
     pub link: LinkDynamics<R>,
     /// Output rows over the link's states (`2 (N + 1)` entries used).
@@ -238,8 +242,10 @@ pub struct AmpcSpec<'a, R> {
     pub reference: [R; OUTPUTS],
     /// Output error weights `Q`.
     pub q_weights: [R; OUTPUTS],
-    /// Input increment weights, one per move (`nc` of them).
-    pub r_weights: &'a [R],
+    /// Input increment weights, one per move: the first `nc` are used.
+    pub r_weights: [R; MAX_SPEC_MOVES],
+    /// Control horizon (moves), `1..=MAX_SPEC_MOVES`.
+    pub nc: usize,
     /// Prediction horizon (samples).
     pub np: usize,
     /// Sample time (s).
@@ -248,6 +254,24 @@ pub struct AmpcSpec<'a, R> {
     pub discretization: Discretization,
     /// The command filter's pole (0: none).
     pub filter_pole: R,
+}
+
+impl AmpcSpec<f64> {
+    /// The same settings in the scalar `S` (each number rounded once).
+    pub fn cast<S: Real>(&self) -> AmpcSpec<S> {
+        AmpcSpec {
+            link: self.link.cast(),
+            outputs: self.outputs.map(|row| row.map(S::from_f64)),
+            reference: self.reference.map(S::from_f64),
+            q_weights: self.q_weights.map(S::from_f64),
+            r_weights: self.r_weights.map(S::from_f64),
+            nc: self.nc,
+            np: self.np,
+            sample_time_s: S::from_f64(self.sample_time_s),
+            discretization: self.discretization,
+            filter_pole: S::from_f64(self.filter_pole),
+        }
+    }
 }
 
 /// The unconstrained AMPC for `NX` model states, `NZ` predicted states (`NX`, or
@@ -268,7 +292,7 @@ impl<const NX: usize, const NZ: usize, const NA: usize, const NC: usize, R: Real
 {
     /// The controller of `spec`; refused (naming the setting) when its sizes are not
     /// this type's or `Np` is out of range.
-    pub fn new(spec: &AmpcSpec<'_, R>) -> Result<Self, AmpcError> {
+    pub fn new(spec: &AmpcSpec<R>) -> Result<Self, AmpcError> {
         if spec.link.n_states() != NX {
             return Err(AmpcError::Setting("modes"));
         }
@@ -276,7 +300,8 @@ impl<const NX: usize, const NZ: usize, const NA: usize, const NC: usize, R: Real
         if NZ != NX + filtered as usize || NA != NZ + OUTPUTS {
             return Err(AmpcError::Setting("command_filter_hz"));
         }
-        let nc = spec.r_weights.len();
+        let nc = spec.nc;
+        let weights = spec.r_weights.get(..nc).ok_or(AmpcError::Setting("nc"))?;
         let horizon = FixedHorizon::new(nc).ok_or(AmpcError::Setting("nc"))?;
         if spec.np < nc || spec.np > crate::horizon::MAX_NP {
             return Err(AmpcError::Setting("np"));
@@ -292,7 +317,7 @@ impl<const NX: usize, const NZ: usize, const NA: usize, const NC: usize, R: Real
                 },
             );
         let mut r = [R::ZERO; NC];
-        r[..nc].copy_from_slice(spec.r_weights);
+        r[..nc].copy_from_slice(weights);
         Ok(Ampc {
             lin: Linearization {
                 link: spec.link,

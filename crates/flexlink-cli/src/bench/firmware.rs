@@ -96,8 +96,8 @@ fn measure(
     let scenario = beam(modes, np)?;
     let run = scenario.run(&mut |_| {}).map_err(|e| e.to_string())?;
     let replay = Replay {
-        t: run.t.clone(),
-        states: run.states.clone(),
+        t: run.t,
+        states: run.states,
         n_states: run.n_states,
     };
     let core = scenario.core_controller().map_err(|e| e.to_string())?;
@@ -123,7 +123,7 @@ fn measure(
     let (flash, ram) = elf_sizes(&elf)?;
     // The replayed samples' tables (time and state, f64) are flash the controller does
     // not need.
-    let tables = replay.len() as u64 * 8 * (run.n_states as u64 + 1);
+    let tables = replay.len() as u64 * 8 * (replay.n_states as u64 + 1);
     Ok(FirmwareFigures {
         instructions_per_step: value("instructions_per_step_median")?,
         instructions_per_step_max: value("instructions_per_step_max")?,

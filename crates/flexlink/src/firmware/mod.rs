@@ -15,9 +15,8 @@ pub use project::{ELF_NAME, Options, core_source_names, write_project};
 pub use replay::{MAX_REPLAY_SAMPLES, Replay, read_replay};
 
 use flexlink_core::Real;
-use flexlink_core::ampc::{Ampc, AmpcError, AmpcSpec, OUTPUTS};
-use flexlink_core::discretize::Discretization;
-use flexlink_core::link::{LinkDynamics, MAX_STATES};
+use flexlink_core::ampc::{Ampc, AmpcError, AmpcSpec, MAX_SPEC_MOVES};
+use flexlink_core::link::MAX_STATES;
 
 use crate::control::ControlError;
 use crate::scenario::{ControllerKind, Scenario};
@@ -98,31 +97,11 @@ impl std::str::FromStr for Precision {
     }
 }
 
-/// Most moves of a firmware's control horizon (its horizon buffers are this long; a
-/// larger `nc` would not fit a small microcontroller's RAM: `Nc = 2` is the paper's).
-pub const MAX_FIRMWARE_NC: usize = 16;
-
 /// The resolved unconstrained AMPC of a scenario, as the core takes it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoreController {
-    /// The controller's model's equations.
-    pub link: LinkDynamics<f64>,
-    /// Output rows over the model's states.
-    pub outputs: [[f64; MAX_STATES]; OUTPUTS],
-    /// Setpoints of the outputs.
-    pub reference: [f64; OUTPUTS],
-    /// Output error weights.
-    pub q_weights: [f64; OUTPUTS],
-    /// Input increment weights, one per move.
-    pub r_weights: Vec<f64>,
-    /// Prediction horizon (samples).
-    pub np: usize,
-    /// Sample time (s).
-    pub sample_time_s: f64,
-    /// How the linearized model is discretized.
-    pub discretization: Discretization,
-    /// The command filter's pole (0: none).
-    pub filter_pole: f64,
+    /// The core's settings, in `f64`.
+    pub spec: AmpcSpec<f64>,
 }
 
 /// The firmware cannot take this scenario.
@@ -190,24 +169,9 @@ impl Scenario {
         if let Some((_, key, reason)) = checks.iter().find(|(refused, ..)| *refused) {
             return Err(unsupported(key, reason));
         }
-        if self.ampc.nc > MAX_FIRMWARE_NC {
-            return Err(unsupported(
-                "ampc.nc",
-                &format!("at most {MAX_FIRMWARE_NC} moves, got {}", self.ampc.nc),
-            ));
-        }
         let ampc = crate::control::Ampc::new(self.model.clone(), self.ampc.clone())?;
-        let spec = ampc.core_spec()?;
         Ok(CoreController {
-            link: spec.link,
-            outputs: spec.outputs,
-            reference: spec.reference,
-            q_weights: spec.q_weights,
-            r_weights: spec.r_weights.to_vec(),
-            np: spec.np,
-            sample_time_s: spec.sample_time_s,
-            discretization: spec.discretization,
-            filter_pole: spec.filter_pole,
+            spec: ampc.core_spec()?,
         })
     }
 }
@@ -215,28 +179,7 @@ impl Scenario {
 impl CoreController {
     /// The model's state count.
     pub fn n_states(&self) -> usize {
-        self.link.n_states()
-    }
-
-    /// The per-move weights in `R`.
-    pub fn r_weights_in<R: Real>(&self) -> Vec<R> {
-        self.r_weights.iter().map(|v| R::from_f64(*v)).collect()
-    }
-
-    /// The core's settings in `R` (every number rounded once), on `r_weights` (from
-    /// [`CoreController::r_weights_in`]).
-    pub fn spec<'a, R: Real>(&self, r_weights: &'a [R]) -> AmpcSpec<'a, R> {
-        AmpcSpec {
-            link: self.link.cast(),
-            outputs: self.outputs.map(|row| row.map(R::from_f64)),
-            reference: self.reference.map(R::from_f64),
-            q_weights: self.q_weights.map(R::from_f64),
-            r_weights,
-            np: self.np,
-            sample_time_s: R::from_f64(self.sample_time_s),
-            discretization: self.discretization,
-            filter_pole: R::from_f64(self.filter_pole),
-        }
+        self.spec.link.n_states()
     }
 
     /// The commands the core computes in `precision` on the host for `replay`'s states,
@@ -254,8 +197,7 @@ impl CoreController {
     /// products with fused multiply-adds (as `flexlink`'s AVX2 + FMA kernel does), else
     /// separately (as its portable kernel and a Cortex-M do).
     pub fn stepper<R: Real + Send>(&self, fused: bool) -> Result<Stepper<R>, AmpcError> {
-        let r = self.r_weights_in::<R>();
-        host_stepper(&self.spec(&r), self.n_states(), fused)
+        host_stepper(&self.spec.cast(), self.n_states(), fused)
     }
 
     fn lines_in<R: Real + Send + std::fmt::LowerExp>(
@@ -265,8 +207,8 @@ impl CoreController {
         let mut out = String::new();
         let mut step = self.stepper::<R>(false).map_err(|e| format!("{e:?}"))?;
         let mut x = [R::ZERO; MAX_STATES];
+        let n = self.n_states();
         for (k, t) in replay.t.iter().enumerate() {
-            let n = self.n_states();
             for (xi, v) in x.iter_mut().zip(replay.state(k)) {
                 *xi = R::from_f64(*v);
             }
@@ -283,15 +225,15 @@ pub type Stepper<R> = Box<dyn FnMut(&[R]) -> Result<R, AmpcError> + Send>;
 /// The core's AMPC of `spec` for `n` states (1..=5 modes, with or without the command
 /// filter), boxed.
 fn host_stepper<R: Real + Send>(
-    spec: &AmpcSpec<'_, R>,
+    spec: &AmpcSpec<R>,
     n: usize,
     fused: bool,
 ) -> Result<Stepper<R>, AmpcError> {
     fn boxed<const NX: usize, const NZ: usize, const NA: usize, R: Real + Send>(
-        spec: &AmpcSpec<'_, R>,
+        spec: &AmpcSpec<R>,
         fused: bool,
     ) -> Result<Stepper<R>, AmpcError> {
-        let mut ampc = Ampc::<NX, NZ, NA, MAX_FIRMWARE_NC, R>::new(spec)?;
+        let mut ampc = Ampc::<NX, NZ, NA, MAX_SPEC_MOVES, R>::new(spec)?;
         Ok(if fused {
             Box::new(move |x| ampc.step::<true>(x))
         } else {

@@ -100,16 +100,17 @@ fn matrix<const N: usize>(rows: &[[f64; N]]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-/// `src/controller.rs`: the resolved settings as constants, the type of the controller.
+/// `src/controller.rs`: the resolved settings as one constant, the type of the
+/// controller.
 fn controller_source(core: &CoreController, precision: Precision) -> String {
-    let link = &core.link;
+    let spec = &core.spec;
+    let link = &spec.link;
     let nx = core.n_states();
-    let nz = nx + (core.filter_pole != 0.0) as usize;
+    let nz = nx + (spec.filter_pole != 0.0) as usize;
     let mut s = String::new();
     let _ = write!(
         s,
         "//! The scenario's AMPC, resolved by `flexlink firmware` (do not edit: generate again).\n\n\
-         use flexlink_core::Real;\n\
          use flexlink_core::ampc::{{Ampc, AmpcError, AmpcSpec}};\n\
          use flexlink_core::discretize::Discretization;\n\
          use flexlink_core::link::LinkDynamics;\n\n\
@@ -119,29 +120,23 @@ fn controller_source(core: &CoreController, precision: Precision) -> String {
          /// Augmented states.\npub const NA: usize = {na};\n\
          /// Moves of the control horizon.\npub const NC: usize = {nc};\n\
          /// The controller.\npub type Controller = Ampc<NX, NZ, NA, NC, Scalar>;\n\n\
-         const LINK: LinkDynamics<f64> = LinkDynamics {{\n    n_modes: {modes},\n    \
-         transverse: {transverse},\n    modal_inverse: {inverse},\n    modal_inverse_c: {inverse_c},\n    \
-         damping: {damping},\n    stiffness: {stiffness},\n    schur_at_rest: {schur:?},\n    \
-         hub_damping: {hub:?},\n    coulomb_friction_nm: {coulomb:?},\n    \
-         coulomb_smoothing_rad_s: {smoothing:?},\n    torque_per_input: {kt:?},\n    \
-         dead_zone: {dead:?},\n}};\n\n\
-         const OUTPUTS: [[f64; {max_states}]; 2] = {outputs};\n\
-         const REFERENCE: [f64; 2] = {reference};\n\
-         const Q_WEIGHTS: [f64; 2] = {q};\n\
-         const R_WEIGHTS: [f64; NC] = {r};\n\n\
+         /// The settings, in `f64`.\nconst SPEC: AmpcSpec<f64> = AmpcSpec {{\n    \
+         link: LinkDynamics {{\n        n_modes: {modes},\n        \
+         transverse: {transverse},\n        modal_inverse: {inverse},\n        \
+         modal_inverse_c: {inverse_c},\n        damping: {damping},\n        \
+         stiffness: {stiffness},\n        schur_at_rest: {schur:?},\n        \
+         hub_damping: {hub:?},\n        coulomb_friction_nm: {coulomb:?},\n        \
+         coulomb_smoothing_rad_s: {smoothing:?},\n        torque_per_input: {kt:?},\n        \
+         dead_zone: {dead:?},\n    }},\n    \
+         outputs: {outputs},\n    reference: {reference},\n    q_weights: {q},\n    \
+         r_weights: {r},\n    nc: NC,\n    np: {np},\n    sample_time_s: {dt:?},\n    \
+         discretization: Discretization::{discretization:?},\n    filter_pole: {pole:?},\n}};\n\n\
          /// The controller with the scenario's settings, rounded once to [`Scalar`].\n\
          pub fn controller() -> Result<Controller, AmpcError> {{\n    \
-         let r = R_WEIGHTS.map(Scalar::from_f64);\n    \
-         let spec = AmpcSpec {{\n        link: LINK.cast(),\n        \
-         outputs: OUTPUTS.map(|row| row.map(Scalar::from_f64)),\n        \
-         reference: REFERENCE.map(Scalar::from_f64),\n        \
-         q_weights: Q_WEIGHTS.map(Scalar::from_f64),\n        r_weights: &r,\n        \
-         np: {np},\n        sample_time_s: Scalar::from_f64({dt:?}),\n        \
-         discretization: Discretization::{discretization:?},\n        \
-         filter_pole: Scalar::from_f64({pole:?}),\n    }};\n    Controller::new(&spec)\n}}\n",
+         Controller::new(&SPEC.cast())\n}}\n",
         precision = precision.name(),
         na = nz + 2,
-        nc = core.r_weights.len(),
+        nc = spec.nc,
         modes = link.n_modes,
         transverse = matrix(&link.transverse),
         inverse = matrix(&link.modal_inverse),
@@ -154,15 +149,14 @@ fn controller_source(core: &CoreController, precision: Precision) -> String {
         smoothing = link.coulomb_smoothing_rad_s,
         kt = link.torque_per_input,
         dead = link.dead_zone,
-        max_states = core.outputs[0].len(),
-        outputs = matrix(&core.outputs),
-        reference = array(&core.reference),
-        q = array(&core.q_weights),
-        r = array(&core.r_weights),
-        np = core.np,
-        dt = core.sample_time_s,
-        discretization = core.discretization,
-        pole = core.filter_pole,
+        outputs = matrix(&spec.outputs),
+        reference = array(&spec.reference),
+        q = array(&spec.q_weights),
+        r = array(&spec.r_weights),
+        np = spec.np,
+        dt = spec.sample_time_s,
+        discretization = spec.discretization,
+        pole = spec.filter_pole,
     );
     s
 }
@@ -249,7 +243,12 @@ pub fn write_project(
     let Options {
         target, precision, ..
     } = options;
-    let expected = core.host_lines(precision, replay)?;
+    // The host's lines, to compare the emulator's with (a measuring firmware prints none).
+    let expected = if options.measure {
+        None
+    } else {
+        Some(core.host_lines(precision, replay)?)
+    };
     let write = || -> Result<std::path::PathBuf, ReportError> {
         let dir = OutputDir::create(out)?;
         dir.write("Cargo.toml", MANIFEST.as_bytes())?;
@@ -271,8 +270,8 @@ pub fn write_project(
         for (name, text) in CORE_SOURCES {
             dir.write(&format!("flexlink-core/{name}"), text.as_bytes())?;
         }
-        if !options.measure {
-            dir.write("expected_output.txt", expected.as_bytes())?;
+        if let Some(lines) = &expected {
+            dir.write("expected_output.txt", lines.as_bytes())?;
         }
         dir.write("README.md", readme(options, scenario_name).as_bytes())?;
         dir.commit()

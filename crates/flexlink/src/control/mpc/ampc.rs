@@ -22,7 +22,9 @@ use crate::model::{FlexibleLink, MAX_STATES};
 use crate::numerics::Discretization;
 use crate::numerics::kernel::{KernelWork, dispatch};
 pub use flexlink_core::ampc::incremental_model;
-use flexlink_core::ampc::{AmpcError, AmpcSpec, Augmented, Increments, Linearization, augment};
+use flexlink_core::ampc::{
+    AmpcError, AmpcSpec, Augmented, Increments, Linearization, MAX_SPEC_MOVES, augment,
+};
 
 /// Largest accepted prediction horizon: far beyond any use (20 000 samples is 20 s), and
 /// small enough that the horizon sums stay finite for a marginally stable model (the
@@ -341,7 +343,7 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
     }
 
     /// See [`Ampc::core_spec`].
-    fn core_spec(&self) -> Result<AmpcSpec<'_, f64>, ControlError> {
+    fn core_spec(&self) -> Result<AmpcSpec<f64>, ControlError> {
         let unsupported = |key: &str| config_error(key, "the no_std core has no such step yet");
         if !self.cfg.constraints.is_empty() {
             return Err(unsupported("ampc.u_min_nm, u_max_nm, du_max_nm"));
@@ -352,6 +354,15 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
         if self.cfg.horizon != HorizonMethod::Fast {
             return Err(unsupported("ampc.horizon"));
         }
+        let nc = self.r.len();
+        if nc > MAX_SPEC_MOVES {
+            return Err(config_error(
+                "ampc.nc",
+                format!("the no_std core takes at most {MAX_SPEC_MOVES} moves, got {nc}"),
+            ));
+        }
+        let mut r_weights = [0.0; MAX_SPEC_MOVES];
+        r_weights[..nc].copy_from_slice(&self.r);
         let mut outputs = [[0.0; MAX_STATES]; N_OUTPUTS];
         for (o, row) in outputs.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate().take(NX) {
@@ -363,7 +374,8 @@ impl<const NX: usize, const NZ: usize, const NA: usize> Core<NX, NZ, NA> {
             outputs,
             reference: self.lin.reference,
             q_weights: self.cfg.q_weights,
-            r_weights: &self.r,
+            r_weights,
+            nc,
             np: self.cfg.np,
             sample_time_s: self.lin.sample_time_s,
             discretization: self.lin.discretization,
@@ -574,10 +586,10 @@ impl Ampc {
     }
 
     /// The unconstrained step's settings as the `no_std` core takes them (what
-    /// `flexlink firmware` compiles in), borrowing the per-move weights; refused, naming
-    /// the key, for what the core has no step for (input or output constraints, the
-    /// dense baseline).
-    pub fn core_spec(&self) -> Result<AmpcSpec<'_, f64>, ControlError> {
+    /// `flexlink firmware` compiles in); refused, naming the key, for what the core has
+    /// no step for (input or output constraints, the dense baseline, more than
+    /// `MAX_SPEC_MOVES` moves).
+    pub fn core_spec(&self) -> Result<AmpcSpec<f64>, ControlError> {
         with_ampc!(&self.dim, c => c.core_spec())
     }
 
